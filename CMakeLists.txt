@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.22)
+project(egotrack VERSION 0.1.0 DESCRIPTION "Moving-object tracking from a moving camera" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(EGOTRACK_BUILD_APP "Build the egotrack command-line program" ON)
+option(EGOTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(EGOTRACK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(EGOTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio features2d calib3d video)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(fmt REQUIRED)
+
+# Our own warnings, applied to our targets only: dependencies come in through imported
+# targets, so their headers are system headers and do not warn.
+add_library(egotrack_warnings INTERFACE)
+target_compile_options(egotrack_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(EGOTRACK_SANITIZE)
+  target_compile_options(egotrack_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(egotrack_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+file(GLOB EGOTRACK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(egotrack ${EGOTRACK_SOURCES})
+add_library(egotrack::egotrack ALIAS egotrack)
+target_include_directories(egotrack PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(egotrack PUBLIC ${OpenCV_LIBS} Eigen3::Eigen TBB::tbb)
+target_link_libraries(egotrack PRIVATE fmt::fmt $<BUILD_INTERFACE:egotrack_warnings>)
+target_compile_features(egotrack PUBLIC cxx_std_20)
+set_target_properties(egotrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(EGOTRACK_BUILD_APP)
+  add_subdirectory(apps)
+endif()
+if(EGOTRACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(EGOTRACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Install with an exported package config: find_package(egotrack CONFIG REQUIRED).
+include(CMakePackageConfigHelpers)
+install(TARGETS egotrack EXPORT egotrackTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/egotrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT egotrackTargets NAMESPACE egotrack:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/egotrack)
+configure_package_config_file(cmake/egotrackConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/egotrackConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/egotrack)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/egotrackConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/egotrackConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/egotrackConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/egotrack)

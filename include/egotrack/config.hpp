@@ -1,0 +1,161 @@
+#pragma once
+/// @file config.hpp
+/// Every tunable of every stage, as plain structs with documented defaults.
+///
+/// All validation lives in one place, `validate()` (src/config.cpp): it throws ConfigError
+/// whose message names the key (e.g. "filter.n_min (6000) must not exceed filter.n_max
+/// (5000)"). Stages call it on construction, so a bad value never reaches an algorithm.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "egotrack/types.hpp"
+
+namespace egotrack {
+
+/// Where correspondences come from.
+enum class FeatureKind : std::uint8_t {
+  Klt,  ///< goodFeaturesToTrack + pyramidal Lucas-Kanade (Jung-Sukhatme's choice; default).
+  Orb,  ///< ORB descriptors, brute-force Hamming matching with a cross check.
+  Sift  ///< SIFT descriptors (features2d in OpenCV 4.6), L2 matching with a ratio test.
+};
+[[nodiscard]] std::string_view to_string(FeatureKind kind);
+[[nodiscard]] FeatureKind parse_feature_kind(std::string_view name);
+
+/// Correspondence extraction (KLT tracking or descriptor matching).
+struct FeatureConfig {
+  FeatureKind kind = FeatureKind::Klt;
+  int max_features = 300;         ///< Corners (KLT) or keypoints (ORB/SIFT) per frame.
+  double quality_level = 0.01;    ///< goodFeaturesToTrack quality level.
+  double min_distance = 8.0;      ///< Minimum corner spacing, pixels.
+  int klt_window = 21;            ///< Lucas-Kanade window side, pixels.
+  int klt_levels = 3;             ///< Pyramid levels above the base image.
+  double max_fb_error = 1.0;      ///< Forward-backward LK check: drop tracks that err more, px.
+  double ratio = 0.8;             ///< Lowe ratio test for SIFT.
+  int min_correspondences = 12;   ///< Fewer than this: EgoMotion::ok = false.
+};
+
+/// Which estimator turns correspondences (or images) into an EgoMotion.
+enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMellin, Epipolar };
+[[nodiscard]] std::string_view to_string(EstimatorKind kind);
+[[nodiscard]] EstimatorKind parse_estimator_kind(std::string_view name);
+
+/// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3).
+struct TwoPassConfig {
+  /// Inlier threshold, pixels: |f(t+1) - T0(f(t))| < epsilon. When `robust_epsilon` is on,
+  /// the threshold of each pass is max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)),
+  /// capped at `epsilon`.
+  double epsilon = 2.0;
+  bool robust_epsilon = true;
+  double mad_factor = 3.0;
+  double epsilon_min = 0.5;
+  /// Two passes are Jung-Sukhatme's minimum; iterate until the inlier set stops changing.
+  int max_passes = 5;
+};
+
+/// Seed 001's closed-form affine from the three best matches (3.1.4).
+struct ThreeBestConfig {
+  /// Reject triples whose triangle is smaller than this share of the frame area.
+  double min_triangle_area = 0.01;
+  /// How many top-ranked matches to search for a well-spread triple.
+  int candidates = 30;
+};
+
+/// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
+struct RansacConfig {
+  double threshold = 1.0;  ///< Reprojection threshold, pixels.
+  int max_iters = 2000;
+  double confidence = 0.995;
+};
+
+/// Fourier-Mellin similarity registration (seed 000, 3.I).
+struct FourierMellinConfig {
+  double min_peak = 0.05;     ///< Phase-correlation response below this: ok = false.
+  int log_polar_size = 256;   ///< Side of the log-polar image.
+  double high_pass = 1.0;     ///< Strength of the high-pass emphasis filter.
+};
+
+/// Ego-motion estimation.
+struct EstimatorConfig {
+  EstimatorKind kind = EstimatorKind::TwoPass;
+  WarpModelKind model = WarpModelKind::Affine;
+  FeatureConfig features;
+  TwoPassConfig two_pass;
+  ThreeBestConfig three_best;
+  RansacConfig ransac;
+  FourierMellinConfig fourier_mellin;
+};
+
+/// Compensated difference (MotionEvidence).
+struct CompensationConfig {
+  int margin = 4;             ///< Shrink the valid region R by this many pixels.
+  int blur = 3;               ///< Gaussian blur kernel side applied before differencing (0 = off).
+  double noise_floor = 0.04;  ///< Differences below this (in [0,1]) are set to 0.
+  /// Weigh the difference down where the warped frame has strong gradients (parallax and
+  /// sub-pixel misregistration along edges): d' = d * g0 / (g0 + |grad|). 0 = off.
+  double gradient_suppression = 0.0;
+  bool keep_raw_diff = true;  ///< Also compute the uncompensated difference (for panels).
+};
+
+/// Adaptive particle filter (seed 001 Eq. 7-9, KLD-sampling after Fox 2003).
+struct ParticleFilterConfig {
+  int n_min = 500;             ///< KLD lower bound on the particle count.
+  int n_max = 5000;            ///< KLD upper bound.
+  double kld_epsilon = 0.05;   ///< KLD error bound epsilon.
+  double kld_delta = 0.01;     ///< KLD: bound holds with probability 1 - delta.
+  double bin_size = 8.0;       ///< KLD histogram bin side, pixels (position).
+  double bin_velocity = 2.0;   ///< KLD histogram bin side, pixels/frame (velocity).
+  int window = 9;              ///< m, side of the likelihood window of Eq. 9, pixels (odd).
+  double likelihood_floor = 1e-3;  ///< Added to every window mean, so no weight is 0.
+  double likelihood_power = 2.0;   ///< Weight = (mean + floor)^power; sharpens Eq. 9.
+  double position_noise = 2.0;     ///< Std of the position noise of Eq. 8, pixels.
+  double velocity_noise = 1.0;     ///< Std of the velocity random walk, pixels/frame.
+  double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
+  double inject_evidence = 0.10;   ///< Share of each generation drawn fresh from I_d.
+  double inject_uniform = 0.02;    ///< Share drawn uniformly over the frame.
+  unsigned seed = 1;               ///< Random seed; the same seed gives the same particles.
+  int chunk = 256;                 ///< Particles per random stream (fixed, thread-independent).
+};
+
+/// Particle clustering.
+struct ClusterConfig {
+  double cell = 6.0;            ///< Occupancy grid cell, pixels.
+  double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
+  int min_particles = 15;       ///< ... or with fewer particles.
+  /// Grow the box over the connected support of I_d > support_threshold near the cluster.
+  bool grow_box = true;
+  double support_threshold = 0.08;
+  double max_box_area = 0.5;    ///< Boxes larger than this share of the frame are dropped.
+};
+
+/// Track management.
+struct TrackManagerConfig {
+  double gate = 60.0;           ///< Max centre distance for association, pixels.
+  double min_iou_gate = 0.0;    ///< Alternatively accept when IoU exceeds this (0 = unused).
+  int confirm_hits = 3;         ///< Hits to turn tentative into confirmed.
+  int max_misses = 4;           ///< Misses to end a track.
+  double box_smoothing = 0.5;   ///< Exponential smoothing of the box (0 = none, 1 = frozen).
+  int trail_length = 20;        ///< Centres kept for drawing.
+};
+
+/// Everything the Tracker facade owns.
+struct TrackerConfig {
+  EstimatorConfig ego;
+  CompensationConfig compensation;
+  ParticleFilterConfig filter;
+  ClusterConfig cluster;
+  TrackManagerConfig tracks;
+  int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
+};
+
+/// Throws ConfigError naming the first bad key.
+void validate(const FeatureConfig& c);
+void validate(const EstimatorConfig& c);
+void validate(const CompensationConfig& c);
+void validate(const ParticleFilterConfig& c);
+void validate(const ClusterConfig& c);
+void validate(const TrackManagerConfig& c);
+void validate(const TrackerConfig& c);
+
+}  // namespace egotrack

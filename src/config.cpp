@@ -1,0 +1,146 @@
+#include "egotrack/config.hpp"
+
+#include <fmt/format.h>
+
+#include "egotrack/error.hpp"
+
+namespace egotrack {
+namespace {
+
+// One message shape for every bad value: "<key> (<value>) must <rule>".
+template <class T>
+void require(bool ok, std::string_view key, const T& value, std::string_view rule) {
+  if (!ok) throw ConfigError(fmt::format("{} ({}) must {}", key, value, rule));
+}
+
+void require_share(std::string_view key, double v) { require(v >= 0.0 && v <= 1.0, key, v, "lie in [0, 1]"); }
+void require_positive(std::string_view key, double v) { require(v > 0.0, key, v, "be positive"); }
+void require_non_negative(std::string_view key, double v) { require(v >= 0.0, key, v, "not be negative"); }
+
+}  // namespace
+
+std::string_view to_string(FeatureKind kind) {
+  switch (kind) {
+    case FeatureKind::Klt: return "klt";
+    case FeatureKind::Orb: return "orb";
+    case FeatureKind::Sift: return "sift";
+  }
+  return "unknown";
+}
+
+FeatureKind parse_feature_kind(std::string_view name) {
+  for (auto k : {FeatureKind::Klt, FeatureKind::Orb, FeatureKind::Sift}) {
+    if (name == to_string(k)) return k;
+  }
+  throw ConfigError(fmt::format("unknown features '{}' (expected klt, orb or sift)", name));
+}
+
+std::string_view to_string(EstimatorKind kind) {
+  switch (kind) {
+    case EstimatorKind::TwoPass: return "two-pass";
+    case EstimatorKind::ThreeBest: return "three-best";
+    case EstimatorKind::Ransac: return "ransac";
+    case EstimatorKind::FourierMellin: return "fourier-mellin";
+    case EstimatorKind::Epipolar: return "epipolar";
+  }
+  return "unknown";
+}
+
+EstimatorKind parse_estimator_kind(std::string_view name) {
+  for (auto k : {EstimatorKind::TwoPass, EstimatorKind::ThreeBest, EstimatorKind::Ransac,
+                 EstimatorKind::FourierMellin, EstimatorKind::Epipolar}) {
+    if (name == to_string(k)) return k;
+  }
+  throw ConfigError(fmt::format(
+      "unknown estimator '{}' (expected two-pass, three-best, ransac, fourier-mellin or epipolar)", name));
+}
+
+void validate(const FeatureConfig& c) {
+  require(c.max_features >= 8, "features.max_features", c.max_features, "be at least 8");
+  require(c.quality_level > 0.0 && c.quality_level < 1.0, "features.quality_level", c.quality_level, "lie in (0, 1)");
+  require_non_negative("features.min_distance", c.min_distance);
+  require(c.klt_window >= 3 && c.klt_window % 2 == 1, "features.klt_window", c.klt_window, "be odd and at least 3");
+  require(c.klt_levels >= 0 && c.klt_levels <= 8, "features.klt_levels", c.klt_levels, "lie in [0, 8]");
+  require_positive("features.max_fb_error", c.max_fb_error);
+  require(c.ratio > 0.0 && c.ratio <= 1.0, "features.ratio", c.ratio, "lie in (0, 1]");
+  require(c.min_correspondences >= 3, "features.min_correspondences", c.min_correspondences, "be at least 3");
+}
+
+void validate(const EstimatorConfig& c) {
+  validate(c.features);
+  require_positive("two_pass.epsilon", c.two_pass.epsilon);
+  require_positive("two_pass.mad_factor", c.two_pass.mad_factor);
+  require_positive("two_pass.epsilon_min", c.two_pass.epsilon_min);
+  require(c.two_pass.epsilon_min <= c.two_pass.epsilon, "two_pass.epsilon_min", c.two_pass.epsilon_min,
+          fmt::format("not exceed two_pass.epsilon ({})", c.two_pass.epsilon));
+  require(c.two_pass.max_passes >= 2, "two_pass.max_passes", c.two_pass.max_passes, "be at least 2");
+  require(c.three_best.min_triangle_area > 0.0 && c.three_best.min_triangle_area < 0.5,
+          "three_best.min_triangle_area", c.three_best.min_triangle_area, "lie in (0, 0.5)");
+  require(c.three_best.candidates >= 3, "three_best.candidates", c.three_best.candidates, "be at least 3");
+  require_positive("ransac.threshold", c.ransac.threshold);
+  require(c.ransac.max_iters >= 1, "ransac.max_iters", c.ransac.max_iters, "be at least 1");
+  require(c.ransac.confidence > 0.0 && c.ransac.confidence < 1.0, "ransac.confidence", c.ransac.confidence, "lie in (0, 1)");
+  require_share("fourier_mellin.min_peak", c.fourier_mellin.min_peak);
+  require(c.fourier_mellin.log_polar_size >= 32, "fourier_mellin.log_polar_size", c.fourier_mellin.log_polar_size,
+          "be at least 32");
+  require_non_negative("fourier_mellin.high_pass", c.fourier_mellin.high_pass);
+  if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
+    throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
+  }
+}
+
+void validate(const CompensationConfig& c) {
+  require(c.margin >= 0, "compensation.margin", c.margin, "not be negative");
+  require(c.blur == 0 || (c.blur >= 3 && c.blur % 2 == 1), "compensation.blur", c.blur, "be 0 or odd and at least 3");
+  require(c.noise_floor >= 0.0 && c.noise_floor < 1.0, "compensation.noise_floor", c.noise_floor, "lie in [0, 1)");
+  require_non_negative("compensation.gradient_suppression", c.gradient_suppression);
+}
+
+void validate(const ParticleFilterConfig& c) {
+  require(c.n_min >= 1, "filter.n_min", c.n_min, "be at least 1");
+  require(c.n_min <= c.n_max, "filter.n_min", c.n_min, fmt::format("not exceed filter.n_max ({})", c.n_max));
+  require(c.n_max <= 10'000'000, "filter.n_max", c.n_max, "not exceed 10000000");
+  require(c.kld_epsilon > 0.0 && c.kld_epsilon < 1.0, "filter.kld_epsilon", c.kld_epsilon, "lie in (0, 1)");
+  require(c.kld_delta > 0.0 && c.kld_delta < 1.0, "filter.kld_delta", c.kld_delta, "lie in (0, 1)");
+  require_positive("filter.bin_size", c.bin_size);
+  require_positive("filter.bin_velocity", c.bin_velocity);
+  require(c.window >= 1, "filter.window", c.window, "be at least 1");
+  require_positive("filter.likelihood_floor", c.likelihood_floor);
+  require_positive("filter.likelihood_power", c.likelihood_power);
+  require_non_negative("filter.position_noise", c.position_noise);
+  require_non_negative("filter.velocity_noise", c.velocity_noise);
+  require_share("filter.velocity_damping", c.velocity_damping);
+  require_share("filter.inject_evidence", c.inject_evidence);
+  require_share("filter.inject_uniform", c.inject_uniform);
+  require(c.inject_evidence + c.inject_uniform <= 1.0, "filter.inject_evidence + filter.inject_uniform",
+          c.inject_evidence + c.inject_uniform, "not exceed 1");
+  require(c.chunk >= 1, "filter.chunk", c.chunk, "be at least 1");
+}
+
+void validate(const ClusterConfig& c) {
+  require_positive("cluster.cell", c.cell);
+  require_share("cluster.min_mass", c.min_mass);
+  require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
+  require_share("cluster.support_threshold", c.support_threshold);
+  require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
+}
+
+void validate(const TrackManagerConfig& c) {
+  require_positive("tracks.gate", c.gate);
+  require_share("tracks.min_iou_gate", c.min_iou_gate);
+  require(c.confirm_hits >= 1, "tracks.confirm_hits", c.confirm_hits, "be at least 1");
+  require(c.max_misses >= 0, "tracks.max_misses", c.max_misses, "not be negative");
+  require(c.box_smoothing >= 0.0 && c.box_smoothing < 1.0, "tracks.box_smoothing", c.box_smoothing, "lie in [0, 1)");
+  require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
+}
+
+void validate(const TrackerConfig& c) {
+  validate(c.ego);
+  validate(c.compensation);
+  validate(c.filter);
+  validate(c.cluster);
+  validate(c.tracks);
+  require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
+}
+
+}  // namespace egotrack

@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/test_<stage>.cpp becomes its own executable, so stages can be worked on
+# and run separately (ctest -R <stage>).
+file(GLOB EGOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${EGOTRACK_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.hpp)
+  target_link_libraries(${name} PRIVATE egotrack::egotrack GTest::gtest_main egotrack_warnings)
+  target_compile_definitions(${name} PRIVATE
+    EGOTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    EGOTRACK_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    EGOTRACK_CLI="$<$<TARGET_EXISTS:egotrack-cli>:$<TARGET_FILE:egotrack-cli>>")
+  if(TARGET egotrack-cli)
+    add_dependencies(${name} egotrack-cli)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT 240)
+endforeach()
+
+# The installed tree must be usable by a consumer project through find_package.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-check
+    -DCONFIG=$<CONFIG>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)

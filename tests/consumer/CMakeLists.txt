@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+project(egotrack_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_EXTENSIONS OFF)
+find_package(egotrack CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE egotrack::egotrack)

@@ -1,0 +1,34 @@
+#pragma once
+// Shared helpers for the tests: where the bundled sample and the shared data live.
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+namespace egotrack::test {
+
+inline std::filesystem::path source_dir() { return EGOTRACK_SOURCE_DIR; }
+inline std::filesystem::path binary_dir() { return EGOTRACK_BINARY_DIR; }
+/// The bundled sample shipped in data/.
+inline std::filesystem::path sample_dir() { return source_dir() / "data" / "sample"; }
+/// ../shared/data beside the checkout; empty when absent (tests then GTEST_SKIP).
+inline std::filesystem::path shared_data_dir() {
+  auto p = source_dir().parent_path() / "shared" / "data";
+  return std::filesystem::is_directory(p) ? p : std::filesystem::path{};
+}
+/// The egotrack command-line program.
+inline std::filesystem::path cli() { return EGOTRACK_CLI; }
+/// A fresh scratch folder under the build tree for one test.
+inline std::filesystem::path scratch(const std::string& name) {
+  auto p = binary_dir() / "test-scratch" / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+/// Runs a shell command, returns its exit status (not the raw wait status).
+inline int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace egotrack::test
