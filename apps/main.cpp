@@ -1,2 +1,62 @@
+// egotrack: detect and track objects that move on their own in video from a moving camera.
+#include <algorithm>
 #include <cstdio>
-int main() { std::puts("egotrack"); return 0; }
+#include <exception>
+#include <utility>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "cli.hpp"
+#include "egotrack/error.hpp"
+
+namespace egotrack::cli {
+namespace {
+std::vector<std::pair<int, CommandSetup>>& registry() {
+  static std::vector<std::pair<int, CommandSetup>> commands;
+  return commands;
+}
+}  // namespace
+
+bool register_command(int order, CommandSetup setup) {
+  registry().emplace_back(order, std::move(setup));
+  return true;
+}
+
+GlobalOptions& global_options() {
+  static GlobalOptions options;
+  return options;
+}
+
+}  // namespace egotrack::cli
+
+int main(int argc, char** argv) {
+  using namespace egotrack;
+  CLI::App app{"egotrack: detect and track objects that move on their own in video from a moving camera.\n"
+               "Run 'egotrack <command> --help' for the options of a command."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "egotrack 0.1.0");
+  auto& global = cli::global_options();
+  app.add_flag("-q,--quiet", global.quiet, "No progress line")->trigger_on_parse();
+  app.add_flag("-v,--verbose", global.verbosity, "More log output (repeat for more)")->trigger_on_parse();
+
+  auto commands = cli::registry();
+  std::stable_sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [order, setup] : commands) setup(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "egotrack: error: %s\n", e.what());
+    return 1;
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "egotrack: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "egotrack: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

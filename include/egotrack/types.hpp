@@ -143,4 +143,13 @@ struct Track {
   std::vector<cv::Point2d> trail;  ///< Recent centres, oldest first.
 };
 
+/// One box of one frame, as MOTChallenge files hold them (ground truth, detections, tracks).
+struct BoxRecord {
+  int frame = 0;            ///< 1-based frame number.
+  int id = -1;              ///< Track or object id; -1 for untracked detections.
+  cv::Rect2d box;           ///< left, top, width, height in pixels.
+  double confidence = 1.0;  ///< Column 7 (for ground truth: 1 = considered, 0 = ignore).
+  int object_class = 1;     ///< Column 8 of ground truth (1 = pedestrian); -1 for results.
+};
+
 }  // namespace egotrack

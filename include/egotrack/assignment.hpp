@@ -1,0 +1,23 @@
+#pragma once
+/// @file assignment.hpp
+/// Minimum-cost assignment (the Hungarian method, O(n^2 m)) for track association and for
+/// the evaluation's matching of ground truth to results.
+
+#include <vector>
+
+namespace egotrack {
+
+/// Row-major cost matrix of `rows` x `cols`.
+struct CostMatrix {
+  int rows = 0;
+  int cols = 0;
+  std::vector<double> cost;  ///< rows * cols entries.
+  [[nodiscard]] double at(int r, int c) const { return cost[static_cast<std::size_t>(r) * cols + c]; }
+};
+
+/// Assigns rows to columns to minimise the total cost. Pairs whose cost is at least
+/// `forbidden` are never assigned (the gate). Returns, for each row, its column or -1.
+/// Works for any shape (rows > cols leaves rows unassigned, and the other way round).
+[[nodiscard]] std::vector<int> solve_assignment(const CostMatrix& m, double forbidden);
+
+}  // namespace egotrack
