@@ -73,6 +73,9 @@ struct SynthSequence {
   SynthConfig config;                   ///< What it was generated from.
 };
 
+/// Checks a config; throws ConfigError naming the key ("synth.frames (1) must be at least 2").
+void validate(const SynthConfig& config);
+
 /// Generates a sequence. Throws ConfigError (naming the key, e.g. "synth.frames") for a bad
 /// config. Deterministic: the same config gives the same bytes.
 [[nodiscard]] SynthSequence generate_synthetic(const SynthConfig& config);

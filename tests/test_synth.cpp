@@ -1,0 +1,312 @@
+// Synthetic generator: determinism, exact ego-motion truth, ground-truth boxes, entering and
+// leaving objects, real perspective for the forward camera.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/error.hpp"
+#include "egotrack/synth.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+SynthConfig config(CameraMotion camera, unsigned seed = 1) {
+  SynthConfig c;
+  c.camera = camera;
+  c.seed = seed;
+  return c;
+}
+
+const CameraMotion kAllMotions[] = {CameraMotion::Pan,   CameraMotion::Zoom,    CameraMotion::Rotate,
+                                    CameraMotion::Shake, CameraMotion::Forward, CameraMotion::Mixed};
+
+bool same_bytes(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+// Mask (255) of pixels inside any ground-truth box of `frame`, grown by `grow` px.
+cv::Mat box_mask(const SynthSequence& s, int frame, int grow) {
+  cv::Mat m = cv::Mat::zeros(s.config.size, CV_8U);
+  for (const auto& r : s.ground_truth) {
+    if (r.frame != frame) continue;
+    const cv::Rect b(static_cast<int>(std::floor(r.box.x)) - grow, static_cast<int>(std::floor(r.box.y)) - grow,
+                     static_cast<int>(std::ceil(r.box.width)) + 2 * grow,
+                     static_cast<int>(std::ceil(r.box.height)) + 2 * grow);
+    m(b & cv::Rect(0, 0, m.cols, m.rows)).setTo(255);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(Synth, CameraMotionNamesRoundTrip) {
+  for (auto m : kAllMotions) EXPECT_EQ(parse_camera_motion(to_string(m)), m);
+  EXPECT_THROW((void)parse_camera_motion("dolly"), ConfigError);
+}
+
+TEST(Synth, BadConfigThrowsNamingTheKey) {
+  SynthConfig c;
+  c.frames = 1;
+  try {
+    (void)generate_synthetic(c);
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("synth.frames"), std::string::npos) << e.what();
+  }
+  c = SynthConfig{};
+  c.size = {8, 240};
+  EXPECT_THROW((void)generate_synthetic(c), ConfigError);
+  c = SynthConfig{};
+  c.object_size_min = 0.3;
+  c.object_size_max = 0.1;
+  EXPECT_THROW((void)generate_synthetic(c), ConfigError);
+  c = SynthConfig{};
+  c.objects = -1;
+  EXPECT_THROW((void)generate_synthetic(c), ConfigError);
+}
+
+TEST(Synth, ShapesAndIndices) {
+  const auto s = generate_synthetic(SynthConfig{});
+  ASSERT_EQ(s.frames.size(), 60u);
+  ASSERT_EQ(s.ego_truth.size(), 59u);
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const auto& f = s.frames[i];
+    EXPECT_EQ(f.index, static_cast<int>(i) + 1);
+    EXPECT_EQ(f.color.type(), CV_8UC3);
+    EXPECT_EQ(f.gray.type(), CV_8UC1);
+    EXPECT_EQ(f.color.size(), cv::Size(320, 240));
+    EXPECT_EQ(f.gray.size(), cv::Size(320, 240));
+  }
+  std::set<int> ids;
+  for (const auto& r : s.ground_truth) {
+    ids.insert(r.id);
+    EXPECT_GE(r.frame, 1);
+    EXPECT_LE(r.frame, 60);
+    EXPECT_GE(r.box.x, 0);
+    EXPECT_GE(r.box.y, 0);
+    EXPECT_LE(r.box.x + r.box.width, 320);
+    EXPECT_LE(r.box.y + r.box.height, 240);
+    EXPECT_EQ(r.confidence, 1.0);
+    EXPECT_EQ(r.object_class, 1);
+  }
+  EXPECT_EQ(ids, (std::set<int>{1, 2, 3}));
+  EXPECT_TRUE(std::is_sorted(s.ground_truth.begin(), s.ground_truth.end(), [](const auto& a, const auto& b) {
+    return a.frame != b.frame ? a.frame < b.frame : a.id < b.id;
+  }));
+}
+
+TEST(Synth, DeterministicForASeedDifferentForAnother) {
+  for (auto m : {CameraMotion::Mixed, CameraMotion::Forward}) {
+    SynthConfig c = config(m, 7);
+    c.frames = 12;
+    const auto a = generate_synthetic(c);
+    const auto b = generate_synthetic(c);
+    c.seed = 8;
+    const auto d = generate_synthetic(c);
+    ASSERT_EQ(a.frames.size(), b.frames.size());
+    for (std::size_t i = 0; i < a.frames.size(); ++i) {
+      EXPECT_TRUE(same_bytes(a.frames[i].color, b.frames[i].color)) << i;
+      EXPECT_TRUE(same_bytes(a.frames[i].gray, b.frames[i].gray)) << i;
+    }
+    ASSERT_EQ(a.ground_truth.size(), b.ground_truth.size());
+    for (std::size_t i = 0; i < a.ground_truth.size(); ++i) EXPECT_EQ(a.ground_truth[i].box, b.ground_truth[i].box);
+    for (std::size_t i = 0; i < a.ego_truth.size(); ++i) EXPECT_EQ(a.ego_truth[i].params, b.ego_truth[i].params);
+    EXPECT_GT(cv::norm(a.frames[0].gray, d.frames[0].gray, cv::NORM_L1) / a.frames[0].gray.total(), 10.0);
+  }
+}
+
+TEST(Synth, WarpMapAgreesWithMatrix) {
+  for (auto m : kAllMotions) {
+    const auto s = generate_synthetic(config(m));
+    for (const auto& w : s.ego_truth) {
+      EXPECT_EQ(w.model, m == CameraMotion::Forward ? WarpModelKind::Homography : WarpModelKind::Similarity);
+      for (cv::Point2d p : {cv::Point2d(0, 0), cv::Point2d(319, 0), cv::Point2d(160, 120), cv::Point2d(0, 239)}) {
+        const cv::Vec3d q = w.H_cur_prev * cv::Vec3d(p.x, p.y, 1);
+        const cv::Point2d a = w.map(p);
+        EXPECT_NEAR(a.x, q[0] / q[2], 1e-9);
+        EXPECT_NEAR(a.y, q[1] / q[2], 1e-9);
+      }
+    }
+  }
+}
+
+// Per-frame motion is realistic for 320x240: translation of the frame centre <= ~5 px,
+// rotation <= 1 degree, zoom <= 2%; and the camera does move.
+TEST(Synth, PerFrameMotionIsRealistic) {
+  for (auto m : kAllMotions) {
+    const auto s = generate_synthetic(config(m, 3));
+    double total = 0;
+    for (const auto& w : s.ego_truth) {
+      const cv::Point2d c(159.5, 119.5);
+      const cv::Point2d d = w.map(c) - c;
+      EXPECT_LT(std::hypot(d.x, d.y), 6.0) << to_string(m);
+      total += std::hypot(d.x, d.y);
+      // Local linear part at the centre: rotation and scale.
+      const cv::Point2d ex = w.map(c + cv::Point2d(1, 0)) - w.map(c);
+      const cv::Point2d ey = w.map(c + cv::Point2d(0, 1)) - w.map(c);
+      const double scale = std::sqrt(std::abs(ex.x * ey.y - ex.y * ey.x));
+      const double angle = std::atan2(ex.y, ex.x) * 180 / CV_PI;
+      EXPECT_LT(std::abs(scale - 1), 0.02) << to_string(m);
+      EXPECT_LT(std::abs(angle), 1.0) << to_string(m);
+    }
+    EXPECT_GT(total, 10.0) << to_string(m) << " camera hardly moves";
+  }
+}
+
+// The truth is correct: frame i warped by ego_truth[i] matches frame i+1 on the background
+// away from the objects. With default noise (sigma 1.5) the expected mean |diff| of two noisy
+// frames alone is ~1.5-1.7 grey levels.
+TEST(Synth, EgoTruthAlignsBackground) {
+  for (auto m : kAllMotions) {
+    const auto s = generate_synthetic(config(m, 2));
+    double worst = 0, sum_mad = 0, sum_raw = 0;
+    cv::Mat warped, valid, diff, raw;
+    for (std::size_t i = 0; i + 1 < s.frames.size(); ++i) {
+      const cv::Mat H(s.ego_truth[i].H_cur_prev);
+      cv::warpPerspective(s.frames[i].gray, warped, H, s.config.size, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::warpPerspective(cv::Mat(s.config.size, CV_8U, cv::Scalar(255)), valid, H, s.config.size, cv::INTER_NEAREST,
+                          cv::BORDER_CONSTANT);
+      cv::erode(valid, valid, cv::Mat(), cv::Point(-1, -1), 2);
+      const int f0 = s.frames[i].index, f1 = s.frames[i + 1].index;
+      cv::Mat objects = box_mask(s, f0, 3) | box_mask(s, f1, 3);
+      // Objects below the 30% visibility rule have no row: keep off the border too.
+      cv::Mat border = cv::Mat::zeros(s.config.size, CV_8U);
+      border(cv::Rect(0, 0, s.config.size.width, s.config.size.height)).setTo(255);
+      border(cv::Rect(40, 40, s.config.size.width - 80, s.config.size.height - 80)).setTo(0);
+      valid.setTo(0, objects | border);
+      cv::absdiff(warped, s.frames[i + 1].gray, diff);
+      const double mad = cv::mean(diff, valid)[0];
+      worst = std::max(worst, mad);
+      cv::absdiff(s.frames[i].gray, s.frames[i + 1].gray, raw);
+      sum_mad += mad;
+      sum_raw += cv::mean(raw, valid)[0];
+    }
+    // The identity is clearly worse: the truth is not trivially satisfied.
+    EXPECT_GT(sum_raw, 2.0 * sum_mad) << to_string(m);
+    EXPECT_LT(worst, 3.0) << to_string(m);
+    RecordProperty(std::string("worst_mad_") + std::string(to_string(m)), std::to_string(worst));
+  }
+}
+
+// The ground-truth boxes are where the objects are: the difference to the background-only
+// rendering (same seed, no objects, no noise) lies inside them, and each box holds object.
+TEST(Synth, GroundTruthBoxesHoldTheObjects) {
+  for (auto m : kAllMotions) {
+    SynthConfig c = config(m, 4);
+    c.noise_sigma = 0;
+    const auto with = generate_synthetic(c);
+    c.objects = 0;
+    const auto without = generate_synthetic(c);
+    ASSERT_TRUE(without.ground_truth.empty());
+    double changed = 0;
+    cv::Mat diff, labels, stats, centroids;
+    for (std::size_t i = 0; i < with.frames.size(); ++i) {
+      cv::absdiff(with.frames[i].gray, without.frames[i].gray, diff);
+      cv::Mat moved = diff > 0;
+      // Boxes bound the pixels an object covers at least half; the anti-aliased fringe of a
+      // rotated corner can reach 2 px beyond.
+      const cv::Mat inside = box_mask(with, with.frames[i].index, 2);
+      changed += cv::countNonZero(moved);
+      // Outside the boxes only objects cut by the frame edge (less than 30% inside, so no
+      // row) may show: every such blob touches the border.
+      const cv::Mat outside = moved & ~inside;
+      const int blobs = cv::connectedComponentsWithStats(outside, labels, stats, centroids, 8);
+      for (int b = 1; b < blobs; ++b) {
+        const int x = stats.at<int>(b, cv::CC_STAT_LEFT), y = stats.at<int>(b, cv::CC_STAT_TOP);
+        const int w = stats.at<int>(b, cv::CC_STAT_WIDTH), h = stats.at<int>(b, cv::CC_STAT_HEIGHT);
+        EXPECT_TRUE(x == 0 || y == 0 || x + w == diff.cols || y + h == diff.rows)
+            << to_string(m) << " frame " << i + 1 << ": changed pixels outside the boxes at " << x << "," << y << " size " << w << "x" << h;
+      }
+      for (const auto& r : with.ground_truth) {
+        if (r.frame != with.frames[i].index) continue;
+        const cv::Rect b = cv::Rect(r.box) & cv::Rect(0, 0, diff.cols, diff.rows);
+        // At least half of the box's pixels show the object (ellipses fill pi/4 of theirs).
+        EXPECT_GT(cv::countNonZero(moved(b)), 0.5 * b.area()) << to_string(m) << " frame " << r.frame << " id " << r.id;
+      }
+    }
+    ASSERT_GT(changed, 0);
+  }
+}
+
+TEST(Synth, ObjectsEnterAndLeave) {
+  for (auto m : kAllMotions) {
+    for (unsigned seed : {1u, 2u, 3u}) {
+      const auto s = generate_synthetic(config(m, seed));
+      std::map<int, std::pair<int, int>> span;  // id -> first, last frame
+      for (const auto& r : s.ground_truth) {
+        auto [it, fresh] = span.try_emplace(r.id, r.frame, r.frame);
+        if (!fresh) it->second.second = std::max(it->second.second, r.frame);
+      }
+      EXPECT_EQ(span.size(), 3u) << to_string(m) << " seed " << seed;
+      bool enters = false, leaves = false;
+      for (const auto& [id, fl] : span) {
+        enters |= fl.first > 1;
+        leaves |= fl.second < s.config.frames;
+      }
+      EXPECT_TRUE(enters) << to_string(m) << " seed " << seed;
+      EXPECT_TRUE(leaves) << to_string(m) << " seed " << seed;
+    }
+  }
+}
+
+// Forward motion towards a slanted plane: the best affine fit of the true homography errs by
+// more than 0.5 px somewhere over the frame.
+TEST(Synth, ForwardHasRealPerspective) {
+  const auto s = generate_synthetic(config(CameraMotion::Forward));
+  std::vector<cv::Point2f> src, dst;
+  double worst_min = 1e9;
+  for (const auto& w : s.ego_truth) {
+    src.clear();
+    dst.clear();
+    for (int y = 0; y <= 240; y += 20) {
+      for (int x = 0; x <= 320; x += 20) {
+        src.emplace_back(static_cast<float>(x), static_cast<float>(y));
+        const cv::Point2d q = w.map({double(x), double(y)});
+        dst.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+      }
+    }
+    // Least-squares affine fit (no RANSAC: every point is exact).
+    cv::Mat A(static_cast<int>(src.size()) * 2, 6, CV_64F, cv::Scalar(0)), b(A.rows, 1, CV_64F);
+    for (int i = 0; i < static_cast<int>(src.size()); ++i) {
+      A.at<double>(2 * i, 0) = src[i].x; A.at<double>(2 * i, 1) = src[i].y; A.at<double>(2 * i, 2) = 1;
+      A.at<double>(2 * i + 1, 3) = src[i].x; A.at<double>(2 * i + 1, 4) = src[i].y; A.at<double>(2 * i + 1, 5) = 1;
+      b.at<double>(2 * i) = dst[i].x;
+      b.at<double>(2 * i + 1) = dst[i].y;
+    }
+    cv::Mat p;
+    cv::solve(A, b, p, cv::DECOMP_SVD);
+    double err = 0;
+    for (int i = 0; i < static_cast<int>(src.size()); ++i) {
+      const double ex = p.at<double>(0) * src[i].x + p.at<double>(1) * src[i].y + p.at<double>(2) - dst[i].x;
+      const double ey = p.at<double>(3) * src[i].x + p.at<double>(4) * src[i].y + p.at<double>(5) - dst[i].y;
+      err = std::max(err, std::hypot(ex, ey));
+    }
+    worst_min = std::min(worst_min, err);
+    EXPECT_GT(std::hypot(w.params[6], w.params[7]), 1e-6);
+  }
+  EXPECT_GT(worst_min, 0.5) << "some frame pair is nearly affine";
+}
+
+TEST(Synth, OtherSizesAndCounts) {
+  SynthConfig c;
+  c.size = {160, 120};
+  c.frames = 20;
+  c.objects = 6;
+  const auto s = generate_synthetic(c);
+  EXPECT_EQ(s.frames.front().size(), cv::Size(160, 120));
+  std::set<int> ids;
+  for (const auto& r : s.ground_truth) ids.insert(r.id);
+  EXPECT_EQ(ids.size(), 6u);
+  c.objects = 0;
+  c.camera_speed = 0;
+  const auto still = generate_synthetic(c);
+  EXPECT_TRUE(still.ground_truth.empty());
+  for (const auto& w : still.ego_truth) EXPECT_NEAR(cv::norm(w.H_cur_prev - cv::Matx33d::eye()), 0, 1e-9);
+}
