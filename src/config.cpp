@@ -143,4 +143,11 @@ void validate(const TrackerConfig& c) {
   require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
 }
 
+void validate(const EvaluationConfig& c) {
+  require(c.iou > 0.0 && c.iou <= 1.0, "eval.iou", c.iou, "lie in (0, 1]");
+  require(c.omega_b >= 0.0 && c.omega_b < 1.0, "eval.omega_b", c.omega_b, "lie in [0, 1)");
+  require(c.omega_g >= 0.0 && c.omega_g < 1.0, "eval.omega_g", c.omega_g, "lie in [0, 1)");
+  require(!c.classes.empty(), "eval.classes", "[]", "name at least one class");
+}
+
 }  // namespace egotrack

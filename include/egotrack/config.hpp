@@ -7,6 +7,7 @@
 /// (5000)"). Stages call it on construction, so a bad value never reaches an algorithm.
 
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -149,6 +150,16 @@ struct TrackerConfig {
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
 };
 
+/// Scoring against ground truth (docs/evaluation.md has every definition).
+struct EvaluationConfig {
+  double iou = 0.5;      ///< Match when IoU >= iou (precision/recall, CLEAR MOT, IDF1).
+  double omega_b = 0.5;  ///< Seed 000 TP: overlap > omega_b of the detections' area...
+  double omega_g = 0.5;  ///< ... and > omega_g of the GT box area.
+  /// Ground-truth classes that are scored (MOTChallenge column 8; 1 = pedestrian). Other
+  /// classes, and rows with confidence 0, are ignore regions.
+  std::vector<int> classes{1};
+};
+
 /// Throws ConfigError naming the first bad key.
 void validate(const FeatureConfig& c);
 void validate(const EstimatorConfig& c);
@@ -157,5 +168,6 @@ void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
 void validate(const TrackerConfig& c);
+void validate(const EvaluationConfig& c);
 
 }  // namespace egotrack
