@@ -21,7 +21,8 @@ constexpr double kIouEps = 1e-12;
 constexpr double kNoMatch = 1e9;
 constexpr double kForbidden = 1e8;
 
-double ratio(double num, double den) { return den > 0.0 ? num / den : 0.0; }
+// TrackEval's convention: denominators are clamped to at least 1, so an empty count gives 0.
+double ratio(double num, double den) { return num / std::max(1.0, den); }
 
 double area(const cv::Rect2d& r) { return r.width > 0.0 && r.height > 0.0 ? r.width * r.height : 0.0; }
 
@@ -243,7 +244,7 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
 
   s.fp = s.detections - s.matches;
   s.fn = s.gt - s.matches;
-  s.mota = s.gt > 0 ? 1.0 - static_cast<double>(s.fn + s.fp + s.id_switches) / s.gt : 0.0;
+  s.mota = 1.0 - static_cast<double>(s.fn + s.fp + s.id_switches) / std::max(1, s.gt);
   s.motp = ratio(iou_sum, s.matches);
   s.gt_ids = static_cast<int>(history.size());
   s.track_ids = static_cast<int>(track_ids.size());

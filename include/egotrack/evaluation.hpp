@@ -10,8 +10,8 @@
 /// Conventions:
 /// - boxes are `cv::Rect2d` (left, top, width, height) as in MOTChallenge files; the box
 ///   covers [left, left + width) x [top, top + height) (continuous area, no +1);
-/// - a rate whose denominator is 0 is reported as 0 (TrackEval's convention), so an empty
-///   ground truth gives recall 0, and no detections give precision 0 and FDR 0;
+/// - denominators are clamped to at least 1 (TrackEval's convention): an empty ground truth
+///   gives recall 0 and MOTA = -(fp + id switches); no detections give precision 0, FDR 0;
 /// - only the frames selected by `EvaluationOptions::frames` count; by default the frames
 ///   that appear in the ground truth, so sparsely annotated sequences score correctly.
 
