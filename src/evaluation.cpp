@@ -115,32 +115,48 @@ DetectionScores score_detections(const std::vector<FrameData>& frames, double th
 
 ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b, double omega_g) {
   ObjectScores s;
-  std::vector<cv::Rect2d> touching;
+  std::vector<int> owner;  // per result: the considered GT it overlaps most, or -1
+  std::vector<cv::Rect2d> blob;
   for (const auto& f : frames) {
-    for (const auto& g : f.gt) {
-      touching.clear();
-      for (const auto& d : f.res_all) {
-        if (intersection_area(g, d) > 0.0) touching.push_back(d);
+    owner.assign(f.res_all.size(), -1);
+    for (std::size_t j = 0; j < f.res_all.size(); ++j) {
+      double best = 0.0;
+      for (std::size_t i = 0; i < f.gt.size(); ++i) {
+        const double a = intersection_area(f.gt[i], f.res_all[j]);
+        if (a > best) {
+          best = a;
+          owner[j] = static_cast<int>(i);
+        }
       }
+    }
+    for (std::size_t i = 0; i < f.gt.size(); ++i) {
+      const auto& g = f.gt[i];
       ++s.n_gt;
-      if (touching.empty()) {
-        ++s.n_fn;
+      blob.clear();
+      bool touched = false;
+      for (std::size_t j = 0; j < f.res_all.size(); ++j) {
+        if (owner[j] == static_cast<int>(i)) blob.push_back(f.res_all[j]);
+        if (!touched && intersection_area(g, f.res_all[j]) > 0.0) touched = true;
+      }
+      if (!touched) {
+        ++s.n_fn;  // "a GT box not overlapped by any detected object"
         continue;
       }
-      const double overlap = covered_area(g, touching);
-      const double blob = union_area(touching);
-      if (overlap > omega_b * blob && overlap > omega_g * area(g)) {
+      // The detections attributed to g count together as one blob (seed 000's multi-box TP).
+      const double overlap = covered_area(g, blob);
+      const double blob_area = union_area(blob);
+      if (!blob.empty() && overlap > omega_b * blob_area && overlap > omega_g * area(g)) {
         ++s.n_tp;
       } else {
         ++s.n_partial;
       }
     }
-    for (const auto& d : f.res_all) {
-      const bool on_gt = std::any_of(f.gt.begin(), f.gt.end(), [&](const auto& g) { return intersection_area(g, d) > 0.0; });
-      if (on_gt) {
+    for (std::size_t j = 0; j < f.res_all.size(); ++j) {
+      if (owner[j] >= 0) {
         ++s.n_detections;
         continue;
       }
+      const auto& d = f.res_all[j];
       const bool on_ignored =
           std::any_of(f.ignored.begin(), f.ignored.end(), [&](const auto& g) { return intersection_area(g, d) > 0.0; });
       if (on_ignored) continue;  // neither a detection of an object nor a false one

@@ -2,10 +2,18 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "egotrack/error.hpp"
 #include "egotrack/evaluation.hpp"
+#include "test_support.hpp"
 
 namespace egotrack {
 namespace {
@@ -131,6 +139,26 @@ TEST(EvaluationObjectScores, HalvesOnlyCountTogether) {
   EXPECT_EQ(one.objects.n_tp, 0);  // 100 is not > 0.5 * 200
   EXPECT_EQ(one.objects.n_partial, 1);
   EXPECT_EQ(one.objects.n_fn, 0);
+}
+
+// Neighbours in a crowd: g1 (0,0,10,20) and a big g2 (8,0,30,40) overlap by a 2 px strip.
+// Exact detections d1 = g1 and d2 = g2: d2 touches g1 (area 40) but is attributed to g2
+// (area 1200), so g1's blob is d1 alone -> TP, and g2's is d2 -> TP. Counting every box that
+// touches g1 would make g1's blob 1360 px, which it covers by only 200 (< 680): a perfect
+// detection scored as a miss.
+// A single box over both people (0,0,38,40) is attributed to g2 (1200 > 200): g2's blob is
+// 1520, covered 1200 (> 760) -> TP; g1 is overlapped but has no box of its own -> partial.
+TEST(EvaluationObjectScores, DetectionsBelongToTheObjectTheyOverlapMost) {
+  const std::vector<BoxRecord> gt{box(1, 1, 0, 0, 10, 20), box(1, 2, 8, 0, 30, 40)};
+  const auto exact = evaluate(gt, {res(1, -1, 0, 0, 10, 20), res(1, -1, 8, 0, 30, 40)});
+  EXPECT_EQ(exact.objects.n_tp, 2);
+  EXPECT_EQ(exact.objects.n_partial, 0);
+  EXPECT_EQ(exact.objects.n_fp, 0);
+  const auto merged = evaluate(gt, {res(1, -1, 0, 0, 38, 40)});
+  EXPECT_EQ(merged.objects.n_tp, 1);
+  EXPECT_EQ(merged.objects.n_partial, 1);
+  EXPECT_EQ(merged.objects.n_fn, 0);
+  EXPECT_EQ(merged.objects.n_detections, 1);
 }
 
 // Two GT ids over 4 frames. GT 1 at (0,0) is covered by track 7 in frames 1-2 and by track
@@ -392,6 +420,112 @@ TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   EXPECT_NEAR(s.median, 5.0, 1e-12);
   EXPECT_NEAR(s.max, 10.0, 1e-12);
   EXPECT_THROW((void)registration_error(truth, est, cv::Size(0, 10), 4), ConfigError);
+}
+
+}  // namespace
+}  // namespace egotrack
+
+// ---- The command line -------------------------------------------------------------------
+
+namespace egotrack {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+}
+
+// The ID-switch case of EvaluationMotScores.IdSwitchGivesKnownMotaAndIdf1 as files, plus a
+// confidence-0 GT row with a result on it (dropped) and a result in a frame without GT.
+TEST(EvaluationCli, JsonHasTheNumbers) {
+  const auto dir = test::scratch("evaluation_cli_json");
+  std::string gt, tracks;
+  for (int f = 1; f <= 4; ++f) {
+    gt += fmt::format("{},1,0,0,10,10,1,1,1\n{},2,50,0,10,10,1,1,1\n", f, f);
+    tracks += fmt::format("{},{},0,0,10,10,1,-1,-1,-1\n{},9,50,0,10,10,1,-1,-1,-1\n", f, f <= 2 ? 7 : 8, f);
+  }
+  gt += "4,3,200,200,10,10,0,1,1\n";
+  tracks += "4,10,100,100,10,10,1,-1,-1,-1\n4,11,200,200,10,10,1,-1,-1,-1\n9,12,0,0,10,10,1,-1,-1,-1\n";
+  write_file(dir / "gt.txt", gt);
+  write_file(dir / "tracks.txt", tracks);
+  const auto out = dir / "out.json";
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --json > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto j = nlohmann::json::parse(slurp(out));
+  EXPECT_EQ(j["frames"], 4);
+  EXPECT_EQ(j["ignored_gt"], 1);
+  EXPECT_EQ(j["ignored_results"], 1);
+  EXPECT_EQ(j["results_outside"], 1);
+  EXPECT_EQ(j["detection"]["tp"], 8);
+  EXPECT_EQ(j["detection"]["fp"], 1);
+  EXPECT_DOUBLE_EQ(j["detection"]["precision"].get<double>(), 8.0 / 9.0);
+  EXPECT_EQ(j["mot"]["id_switches"], 1);
+  EXPECT_DOUBLE_EQ(j["mot"]["mota"].get<double>(), 0.75);
+  EXPECT_DOUBLE_EQ(j["mot"]["idf1"].get<double>(), 12.0 / 17.0);
+  EXPECT_EQ(j["objects"]["n_tp"], 8);
+  EXPECT_EQ(j["objects"]["n_fp"], 1);
+
+  // --boxes: same numbers for detection, MOT skipped with a note.
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --boxes '{}' --json > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto b = nlohmann::json::parse(slurp(out));
+  EXPECT_TRUE(b["mot"].is_null());
+  EXPECT_TRUE(b.contains("mot_note"));
+  EXPECT_EQ(b["detection"]["tp"], 8);
+
+  // The table form runs too and names the metrics.
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 0.4 > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto table = slurp(out);
+  EXPECT_NE(table.find("MOTA"), std::string::npos);
+  EXPECT_NE(table.find("IoU >= 0.40"), std::string::npos);
+}
+
+TEST(EvaluationCli, MissingFileFailsNamingIt) {
+  const auto dir = test::scratch("evaluation_cli_missing");
+  write_file(dir / "gt.txt", "1,1,0,0,10,10,1,1,1\n");
+  const auto err = dir / "err.txt";
+  const auto missing = dir / "no_such_tracks.txt";
+  const int rc = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' 2> '{}'", test::cli().string(),
+                                       (dir / "gt.txt").string(), missing.string(), err.string()));
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(slurp(err).find("no_such_tracks.txt"), std::string::npos) << slurp(err);
+  // A bad option value names the key.
+  const int rc2 = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 1.5 2> '{}'", test::cli().string(),
+                                        (dir / "gt.txt").string(), (dir / "gt.txt").string(), err.string()));
+  EXPECT_NE(rc2, 0);
+  EXPECT_NE(slurp(err).find("iou"), std::string::npos) << slurp(err);
+}
+
+// Ego CSVs: truth identity; estimates shifted by (3, 4) in frame 2 and (6, 8) in frame 3
+// -> 5 and 10 px at every grid point: mean 7.5, median 7.5, max 10.
+TEST(EvaluationCli, RegistrationErrorFromEgoCsv) {
+  const auto dir = test::scratch("evaluation_cli_ego");
+  const std::string header = "frame,model,ok,inliers,rms,h11,h12,h13,h21,h22,h23,h31,h32,h33\n";
+  write_file(dir / "gt.csv", header + "2,homography,1,0,0,1,0,0,0,1,0,0,0,1\n3,homography,1,0,0,1,0,0,0,1,0,0,0,1\n");
+  write_file(dir / "est.csv", header + "2,homography,1,50,0.1,1,0,3,0,1,4,0,0,1\n3,homography,0,5,2,1,0,6,0,1,8,0,0,1\n");
+  const auto out = dir / "out.json";
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt-ego '{}' --ego '{}' --size 64x48 --json > '{}'",
+                                  test::cli().string(), (dir / "gt.csv").string(), (dir / "est.csv").string(),
+                                  out.string())),
+            0);
+  const auto j = nlohmann::json::parse(slurp(out));
+  EXPECT_EQ(j["registration"]["frames"], 2);
+  EXPECT_EQ(j["registration"]["not_ok"], 1);
+  EXPECT_NEAR(j["registration"]["mean"].get<double>(), 7.5, 1e-9);
+  EXPECT_NEAR(j["registration"]["median"].get<double>(), 7.5, 1e-9);
+  EXPECT_NEAR(j["registration"]["max"].get<double>(), 10.0, 1e-9);
+  EXPECT_EQ(j["registration"]["per_frame"].size(), 2u);
 }
 
 }  // namespace

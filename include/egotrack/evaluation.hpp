@@ -63,10 +63,11 @@ struct DetectionScores {
 };
 
 /// Seed 000's object-level scores (its section 4 and Eq. 5), summed over frames.
-/// Per frame and considered GT box g, with D the result boxes overlapping g (area > 0):
-/// TP when |g ∩ ∪D| > omega_b |∪D| and |g ∩ ∪D| > omega_g |g| (several detections count
-/// together); FN when D is empty; otherwise partial (neither). FP is a result box that
-/// overlaps no GT box at all. n_tp + n_fn + n_partial = n_gt, but n_tp + n_fn need not.
+/// Per frame, each result box is attributed to the considered GT box it overlaps most (by
+/// area). For a GT box g with D the result boxes attributed to it: TP when
+/// |g ∩ ∪D| > omega_b |∪D| and |g ∩ ∪D| > omega_g |g| (several detections count together);
+/// FN when no result box overlaps g at all; otherwise partial (neither). FP is a result box
+/// that overlaps no GT box at all. n_tp + n_fn + n_partial = n_gt.
 struct ObjectScores {
   int n_gt = 0;          ///< Considered GT boxes.
   int n_detections = 0;  ///< Result boxes, without those that overlap only ignore regions.

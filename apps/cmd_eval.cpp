@@ -1,0 +1,322 @@
+// egotrack eval: score tracks or detections against MOTChallenge ground truth, and estimated
+// ego-motion against true warps. Definitions: docs/evaluation.md.
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "egotrack/error.hpp"
+#include "egotrack/evaluation.hpp"
+
+namespace egotrack {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// TEMPORARY until io.hpp (branch synth) lands in main: a minimal MOTChallenge reader so the
+// command can be built and tested. Replaced by egotrack::read_mot on merge.
+std::vector<BoxRecord> load_mot(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path.string()));
+  std::vector<BoxRecord> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) {
+      try {
+        std::size_t used = 0;
+        v.push_back(std::stod(cell, &used));
+      } catch (const std::exception&) {
+        throw InputError(fmt::format("{}:{}: '{}' is not a number", path.string(), number, cell));
+      }
+    }
+    if (v.size() < 6) throw InputError(fmt::format("{}:{}: need at least 6 columns", path.string(), number));
+    BoxRecord r;
+    r.frame = static_cast<int>(v[0]);
+    r.id = static_cast<int>(v[1]);
+    r.box = {v[2], v[3], v[4], v[5]};
+    if (v.size() > 6) r.confidence = v[6];
+    if (v.size() > 7) r.object_class = static_cast<int>(v[7]);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+struct EvalArgs {
+  std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
+  double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
+  int grid_step = 8;
+  bool json = false;
+};
+
+int parse_int(const std::string& text, const char* key) {
+  int v = 0;
+  const auto* end = text.data() + text.size();
+  const auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc{} || p != end) throw ConfigError(fmt::format("{} ('{}') must be an integer", key, text));
+  return v;
+}
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, sep)) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+// --frames: "gt" (frames of the ground truth), "all" (of gt or results), or a list such as
+// "1-20,40,60-80".
+void parse_frames(const std::string& text, EvaluationOptions& o) {
+  if (text == "gt") {
+    o.frames = FrameSelection::GroundTruth;
+    return;
+  }
+  if (text == "all") {
+    o.frames = FrameSelection::Union;
+    return;
+  }
+  o.frames = FrameSelection::List;
+  for (const auto& item : split(text, ',')) {
+    const auto dash = item.find('-', 1);
+    const int a = parse_int(item.substr(0, dash), "--frames");
+    const int b = dash == std::string::npos ? a : parse_int(item.substr(dash + 1), "--frames");
+    if (b < a) throw ConfigError(fmt::format("--frames ('{}') has a range that ends before it starts", item));
+    for (int f = a; f <= b; ++f) o.frame_list.push_back(f);
+  }
+  if (o.frame_list.empty()) throw ConfigError("--frames ('') must be gt, all or a list like 1-20,40");
+}
+
+cv::Size parse_size(const std::string& text) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) throw ConfigError(fmt::format("--size ('{}') must be WIDTHxHEIGHT", text));
+  return {parse_int(text.substr(0, x), "--size width"), parse_int(text.substr(x + 1), "--size height")};
+}
+
+json to_json(const DetectionScores& d) {
+  return {{"gt", d.gt},           {"detections", d.detections}, {"tp", d.tp},   {"fp", d.fp},
+          {"fn", d.fn},           {"precision", d.precision},   {"recall", d.recall},
+          {"f1", d.f1},           {"mean_iou", d.mean_iou}};
+}
+
+json to_json(const ObjectScores& s) {
+  return {{"n_gt", s.n_gt}, {"n_detections", s.n_detections}, {"n_tp", s.n_tp}, {"n_fn", s.n_fn},
+          {"n_fp", s.n_fp}, {"n_partial", s.n_partial},       {"tpr", s.tpr},   {"fnr", s.fnr},
+          {"fdr", s.fdr}};
+}
+
+json to_json(const MotScores& m) {
+  return {{"gt", m.gt},
+          {"detections", m.detections},
+          {"matches", m.matches},
+          {"fp", m.fp},
+          {"fn", m.fn},
+          {"id_switches", m.id_switches},
+          {"fragmentations", m.fragmentations},
+          {"gt_ids", m.gt_ids},
+          {"track_ids", m.track_ids},
+          {"mostly_tracked", m.mostly_tracked},
+          {"partially_tracked", m.partially_tracked},
+          {"mostly_lost", m.mostly_lost},
+          {"mota", m.mota},
+          {"motp", m.motp},
+          {"idtp", m.idtp},
+          {"idfp", m.idfp},
+          {"idfn", m.idfn},
+          {"idf1", m.idf1},
+          {"idp", m.idp},
+          {"idr", m.idr}};
+}
+
+json to_json(const RegistrationScores& r) {
+  json frames = json::array();
+  for (const auto& f : r.per_frame) frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"max", f.max}});
+  return {{"frames", r.frames}, {"missing", r.missing}, {"not_ok", r.not_ok}, {"mean", r.mean},
+          {"median", r.median}, {"max", r.max},         {"per_frame", frames}};
+}
+
+void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const std::string& gt_path,
+                 const std::string& res_path, bool untracked) {
+  fmt::print("ground truth {}  results {}\n", gt_path, res_path);
+  fmt::print("{} frames scored; ignore regions: {} gt rows, {} results on them; {} results in unscored frames\n\n",
+             r.frames, r.ignored_gt, r.ignored_results, r.results_outside);
+  const auto& d = r.detection;
+  fmt::print("detection (IoU >= {:.2f})     gt    det     tp     fp     fn  precision  recall      F1  mean IoU\n", o.iou);
+  fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:9.4f} {:7.4f} {:7.4f}  {:8.4f}\n\n", d.gt,
+             d.detections, d.tp, d.fp, d.fn, d.precision, d.recall, d.f1, d.mean_iou);
+  const auto& s = r.objects;
+  fmt::print("objects (seed 000, omega_b {:.2f}, omega_g {:.2f})\n", o.omega_b, o.omega_g);
+  fmt::print("                           n_gt    n_d   n_tp   n_fn   n_fp  partial     TPR     FNR     FDR\n");
+  fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:7d} {:7.4f} {:7.4f} {:7.4f}\n\n", s.n_gt,
+             s.n_detections, s.n_tp, s.n_fn, s.n_fp, s.n_partial, s.tpr, s.fnr, s.fdr);
+  const auto& m = r.mot;
+  if (!m.computed) {
+    fmt::print("CLEAR MOT / IDF1: skipped ({})\n",
+               untracked ? "--boxes: detections without ids" : "some results have id -1: not tracks");
+    return;
+  }
+  fmt::print("CLEAR MOT (IoU >= {:.2f})     MOTA    MOTP    IDF1     IDP     IDR   IDSW   Frag     MT     PT     ML\n",
+             o.iou);
+  fmt::print("                         {:7.4f} {:7.4f} {:7.4f} {:7.4f} {:7.4f} {:6d} {:6d} {:6d} {:6d} {:6d}\n", m.mota,
+             m.motp, m.idf1, m.idp, m.idr, m.id_switches, m.fragmentations, m.mostly_tracked, m.partially_tracked,
+             m.mostly_lost);
+  fmt::print("                         {} gt ids, {} track ids; matches {}, fp {}, fn {}; IDTP {}, IDFP {}, IDFN {}\n",
+             m.gt_ids, m.track_ids, m.matches, m.fp, m.fn, m.idtp, m.idfp, m.idfn);
+}
+
+void print_registration(const RegistrationScores& r, const std::string& gt_path, const std::string& est_path,
+                        cv::Size size, int step) {
+  fmt::print("registration: true {}  estimated {}  ({}x{}, grid every {} px)\n", gt_path, est_path, size.width,
+             size.height, step);
+  fmt::print("  frame  ok   mean px    max px\n");
+  for (const auto& f : r.per_frame) {
+    fmt::print("  {:5d}  {:>2}  {:8.4f}  {:8.4f}\n", f.frame, f.ok ? "y" : "n", f.mean, f.max);
+  }
+  fmt::print("overall: {} frames ({} not ok, {} without estimate): mean {:.4f}  median {:.4f}  max {:.4f} px\n",
+             r.frames, r.not_ok, r.missing, r.mean, r.median, r.max);
+}
+
+std::vector<WarpSample> load_warps(const fs::path& path);
+
+void run(const EvalArgs& a) {
+  const bool boxes_mode = !a.gt.empty() || !a.tracks.empty() || !a.boxes.empty();
+  const bool ego_mode = !a.gt_ego.empty() || !a.ego.empty();
+  if (!boxes_mode && !ego_mode) {
+    throw ConfigError("eval: give --gt with --tracks (or --boxes), and/or --gt-ego with --ego");
+  }
+  json out = json::object();
+  if (boxes_mode) {
+    if (a.gt.empty()) throw ConfigError("--gt is required with --tracks / --boxes");
+    if (a.tracks.empty() == a.boxes.empty()) throw ConfigError("--gt needs exactly one of --tracks and --boxes");
+    EvaluationOptions o;
+    o.iou = a.iou;
+    o.omega_b = a.omega_b;
+    o.omega_g = a.omega_g;
+    o.classes.clear();
+    for (const auto& c : split(a.classes, ',')) o.classes.push_back(parse_int(c, "--classes"));
+    parse_frames(a.frames, o);
+    validate(static_cast<const EvaluationConfig&>(o));
+    const bool untracked = !a.boxes.empty();
+    const std::string& res_path = untracked ? a.boxes : a.tracks;
+    const auto gt = load_mot(a.gt);
+    auto results = load_mot(res_path);
+    if (untracked) {
+      for (auto& r : results) r.id = -1;  // detections: identities are not scored
+    }
+    const auto report = evaluate(gt, results, o);
+    if (a.json) {
+      out["gt_file"] = a.gt;
+      out["results_file"] = res_path;
+      out["options"] = {{"iou", o.iou}, {"omega_b", o.omega_b}, {"omega_g", o.omega_g}, {"classes", o.classes},
+                        {"frames", a.frames}};
+      out["frames"] = report.frames;
+      out["ignored_gt"] = report.ignored_gt;
+      out["ignored_results"] = report.ignored_results;
+      out["results_outside"] = report.results_outside;
+      out["detection"] = to_json(report.detection);
+      out["objects"] = to_json(report.objects);
+      if (report.mot.computed) {
+        out["mot"] = to_json(report.mot);
+      } else {
+        out["mot"] = nullptr;
+        out["mot_note"] = untracked ? "--boxes: detections without ids, MOT metrics skipped"
+                                    : "some results have id -1, MOT metrics skipped";
+      }
+    } else {
+      print_boxes(report, o, a.gt, res_path, untracked);
+    }
+  }
+  if (ego_mode) {
+    if (a.gt_ego.empty() || a.ego.empty()) throw ConfigError("--gt-ego and --ego go together");
+    if (a.size.empty()) throw ConfigError("--size WIDTHxHEIGHT is required with --ego (the grid covers the frame)");
+    const cv::Size size = parse_size(a.size);
+    const auto truth = load_warps(a.gt_ego);
+    const auto est = load_warps(a.ego);
+    const auto reg = registration_error(truth, est, size, a.grid_step);
+    if (a.json) {
+      out["registration"] = to_json(reg);
+      out["registration"]["size"] = {size.width, size.height};
+      out["registration"]["grid_step"] = a.grid_step;
+    } else {
+      if (boxes_mode) fmt::print("\n");
+      print_registration(reg, a.gt_ego, a.ego, size, a.grid_step);
+    }
+  }
+  if (a.json) fmt::print("{}\n", out.dump());
+}
+
+// TEMPORARY until io.hpp's read_ego_csv lands: reads the h11..h33 columns of an ego CSV
+// (header frame,model,ok,inliers,rms,h11,...,h33) as a homography warp.
+std::vector<WarpSample> load_warps(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path.string()));
+  std::vector<WarpSample> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 && line.rfind("frame", 0) == 0) continue;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line, ',');
+    if (cells.size() < 14) throw InputError(fmt::format("{}:{}: need 14 columns", path.string(), number));
+    WarpSample s;
+    try {
+      s.frame = std::stoi(cells[0]);
+      s.ok = cells[2] == "1" || cells[2] == "true";
+      cv::Matx33d h;
+      for (int k = 0; k < 9; ++k) h.val[k] = std::stod(cells[5 + static_cast<std::size_t>(k)]);
+      s.warp.model = WarpModelKind::Homography;
+      s.warp.H_cur_prev = h * (1.0 / h(2, 2));
+      for (int k = 0; k < 8; ++k) s.warp.params[static_cast<std::size_t>(k)] = s.warp.H_cur_prev.val[k];
+    } catch (const std::exception&) {
+      throw InputError(fmt::format("{}:{}: malformed row", path.string(), number));
+    }
+    rows.push_back(s);
+  }
+  return rows;
+}
+
+void setup(CLI::App& app) {
+  auto args = std::make_shared<EvalArgs>();
+  auto* cmd = app.add_subcommand("eval", "Score tracks/detections against ground truth, or ego-motion against true warps");
+  cmd->add_option("--gt", args->gt, "Ground truth, MOTChallenge text (frame,id,left,top,width,height,conf,class,...)");
+  cmd->add_option("--tracks", args->tracks, "Tracks, MOTChallenge text (frame,id,left,top,width,height,conf,-1,-1,-1)");
+  cmd->add_option("--boxes", args->boxes, "Detections without ids (like --tracks; MOT metrics are skipped)");
+  cmd->add_option("--iou", args->iou, "IoU a match needs (detection scores, CLEAR MOT, IDF1)")->capture_default_str();
+  cmd->add_option("--omega-b", args->omega_b, "Seed 000 TP: overlap > omega_b of the detections' area")
+      ->capture_default_str();
+  cmd->add_option("--omega-g", args->omega_g, "Seed 000 TP: overlap > omega_g of the GT box area")
+      ->capture_default_str();
+  cmd->add_option("--classes", args->classes, "Ground-truth classes to score, comma-separated (others are ignored)")
+      ->capture_default_str();
+  cmd->add_option("--frames", args->frames, "Frames to score: gt (those in the ground truth), all, or a list 1-20,40")
+      ->capture_default_str();
+  cmd->add_option("--gt-ego", args->gt_ego, "True ego-motion, ego CSV");
+  cmd->add_option("--ego", args->ego, "Estimated ego-motion, ego CSV");
+  cmd->add_option("--size", args->size, "Frame size WIDTHxHEIGHT for the registration grid");
+  cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
+  cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
+  cmd->callback([args] { run(*args); });
+}
+
+const bool registered = egotrack::cli::register_command(30, setup);
+
+}  // namespace
+}  // namespace egotrack
