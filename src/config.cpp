@@ -55,6 +55,29 @@ EstimatorKind parse_estimator_kind(std::string_view name) {
       "unknown estimator '{}' (expected two-pass, three-best, ransac, fourier-mellin or epipolar)", name));
 }
 
+std::string_view to_string(ColorMapKind kind) {
+  switch (kind) {
+    case ColorMapKind::Turbo: return "turbo";
+    case ColorMapKind::Inferno: return "inferno";
+    case ColorMapKind::Viridis: return "viridis";
+    case ColorMapKind::Magma: return "magma";
+    case ColorMapKind::Plasma: return "plasma";
+    case ColorMapKind::Jet: return "jet";
+    case ColorMapKind::Hot: return "hot";
+    case ColorMapKind::Bone: return "bone";
+  }
+  return "unknown";
+}
+
+ColorMapKind parse_color_map(std::string_view name) {
+  for (auto k : {ColorMapKind::Turbo, ColorMapKind::Inferno, ColorMapKind::Viridis, ColorMapKind::Magma,
+                 ColorMapKind::Plasma, ColorMapKind::Jet, ColorMapKind::Hot, ColorMapKind::Bone}) {
+    if (name == to_string(k)) return k;
+  }
+  throw ConfigError(fmt::format(
+      "unknown colour map '{}' (expected turbo, inferno, viridis, magma, plasma, jet, hot or bone)", name));
+}
+
 void validate(const FeatureConfig& c) {
   require(c.max_features >= 8, "features.max_features", c.max_features, "be at least 8");
   require(c.quality_level > 0.0 && c.quality_level < 1.0, "features.quality_level", c.quality_level, "lie in (0, 1)");
@@ -141,6 +164,22 @@ void validate(const TrackerConfig& c) {
   validate(c.cluster);
   validate(c.tracks);
   require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
+}
+
+void validate(const RenderConfig& c) {
+  require(c.scale >= 0 && c.scale <= 8, "render.scale", c.scale, "lie in [0, 8] (0 = automatic)");
+  require(c.upscale_below >= 0, "render.upscale_below", c.upscale_below, "not be negative");
+  require(c.particle_radius >= 0 && c.particle_radius <= 16, "render.particle_radius", c.particle_radius,
+          "lie in [0, 16]");
+  require(c.max_particles >= 0, "render.max_particles", c.max_particles, "not be negative");
+  require(c.diff_display_max > 0.0 && c.diff_display_max <= 1.0, "render.diff_display_max", c.diff_display_max,
+          "lie in (0, 1]");
+  require(c.weight_decades > 0.0 && c.weight_decades <= 12.0, "render.weight_decades", c.weight_decades,
+          "lie in (0, 12]");
+  require(c.frame_brightness >= 0.0 && c.frame_brightness <= 1.0, "render.frame_brightness", c.frame_brightness,
+          "lie in [0, 1]");
+  require(c.trail_length >= 0, "render.trail_length", c.trail_length, "not be negative");
+  require(c.font_scale >= 0.2 && c.font_scale <= 4.0, "render.font_scale", c.font_scale, "lie in [0.2, 4]");
 }
 
 }  // namespace egotrack

@@ -149,6 +149,39 @@ struct TrackerConfig {
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
 };
 
+/// Colour maps the renderer can use (OpenCV's cv::COLORMAP_* of the same name).
+enum class ColorMapKind : std::uint8_t { Turbo, Inferno, Viridis, Magma, Plasma, Jet, Hot, Bone };
+[[nodiscard]] std::string_view to_string(ColorMapKind kind);
+/// Inverse of to_string ("turbo", "inferno", ...); throws ConfigError naming the value.
+[[nodiscard]] ColorMapKind parse_color_map(std::string_view name);
+
+/// The overlay video / PNG renderer (render.hpp). Sizes are in output (render) pixels.
+struct RenderConfig {
+  /// Three labelled panels side by side (uncompensated difference, compensated difference,
+  /// particles), so the output is 3x as wide; false: the particle overlay alone.
+  bool panels = false;
+  /// Integer upscale of the frame before drawing; 0 = automatic: 2 for frames narrower than
+  /// `upscale_below` pixels, 1 otherwise. Text and dots are drawn at output resolution, so a
+  /// 320x240 input still gets readable labels.
+  int scale = 0;
+  int upscale_below = 480;        ///< Automatic scale: frames narrower than this are doubled.
+  int particle_radius = 2;        ///< Dot radius in output pixels (0 = one pixel).
+  int max_particles = 5000;       ///< Draw at most this many (an even subsample beyond).
+  ColorMapKind particle_colormap = ColorMapKind::Turbo;  ///< Weight colours, low -> high.
+  ColorMapKind diff_colormap = ColorMapKind::Inferno;    ///< Difference panels (0 = black).
+  /// Difference values at or above this are drawn at the top of the colour map; the
+  /// compensated difference is mostly small, so a full [0, 1] scale would look black.
+  double diff_display_max = 0.25;
+  /// Particle weights are coloured on a log scale spanning this many decades below the
+  /// frame's largest weight (weights lower than that get the lowest colour).
+  double weight_decades = 2.0;
+  double frame_brightness = 0.65; ///< Multiplier on the frame under the overlay, so dots stand out.
+  int trail_length = 20;          ///< Recent track centres drawn as a trail (0 = none).
+  double font_scale = 0.5;        ///< cv::putText scale for a 640-pixel-wide panel; grows with width.
+  bool draw_tentative = false;    ///< Also draw tentative tracks (thin, grey, no id label).
+  bool draw_clusters = true;      ///< Draw each cluster's 2-sigma covariance ellipse.
+};
+
 /// Throws ConfigError naming the first bad key.
 void validate(const FeatureConfig& c);
 void validate(const EstimatorConfig& c);
@@ -157,5 +190,6 @@ void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
 void validate(const TrackerConfig& c);
+void validate(const RenderConfig& c);
 
 }  // namespace egotrack
