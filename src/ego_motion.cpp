@@ -1,0 +1,24 @@
+#include "egotrack/ego_motion.hpp"
+
+#include <fmt/format.h>
+
+#include "egotrack/error.hpp"
+#include "egotrack/ransac_estimator.hpp"
+#include "egotrack/three_best.hpp"
+#include "egotrack/two_pass.hpp"
+
+namespace egotrack {
+
+std::unique_ptr<EgoMotionEstimator> make_estimator(const EstimatorConfig& config) {
+  validate(config);
+  switch (config.kind) {
+    case EstimatorKind::TwoPass: return std::make_unique<TwoPassEstimator>(config);
+    case EstimatorKind::ThreeBest: return std::make_unique<ThreeBestEstimator>(config);
+    case EstimatorKind::Ransac: return std::make_unique<RansacEstimator>(config);
+    case EstimatorKind::FourierMellin:
+    case EstimatorKind::Epipolar: break;
+  }
+  throw ConfigError(fmt::format("estimator '{}' is not available in this build", to_string(config.kind)));
+}
+
+}  // namespace egotrack
