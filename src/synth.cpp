@@ -165,11 +165,12 @@ CameraPath forward_path(const SynthConfig& cfg, cv::RNG& rng) {
   const double f = 0.75 * W;  // ~67 degree horizontal field of view: strong perspective
   const Mat3 K(f, 0, (W - 1) * 0.5, 0, f, (Hh - 1) * 0.5, 0, 0, 1);
   const double alpha = rng.uniform(35.0, 42.0) * kDeg * (rng.uniform(0, 2) ? 1.0 : -1.0);
-  const double z0 = 10.0, s = z0 / f;  // about one texel per pixel at the centre of frame 1
+  // Two texels per pixel at the centre of frame 1, so the texture stays sharp as we approach.
+  const double z0 = 10.0, s = 0.5 * z0 / f;
   const cv::Vec3d e1(1, 0, 0), e2(0, std::cos(alpha), -std::sin(alpha)), p0(0, 0, z0);
-  // Approach: the centre depth shrinks by k per frame (constant zoom rate, <= 1.35%), capped
-  // so a long sequence never gets closer than ~40% of the start distance.
-  const double k = std::min(0.0135 * cs, 1.0 - std::pow(0.4, 1.0 / std::max(1, n - 1)));
+  // Approach: the centre depth shrinks by k per frame (constant zoom rate, <= 1.2%), capped
+  // so a long sequence never gets closer than 60% of the start distance.
+  const double k = std::min(0.012 * cs, 1.0 - std::pow(0.6, 1.0 / std::max(1, n - 1)));
   const double sway_w = 2 * kPi / rng.uniform(80.0, 120.0), sway_p = rng.uniform(0.0, 2 * kPi);
   const double sway_a = 15.0 * z0 / f * cs / (sway_w * 15.0);  // peak ~1 px per frame
   const double yaw_w = 2 * kPi / rng.uniform(100.0, 140.0), yaw_p = rng.uniform(0.0, 2 * kPi);
@@ -192,7 +193,7 @@ CameraPath forward_path(const SynthConfig& cfg, cv::RNG& rng) {
 }
 
 // Multi-octave value noise plus random shapes and lines (corners everywhere, not periodic).
-cv::Mat make_texture(cv::Size size, cv::RNG& rng, double blur_sigma) {
+cv::Mat make_texture(cv::Size size, cv::RNG& rng, double blur_sigma, double shape_scale) {
   cv::Mat lum(size, CV_32F, cv::Scalar(0)), chroma(size, CV_32FC3, cv::Scalar::all(0));
   cv::Mat grid, up;
   double total = 0;
@@ -221,7 +222,8 @@ cv::Mat make_texture(cv::Size size, cv::RNG& rng, double blur_sigma) {
   }
   cv::Mat tex;
   bgr.convertTo(tex, CV_8UC3);
-  const int shapes = std::max(20, size.area() / 500);
+  const int shapes = std::max(20, static_cast<int>(size.area() / (500 * shape_scale * shape_scale)));
+  auto sc = [&](int v) { return std::max(1, static_cast<int>(std::lround(v * shape_scale))); };
   for (int k = 0; k < shapes; ++k) {
     const cv::Point p(rng.uniform(0, size.width), rng.uniform(0, size.height));
     const bool dark = rng.uniform(0, 2) == 0;
@@ -230,9 +232,10 @@ cv::Mat make_texture(cv::Size size, cv::RNG& rng, double blur_sigma) {
                          std::clamp(base + rng.uniform(-40, 41), 0, 255),
                          std::clamp(base + rng.uniform(-40, 41), 0, 255));
     switch (rng.uniform(0, 4)) {
-      case 0: cv::circle(tex, p, rng.uniform(2, 10), col, cv::FILLED, cv::LINE_AA); break;
+      case 0: cv::circle(tex, p, sc(rng.uniform(2, 10)), col, cv::FILLED, cv::LINE_AA); break;
       case 1: {
-        const cv::RotatedRect r(p, cv::Size2f(rng.uniform(3.f, 22.f), rng.uniform(3.f, 22.f)),
+        const auto sf = static_cast<float>(shape_scale);
+        const cv::RotatedRect r(p, cv::Size2f(sf * rng.uniform(3.f, 22.f), sf * rng.uniform(3.f, 22.f)),
                                 rng.uniform(0.f, 180.f));
         std::array<cv::Point2f, 4> c;
         r.points(c.data());
@@ -242,14 +245,14 @@ cv::Mat make_texture(cv::Size size, cv::RNG& rng, double blur_sigma) {
         break;
       }
       case 2: {
-        const double a = rng.uniform(0.0, kPi), l = rng.uniform(6.0, 40.0);
+        const double a = rng.uniform(0.0, kPi), l = shape_scale * rng.uniform(6.0, 40.0);
         const cv::Point q(p.x + static_cast<int>(l * std::cos(a)), p.y + static_cast<int>(l * std::sin(a)));
-        cv::line(tex, p, q, col, rng.uniform(1, 3), cv::LINE_AA);
+        cv::line(tex, p, q, col, sc(rng.uniform(1, 3)), cv::LINE_AA);
         break;
       }
       default: {
-        std::array<cv::Point, 3> t{p, p + cv::Point(rng.uniform(-14, 15), rng.uniform(-14, 15)),
-                                   p + cv::Point(rng.uniform(-14, 15), rng.uniform(-14, 15))};
+        std::array<cv::Point, 3> t{p, p + cv::Point(sc(rng.uniform(-14, 15)), sc(rng.uniform(-14, 15))),
+                                   p + cv::Point(sc(rng.uniform(-14, 15)), sc(rng.uniform(-14, 15)))};
         cv::fillConvexPoly(tex, t.data(), 3, col, cv::LINE_AA);
       }
     }
@@ -320,13 +323,34 @@ struct ObjectPlan {
   cv::Point2d centre(int i) const { return start + velocity * static_cast<double>(i); }
 };
 
-std::array<cv::Point2f, 4> object_quad(const Mat3& G, const ObjectPlan& o, int i) {
+// Object-local coordinates (offset from the object's centre, canvas units) -> frame.
+// With a similarity camera the object is painted on the canvas and moves with it. With the
+// forward camera it is an upright billboard standing on the plane: its centre follows the
+// plane, its image is not foreshortened and scales with 1 / depth (the plane's x axis is
+// parallel to the image rows, so the stretch of that axis is f s / depth).
+Mat3 object_to_frame(const Mat3& G, const ObjectPlan& o, int i, bool billboard) {
   const cv::Point2d c = o.centre(i);
+  if (!billboard) return G * translation(c.x, c.y);
+  const cv::Point2d p = apply(G, c);
+  const double w = G(2, 0) * c.x + G(2, 1) * c.y + G(2, 2);
+  const double b = std::hypot((G(0, 0) - p.x * G(2, 0)) / w, (G(1, 0) - p.y * G(2, 0)) / w);
+  return {b, 0, p.x, 0, b, p.y, 0, 0, 1};
+}
+
+// How many frame pixels one canvas unit of the object covers at canvas point c.
+double object_scale(const Mat3& G, cv::Point2d c, bool billboard) {
+  ObjectPlan at;
+  at.start = c;
+  return billboard ? object_to_frame(G, at, 0, true)(0, 0) : local_scale(G, c);
+}
+
+std::array<cv::Point2f, 4> object_quad(const Mat3& G, const ObjectPlan& o, int i, bool billboard) {
+  const Mat3 M = object_to_frame(G, o, i, billboard);
   const double hw = o.size.width * 0.5, hh = o.size.height * 0.5;
+  const std::array<cv::Point2d, 4> corners{cv::Point2d(-hw, -hh), cv::Point2d(hw, -hh), cv::Point2d(hw, hh),
+                                           cv::Point2d(-hw, hh)};
   std::array<cv::Point2f, 4> q;
-  const std::array<cv::Point2d, 4> corners{c + cv::Point2d(-hw, -hh), c + cv::Point2d(hw, -hh),
-                                           c + cv::Point2d(hw, hh), c + cv::Point2d(-hw, hh)};
-  for (int j = 0; j < 4; ++j) q[j] = apply(G, corners[j]);
+  for (int j = 0; j < 4; ++j) q[j] = apply(M, corners[j]);
   return q;
 }
 
@@ -349,14 +373,16 @@ cv::Rect2d quad_box(const std::array<cv::Point2f, 4>& q) {
 // Plans object trajectories by rejection sampling: each object gets a role (the first leaves
 // the view, the second enters after frame 1) that is checked on the actual camera path, and
 // objects are kept apart so ground-truth boxes never need occlusion reasoning.
-std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<Mat3>& G, cv::RNG& rng) {
+std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<Mat3>& G, bool billboard,
+                                     cv::RNG& rng) {
   const int n = cfg.frames;
   const cv::Size fs = cfg.size;
   std::vector<ObjectPlan> plans;
   std::vector<std::vector<double>> fracs;  // per object, per frame
   std::vector<Mat3> Ginv(G.size());
   for (std::size_t i = 0; i < G.size(); ++i) Ginv[i] = G[i].inv();
-  const int min_visible = std::max(2, std::min(15, n / 3));
+  // Objects should be in view most of the time: enter early, leave late.
+  const int min_visible = std::max(2, (2 * n) / 5);
 
   for (int k = 0; k < cfg.objects; ++k) {
     Role role = Role::Stay;
@@ -396,17 +422,17 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       const double half_along = 0.5 * std::abs(nin.x * px_size.width + nin.y * px_size.height) + 2.0;
       switch (role) {
         case Role::Enter:
-          ref = static_cast<int>(rng.uniform(0.15, 0.5) * (n - 1)) + 1;
+          ref = static_cast<int>(rng.uniform(0.08, 0.3) * (n - 1)) + 1;
           dir = rotate(nin, rng.uniform(-0.9, 0.9));
           centre_f = bp - nin * half_along;
           break;
         case Role::Cross:
-          ref = static_cast<int>(rng.uniform(0.08, 0.3) * (n - 1)) + 1;
+          ref = static_cast<int>(rng.uniform(0.05, 0.25) * (n - 1)) + 1;
           dir = rotate(nin, rng.uniform(-1.2, 1.2));
           centre_f = bp - nin * half_along;
           break;
         case Role::Leave:
-          ref = std::min(n - 1, static_cast<int>(rng.uniform(0.45, 0.8) * (n - 1)));
+          ref = std::min(n - 1, static_cast<int>(rng.uniform(0.6, 0.9) * (n - 1)));
           dir = rotate(-nin, rng.uniform(-0.9, 0.9));
           centre_f = bp - nin * half_along;
           break;
@@ -417,7 +443,7 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
           break;
       }
       const cv::Point2d centre_c = apply(Ginv[ref], centre_f);
-      const double scale = local_scale(G[ref], centre_c);
+      const double scale = object_scale(G[ref], centre_c, billboard);
       ObjectPlan plan;
       plan.size = px_size / scale;
       plan.velocity = dir * (speed / scale);
@@ -427,14 +453,14 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       int visible = 0;
       bool apart = true;
       for (int i = 0; i < n; ++i) {
-        const auto q = object_quad(G[i], plan, i);
+        const auto q = object_quad(G[i], plan, i, billboard);
         frac[i] = visible_fraction(q, fs);
         if (frac[i] >= kMinVisible) ++visible;
         if (need_apart && frac[i] > 0) {
           const cv::Rect2d b = quad_box(q);
           const cv::Rect2d grown(b.x - 3, b.y - 3, b.width + 6, b.height + 6);
           for (std::size_t j = 0; j < plans.size() && apart; ++j) {
-            if (fracs[j][i] > 0 && (grown & quad_box(object_quad(G[i], plans[j], i))).area() > 0) apart = false;
+            if (fracs[j][i] > 0 && (grown & quad_box(object_quad(G[i], plans[j], i, billboard))).area() > 0) apart = false;
           }
         }
       }
@@ -442,9 +468,9 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       const bool leaves = frac[n - 1] < kMinVisible && visible > 0;
       bool role_ok = visible >= min_visible;
       if (role == Role::Enter) role_ok = role_ok && enters;
-      if (role == Role::Leave) role_ok = role_ok && leaves;
-      if (role == Role::Cross) role_ok = visible >= std::max(2, min_visible * 2 / 3) && enters && leaves;
-      if (role == Role::Stay) role_ok = visible >= n / 2;
+      if (role == Role::Leave) role_ok = role_ok && leaves && frac[0] >= kMinVisible;
+      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && enters && leaves;
+      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5;
       const int score = (visible > 0 ? 1 : 0) + (role_ok ? 2 : 0) + (apart ? 4 : 0);
       if (score > best_score) {
         best_score = score;
@@ -530,9 +556,9 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
   for (auto& G : path.G) G = G * offset;
 
   // Perspective minifies the far part of the plane: blur a little more against aliasing.
-  const cv::Mat canvas = make_texture(canvas_size, rng_texture, path.perspective ? 1.0 : 0.6);
+  const cv::Mat canvas = make_texture(canvas_size, rng_texture, path.perspective ? 1.2 : 0.6, path.perspective ? 2.0 : 1.0);
 
-  std::vector<ObjectPlan> plans = plan_objects(cfg, path.G, rng_objects);
+  std::vector<ObjectPlan> plans = plan_objects(cfg, path.G, path.perspective, rng_objects);
   std::vector<ObjectLook> looks;
   looks.reserve(plans.size());
   for (const auto& p : plans) looks.push_back(make_object(p.size, cfg.object_contrast, rng_objects));
@@ -555,27 +581,24 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
     for (std::size_t k = 0; k < plans.size(); ++k) {
       const ObjectPlan& o = plans[k];
       const ObjectLook& look = looks[k];
-      const auto quad = object_quad(G, o, i);
+      const Mat3 obj_to_frame = object_to_frame(G, o, i, path.perspective);
+      const auto quad = object_quad(G, o, i, path.perspective);
       const cv::Rect2d qb = quad_box(quad);
       const cv::Rect roi = cv::Rect(static_cast<int>(std::floor(qb.x)) - 1, static_cast<int>(std::floor(qb.y)) - 1,
                                     static_cast<int>(std::ceil(qb.width)) + 3, static_cast<int>(std::ceil(qb.height)) + 3) &
                            cv::Rect(0, 0, fs.width, fs.height);
       if (roi.empty()) continue;
-      // Patch pixel (x, y) -> canvas: centre of the patch at the object's centre.
-      const cv::Point2d c = o.centre(i);
+      // Patch pixel -> object-local: the patch's centre at the object's centre.
       const double sx = o.size.width / (look.patch.cols - 2), sy = o.size.height / (look.patch.rows - 2);
-      const Mat3 patch_to_canvas(sx, 0, c.x - sx * (look.patch.cols - 1) * 0.5, 0, sy,
-                                 c.y - sy * (look.patch.rows - 1) * 0.5, 0, 0, 1);
-      const Mat3 M = translation(-roi.x, -roi.y) * G * patch_to_canvas;
+      const Mat3 patch_to_local(sx, 0, -sx * (look.patch.cols - 1) * 0.5, 0, sy, -sy * (look.patch.rows - 1) * 0.5,
+                                0, 0, 1);
+      // Affine in every mode (similarity canvas, or billboard under the forward camera).
+      const Mat3 M = translation(-roi.x, -roi.y) * obj_to_frame * patch_to_local;
       cv::Mat ocol = obj_buf(cv::Rect(0, 0, roi.width, roi.height));
       cv::Mat omask = mask_buf(cv::Rect(0, 0, roi.width, roi.height));
-      if (path.perspective) {
-        cv::warpPerspective(look.patch, ocol, cv::Mat(M), roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-        cv::warpPerspective(look.mask, omask, cv::Mat(M), roi.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      } else {
-        cv::warpAffine(look.patch, ocol, cv::Mat(M).rowRange(0, 2), roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-        cv::warpAffine(look.mask, omask, cv::Mat(M).rowRange(0, 2), roi.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      }
+      const cv::Mat M23 = cv::Mat(M).rowRange(0, 2);
+      cv::warpAffine(look.patch, ocol, M23, roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::warpAffine(look.mask, omask, M23, roi.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
       // A magnified patch (forward camera, zoom-in) would get an edge ramp wider than one
       // pixel: steepen it back around the half-coverage level.
       const double gain = local_scale(M, cv::Point2d((look.patch.cols - 1) * 0.5, (look.patch.rows - 1) * 0.5));

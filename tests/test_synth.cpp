@@ -292,6 +292,7 @@ TEST(Synth, ForwardHasRealPerspective) {
     EXPECT_GT(std::hypot(w.params[6], w.params[7]), 1e-6);
   }
   EXPECT_GT(worst_min, 0.5) << "some frame pair is nearly affine";
+  RecordProperty("min_affine_error_px", std::to_string(worst_min));
 }
 
 TEST(Synth, OtherSizesAndCounts) {
