@@ -1,0 +1,378 @@
+#pragma once
+/// @file particle_filter.hpp
+/// The adaptive particle filter of seed 001 section 3.2 (Eq. 7-9) with KLD-sampling
+/// (Fox 2003), as a template over a motion/measurement model.
+///
+/// One `step()` per frame: resample the previous generation systematically, with the
+/// count chosen by the KLD bound; inject a share of fresh particles drawn from the
+/// difference image and uniformly; carry the resampled particles through the ego-motion and
+/// the model's motion (Eq. 8); weight every particle by the model's likelihood (Eq. 9).
+/// Prediction and weighting run in parallel over fixed chunks of particles, each chunk with
+/// its own random stream seeded from (seed, generation, chunk index), so a given seed gives
+/// byte-identical particles on any number of threads.
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+#include "egotrack/config.hpp"
+#include "egotrack/error.hpp"
+#include "egotrack/types.hpp"
+
+namespace egotrack {
+
+/// A small, fast, splittable random stream (SplitMix64). Streams are derived from
+/// (seed, generation, index) by hashing, so any chunk's numbers are reproducible without
+/// knowing which thread drew them.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t state) : state_(state) {}
+
+  /// The stream of chunk `index` in generation `generation` of a filter seeded with `seed`.
+  [[nodiscard]] static Rng stream(std::uint64_t seed, std::uint64_t generation, std::uint64_t index);
+
+  /// The SplitMix64 finaliser: a bijective 64-bit mix.
+  [[nodiscard]] static constexpr std::uint64_t mix(std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+
+  /// 64 random bits.
+  std::uint64_t next() {
+    state_ += 0x9e3779b97f4a7c15ULL;
+    return mix(state_);
+  }
+  /// Uniform in [0, 1), 24-bit resolution.
+  float uniform() { return static_cast<float>(next() >> 40) * 0x1.0p-24f; }
+  /// Uniform in [0, 1), 53-bit resolution.
+  double uniform_double() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  /// Standard normal deviate, approximated by the Irwin-Hall sum of four 16-bit uniforms
+  /// from one 64-bit draw. Why: about 10x cheaper than Box-Muller (no log/sin), and its
+  /// bounded tails (|z| < 3.47) are harmless for diffusion noise.
+  float normal() {
+    const std::uint64_t r = next();
+    const std::uint64_t sum = (r & 0xffffU) + ((r >> 16) & 0xffffU) + ((r >> 32) & 0xffffU) + (r >> 48);
+    // Sum of 4 U[0,1) has mean 2 and variance 1/3.
+    return (static_cast<float>(sum) * 0x1.0p-16f - 2.0f + 2.0f * 0x1.0p-16f) * 1.7320508f;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+/// The standard normal quantile: z with Phi(z) = p. Precondition: 0 < p < 1 (throws
+/// std::invalid_argument otherwise). Safeguarded Newton on erfc, accurate to ~1e-12.
+[[nodiscard]] double normal_quantile(double p);
+
+/// Fox's KLD-sampling bound: the number of particles such that, with probability 1 - delta,
+/// the KL divergence between the sample-based and the true posterior stays below epsilon,
+/// when the particles occupy k bins:
+///   n = (k-1)/(2 epsilon) * (1 - 2/(9(k-1)) + sqrt(2/(9(k-1))) z_{1-delta})^3,
+/// z_{1-delta} the normal quantile (not 0.99, amcl's known bug). Returns 0 for k <= 1 (one
+/// bin needs no spread; callers clamp to n_min). Preconditions: 0 < epsilon, 0 < delta < 1.
+[[nodiscard]] double kld_bound(int k, double epsilon, double delta);
+
+/// Draws positions with probability proportional to the evidence: the difference image is
+/// summarised on a coarse grid of `cell` x `cell` pixels (cell mean raised to `power`, the
+/// likelihood's sharpening, so the proposal resembles the posterior), and a position is a
+/// cell drawn from the cumulative sum followed by a uniform offset inside the cell.
+/// Buffers are reused across frames of one size.
+class EvidenceSampler {
+ public:
+  /// Preconditions: cell >= 1, power > 0.
+  explicit EvidenceSampler(int cell = 4, double power = 1.0);
+
+  /// Rebuilds the distribution from `evidence` (needs `integral`). Returns whether it holds
+  /// any mass; when it does not, sample() must not be called.
+  bool build(const MotionEvidence& evidence);
+  /// True when the last build found no evidence (or build was never called).
+  [[nodiscard]] bool empty() const { return total_ <= 0.0; }
+  /// A position inside the frame, drawn from the evidence. Precondition: !empty().
+  [[nodiscard]] cv::Point2f sample(Rng& rng) const;
+  /// Frame size of the last build.
+  [[nodiscard]] cv::Size frame_size() const { return size_; }
+
+ private:
+  int cell_;
+  double power_;
+  cv::Size size_;
+  int grid_cols_ = 0, grid_rows_ = 0;
+  std::vector<double> cdf_;  // inclusive cumulative mass per grid cell, row-major
+  double total_ = 0.0;
+};
+
+/// What a particle model provides to the filter.
+/// - `State`: one particle's state, trivially copyable (the filter copies it in bulk);
+/// - `predict(s, ego, rng)`: carry s through the ego-motion of the frame (ego.ok false:
+///   identity), then through the model's own motion with noise from rng;
+/// - `likelihood(s, evidence)`: the unnormalised, positive weight of s (Eq. 9);
+/// - `bin(s)`: the KLD histogram bin of s, as a 64-bit key;
+/// - `spawn_evidence(sampler, rng)`: a fresh state drawn from the evidence (sampler not empty);
+/// - `spawn_uniform(size, rng)`: a fresh state drawn uniformly over a frame of that size.
+/// Calls on one model object may run concurrently: all of them must be const-thread-safe.
+template <class M>
+concept ParticleModel =
+    std::copy_constructible<M> && std::is_trivially_copyable_v<typename M::State> &&
+    requires(const M& m, typename M::State& s, const typename M::State& cs, const EgoMotion& ego,
+             const MotionEvidence& ev, const EvidenceSampler& sampler, cv::Size size, Rng& rng) {
+      { m.predict(s, ego, rng) } -> std::same_as<void>;
+      { m.likelihood(cs, ev) } -> std::convertible_to<float>;
+      { m.bin(cs) } -> std::convertible_to<std::uint64_t>;
+      { m.spawn_evidence(sampler, rng) } -> std::same_as<typename M::State>;
+      { m.spawn_uniform(size, rng) } -> std::same_as<typename M::State>;
+    };
+
+/// The adaptive (KLD-sampling) particle filter over a model.
+///
+/// Invariants after every step: size() in [n_min, n_max] (n_max on the first step);
+/// weights() are finite, non-negative and sum to 1. Memory for n_max particles is allocated
+/// on construction; steps allocate nothing in steady state (besides TBB's task objects).
+template <ParticleModel Model>
+class AdaptiveParticleFilter {
+ public:
+  using State = typename Model::State;
+
+  /// Validates `config` (throws ConfigError naming the key) and reserves n_max particles.
+  AdaptiveParticleFilter(Model model, const ParticleFilterConfig& config)
+      : model_(std::move(model)), config_((validate(config), config)) {
+    const auto n_max = static_cast<std::size_t>(config_.n_max);
+    states_.reserve(n_max);
+    next_.reserve(n_max);
+    weights_.reserve(n_max);
+    bin_keys_.reserve(n_max);
+    const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
+    chunk_sums_.assign(chunks, 0.0);
+    const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
+    bin_table_.assign(slots, 0);
+    bin_stamp_.assign(slots, 0);
+  }
+
+  /// Advances the filter by one frame. `ego` maps the previous frame onto the current one;
+  /// `evidence` is the current frame's difference image. When `evidence.trusted` is false the
+  /// particles are only predicted and the weights are kept (no resampling, no injection).
+  /// Throws InputError when the evidence lacks a CV_32F diff or a matching CV_64F integral.
+  void step(const EgoMotion& ego, const MotionEvidence& evidence) {
+    check(evidence);
+    if (states_.empty()) {
+      initialise(evidence);
+    } else if (!evidence.trusted) {
+      run_chunks(ego, evidence, states_.size(), /*weigh=*/false);
+    } else {
+      const std::size_t n_resampled = resample(evidence);
+      run_chunks(ego, evidence, n_resampled, /*weigh=*/true);
+    }
+    ++generation_;
+  }
+
+  /// Forgets all particles; the next step starts afresh from a uniform set.
+  void reset() {
+    states_.clear();
+    weights_.clear();
+    occupied_bins_ = 0;
+  }
+
+  /// The current particles (empty before the first step).
+  [[nodiscard]] std::span<const State> states() const { return states_; }
+  /// Their normalised weights (sum 1), index-aligned with states().
+  [[nodiscard]] std::span<const float> weights() const { return weights_; }
+  [[nodiscard]] std::size_t size() const { return states_.size(); }
+  /// KLD bins occupied by the set the last resampling drew (what set the particle count).
+  [[nodiscard]] int occupied_bins() const { return occupied_bins_; }
+  /// Steps taken so far.
+  [[nodiscard]] std::uint64_t generation() const { return generation_; }
+  [[nodiscard]] const Model& model() const { return model_; }
+  [[nodiscard]] const ParticleFilterConfig& config() const { return config_; }
+
+ private:
+  // Random streams of one generation: chunks use their own index; these never collide.
+  static constexpr std::uint64_t kInjectStream = 0xffff'ffff'0000'0001ULL;
+  static constexpr std::uint64_t kResampleStream = 0xffff'ffff'0000'0002ULL;
+
+  [[nodiscard]] std::size_t chunk_size() const { return static_cast<std::size_t>(config_.chunk); }
+
+  static void check(const MotionEvidence& ev) {
+    if (ev.diff.empty() || ev.diff.type() != CV_32F) {
+      throw InputError(fmt::format("motion evidence of frame {}: diff must be a non-empty CV_32F image", ev.frame));
+    }
+    if (ev.integral.type() != CV_64F || ev.integral.rows != ev.diff.rows + 1 || ev.integral.cols != ev.diff.cols + 1) {
+      throw InputError(fmt::format("motion evidence of frame {}: integral must be CV_64F of {}x{}", ev.frame,
+                                   ev.diff.cols + 1, ev.diff.rows + 1));
+    }
+  }
+
+  [[nodiscard]] std::size_t clamp_count(double n) const {
+    const double lo = config_.n_min, hi = config_.n_max;
+    return static_cast<std::size_t>(std::clamp(std::ceil(n), lo, hi));
+  }
+
+  // Fills `out` with fresh particles: `evidence_share` of them from the evidence (when it
+  // holds any), the rest uniformly.
+  void spawn(std::vector<State>& out, std::size_t count, double evidence_share, double uniform_share,
+             const MotionEvidence& ev) {
+    Rng rng = Rng::stream(config_.seed, generation_, kInjectStream);
+    const double share = evidence_share + uniform_share;
+    std::size_t n_ev = 0;
+    if (evidence_share > 0.0 && ev.trusted && sampler_.build(ev) && share > 0.0) {
+      n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share));
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      out.push_back(i < n_ev ? model_.spawn_evidence(sampler_, rng) : model_.spawn_uniform(ev.size(), rng));
+    }
+  }
+
+  void initialise(const MotionEvidence& ev) {
+    const auto n = static_cast<std::size_t>(config_.n_max);
+    states_.clear();
+    // The first set is uniform (seed 001), plus the evidence share drawn from I_d so a
+    // first frame that already shows motion is covered.
+    spawn(states_, n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev);
+    weights_.assign(n, 1.0f / static_cast<float>(n));
+    if (ev.trusted) run_chunks(EgoMotion{}, ev, 0, /*weigh=*/true);
+  }
+
+  // Number of distinct bins among the sources a systematic comb of n teeth (offset u0 in
+  // [0, 1)) would draw. Each source's key is inserted once, when it receives a draw.
+  int count_bins(std::size_t n, double u0) {
+    ++stamp_;
+    if (stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
+      std::fill(bin_stamp_.begin(), bin_stamp_.end(), 0U);
+      stamp_ = 1;
+    }
+    const std::size_t mask = bin_table_.size() - 1;
+    const double dn = static_cast<double>(n);
+    int k = 0;
+    double cum = 0.0;
+    // teeth at (u0 + j) / n; draws of source i = ceil(C_i n - u0) - ceil(C_{i-1} n - u0)
+    double prev_teeth = std::ceil(-u0);
+    for (std::size_t i = 0; i < weights_.size(); ++i) {
+      cum += weights_[i];
+      const double teeth = std::ceil(std::min(cum, 1.0) * dn - u0);
+      if (teeth > prev_teeth) {
+        const std::uint64_t key = bin_keys_[i];
+        std::size_t slot = Rng::mix(key) & mask;
+        while (bin_stamp_[slot] == stamp_ && bin_table_[slot] != key) slot = (slot + 1) & mask;
+        if (bin_stamp_[slot] != stamp_) {
+          bin_stamp_[slot] = stamp_;
+          bin_table_[slot] = key;
+          ++k;
+        }
+      }
+      prev_teeth = teeth;
+    }
+    return k;
+  }
+
+  // KLD-sampling with systematic resampling, plus injection. Leaves the new generation in
+  // states_ (resampled first, injected after) and returns how many were resampled.
+  std::size_t resample(const MotionEvidence& ev) {
+    Rng rng = Rng::stream(config_.seed, generation_, kResampleStream);
+    const double u0 = rng.uniform_double();
+    bin_keys_.resize(states_.size());
+    for (std::size_t i = 0; i < states_.size(); ++i) bin_keys_[i] = model_.bin(states_[i]);
+
+    // KLD: the count n must reach the bound of the bins its own draws occupy. A systematic
+    // comb cannot be cut short (it is ordered by source), so iterate n <- bound(k(n)) from
+    // the last count: growth continues until the bound is met, a shrink is taken once.
+    std::size_t n = clamp_count(static_cast<double>(states_.size()));
+    for (int iter = 0; iter < 8; ++iter) {
+      occupied_bins_ = count_bins(n, u0);
+      const std::size_t bound = clamp_count(kld_bound(occupied_bins_, config_.kld_epsilon, config_.kld_delta));
+      if (bound == n) break;
+      const bool shrink = bound < n;
+      n = bound;
+      if (shrink) break;
+    }
+
+    const auto n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_evidence));
+    const auto n_un = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_uniform));
+    const std::size_t n_inject = std::min(n, n_ev + n_un);
+    const std::size_t n_res = n - n_inject;
+
+    // Systematic (low-variance) resampling of n_res particles.
+    next_.clear();
+    if (n_res > 0) {
+      const double step = 1.0 / static_cast<double>(n_res);
+      double tooth = u0 * step;
+      double cum = 0.0;
+      std::size_t i = 0;
+      const std::size_t last = states_.size() - 1;
+      for (std::size_t j = 0; j < n_res; ++j) {
+        while (i < last && cum + weights_[i] <= tooth) cum += weights_[i++];
+        next_.push_back(states_[i]);
+        tooth += step;
+      }
+    }
+    spawn(next_, n_inject, config_.inject_evidence, config_.inject_uniform, ev);
+    states_.swap(next_);
+    weights_.resize(states_.size());
+    return n_res;
+  }
+
+  // Predicts particles [0, n_predict) and, when weigh, weights all particles; chunk by chunk
+  // in parallel, each chunk with its own stream.
+  void run_chunks(const EgoMotion& ego, const MotionEvidence& ev, std::size_t n_predict, bool weigh) {
+    const std::size_t n = states_.size();
+    const std::size_t cs = chunk_size();
+    const std::size_t chunks = (n + cs - 1) / cs;
+    State* states = states_.data();
+    float* weights = weights_.data();
+    double* sums = chunk_sums_.data();
+    const Model& model = model_;
+    const std::uint64_t seed = config_.seed, gen = generation_;
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, chunks, 1),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t c = r.begin(); c != r.end(); ++c) {
+            const std::size_t begin = c * cs, end = std::min(n, begin + cs);
+            Rng rng = Rng::stream(seed, gen, c);
+            for (std::size_t i = begin; i < std::min(end, n_predict); ++i) model.predict(states[i], ego, rng);
+            if (!weigh) continue;
+            double sum = 0.0;
+            for (std::size_t i = begin; i < end; ++i) {
+              const float w = static_cast<float>(model.likelihood(states[i], ev));
+              weights[i] = std::isfinite(w) && w > 0.0f ? w : 0.0f;
+              sum += weights[i];
+            }
+            sums[c] = sum;
+          }
+        },
+        tbb::simple_partitioner());
+    if (!weigh) return;
+    double total = 0.0;
+    for (std::size_t c = 0; c < chunks; ++c) total += sums[c];  // fixed order: deterministic
+    if (!(total > 0.0) || !std::isfinite(total)) {
+      std::fill(weights_.begin(), weights_.end(), 1.0f / static_cast<float>(n));
+      return;
+    }
+    const auto inv = static_cast<float>(1.0 / total);
+    for (auto& w : weights_) w *= inv;
+  }
+
+  Model model_;
+  ParticleFilterConfig config_;
+  EvidenceSampler sampler_{4, config_.likelihood_power};  // proposal shaped like Eq. 9's weight
+  std::vector<State> states_, next_;
+  std::vector<float> weights_;
+  std::vector<std::uint64_t> bin_keys_;
+  std::vector<double> chunk_sums_;
+  std::vector<std::uint64_t> bin_table_;
+  std::vector<std::uint32_t> bin_stamp_;
+  std::uint32_t stamp_ = 0;
+  int occupied_bins_ = 0;
+  std::uint64_t generation_ = 0;
+};
+
+}  // namespace egotrack

@@ -1,0 +1,94 @@
+#include "egotrack/particle_filter.hpp"
+
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+namespace egotrack {
+
+Rng Rng::stream(std::uint64_t seed, std::uint64_t generation, std::uint64_t index) {
+  // Counter-based seeding: three rounds of the bijective mix, so neighbouring
+  // (generation, index) pairs give unrelated streams.
+  std::uint64_t s = mix(seed + 0x9e3779b97f4a7c15ULL);
+  s = mix(s ^ (generation * 0xd1b54a32d192ed03ULL + 0x8cb92ba72f3d8dd7ULL));
+  s = mix(s ^ (index * 0xaef17502108ef2d9ULL + 0x632be59bd9b4e019ULL));
+  return Rng(s);
+}
+
+double normal_quantile(double p) {
+  if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("normal_quantile: p must lie in (0, 1)");
+  // Solve Phi(z) = p with Newton steps on Phi(z) = erfc(-z / sqrt 2) / 2, kept inside a
+  // shrinking bracket (bisection whenever Newton would leave it). Phi is monotone, so this
+  // converges for every p; double precision gives |Phi(z) - p| at the rounding level.
+  double lo = -40.0, hi = 40.0, z = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const double f = 0.5 * std::erfc(-z / std::numbers::sqrt2) - p;
+    if (f == 0.0) return z;
+    if (f < 0.0) lo = z; else hi = z;
+    const double density = std::exp(-0.5 * z * z) / std::sqrt(2.0 * std::numbers::pi);
+    double next = density > 0.0 ? z - f / density : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - z) <= 1e-15 * std::max(1.0, std::abs(z))) return next;
+    z = next;
+  }
+  return z;
+}
+
+double kld_bound(int k, double epsilon, double delta) {
+  if (!(epsilon > 0.0)) throw std::invalid_argument("kld_bound: epsilon must be positive");
+  if (k <= 1) return 0.0;
+  const double z = normal_quantile(1.0 - delta);
+  const double dof = k - 1;
+  const double a = 2.0 / (9.0 * dof);
+  const double c = 1.0 - a + std::sqrt(a) * z;
+  return dof / (2.0 * epsilon) * c * c * c;
+}
+
+EvidenceSampler::EvidenceSampler(int cell, double power) : cell_(cell), power_(power) {
+  if (cell < 1) throw std::invalid_argument("EvidenceSampler: cell must be at least 1");
+  if (!(power > 0.0)) throw std::invalid_argument("EvidenceSampler: power must be positive");
+}
+
+bool EvidenceSampler::build(const MotionEvidence& evidence) {
+  size_ = evidence.size();
+  total_ = 0.0;
+  if (evidence.integral.empty() || size_.area() == 0) return false;
+  grid_cols_ = (size_.width + cell_ - 1) / cell_;
+  grid_rows_ = (size_.height + cell_ - 1) / cell_;
+  cdf_.resize(static_cast<std::size_t>(grid_cols_) * grid_rows_);  // no-op after the first frame
+  const bool square = power_ == 2.0, linear = power_ == 1.0;
+  double cum = 0.0;
+  std::size_t idx = 0;
+  for (int gy = 0; gy < grid_rows_; ++gy) {
+    const int y0 = gy * cell_, y1 = std::min(size_.height, y0 + cell_);
+    const double* top = evidence.integral.ptr<double>(y0);
+    const double* bottom = evidence.integral.ptr<double>(y1);
+    for (int gx = 0; gx < grid_cols_; ++gx) {
+      const int x0 = gx * cell_, x1 = std::min(size_.width, x0 + cell_);
+      const double sum = bottom[x1] - bottom[x0] - top[x1] + top[x0];
+      const double mean = std::max(0.0, sum / ((x1 - x0) * (y1 - y0)));
+      // Mass of a cell: its area times the likelihood-shaped mean.
+      const double m = (linear ? mean : square ? mean * mean : std::pow(mean, power_)) * ((x1 - x0) * (y1 - y0));
+      cum += m;
+      cdf_[idx++] = cum;
+    }
+  }
+  total_ = cum;
+  return total_ > 0.0;
+}
+
+cv::Point2f EvidenceSampler::sample(Rng& rng) const {
+  const double u = rng.uniform_double() * total_;
+  auto it = std::upper_bound(cdf_.begin(), cdf_.end(), u);
+  if (it == cdf_.end()) --it;
+  const auto idx = static_cast<int>(it - cdf_.begin());
+  const int gx = idx % grid_cols_, gy = idx / grid_cols_;
+  const float x = static_cast<float>(gx * cell_) + rng.uniform() * static_cast<float>(cell_);
+  const float y = static_cast<float>(gy * cell_) + rng.uniform() * static_cast<float>(cell_);
+  // Keep inside the frame (the last cells may be cut by the border).
+  const float xmax = std::nextafter(static_cast<float>(size_.width) - 0.5f, 0.0f);
+  const float ymax = std::nextafter(static_cast<float>(size_.height) - 0.5f, 0.0f);
+  return {std::min(x - 0.5f, xmax), std::min(y - 0.5f, ymax)};
+}
+
+}  // namespace egotrack
