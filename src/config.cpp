@@ -121,6 +121,7 @@ void validate(const ClusterConfig& c) {
   require_positive("cluster.cell", c.cell);
   require_share("cluster.min_mass", c.min_mass);
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
+  require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }

@@ -123,6 +123,9 @@ struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
   double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
   int min_particles = 15;       ///< ... or with fewer particles.
+  /// A grid cell is occupied when its weight reaches this multiple of the mean particle
+  /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
+  double min_cell_weight = 0.5;
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
