@@ -133,6 +133,7 @@ void validate(const TrackManagerConfig& c) {
   require(c.max_misses >= 0, "tracks.max_misses", c.max_misses, "not be negative");
   require(c.box_smoothing >= 0.0 && c.box_smoothing < 1.0, "tracks.box_smoothing", c.box_smoothing, "lie in [0, 1)");
   require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
+  require_non_negative("tracks.min_own_speed", c.min_own_speed);
 }
 
 void validate(const TrackerConfig& c) {

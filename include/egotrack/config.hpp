@@ -140,6 +140,11 @@ struct TrackManagerConfig {
   int max_misses = 4;           ///< Misses to end a track.
   double box_smoothing = 0.5;   ///< Exponential smoothing of the box (0 = none, 1 = frozen).
   int trail_length = 20;        ///< Centres kept for drawing.
+  /// Confirm a track only when it moves on its own: its centre's displacement from its
+  /// birth position (carried through every frame's ego-motion), divided by its age, must
+  /// reach this many pixels per frame. Parallax residue along depth edges stays (nearly) put
+  /// once the ego-motion is removed, so it stays tentative. 0 = off.
+  double min_own_speed = 0.5;
 };
 
 /// Everything the Tracker facade owns.
