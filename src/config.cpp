@@ -144,6 +144,7 @@ void validate(const ClusterConfig& c) {
   require_positive("cluster.cell", c.cell);
   require_share("cluster.min_mass", c.min_mass);
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
+  require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
@@ -155,6 +156,7 @@ void validate(const TrackManagerConfig& c) {
   require(c.max_misses >= 0, "tracks.max_misses", c.max_misses, "not be negative");
   require(c.box_smoothing >= 0.0 && c.box_smoothing < 1.0, "tracks.box_smoothing", c.box_smoothing, "lie in [0, 1)");
   require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
+  require_non_negative("tracks.min_own_speed", c.min_own_speed);
 }
 
 void validate(const TrackerConfig& c) {

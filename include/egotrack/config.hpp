@@ -124,6 +124,9 @@ struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
   double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
   int min_particles = 15;       ///< ... or with fewer particles.
+  /// A grid cell is occupied when its weight reaches this multiple of the mean particle
+  /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
+  double min_cell_weight = 0.5;
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
@@ -138,6 +141,11 @@ struct TrackManagerConfig {
   int max_misses = 4;           ///< Misses to end a track.
   double box_smoothing = 0.5;   ///< Exponential smoothing of the box (0 = none, 1 = frozen).
   int trail_length = 20;        ///< Centres kept for drawing.
+  /// Confirm a track only when it moves on its own: its centre's displacement from its
+  /// birth position (carried through every frame's ego-motion), divided by its age, must
+  /// reach this many pixels per frame. Parallax residue along depth edges stays (nearly) put
+  /// once the ego-motion is removed, so it stays tentative. 0 = off.
+  double min_own_speed = 0.5;
 };
 
 /// Everything the Tracker facade owns.
