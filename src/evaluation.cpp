@@ -115,16 +115,23 @@ DetectionScores score_detections(const std::vector<FrameData>& frames, double th
 
 ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b, double omega_g) {
   ObjectScores s;
-  std::vector<int> owner;  // per result: the considered GT it overlaps most, or -1
+  // Per result: the GT box it overlaps most (largest intersection, ties to the higher IoU);
+  // indices >= gt.size() are ignore regions; -1 when it overlaps none.
+  std::vector<int> owner;
   std::vector<cv::Rect2d> blob;
   for (const auto& f : frames) {
     owner.assign(f.res_all.size(), -1);
     for (std::size_t j = 0; j < f.res_all.size(); ++j) {
-      double best = 0.0;
-      for (std::size_t i = 0; i < f.gt.size(); ++i) {
-        const double a = intersection_area(f.gt[i], f.res_all[j]);
-        if (a > best) {
+      double best = 0.0, best_iou = 0.0;
+      const std::size_t n = f.gt.size() + f.ignored.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& g = i < f.gt.size() ? f.gt[i] : f.ignored[i - f.gt.size()];
+        const double a = intersection_area(g, f.res_all[j]);
+        if (a <= 0.0 || a < best) continue;
+        const double v = iou(g, f.res_all[j]);
+        if (a > best || v > best_iou) {
           best = a;
+          best_iou = v;
           owner[j] = static_cast<int>(i);
         }
       }
@@ -136,7 +143,8 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
       bool touched = false;
       for (std::size_t j = 0; j < f.res_all.size(); ++j) {
         if (owner[j] == static_cast<int>(i)) blob.push_back(f.res_all[j]);
-        if (!touched && intersection_area(g, f.res_all[j]) > 0.0) touched = true;
+        const bool on_ignored = owner[j] >= static_cast<int>(f.gt.size());  // removed from these scores
+        if (!touched && !on_ignored && intersection_area(g, f.res_all[j]) > 0.0) touched = true;
       }
       if (!touched) {
         ++s.n_fn;  // "a GT box not overlapped by any detected object"
@@ -152,16 +160,10 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
       }
     }
     for (std::size_t j = 0; j < f.res_all.size(); ++j) {
-      if (owner[j] >= 0) {
-        ++s.n_detections;
-        continue;
-      }
-      const auto& d = f.res_all[j];
-      const bool on_ignored =
-          std::any_of(f.ignored.begin(), f.ignored.end(), [&](const auto& g) { return intersection_area(g, d) > 0.0; });
-      if (on_ignored) continue;  // neither a detection of an object nor a false one
+      // A result on an ignore region is neither a detection of an object nor a false one.
+      if (owner[j] >= static_cast<int>(f.gt.size())) continue;
       ++s.n_detections;
-      ++s.n_fp;
+      if (owner[j] < 0) ++s.n_fp;
     }
   }
   s.tpr = ratio(s.n_tp, s.n_gt);

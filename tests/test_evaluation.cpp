@@ -299,6 +299,21 @@ TEST(EvaluationIgnoreRegions, ConsideredObjectKeepsItsResult) {
   EXPECT_EQ(r.ignored_results, 1);
 }
 
+// A result on a big ignore region that grazes a considered object belongs to the ignore
+// region: g (0,0,10,20), ignore I (5,0,40,40); exact results on both. The one on I overlaps
+// g by 100 and I by 1600 -> attributed to I and removed, so g's blob is its own box -> TP.
+// (Attributing it to g would make g's blob 1700 px, covered by 200 < 850: partial.)
+TEST(EvaluationIgnoreRegions, ResultOnIgnoreRegionDoesNotJoinABlob) {
+  const std::vector<BoxRecord> gt{box(1, 1, 0, 0, 10, 20), box(1, 2, 5, 0, 40, 40, 0.0)};
+  const auto r = evaluate(gt, {res(1, -1, 0, 0, 10, 20), res(1, -1, 5, 0, 40, 40)});
+  EXPECT_EQ(r.objects.n_tp, 1);
+  EXPECT_EQ(r.objects.n_detections, 1);
+  EXPECT_EQ(r.objects.n_fp, 0);
+  EXPECT_EQ(r.detection.tp, 1);
+  EXPECT_EQ(r.detection.fp, 0);
+  EXPECT_EQ(r.ignored_results, 1);
+}
+
 TEST(EvaluationEdgeCases, EmptyResults) {
   const std::vector<BoxRecord> gt{box(1, 1, 0, 0, 10, 10), box(2, 1, 0, 0, 10, 10)};
   const auto r = evaluate(gt, {});
@@ -489,6 +504,36 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   const auto table = slurp(out);
   EXPECT_NE(table.find("MOTA"), std::string::npos);
   EXPECT_NE(table.find("IoU >= 0.40"), std::string::npos);
+}
+
+// Real MOT17 ground truth (with ignore rows and classes) scored against itself must be
+// perfect on every metric; skipped when the shared data is absent.
+TEST(EvaluationCli, Mot17GroundTruthAgainstItselfIsPerfect) {
+  const auto data = test::shared_data_dir();
+  if (data.empty() || !std::filesystem::is_directory(data / "mot17-mini")) GTEST_SKIP() << "no shared data";
+  const auto dir = test::scratch("evaluation_cli_mot17");
+  int sequences = 0;
+  for (const auto& seq : std::filesystem::directory_iterator(data / "mot17-mini")) {
+    const auto gt = seq.path() / "gt" / "gt.txt";
+    if (!std::filesystem::exists(gt)) continue;
+    const auto out = dir / "out.json";
+    ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --json > '{}'", test::cli().string(),
+                                    gt.string(), gt.string(), out.string())),
+              0);
+    const auto j = nlohmann::json::parse(slurp(out));
+    SCOPED_TRACE(seq.path().filename().string());
+    EXPECT_GT(j["detection"]["gt"].get<int>(), 0);
+    EXPECT_DOUBLE_EQ(j["detection"]["precision"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["detection"]["recall"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["objects"]["tpr"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["objects"]["fdr"].get<double>(), 0.0);
+    EXPECT_DOUBLE_EQ(j["mot"]["mota"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["mot"]["motp"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["mot"]["idf1"].get<double>(), 1.0);
+    EXPECT_EQ(j["ignored_results"], j["ignored_gt"]);  // every ignore row's twin is dropped
+    ++sequences;
+  }
+  EXPECT_GT(sequences, 0);
 }
 
 TEST(EvaluationCli, MissingFileFailsNamingIt) {
