@@ -3,7 +3,6 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -16,46 +15,13 @@
 #include "cli.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/evaluation.hpp"
+#include "egotrack/io.hpp"
 
 namespace egotrack {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-// TEMPORARY until io.hpp (branch synth) lands in main: a minimal MOTChallenge reader so the
-// command can be built and tested. Replaced by egotrack::read_mot on merge.
-std::vector<BoxRecord> load_mot(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path.string()));
-  std::vector<BoxRecord> rows;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) {
-      try {
-        std::size_t used = 0;
-        v.push_back(std::stod(cell, &used));
-      } catch (const std::exception&) {
-        throw InputError(fmt::format("{}:{}: '{}' is not a number", path.string(), number, cell));
-      }
-    }
-    if (v.size() < 6) throw InputError(fmt::format("{}:{}: need at least 6 columns", path.string(), number));
-    BoxRecord r;
-    r.frame = static_cast<int>(v[0]);
-    r.id = static_cast<int>(v[1]);
-    r.box = {v[2], v[3], v[4], v[5]};
-    if (v.size() > 6) r.confidence = v[6];
-    if (v.size() > 7) r.object_class = static_cast<int>(v[7]);
-    rows.push_back(r);
-  }
-  return rows;
-}
 
 struct EvalArgs {
   std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
@@ -193,7 +159,11 @@ void print_registration(const RegistrationScores& r, const std::string& gt_path,
              r.frames, r.not_ok, r.missing, r.mean, r.median, r.max);
 }
 
-std::vector<WarpSample> load_warps(const fs::path& path);
+std::vector<WarpSample> load_warps(const fs::path& path) {
+  std::vector<WarpSample> out;
+  for (const auto& row : read_ego_csv(path)) out.push_back({row.frame, row.warp, row.ok});
+  return out;
+}
 
 void run(const EvalArgs& a) {
   const bool boxes_mode = !a.gt.empty() || !a.tracks.empty() || !a.boxes.empty();
@@ -215,8 +185,8 @@ void run(const EvalArgs& a) {
     validate(static_cast<const EvaluationConfig&>(o));
     const bool untracked = !a.boxes.empty();
     const std::string& res_path = untracked ? a.boxes : a.tracks;
-    const auto gt = load_mot(a.gt);
-    auto results = load_mot(res_path);
+    const auto gt = read_mot(a.gt);
+    auto results = read_mot(res_path);
     if (untracked) {
       for (auto& r : results) r.id = -1;  // detections: identities are not scored
     }
@@ -260,37 +230,6 @@ void run(const EvalArgs& a) {
     }
   }
   if (a.json) fmt::print("{}\n", out.dump());
-}
-
-// TEMPORARY until io.hpp's read_ego_csv lands: reads the h11..h33 columns of an ego CSV
-// (header frame,model,ok,inliers,rms,h11,...,h33) as a homography warp.
-std::vector<WarpSample> load_warps(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path.string()));
-  std::vector<WarpSample> rows;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (number == 1 && line.rfind("frame", 0) == 0) continue;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line, ',');
-    if (cells.size() < 14) throw InputError(fmt::format("{}:{}: need 14 columns", path.string(), number));
-    WarpSample s;
-    try {
-      s.frame = std::stoi(cells[0]);
-      s.ok = cells[2] == "1" || cells[2] == "true";
-      cv::Matx33d h;
-      for (int k = 0; k < 9; ++k) h.val[k] = std::stod(cells[5 + static_cast<std::size_t>(k)]);
-      s.warp.model = WarpModelKind::Homography;
-      s.warp.H_cur_prev = h * (1.0 / h(2, 2));
-      for (int k = 0; k < 8; ++k) s.warp.params[static_cast<std::size_t>(k)] = s.warp.H_cur_prev.val[k];
-    } catch (const std::exception&) {
-      throw InputError(fmt::format("{}:{}: malformed row", path.string(), number));
-    }
-    rows.push_back(s);
-  }
-  return rows;
 }
 
 void setup(CLI::App& app) {
