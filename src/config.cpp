@@ -84,6 +84,14 @@ void validate(const EstimatorConfig& c) {
   require(c.fourier_mellin.log_polar_size >= 32, "fourier_mellin.log_polar_size", c.fourier_mellin.log_polar_size,
           "be at least 32");
   require_non_negative("fourier_mellin.high_pass", c.fourier_mellin.high_pass);
+  require_share("fourier_mellin.polar_whitening", c.fourier_mellin.polar_whitening);
+  require(c.fourier_mellin.max_work_width == 0 || c.fourier_mellin.max_work_width >= 64,
+          "fourier_mellin.max_work_width", c.fourier_mellin.max_work_width, "be 0 or at least 64");
+  require(c.fourier_mellin.refine_passes >= 0 && c.fourier_mellin.refine_passes <= 5,
+          "fourier_mellin.refine_passes", c.fourier_mellin.refine_passes, "lie in [0, 5]");
+  require(c.fourier_mellin.refine_grid >= 2 && c.fourier_mellin.refine_grid <= 8,
+          "fourier_mellin.refine_grid", c.fourier_mellin.refine_grid, "lie in [2, 8]");
+  require_non_negative("fourier_mellin.min_texture", c.fourier_mellin.min_texture);
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }

@@ -73,7 +73,24 @@ struct RansacConfig {
 struct FourierMellinConfig {
   double min_peak = 0.05;     ///< Phase-correlation response below this: ok = false.
   int log_polar_size = 256;   ///< Side of the log-polar image.
-  double high_pass = 1.0;     ///< Strength of the high-pass emphasis filter.
+  /// Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier
+  /// magnitudes; 0 = off.
+  double high_pass = 1.0;
+  /// Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation
+  /// (1 = classic phase correlation, 0 = plain cross-correlation); see fourier_mellin.cpp.
+  double polar_whitening = 0.5;
+  /// Frames wider than this are registered on a copy downscaled by an integer factor
+  /// (the warp is scaled back to full resolution). 0 = always full resolution.
+  int max_work_width = 320;
+  /// Try rotation theta + 180 degrees as well and keep the stronger translation peak (the
+  /// Fourier magnitude alone cannot tell them apart).
+  bool resolve_180 = true;
+  /// Refinement passes: phase correlation of a grid of patches between the warped previous
+  /// frame and the current one, a robust similarity fit to their residual shifts. 0 = off.
+  int refine_passes = 1;
+  int refine_grid = 4;        ///< Patches per side of the refinement grid.
+  /// Grey-level standard deviation below which a frame is too uniform to register.
+  double min_texture = 2.0;
 };
 
 /// Ego-motion estimation.
