@@ -167,8 +167,11 @@ void validate(const TrackerConfig& c) {
 }
 
 void validate(const RenderConfig& c) {
-  require(c.scale >= 0 && c.scale <= 8, "render.scale", c.scale, "lie in [0, 8] (0 = automatic)");
+  require(c.scale >= 0.0 && c.scale <= 8.0, "render.scale", c.scale, "lie in [0, 8] (0 = automatic)");
   require(c.upscale_below >= 0, "render.upscale_below", c.upscale_below, "not be negative");
+  require(c.downscale_above >= 0, "render.downscale_above", c.downscale_above, "not be negative (0 = never)");
+  require(c.downscale_above == 0 || c.downscale_above >= 2 * c.upscale_below, "render.downscale_above",
+          c.downscale_above, fmt::format("be 0 or at least twice render.upscale_below ({})", c.upscale_below));
   require(c.particle_radius >= 0 && c.particle_radius <= 16, "render.particle_radius", c.particle_radius,
           "lie in [0, 16]");
   require(c.max_particles >= 0, "render.max_particles", c.max_particles, "not be negative");

@@ -112,8 +112,16 @@ RenderLayout Renderer::layout(cv::Size frame) const {
     throw std::invalid_argument(fmt::format("Renderer: empty frame size {}x{}", frame.width, frame.height));
   }
   RenderLayout L;
-  L.scale = config_.scale > 0 ? config_.scale : (frame.width < config_.upscale_below ? 2 : 1);
-  L.panel = {even_up(frame.width * L.scale), even_up(frame.height * L.scale)};
+  if (config_.scale > 0) {
+    L.scale = config_.scale;
+  } else if (frame.width < config_.upscale_below) {
+    L.scale = 2.0;
+  } else {
+    L.scale = 1.0;
+    while (config_.downscale_above > 0 && frame.width * L.scale > config_.downscale_above) L.scale *= 0.5;
+  }
+  L.panel = {std::max(2, even_up(static_cast<int>(std::lround(frame.width * L.scale)))),
+             std::max(2, even_up(static_cast<int>(std::lround(frame.height * L.scale))))};
   L.panels = config_.panels ? 3 : 1;
   // Text grows with the panel so it keeps its share of the picture on large frames.
   L.font = config_.font_scale * std::max(1.0, L.panel.width / 640.0);
@@ -202,7 +210,7 @@ void Renderer::draw_frame_panel(const Frame& frame, cv::Mat& panel) {
   if (src->size() == panel.size()) {
     src->convertTo(panel, CV_8U, config_.frame_brightness);
   } else {
-    cv::resize(*src, panel, panel.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(*src, panel, panel.size(), 0, 0, panel.cols < src->cols ? cv::INTER_AREA : cv::INTER_LINEAR);
     panel.convertTo(panel, CV_8U, config_.frame_brightness);
   }
 }
@@ -225,8 +233,11 @@ void Renderer::draw_diff_panel(const cv::Mat& diff, const cv::Mat& valid, cv::Ma
       out[x] = diff_lut_[static_cast<std::size_t>(static_cast<int>(s + 0.5f))];
     }
   }
-  // Nearest neighbour keeps difference pixels crisp when upscaled.
-  if (&target != &panel) cv::resize(target, panel, panel.size(), 0, 0, cv::INTER_NEAREST);
+  // Nearest neighbour keeps difference pixels crisp when upscaled; area averaging keeps small
+  // blobs visible when shrunk.
+  if (&target != &panel) {
+    cv::resize(target, panel, panel.size(), 0, 0, panel.cols < target.cols ? cv::INTER_AREA : cv::INTER_NEAREST);
+  }
 }
 
 void Renderer::draw_particles(std::span<const Particle> particles, cv::Mat& panel) {
@@ -260,7 +271,8 @@ void Renderer::draw_particles(std::span<const Particle> particles, cv::Mat& pane
   order_.resize(drawn);
   for (std::size_t i = 0; i < n; i += stride) order_[static_cast<std::size_t>(counts_[levels_[i]]++)] = static_cast<int>(i);
 
-  // Stamping a precomputed disc is ~10x cheaper than cv::circle per particle (bench_render).
+  // Stamping a precomputed disc: about half the cost of a filled cv::circle per particle
+  // (bench_render: 5000 dots with levels and ordering 0.26 ms CPU, cv::circle alone 0.43 ms).
   const int r = config_.particle_radius;
   const int w = panel.cols, h = panel.rows;
   for (const int idx : order_) {

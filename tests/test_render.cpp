@@ -80,6 +80,11 @@ TEST(Render, LayoutIsDeterministicAndUpscalesSmallFrames) {
   cfg.panels = false;
   cfg.scale = 3;
   EXPECT_EQ(Renderer(cfg).output_size({100, 50}).width, 300);
+  // Large frames are halved until they fit downscale_above.
+  EXPECT_EQ(single.layout({1920, 1080}).scale, 0.5);
+  EXPECT_EQ(single.layout({1920, 1080}).panel, cv::Size(960, 540));
+  EXPECT_EQ(single.layout({3840, 2160}).panel, cv::Size(960, 540));
+  EXPECT_EQ(single.layout({1280, 720}).scale, 1.0);
 }
 
 TEST(Render, ParticlesAreDrawnAtTheirPositionsColouredByWeight) {
@@ -104,6 +109,20 @@ TEST(Render, ParticlesAreDrawnAtTheirPositionsColouredByWeight) {
   const cv::Point2d c = r.to_output({60, 50}, f.size(), 0);
   EXPECT_EQ(at(img, c + cv::Point2d(2, 0)), heavy);
   EXPECT_NE(at(img, c + cv::Point2d(4, 0)), heavy);
+}
+
+TEST(Render, ParticlePositionsAtEveryScale) {
+  Renderer r{RenderConfig{}};
+  for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 480), cv::Size(1920, 1080)}) {
+    const Frame f = plain_frame(size);
+    std::vector<Particle> ps(1);
+    ps[0].x = size.width * 0.7f, ps[0].y = size.height * 0.3f, ps[0].weight = 1.0f;
+    const cv::Mat& img = r.render(RenderInput{f, nullptr, ps});
+    const cv::Point2d c = r.to_output({ps[0].x, ps[0].y}, size, 0);
+    EXPECT_NEAR(c.x, img.cols * 0.7, 2.0) << size;
+    EXPECT_EQ(at(img, c), r.weight_color(1.0)) << size;
+    EXPECT_NE(at(img, c + cv::Point2d(0, 10)), r.weight_color(1.0)) << size;
+  }
 }
 
 TEST(Render, HeavierParticlesAreDrawnOnTop) {

@@ -160,11 +160,13 @@ struct RenderConfig {
   /// Three labelled panels side by side (uncompensated difference, compensated difference,
   /// particles), so the output is 3x as wide; false: the particle overlay alone.
   bool panels = false;
-  /// Integer upscale of the frame before drawing; 0 = automatic: 2 for frames narrower than
-  /// `upscale_below` pixels, 1 otherwise. Text and dots are drawn at output resolution, so a
-  /// 320x240 input still gets readable labels.
-  int scale = 0;
+  /// Scale of the frame before drawing; 0 = automatic: 2 for frames narrower than
+  /// `upscale_below` pixels, halved until the width is at most `downscale_above` for large
+  /// frames, else 1. Text and dots are drawn at output resolution, so a 320x240 input still
+  /// gets readable labels and a 1920x1080 one does not make a 5760-pixel-wide panel video.
+  double scale = 0.0;
   int upscale_below = 480;        ///< Automatic scale: frames narrower than this are doubled.
+  int downscale_above = 1280;     ///< Automatic scale: frames wider are halved (0 = never).
   int particle_radius = 2;        ///< Dot radius in output pixels (0 = one pixel).
   int max_particles = 5000;       ///< Draw at most this many (an even subsample beyond).
   ColorMapKind particle_colormap = ColorMapKind::Turbo;  ///< Weight colours, low -> high.

@@ -14,9 +14,10 @@
 ///     +---------------------+---------------------+-------------------+
 ///
 /// Without panels there is one panel, the overlay; line 2 then holds the ego-motion summary
-/// and the weight legend. Small frames are upscaled by an integer factor before drawing (2x
-/// below `RenderConfig::upscale_below` pixels of width) rather than drawing tiny text on them:
-/// dots, boxes and labels are drawn at output resolution, so they stay sharp and readable.
+/// and the weight legend. Small frames are upscaled before drawing (2x below
+/// `RenderConfig::upscale_below` pixels of width) rather than drawing tiny text on them, and
+/// large ones halved (above `downscale_above`): dots, boxes and labels are drawn at output
+/// resolution, so they stay sharp and readable, and text grows with panels wider than 640.
 /// Panel sides are rounded up to even numbers because H.264 (yuv420p) needs even sizes; the
 /// frame is resized onto that (at most one pixel of stretch).
 ///
@@ -49,7 +50,7 @@ struct RenderInput {
 
 /// The render geometry for one input size.
 struct RenderLayout {
-  int scale = 1;              ///< Integer upscale of frame pixels.
+  double scale = 1.0;         ///< Output pixels per frame pixel (before rounding to even).
   cv::Size panel;             ///< One panel, output pixels (even sides).
   int header_height = 0;      ///< Header band above the panels (even).
   int line_height = 0;        ///< One header line.
