@@ -4,9 +4,21 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
+# apps/main.cpp and the apps/cmd_*.cpp subcommands make the program; every other apps/*.cpp
+# (config files, progress line, signal handling) goes into egotrack_appcore, a static library
+# the program and the tests both link, so those pieces can be tested in-process.
 file(GLOB EGOTRACK_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+set(EGOTRACK_APPCORE_SOURCES ${EGOTRACK_APP_SOURCES})
+list(FILTER EGOTRACK_APPCORE_SOURCES EXCLUDE REGEX "/(main|cmd_[^/]*)\\.cpp$")
+list(FILTER EGOTRACK_APP_SOURCES INCLUDE REGEX "/(main|cmd_[^/]*)\\.cpp$")
+
+add_library(egotrack_appcore STATIC ${EGOTRACK_APPCORE_SOURCES})
+target_include_directories(egotrack_appcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(egotrack_appcore PUBLIC egotrack::egotrack fmt::fmt spdlog::spdlog
+  PRIVATE yaml-cpp egotrack_warnings)
+
 add_executable(egotrack-cli ${EGOTRACK_APP_SOURCES})
 set_target_properties(egotrack-cli PROPERTIES OUTPUT_NAME egotrack)
-target_link_libraries(egotrack-cli PRIVATE egotrack::egotrack CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(egotrack-cli PRIVATE egotrack_appcore egotrack::egotrack CLI11::CLI11 nlohmann_json::nlohmann_json
   fmt::fmt spdlog::spdlog yaml-cpp egotrack_warnings)
 install(TARGETS egotrack-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -15,6 +15,10 @@ foreach(src ${EGOTRACK_TEST_SOURCES})
   if(TARGET egotrack-cli)
     add_dependencies(${name} egotrack-cli)
   endif()
+  # The program's own pieces (apps/: config files, progress, signals), testable in-process.
+  if(TARGET egotrack_appcore)
+    target_link_libraries(${name} PRIVATE egotrack_appcore)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT 240)
 endforeach()

@@ -1,0 +1,59 @@
+#include "run_control.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstring>
+
+namespace egotrack::cli {
+namespace {
+
+// Only lock-free atomics may be touched from a signal handler.
+std::atomic<int> stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+
+void write_stderr(const char* text) {
+  // write(2) is async-signal-safe; stdio is not. Nothing to do if it fails.
+  const auto ignored = ::write(STDERR_FILENO, text, std::strlen(text));
+  static_cast<void>(ignored);
+}
+
+void set_handler(int sig, void (*handler)(int)) {
+  struct sigaction action {};
+  action.sa_handler = handler;
+  sigemptyset(&action.sa_mask);
+  // Restart interrupted system calls: the run is meant to go on to the end of the frame, so a
+  // read or write in the middle of it should not fail with EINTR.
+  action.sa_flags = SA_RESTART;
+  ::sigaction(sig, &action, nullptr);
+}
+
+extern "C" void on_stop_signal(int sig) {
+  int expected = 0;
+  if (stop_signal.compare_exchange_strong(expected, sig)) {
+    write_stderr("\negotrack: stopping after the current frame (signal again to quit at once)\n");
+    return;
+  }
+  // Second signal: hard exit with the signal's default action (so the exit status says so).
+  set_handler(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+}  // namespace
+
+void StopRequest::install() {
+  set_handler(SIGINT, on_stop_signal);
+  set_handler(SIGTERM, on_stop_signal);
+}
+
+bool StopRequest::requested() { return stop_signal.load(std::memory_order_relaxed) != 0; }
+
+int StopRequest::signal_number() { return stop_signal.load(std::memory_order_relaxed); }
+
+void StopRequest::reset() {
+  stop_signal.store(0);
+  install();
+}
+
+}  // namespace egotrack::cli
