@@ -1,0 +1,118 @@
+#include "egotrack/tracker.hpp"
+
+#include <chrono>
+#include <optional>
+
+#include <tbb/global_control.h>
+
+#include "egotrack/clustering.hpp"
+#include "egotrack/compensation.hpp"
+#include "egotrack/ego_motion.hpp"
+#include "egotrack/error.hpp"
+#include "egotrack/particle_filter.hpp"
+#include "egotrack/particle_model.hpp"
+#include "egotrack/track_manager.hpp"
+
+namespace egotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+std::vector<Track> TrackerResult::confirmed() const {
+  std::vector<Track> out;
+  for (const auto& t : tracks) {
+    if (t.state == TrackState::Confirmed) out.push_back(t);
+  }
+  return out;
+}
+
+struct Tracker::Impl {
+  TrackerConfig config;
+  std::optional<tbb::global_control> thread_limit;
+  std::unique_ptr<EgoMotionEstimator> estimator;
+  Compensator compensator;
+  std::optional<DefaultParticleFilter> filter;
+  ParticleClusterer clusterer;
+  TrackManager track_manager;
+  Frame prev;
+  TrackerResult result;
+
+  explicit Impl(const TrackerConfig& c)
+      : config((validate(c), c)),
+        estimator(make_estimator(config.ego)),
+        compensator(config.compensation),
+        clusterer(config.cluster),
+        track_manager(config.tracks) {
+    if (config.threads > 0) {
+      thread_limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(config.threads));
+    }
+  }
+
+  const TrackerResult& process(const Frame& frame) {
+    if (frame.empty()) throw InputError("tracker: frame " + std::to_string(frame.index) + " is empty");
+    if (!prev.empty() && prev.size() != frame.size()) {
+      throw InputError(frame.source + ": frame size " + std::to_string(frame.size().width) + "x" +
+                       std::to_string(frame.size().height) + " differs from the first frame's " +
+                       std::to_string(prev.size().width) + "x" + std::to_string(prev.size().height));
+    }
+    auto& r = result;
+    r.frame = frame.index;
+    r.times = {};
+    r.clusters.clear();
+    r.tracks.clear();
+    if (prev.empty()) {
+      r.first = true;
+      r.ego = EgoMotion{};
+      r.evidence = nullptr;
+      r.particles.clear();
+      prev = frame;
+      return r;
+    }
+    r.first = false;
+
+    auto t0 = Clock::now();
+    r.ego = estimator->estimate(prev, frame);
+    r.times.ego = ms_since(t0);
+
+    t0 = Clock::now();
+    const MotionEvidence& evidence = compensator.compute(prev, frame, r.ego);
+    r.evidence = &evidence;
+    r.times.compensation = ms_since(t0);
+
+    t0 = Clock::now();
+    if (!filter) filter.emplace(make_default_filter(config.filter));
+    filter->step(r.ego, evidence);
+    to_particles(*filter, r.particles);
+    r.times.filter = ms_since(t0);
+
+    t0 = Clock::now();
+    clusterer.cluster(r.particles, evidence, r.clusters);
+    r.times.clusters = ms_since(t0);
+
+    t0 = Clock::now();
+    r.tracks = track_manager.update(r.clusters, r.ego, frame.index);
+    r.times.tracks = ms_since(t0);
+
+    prev = frame;
+    return r;
+  }
+};
+
+Tracker::Tracker(const TrackerConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+const TrackerResult& Tracker::process(const Frame& frame) { return impl_->process(frame); }
+
+void Tracker::reset() { impl_ = std::make_unique<Impl>(impl_->config); }
+
+const TrackerConfig& Tracker::config() const { return impl_->config; }
+
+}  // namespace egotrack
