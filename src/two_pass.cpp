@@ -79,7 +79,10 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
       const double med = median_of(s.sorted);
       for (auto& r : s.sorted) r = std::abs(r - med);
       const double mad = median_of(s.sorted);
-      eps = std::clamp(med + cfg.mad_factor * 1.4826 * mad, cfg.epsilon_min, cfg.epsilon);
+      // Pass 1 is not capped: T0 is pulled off by the outliers, so every residual may exceed
+      // epsilon; the robust threshold keeps the bulk and the next fits converge onto it.
+      eps = std::max(cfg.epsilon_min, med + cfg.mad_factor * 1.4826 * mad);
+      if (pass > 1) eps = std::min(eps, cfg.epsilon);
     }
     int count = 0;
     for (int i = 0; i < n; ++i) count += (s.next[i] = s.residual[i] < eps ? 1 : 0);
