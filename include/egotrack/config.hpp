@@ -7,6 +7,7 @@
 /// (5000)"). Stages call it on construction, so a bad value never reaches an algorithm.
 
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -73,7 +74,24 @@ struct RansacConfig {
 struct FourierMellinConfig {
   double min_peak = 0.05;     ///< Phase-correlation response below this: ok = false.
   int log_polar_size = 256;   ///< Side of the log-polar image.
-  double high_pass = 1.0;     ///< Strength of the high-pass emphasis filter.
+  /// Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier
+  /// magnitudes; 0 = off.
+  double high_pass = 1.0;
+  /// Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation
+  /// (1 = classic phase correlation, 0 = plain cross-correlation); see fourier_mellin.cpp.
+  double polar_whitening = 0.5;
+  /// Frames wider than this are registered on a copy downscaled by an integer factor
+  /// (the warp is scaled back to full resolution). 0 = always full resolution.
+  int max_work_width = 320;
+  /// Try rotation theta + 180 degrees as well and keep the stronger translation peak (the
+  /// Fourier magnitude alone cannot tell them apart).
+  bool resolve_180 = true;
+  /// Refinement passes: phase correlation of a grid of patches between the warped previous
+  /// frame and the current one, a robust similarity fit to their residual shifts. 0 = off.
+  int refine_passes = 1;
+  int refine_grid = 4;        ///< Patches per side of the refinement grid.
+  /// Grey-level standard deviation below which a frame is too uniform to register.
+  double min_texture = 2.0;
 };
 
 /// Ego-motion estimation.
@@ -123,6 +141,9 @@ struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
   double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
   int min_particles = 15;       ///< ... or with fewer particles.
+  /// A grid cell is occupied when its weight reaches this multiple of the mean particle
+  /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
+  double min_cell_weight = 0.5;
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
@@ -137,6 +158,11 @@ struct TrackManagerConfig {
   int max_misses = 4;           ///< Misses to end a track.
   double box_smoothing = 0.5;   ///< Exponential smoothing of the box (0 = none, 1 = frozen).
   int trail_length = 20;        ///< Centres kept for drawing.
+  /// Confirm a track only when it moves on its own: its centre's displacement from its
+  /// birth position (carried through every frame's ego-motion), divided by its age, must
+  /// reach this many pixels per frame. Parallax residue along depth edges stays (nearly) put
+  /// once the ego-motion is removed, so it stays tentative. 0 = off.
+  double min_own_speed = 0.5;
 };
 
 /// Everything the Tracker facade owns.
@@ -149,6 +175,51 @@ struct TrackerConfig {
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
 };
 
+/// Scoring against ground truth (docs/evaluation.md has every definition).
+struct EvaluationConfig {
+  double iou = 0.5;      ///< Match when IoU >= iou (precision/recall, CLEAR MOT, IDF1).
+  double omega_b = 0.5;  ///< Seed 000 TP: overlap > omega_b of the detections' area...
+  double omega_g = 0.5;  ///< ... and > omega_g of the GT box area.
+  /// Ground-truth classes that are scored (MOTChallenge column 8; 1 = pedestrian). Other
+  /// classes, and rows with confidence 0, are ignore regions.
+  std::vector<int> classes{1};
+};
+
+/// Colour maps the renderer can use (OpenCV's cv::COLORMAP_* of the same name).
+enum class ColorMapKind : std::uint8_t { Turbo, Inferno, Viridis, Magma, Plasma, Jet, Hot, Bone };
+[[nodiscard]] std::string_view to_string(ColorMapKind kind);
+/// Inverse of to_string ("turbo", "inferno", ...); throws ConfigError naming the value.
+[[nodiscard]] ColorMapKind parse_color_map(std::string_view name);
+
+/// The overlay video / PNG renderer (render.hpp). Sizes are in output (render) pixels.
+struct RenderConfig {
+  /// Three labelled panels side by side (uncompensated difference, compensated difference,
+  /// particles), so the output is 3x as wide; false: the particle overlay alone.
+  bool panels = false;
+  /// Scale of the frame before drawing; 0 = automatic: 2 for frames narrower than
+  /// `upscale_below` pixels, halved until the width is at most `downscale_above` for large
+  /// frames, else 1. Text and dots are drawn at output resolution, so a 320x240 input still
+  /// gets readable labels and a 1920x1080 one does not make a 5760-pixel-wide panel video.
+  double scale = 0.0;
+  int upscale_below = 480;        ///< Automatic scale: frames narrower than this are doubled.
+  int downscale_above = 1280;     ///< Automatic scale: frames wider are halved (0 = never).
+  int particle_radius = 2;        ///< Dot radius in output pixels (0 = one pixel).
+  int max_particles = 5000;       ///< Draw at most this many (an even subsample beyond).
+  ColorMapKind particle_colormap = ColorMapKind::Turbo;  ///< Weight colours, low -> high.
+  ColorMapKind diff_colormap = ColorMapKind::Inferno;    ///< Difference panels (0 = black).
+  /// Difference values at or above this are drawn at the top of the colour map; the
+  /// compensated difference is mostly small, so a full [0, 1] scale would look black.
+  double diff_display_max = 0.25;
+  /// Particle weights are coloured on a log scale spanning this many decades below the
+  /// frame's largest weight (weights lower than that get the lowest colour).
+  double weight_decades = 2.0;
+  double frame_brightness = 0.65; ///< Multiplier on the frame under the overlay, so dots stand out.
+  int trail_length = 20;          ///< Recent track centres drawn as a trail (0 = none).
+  double font_scale = 0.5;        ///< cv::putText scale for a 640-pixel-wide panel; grows with width.
+  bool draw_tentative = false;    ///< Also draw tentative tracks (thin, grey, no id label).
+  bool draw_clusters = true;      ///< Draw each cluster's 2-sigma covariance ellipse.
+};
+
 /// Throws ConfigError naming the first bad key.
 void validate(const FeatureConfig& c);
 void validate(const EstimatorConfig& c);
@@ -157,5 +228,7 @@ void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
 void validate(const TrackerConfig& c);
+void validate(const EvaluationConfig& c);
+void validate(const RenderConfig& c);
 
 }  // namespace egotrack
