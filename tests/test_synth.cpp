@@ -10,8 +10,13 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "egotrack/error.hpp"
+#include "egotrack/frame.hpp"
+#include "egotrack/io.hpp"
 #include "egotrack/synth.hpp"
+#include "test_support.hpp"
 
 using namespace egotrack;
 
@@ -310,4 +315,32 @@ TEST(Synth, OtherSizesAndCounts) {
   const auto still = generate_synthetic(c);
   EXPECT_TRUE(still.ground_truth.empty());
   for (const auto& w : still.ego_truth) EXPECT_NEAR(cv::norm(w.H_cur_prev - cv::Matx33d::eye()), 0, 1e-9);
+}
+
+// data/sample is what data/README.md says: the generator's output for its documented command.
+TEST(Synth, BundledSampleIsTheGeneratorsOutput) {
+  const auto dir = test::sample_dir();
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "no " << dir;
+  SynthConfig c;  // egotrack synth data/sample --frames 60 --objects 3 --camera mixed --seed 1
+  const auto s = generate_synthetic(c);
+  const auto gt = read_mot(dir / "gt.txt");
+  ASSERT_EQ(gt.size(), s.ground_truth.size());
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    EXPECT_EQ(gt[i].frame, s.ground_truth[i].frame);
+    EXPECT_EQ(gt[i].id, s.ground_truth[i].id);
+    EXPECT_NEAR(gt[i].box.x, s.ground_truth[i].box.x, 0.005);
+    EXPECT_NEAR(gt[i].box.height, s.ground_truth[i].box.height, 0.005);
+  }
+  const auto ego = read_ego_csv(dir / "ego_gt.csv");
+  ASSERT_EQ(ego.size(), s.ego_truth.size());
+  for (std::size_t i = 0; i < ego.size(); ++i) {
+    const cv::Point2d a = ego[i].warp.map({319, 239}), b = s.ego_truth[i].map({319, 239});
+    EXPECT_NEAR(cv::norm(a - b), 0, 1e-6);
+  }
+  const auto files = FrameSequence::list_images(dir);
+  ASSERT_EQ(files.size(), s.frames.size());
+  for (std::size_t i = 0; i < files.size(); i += 10) {
+    const cv::Mat jpg = cv::imread(files[i].string());
+    EXPECT_LT(cv::norm(jpg, s.frames[i].color, cv::NORM_L1) / jpg.total() / 3, 4.0) << files[i];  // JPEG q90
+  }
 }
