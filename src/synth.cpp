@@ -499,6 +499,43 @@ void blend(cv::Mat& dst, const cv::Mat& color, const cv::Mat& alpha) {
   }
 }
 
+// Sensor noise, measured faster than cv::RNG::fill(NORMAL) (about 11 ns per sample here, 60%
+// of the whole generator): the output is 8-bit, so round(bg + n) = bg + round(n), and
+// round(n) can be drawn from a table of 65536 rounded Gaussian samples indexed by 16-bit
+// words of a xorshift64* stream (an exact draw from that empirical distribution).
+class SensorNoise {
+ public:
+  SensorNoise(double sigma, cv::RNG& rng) : table_(65536), state_(rng.state | 1) {
+    for (auto& v : table_) v = static_cast<std::int16_t>(std::lround(rng.gaussian(sigma)));
+  }
+  // dst = saturate(src + noise), element-wise over all channels.
+  void add(const cv::Mat& src, cv::Mat& dst) {
+    dst.create(src.size(), src.type());
+    const int n = src.cols * src.channels();
+    for (int y = 0; y < src.rows; ++y) {
+      const auto* s = src.ptr<std::uint8_t>(y);
+      auto* d = dst.ptr<std::uint8_t>(y);
+      int x = 0;
+      for (; x + 4 <= n; x += 4) {
+        const std::uint64_t r = next();
+        for (int k = 0; k < 4; ++k) d[x + k] = cv::saturate_cast<std::uint8_t>(s[x + k] + table_[(r >> (16 * k)) & 0xFFFF]);
+      }
+      const std::uint64_t r = next();
+      for (int k = 0; x < n; ++x, ++k) d[x] = cv::saturate_cast<std::uint8_t>(s[x] + table_[(r >> (16 * k)) & 0xFFFF]);
+    }
+  }
+
+ private:
+  std::uint64_t next() {
+    state_ ^= state_ >> 12;
+    state_ ^= state_ << 25;
+    state_ ^= state_ >> 27;
+    return state_ * 0x2545F4914F6CDD1DULL;
+  }
+  std::vector<std::int16_t> table_;
+  std::uint64_t state_;
+};
+
 Warp to_warp(const Mat3& H_in, bool perspective) {
   Mat3 H = H_in * (1.0 / H_in(2, 2));
   Warp w = Warp::identity(perspective ? WarpModelKind::Homography : WarpModelKind::Similarity);
@@ -569,7 +606,8 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
   seq.ego_truth.reserve(static_cast<std::size_t>(n - 1));
 
   // Per-frame scratch, allocated once.
-  cv::Mat bg(fs, CV_8UC3), noise(fs, CV_32FC3), obj_buf(fs, CV_8UC3), mask_buf(fs, CV_8UC1);
+  cv::Mat bg(fs, CV_8UC3), obj_buf(fs, CV_8UC3), mask_buf(fs, CV_8UC1);
+  SensorNoise noise(cfg.noise_sigma, rng_noise);
 
   for (int i = 0; i < n; ++i) {
     const Mat3& G = path.G[static_cast<std::size_t>(i)];
@@ -633,8 +671,7 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
     f.timestamp = f.index / 30.0;
     f.source = fmt::format("synthetic:{}:seed{}", to_string(cfg.camera), cfg.seed);
     if (cfg.noise_sigma > 0) {
-      rng_noise.fill(noise, cv::RNG::NORMAL, 0.0, cfg.noise_sigma);
-      cv::add(bg, noise, f.color, cv::noArray(), CV_8UC3);
+      noise.add(bg, f.color);
     } else {
       bg.copyTo(f.color);
     }

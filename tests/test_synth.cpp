@@ -344,3 +344,26 @@ TEST(Synth, BundledSampleIsTheGeneratorsOutput) {
     EXPECT_LT(cv::norm(jpg, s.frames[i].color, cv::NORM_L1) / jpg.total() / 3, 4.0) << files[i];  // JPEG q90
   }
 }
+
+// The sensor noise is zero-mean with the configured sigma, independent between frames.
+TEST(Synth, SensorNoiseHasTheConfiguredSigma) {
+  SynthConfig c;
+  c.frames = 4;
+  c.noise_sigma = 0;
+  const auto clean = generate_synthetic(c);
+  c.noise_sigma = 2.5;
+  const auto noisy = generate_synthetic(c);
+  cv::Mat d0, d1;
+  clean.frames[1].color.convertTo(d0, CV_32F);
+  noisy.frames[1].color.convertTo(d1, CV_32F);
+  cv::Mat n1 = d1 - d0;
+  clean.frames[2].color.convertTo(d0, CV_32F);
+  noisy.frames[2].color.convertTo(d1, CV_32F);
+  cv::Mat n2 = d1 - d0;
+  cv::Scalar mean, std;
+  cv::meanStdDev(n1.reshape(1), mean, std);
+  EXPECT_NEAR(mean[0], 0.0, 0.05);
+  EXPECT_NEAR(std[0], 2.5, 0.1);  // rounding adds 1/12 variance: sqrt(6.25 + 0.083) = 2.52
+  const double corr = n1.reshape(1).dot(n2.reshape(1)) / (cv::norm(n1) * cv::norm(n2));
+  EXPECT_LT(std::abs(corr), 0.02);
+}
