@@ -14,6 +14,7 @@ PositionVelocityModel::PositionVelocityModel(const ParticleFilterConfig& c)
       half_(std::max(1, c.window) / 2),
       floor_(c.likelihood_floor),
       power_(c.likelihood_power),
+      inv_area_(1.0 / (static_cast<double>(std::max(1, c.window)) * std::max(1, c.window))),
       inv_bin_(static_cast<float>(1.0 / c.bin_size)),
       inv_bin_v_(static_cast<float>(1.0 / c.bin_velocity)) {
   // A spawned particle knows nothing of its object's motion: give it the spread the velocity

@@ -86,14 +86,15 @@ class Rng {
 [[nodiscard]] double kld_bound(int k, double epsilon, double delta);
 
 /// Draws positions with probability proportional to the evidence: the difference image is
-/// summarised on a coarse grid of `cell` x `cell` pixels (cell mean raised to `power`, the
+/// summarised on a coarse grid of cells of max(min_cell, rows / 60) pixels (cell mean raised
+/// to `power`, the
 /// likelihood's sharpening, so the proposal resembles the posterior), and a position is a
 /// cell drawn from the cumulative sum followed by a uniform offset inside the cell.
 /// Buffers are reused across frames of one size.
 class EvidenceSampler {
  public:
-  /// Preconditions: cell >= 1, power > 0.
-  explicit EvidenceSampler(int cell = 4, double power = 1.0);
+  /// Preconditions: min_cell >= 1, power > 0.
+  explicit EvidenceSampler(int min_cell = 4, double power = 1.0);
 
   /// Rebuilds the distribution from `evidence` (needs `integral`). Returns whether it holds
   /// any mass; when it does not, sample() must not be called.
@@ -106,12 +107,13 @@ class EvidenceSampler {
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
  private:
-  int cell_;
+  int min_cell_, cell_;
   double power_;
   cv::Size size_;
   int grid_cols_ = 0, grid_rows_ = 0;
   std::vector<double> cdf_;  // inclusive cumulative mass per grid cell, row-major
   double total_ = 0.0;
+  float xmax_ = 0, ymax_ = 0;  // largest positions inside the frame
 };
 
 /// What a particle model provides to the filter.

@@ -3,6 +3,7 @@
 /// The default particle model: position and own velocity in pixels (seed 001 Eq. 8-9), and
 /// the filter type built on it.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -38,12 +39,29 @@ class PositionVelocityModel {
 
   void predict(State& s, const EgoMotion& ego, Rng& rng) const {
     if (ego.ok) {
-      const cv::Point2d p = ego.warp.map(cv::Point2d(s.x, s.y));
+      const auto& a = ego.warp.params;
+      double x, y;
+      // The common models inline (Warp::map is out of line and switches per call: ~15 % of a
+      // step measured in bench_filter); the others go through map.
+      switch (ego.warp.model) {
+        case WarpModelKind::Affine:
+          x = a[0] * s.x + a[1] * s.y + a[2];
+          y = a[3] * s.x + a[4] * s.y + a[5];
+          break;
+        case WarpModelKind::Similarity:
+          x = a[0] * s.x - a[1] * s.y + a[2];
+          y = a[1] * s.x + a[0] * s.y + a[3];
+          break;
+        default: {
+          const cv::Point2d p = ego.warp.map(cv::Point2d(s.x, s.y));
+          x = p.x, y = p.y;
+        }
+      }
       const cv::Matx33d& H = ego.warp.H_cur_prev;
       const double vx = H(0, 0) * s.vx + H(0, 1) * s.vy;
       const double vy = H(1, 0) * s.vx + H(1, 1) * s.vy;
-      s.x = static_cast<float>(p.x);
-      s.y = static_cast<float>(p.y);
+      s.x = static_cast<float>(x);
+      s.y = static_cast<float>(y);
       s.vx = static_cast<float>(vx);
       s.vy = static_cast<float>(vy);
     }
@@ -55,11 +73,19 @@ class PositionVelocityModel {
 
   [[nodiscard]] float likelihood(const State& s, const MotionEvidence& ev) const {
     double mean = 0.0;
+    const int cols = ev.diff.cols, rows = ev.diff.rows;
     // Inside the frame (pixel centres at integers, so pixel i covers [i - 0.5, i + 0.5)).
-    if (s.x >= -0.5f && s.y >= -0.5f && s.x < static_cast<float>(ev.diff.cols) - 0.5f &&
-        s.y < static_cast<float>(ev.diff.rows) - 0.5f) {
-      const int cx = static_cast<int>(std::lround(s.x)), cy = static_cast<int>(std::lround(s.y));
-      mean = ev.window_mean(cx - half_, cy - half_, cx - half_ + window_, cy - half_ + window_);
+    if (s.x >= -0.5f && s.y >= -0.5f && s.x < static_cast<float>(cols) - 0.5f && s.y < static_cast<float>(rows) - 0.5f) {
+      const int cx = static_cast<int>(s.x + 0.5f), cy = static_cast<int>(s.y + 0.5f);  // >= 0: truncation rounds
+      // The window mean of MotionEvidence::window_mean, inlined (an out-of-line call per
+      // particle cost ~5 % of a step).
+      const int x0 = std::max(cx - half_, 0), y0 = std::max(cy - half_, 0);
+      const int x1 = std::min(cx - half_ + window_, cols), y1 = std::min(cy - half_ + window_, rows);
+      const auto* top = ev.integral.ptr<double>(y0);
+      const auto* bottom = ev.integral.ptr<double>(y1);
+      const double sum = bottom[x1] - bottom[x0] - top[x1] + top[x0];
+      const int area = (x1 - x0) * (y1 - y0);
+      mean = area == window_ * window_ ? sum * inv_area_ : sum / static_cast<double>(area);
     }
     const double v = mean + floor_;
     if (power_ == 2.0) return static_cast<float>(v * v);
@@ -69,7 +95,10 @@ class PositionVelocityModel {
 
   [[nodiscard]] std::uint64_t bin(const State& s) const {
     auto cell = [](float v, float inv) {
-      return static_cast<std::uint64_t>(static_cast<std::uint16_t>(static_cast<std::int32_t>(std::floor(v * inv)) + 32768));
+      const float q = v * inv;
+      auto i = static_cast<std::int32_t>(q);
+      i -= static_cast<std::int32_t>(q < static_cast<float>(i));  // floor without a libm call
+      return static_cast<std::uint64_t>(static_cast<std::uint16_t>(i + 32768));
     };
     return cell(s.x, inv_bin_) | cell(s.y, inv_bin_) << 16 | cell(s.vx, inv_bin_v_) << 32 | cell(s.vy, inv_bin_v_) << 48;
   }
@@ -91,7 +120,7 @@ class PositionVelocityModel {
  private:
   float position_noise_, velocity_noise_, damping_, spawn_velocity_;
   int window_, half_;
-  double floor_, power_;
+  double floor_, power_, inv_area_;
   float inv_bin_, inv_bin_v_;
 };
 
