@@ -113,7 +113,9 @@ json to_json(const MotScores& m) {
 
 json to_json(const RegistrationScores& r) {
   json frames = json::array();
-  for (const auto& f : r.per_frame) frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"max", f.max}});
+  for (const auto& f : r.per_frame) {
+    frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"median", f.median}, {"max", f.max}});
+  }
   return {{"frames", r.frames}, {"missing", r.missing}, {"not_ok", r.not_ok}, {"mean", r.mean},
           {"median", r.median}, {"max", r.max},         {"per_frame", frames}};
 }
@@ -151,9 +153,9 @@ void print_registration(const RegistrationScores& r, const std::string& gt_path,
                         cv::Size size, int step) {
   fmt::print("registration: true {}  estimated {}  ({}x{}, grid every {} px)\n", gt_path, est_path, size.width,
              size.height, step);
-  fmt::print("  frame  ok   mean px    max px\n");
+  fmt::print("  frame  ok   mean px  median px    max px\n");
   for (const auto& f : r.per_frame) {
-    fmt::print("  {:5d}  {:>2}  {:8.4f}  {:8.4f}\n", f.frame, f.ok ? "y" : "n", f.mean, f.max);
+    fmt::print("  {:5d}  {:>2}  {:8.4f}  {:9.4f}  {:8.4f}\n", f.frame, f.ok ? "y" : "n", f.mean, f.median, f.max);
   }
   fmt::print("overall: {} frames ({} not ok, {} without estimate): mean {:.4f}  median {:.4f}  max {:.4f} px\n",
              r.frames, r.not_ok, r.missing, r.mean, r.median, r.max);

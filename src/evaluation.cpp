@@ -313,6 +313,15 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
   return s;
 }
 
+// Median of a non-empty vector (reorders it); the mean of the two middle values for an even
+// count.
+double median(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2 == 1) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
 }  // namespace
 
 double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
@@ -463,16 +472,13 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
   }
   if (step < 1) throw ConfigError(fmt::format("eval.grid_step ({}) must be at least 1", step));
 
+  // The grid of warp.hpp's mean_grid_error: p = (i step, j step) inside the frame, so the
+  // numbers agree with the registration engineer's.
   std::vector<cv::Point2d> grid;
-  auto axis = [step](int n) {
-    std::vector<double> v;
-    for (int i = 0; i < n; i += step) v.push_back(i);
-    if (v.back() != n - 1) v.push_back(n - 1);
-    return v;
-  };
-  for (double y : axis(size.height)) {
-    for (double x : axis(size.width)) grid.emplace_back(x, y);
+  for (int y = 0; y < size.height; y += step) {
+    for (int x = 0; x < size.width; x += step) grid.emplace_back(x, y);
   }
+  std::vector<double> errors(grid.size());
 
   std::map<int, const WarpSample*> est;
   for (const auto& e : estimate) est[e.frame] = &e;
@@ -489,12 +495,13 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
     e.frame = frame;
     e.ok = it->second->ok;
     double sum = 0.0;
-    for (const auto& p : grid) {
-      const double d = cv::norm(it->second->warp.map(p) - t->warp.map(p));
-      sum += d;
-      e.max = std::max(e.max, d);
+    for (std::size_t k = 0; k < grid.size(); ++k) {
+      errors[k] = cv::norm(it->second->warp.map(grid[k]) - t->warp.map(grid[k]));
+      sum += errors[k];
     }
     e.mean = sum / static_cast<double>(grid.size());
+    e.median = median(errors);
+    e.max = *std::max_element(errors.begin(), errors.end());
     if (!e.ok) ++s.not_ok;
     s.per_frame.push_back(e);
   }
@@ -508,9 +515,7 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
     double sum = 0.0;
     for (double m : means) sum += m;
     s.mean = sum / static_cast<double>(means.size());
-    std::sort(means.begin(), means.end());
-    const std::size_t n = means.size();
-    s.median = n % 2 == 1 ? means[n / 2] : 0.5 * (means[n / 2 - 1] + means[n / 2]);
+    s.median = median(means);
   }
   return s;
 }

@@ -411,16 +411,16 @@ Warp translation(double tx, double ty) {
 
 // Truth: identity for frames 2..5. Estimates: frame 2 shifted (3, 4) -> 5 px everywhere;
 // frame 3 shifted (6, 8) -> 10 px, flagged not ok; frame 4 missing; frame 5 scales x by 1.1
-// on an 11 x 1 image with step 4: grid x = 0, 4, 8, 10 (last column included) -> errors
-// 0, 0.4, 0.8, 1.0: mean 0.55, max 1.0. Over frames: means 5, 10, 0.55 -> mean 15.55 / 3,
-// median 5; largest per-frame max 10.
+// on a 13 x 1 image with step 4: grid x = 0, 4, 8, 12 -> errors 0, 0.4, 0.8, 1.2: mean 0.6,
+// median 0.6, max 1.2. Over frames: means 5, 10, 0.6 -> mean 15.6 / 3, median 5; largest
+// per-frame max 10.
 TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   const std::vector<WarpSample> truth{{2, Warp::identity(), true}, {3, Warp::identity(), true},
                                       {4, Warp::identity(), true}, {5, Warp::identity(), true}};
   Warp scale = Warp::identity();
   scale.params[0] = 1.1;
   const std::vector<WarpSample> est{{2, translation(3, 4), true}, {3, translation(6, 8), false}, {5, scale, true}};
-  const auto s = registration_error(truth, est, cv::Size(11, 1), 4);
+  const auto s = registration_error(truth, est, cv::Size(13, 1), 4);
   EXPECT_EQ(s.frames, 3);
   EXPECT_EQ(s.missing, 1);
   EXPECT_EQ(s.not_ok, 1);
@@ -429,9 +429,10 @@ TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   EXPECT_NEAR(s.per_frame[1].mean, 10.0, 1e-12);
   EXPECT_FALSE(s.per_frame[1].ok);
   EXPECT_EQ(s.per_frame[2].frame, 5);
-  EXPECT_NEAR(s.per_frame[2].mean, 0.55, 1e-12);
-  EXPECT_NEAR(s.per_frame[2].max, 1.0, 1e-12);
-  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.55) / 3.0, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].mean, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].median, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].max, 1.2, 1e-12);
+  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.6) / 3.0, 1e-12);
   EXPECT_NEAR(s.median, 5.0, 1e-12);
   EXPECT_NEAR(s.max, 10.0, 1e-12);
   EXPECT_THROW((void)registration_error(truth, est, cv::Size(0, 10), 4), ConfigError);

@@ -132,8 +132,9 @@ struct WarpSample {
 struct FrameRegistrationError {
   int frame = 0;
   bool ok = true;      ///< The estimator's own ok flag.
-  double mean = 0.0;   ///< Mean over the grid points, pixels.
-  double max = 0.0;    ///< Largest over the grid points, pixels.
+  double mean = 0.0;    ///< Mean over the grid points, pixels.
+  double median = 0.0;  ///< Median over the grid points, pixels.
+  double max = 0.0;     ///< Largest over the grid points, pixels.
 };
 
 /// Registration error over a sequence.
@@ -147,12 +148,12 @@ struct RegistrationScores {
   std::vector<FrameRegistrationError> per_frame;  ///< Sorted by frame.
 };
 
-/// Compares estimated warps to true ones on a grid of points spaced `step` pixels over an
-/// image of `size` (both corners included). Frames are paired by number; frames flagged not
+/// Compares estimated warps to true ones on the grid p = (i step, j step) inside an image of
+/// `size` (warp.hpp's mean_grid_error grid). Frames are paired by number; frames flagged not
 /// ok are scored too (the pipeline then uses the identity), and counted in `not_ok`.
 /// Throws ConfigError when `size` is empty or `step` < 1.
 [[nodiscard]] RegistrationScores registration_error(std::span<const WarpSample> truth,
                                                     std::span<const WarpSample> estimate, cv::Size size,
-                                                    int step = 16);
+                                                    int step = 8);
 
 }  // namespace egotrack
