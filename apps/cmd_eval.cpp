@@ -28,6 +28,7 @@ struct EvalArgs {
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
   int grid_step = 8;
   bool json = false;
+  bool per_frame = false;
 };
 
 int parse_int(const std::string& text, const char* key) {
@@ -149,6 +150,14 @@ void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const st
              m.gt_ids, m.track_ids, m.matches, m.fp, m.fn, m.idtp, m.idfp, m.idfn);
 }
 
+void print_frames(const EvaluationReport& r) {
+  fmt::print("\n  frame     gt    det     tp     fp     fn   IDSW\n");
+  for (const auto& f : r.per_frame) {
+    fmt::print("  {:5d} {:6d} {:6d} {:6d} {:6d} {:6d} {:6d}\n", f.frame, f.gt, f.detections, f.tp, f.fp, f.fn,
+               f.id_switches);
+  }
+}
+
 void print_registration(const RegistrationScores& r, const std::string& gt_path, const std::string& est_path,
                         cv::Size size, int step) {
   fmt::print("registration: true {}  estimated {}  ({}x{}, grid every {} px)\n", gt_path, est_path, size.width,
@@ -211,8 +220,17 @@ void run(const EvalArgs& a) {
         out["mot_note"] = untracked ? "--boxes: detections without ids, MOT metrics skipped"
                                     : "some results have id -1, MOT metrics skipped";
       }
+      if (a.per_frame) {
+        json rows = json::array();
+        for (const auto& f : report.per_frame) {
+          rows.push_back({{"frame", f.frame}, {"gt", f.gt}, {"detections", f.detections}, {"tp", f.tp},
+                          {"fp", f.fp}, {"fn", f.fn}, {"id_switches", f.id_switches}});
+        }
+        out["per_frame"] = rows;
+      }
     } else {
       print_boxes(report, o, a.gt, res_path, untracked);
+      if (a.per_frame) print_frames(report);
     }
   }
   if (ego_mode) {
@@ -253,6 +271,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--ego", args->ego, "Estimated ego-motion, ego CSV");
   cmd->add_option("--size", args->size, "Frame size WIDTHxHEIGHT for the registration grid");
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
+  cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
   cmd->callback([args] { run(*args); });
 }

@@ -91,18 +91,27 @@ void check_unique_ids(const std::vector<int>& ids, int frame, const char* what) 
   }
 }
 
-DetectionScores score_detections(const std::vector<FrameData>& frames, double thr) {
+DetectionScores score_detections(const std::vector<FrameData>& frames, double thr, std::vector<FrameScores>& per_frame) {
   DetectionScores s;
   double iou_sum = 0.0;
-  for (const auto& f : frames) {
+  per_frame.assign(frames.size(), {});
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const auto& f = frames[k];
+    auto& pf = per_frame[k];
     const auto m = match_iou(f.gt, f.res, thr);
-    s.gt += static_cast<int>(f.gt.size());
-    s.detections += static_cast<int>(f.res.size());
+    pf.frame = f.frame;
+    pf.gt = static_cast<int>(f.gt.size());
+    pf.detections = static_cast<int>(f.res.size());
     for (std::size_t i = 0; i < m.size(); ++i) {
       if (m[i] < 0) continue;
-      ++s.tp;
+      ++pf.tp;
       iou_sum += iou(f.gt[i], f.res[static_cast<std::size_t>(m[i])]);
     }
+    pf.fp = pf.detections - pf.tp;
+    pf.fn = pf.gt - pf.tp;
+    s.gt += pf.gt;
+    s.detections += pf.detections;
+    s.tp += pf.tp;
   }
   s.fp = s.detections - s.tp;
   s.fn = s.gt - s.tp;
@@ -172,7 +181,7 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
   return s;
 }
 
-MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
+MotScores score_mot(const std::vector<FrameData>& frames, double thr, std::vector<FrameScores>& per_frame) {
   MotScores s;
   s.computed = true;
   double iou_sum = 0.0;
@@ -192,7 +201,8 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
   std::vector<int> gt_to_res;
   std::vector<char> res_used;
   std::vector<int> rest_gt, rest_res;
-  for (const auto& f : frames) {
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const auto& f = frames[k];
     const std::size_t ng = f.gt.size(), nr = f.res.size();
     s.gt += static_cast<int>(ng);
     s.detections += static_cast<int>(nr);
@@ -253,7 +263,10 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
       ++s.matches;
       ++h.matched;
       iou_sum += iou(f.gt[i], f.res[static_cast<std::size_t>(j)]);
-      if (h.last_match >= 0 && h.last_match != id) ++s.id_switches;
+      if (h.last_match >= 0 && h.last_match != id) {
+        ++s.id_switches;
+        ++per_frame[k].id_switches;
+      }
       if (h.last_match >= 0 && !h.tracked_prev) ++s.fragmentations;
       h.last_match = id;
       h.tracked_prev = true;
@@ -447,9 +460,9 @@ EvaluationReport evaluate(const std::vector<BoxRecord>& gt, const std::vector<Bo
     }
   }
 
-  report.detection = score_detections(frames, options.iou);
+  report.detection = score_detections(frames, options.iou, report.per_frame);
   report.objects = score_objects(frames, options.omega_b, options.omega_g);
-  if (tracked) report.mot = score_mot(frames, options.iou);
+  if (tracked) report.mot = score_mot(frames, options.iou, report.per_frame);
   return report;
 }
 

@@ -198,6 +198,12 @@ TEST(EvaluationMotScores, IdSwitchGivesKnownMotaAndIdf1) {
   EXPECT_EQ(r.mot.gt_ids, 2);
   EXPECT_EQ(r.mot.track_ids, 4);
   EXPECT_EQ(r.mot.mostly_tracked, 2);
+  ASSERT_EQ(r.per_frame.size(), 4u);
+  EXPECT_EQ(r.per_frame[2].frame, 3);
+  EXPECT_EQ(r.per_frame[2].id_switches, 1);  // the switch happens at frame 3
+  EXPECT_EQ(r.per_frame[0].id_switches + r.per_frame[1].id_switches + r.per_frame[3].id_switches, 0);
+  EXPECT_EQ(r.per_frame[3].fp, 1);
+  EXPECT_EQ(r.per_frame[3].tp, 2);
 }
 
 // CLEAR MOT keeps a still-valid correspondence: frame 2 has track 5 at IoU 8/12 and track 6
@@ -488,6 +494,7 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_DOUBLE_EQ(j["mot"]["idf1"].get<double>(), 12.0 / 17.0);
   EXPECT_EQ(j["objects"]["n_tp"], 8);
   EXPECT_EQ(j["objects"]["n_fp"], 1);
+  EXPECT_FALSE(j.contains("per_frame"));
 
   // --boxes: same numbers for detection, MOT skipped with a note.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --boxes '{}' --json > '{}'", test::cli().string(),
@@ -497,6 +504,15 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_TRUE(b["mot"].is_null());
   EXPECT_TRUE(b.contains("mot_note"));
   EXPECT_EQ(b["detection"]["tp"], 8);
+
+  // --per-frame adds the counts of each scored frame.
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --json --per-frame > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto pf = nlohmann::json::parse(slurp(out));
+  ASSERT_EQ(pf["per_frame"].size(), 4u);
+  EXPECT_EQ(pf["per_frame"][2]["id_switches"], 1);
+  EXPECT_EQ(pf["per_frame"][3]["fp"], 1);
 
   // The table form runs too and names the metrics.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 0.4 > '{}'", test::cli().string(),

@@ -97,11 +97,19 @@ struct MotScores {
   double idr = 0.0;        ///< idtp / (idtp + idfn).
 };
 
+/// The counts of one scored frame (detection matching; switches when MOT is computed).
+struct FrameScores {
+  int frame = 0;
+  int gt = 0, detections = 0, tp = 0, fp = 0, fn = 0;
+  int id_switches = 0;
+};
+
 /// Everything evaluate() measures.
 struct EvaluationReport {
   DetectionScores detection;
   ObjectScores objects;
   MotScores mot;
+  std::vector<FrameScores> per_frame;  ///< One per scored frame, in frame order.
   int frames = 0;              ///< Frames scored.
   int ignored_gt = 0;          ///< GT rows in scored frames that are ignore regions.
   int ignored_results = 0;     ///< Result rows dropped because they match an ignore region.
