@@ -87,6 +87,8 @@ void validate(const EstimatorConfig& c) {
   require_share("fourier_mellin.polar_whitening", c.fourier_mellin.polar_whitening);
   require(c.fourier_mellin.max_work_width == 0 || c.fourier_mellin.max_work_width >= 64,
           "fourier_mellin.max_work_width", c.fourier_mellin.max_work_width, "be 0 or at least 64");
+  require(c.fourier_mellin.candidates >= 1 && c.fourier_mellin.candidates <= 8, "fourier_mellin.candidates",
+          c.fourier_mellin.candidates, "lie in [1, 8]");
   require(c.fourier_mellin.refine_passes >= 0 && c.fourier_mellin.refine_passes <= 5,
           "fourier_mellin.refine_passes", c.fourier_mellin.refine_passes, "lie in [0, 5]");
   require(c.fourier_mellin.refine_grid >= 2 && c.fourier_mellin.refine_grid <= 8,

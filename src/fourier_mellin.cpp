@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <vector>
 
 #include <fmt/format.h>
@@ -99,11 +100,42 @@ PhaseCorrelator::PhaseCorrelator(cv::Size size, Window window, double whitening)
       }
     }
   }
+  ramp_x_.resize(static_cast<size_t>(size.width));
+  ramp_y_.resize(static_cast<size_t>(size.height));
+  for (int k = 0; k < size.width; ++k) {
+    const double a = 2.0 * kPi * k / size.width;
+    ramp_x_[static_cast<size_t>(k)] = {static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))};
+  }
+  for (int l = 0; l < size.height; ++l) {
+    const double a = 2.0 * kPi * l / size.height;
+    ramp_y_[static_cast<size_t>(l)] = {static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))};
+  }
   tmp_.create(size, CV_32F);
   spec_a_.create(size, CV_32FC2);
   spec_b_.create(size, CV_32FC2);
   cps_.create(size, CV_32FC2);
   surface_.create(size, CV_32F);
+}
+
+void PhaseCorrelator::flipped_spectrum(const cv::Mat& spec, cv::Mat& out) const {
+  CV_Assert(spec.type() == CV_32FC2 && spec.size() == size_);
+  out.create(size_, CV_32FC2);
+  for (int y = 0; y < size_.height; ++y) {
+    const auto* f = spec.ptr<cv::Vec2f>(y);
+    auto* g = out.ptr<cv::Vec2f>(y);
+    const cv::Vec2f ry = ramp_y_[static_cast<size_t>(y)];
+    for (int x = 0; x < size_.width; ++x) {
+      const cv::Vec2f rx = ramp_x_[static_cast<size_t>(x)];
+      const float pr = rx[0] * ry[0] - rx[1] * ry[1], pi = rx[0] * ry[1] + rx[1] * ry[0];
+      const float cr = f[x][0], ci = -f[x][1];  // conj(F)
+      g[x] = {pr * cr - pi * ci, pr * ci + pi * cr};
+    }
+  }
+}
+
+void PhaseCorrelator::set_window(const cv::Mat& window) {
+  CV_Assert(window.type() == CV_32F && window.size() == size_);
+  window.copyTo(window_);
 }
 
 void PhaseCorrelator::spectrum(const cv::Mat& img, cv::Mat& spec) {
@@ -115,40 +147,61 @@ void PhaseCorrelator::spectrum(const cv::Mat& img, cv::Mat& spec) {
 }
 
 PhasePeak PhaseCorrelator::correlate(const cv::Mat& spec_a, const cv::Mat& spec_b) {
+  PhasePeak peak;
+  correlate_peaks(spec_a, spec_b, std::span<PhasePeak>(&peak, 1));
+  return peak;
+}
+
+int PhaseCorrelator::correlate_peaks(const cv::Mat& spec_a, const cv::Mat& spec_b, std::span<PhasePeak> peaks,
+                                     int suppress) {
   // Normalised cross-power spectrum B conj(A) / |B conj(A)| (seed 000 Eq. 4).
   cv::mulSpectrums(spec_b, spec_a, cps_, 0, /*conjB=*/true);
   for (int y = 0; y < cps_.rows; ++y) {
     auto* c = cps_.ptr<cv::Vec2f>(y);
     for (int x = 0; x < cps_.cols; ++x) {
       const float m = std::sqrt(c[x][0] * c[x][0] + c[x][1] * c[x][1]);
-      const float inv = m > 1e-20f ? (whitening_ == 1.0f ? 1.0f / m : std::pow(m, -whitening_)) : 0.0f;
+      float inv = 0.0f;
+      if (m > 1e-20f) {
+        if (whitening_ == 1.0f) inv = 1.0f / m;
+        else if (whitening_ == 0.5f) inv = 1.0f / std::sqrt(m);
+        else if (whitening_ != 0.0f) inv = std::pow(m, -whitening_);
+        else inv = 1.0f;
+      }
       c[x][0] *= inv;
       c[x][1] *= inv;
     }
   }
   cv::dft(cps_, surface_, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
 
-  cv::Point peak;
-  double peak_value = 0;
-  cv::minMaxLoc(surface_, nullptr, &peak_value, nullptr, &peak);
   const int w = size_.width, h = size_.height;
-  auto at = [&](int x, int y) -> double {
-    return surface_.at<float>((y + h) % h, (x + w) % w);
-  };
-  double mass = 0;
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) mass += std::max(0.0, at(peak.x + dx, peak.y + dy));
-  // Sub-pixel peak after Foroosh et al. (2002): a shift d between band-limited images makes
-  // the phase-correlation surface a sinc around it, so neighbour / (neighbour + peak) is d's
-  // fraction. Measured here on 64x64 patches shifted by cubic interpolation: 0.10 px mean
-  // error against 0.18 for a parabola through the same samples (which pulls shifts towards
-  // whole pixels); on exact shifts 0.03 px (test PhaseCorrelatorSubpixelErrorIsSmall).
-  const double ox = foroosh(std::max(0.0, at(peak.x - 1, peak.y)), peak_value, std::max(0.0, at(peak.x + 1, peak.y)));
-  const double oy = foroosh(std::max(0.0, at(peak.x, peak.y - 1)), peak_value, std::max(0.0, at(peak.x, peak.y + 1)));
-  double sx = peak.x + ox, sy = peak.y + oy;
-  if (sx >= w / 2.0) sx -= w;
-  if (sy >= h / 2.0) sy -= h;
-  return {{sx, sy}, std::clamp(mass, 0.0, 1.0)};
+  auto at = [&](int x, int y) -> float& { return surface_.at<float>((y + h) % h, (x + w) % w); };
+  int found = 0;
+  for (auto& out : peaks) {
+    cv::Point peak;
+    double peak_value = 0;
+    cv::minMaxLoc(surface_, nullptr, &peak_value, nullptr, &peak);
+    if (found > 0 && peak_value <= 0) break;
+    double mass = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) mass += std::max(0.0f, at(peak.x + dx, peak.y + dy));
+    // Sub-pixel peak after Foroosh et al. (2002): a shift d between band-limited images
+    // makes the phase-correlation surface a sinc around it, so neighbour / (neighbour +
+    // peak) is d's fraction. Measured here on 64x64 patches shifted by cubic interpolation:
+    // 0.10 px mean error against 0.18 for a parabola through the same samples (which pulls
+    // shifts towards whole pixels); on exact shifts 0.03 px (PhaseCorrelatorSubpixelErrorIsSmall).
+    const double ox = foroosh(std::max(0.0f, at(peak.x - 1, peak.y)), peak_value, std::max(0.0f, at(peak.x + 1, peak.y)));
+    const double oy = foroosh(std::max(0.0f, at(peak.x, peak.y - 1)), peak_value, std::max(0.0f, at(peak.x, peak.y + 1)));
+    double sx = peak.x + ox, sy = peak.y + oy;
+    if (sx >= w / 2.0) sx -= w;
+    if (sy >= h / 2.0) sy -= h;
+    out = {{sx, sy}, std::clamp(mass, 0.0, 1.0)};
+    ++found;
+    if (found < static_cast<int>(peaks.size())) {
+      for (int dy = -suppress; dy <= suppress; ++dy)
+        for (int dx = -suppress; dx <= suppress; ++dx) at(peak.x + dx, peak.y + dy) = -1e30f;
+    }
+  }
+  return found;
 }
 
 PhasePeak PhaseCorrelator::correlate_images(const cv::Mat& a, const cv::Mat& b) {
@@ -176,6 +229,7 @@ struct FourierMellinEstimator::Impl {
   // Geometry of the current buffers.
   cv::Size full{0, 0}, work{0, 0};
   int square = 0;  // side of the centred square used for rotation and scale
+  cv::Rect inner;
   double klog = 1, kangle = 1;
 
   // Working images (CV_32F at working resolution).
@@ -185,7 +239,7 @@ struct FourierMellinEstimator::Impl {
   cv::Mat high_pass, spec_sq, mag_prev, mag_cur, map_x, map_y, polar_prev, polar_cur;
   cv::Mat spec_polar_prev, spec_polar_cur;
   // Translation stage.
-  cv::Mat warped, flipped, spec_cur, spec_warped;
+  cv::Mat warped, spec_cur, spec_warped, spec_flipped;
   // Refinement.
   int patch = 0;
   cv::Mat patch_a, patch_b, spec_pa, spec_pb;
@@ -197,7 +251,35 @@ struct FourierMellinEstimator::Impl {
   void magnitude(const cv::Mat& work_img, cv::Mat& mag);
   EgoMotion run(const Frame& prev, const Frame& cur);
   bool refine(cv::Matx33d& H, double& rms, int& used);
+  double score(const cv::Matx33d& H) const;
+
+  std::vector<PhasePeak> rs_peaks, t_peaks;
+  cv::Mat prev_blur, cur_blur;
 };
+
+// How much of the frame a candidate aligns: the number of points of a 4-pixel grid of cur
+// whose (blurred) grey level differs from prev's at the mapped place by less than 8 levels.
+// Cheap (about 5000 bilinear samples) and, unlike peak height, favours the background over
+// a large moving object.
+double FourierMellinEstimator::Impl::score(const cv::Matx33d& H) const {
+  const cv::Matx33d Hi = H.inv();
+  const int w = work.width, h = work.height;
+  int inliers = 0;
+  for (int y = 2; y < h - 2; y += 4) {
+    const auto* c = cur_blur.ptr<float>(y);
+    for (int x = 2; x < w - 2; x += 4) {
+      const double px = Hi(0, 0) * x + Hi(0, 1) * y + Hi(0, 2), py = Hi(1, 0) * x + Hi(1, 1) * y + Hi(1, 2);
+      if (px < 0 || py < 0 || px >= w - 1 || py >= h - 1) continue;
+      const int ix = static_cast<int>(px), iy = static_cast<int>(py);
+      const float fx = static_cast<float>(px - ix), fy = static_cast<float>(py - iy);
+      const float* r0 = prev_blur.ptr<float>(iy) + ix;
+      const float* r1 = prev_blur.ptr<float>(iy + 1) + ix;
+      const float v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+      inliers += std::abs(v - c[x]) < 8.0f ? 1 : 0;
+    }
+  }
+  return inliers;
+}
 
 void FourierMellinEstimator::Impl::prepare(cv::Size size) {
   if (size == full) return;
@@ -215,6 +297,8 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
   square = cv::getOptimalDFTSize(std::min(work.width, work.height));
   if (square > std::min(work.width, work.height)) square = std::min(work.width, work.height) & ~1;
   square_pc = std::make_unique<PhaseCorrelator>(cv::Size(square, square), PhaseCorrelator::Window::Radial);
+  const int x0 = (work.width - square) / 2, y0 = (work.height - square) / 2;
+  inner = cv::Rect(x0, y0, square, square);
   high_pass.create(square, square, CV_32F);
   for (int y = 0; y < square; ++y) {
     auto* row = high_pass.ptr<float>(y);
@@ -237,13 +321,15 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
   // resample the few pixels next to DC, a pattern that repeats every 90 degrees in both
   // spectra and made false rotation peaks at +-90 degrees (test: -5 deg and 3 deg steps).
   // The maps are built once and cv::remap reuses them (warpPolar rebuilds them per call).
+  // Angles cover [0, pi) only: |F| repeats after pi, and a full turn would give every peak a
+  // twin at +pi (wasting the candidates) and halve the angular resolution.
   const int n = config.log_polar_size;
   const double r_max = square / 2.0 - 1.0, r_min = std::max(2.0, square / 60.0);
   const double cx = square / 2, cy = square / 2;
   map_x.create(n, n, CV_32F);
   map_y.create(n, n, CV_32F);
   for (int i = 0; i < n; ++i) {
-    const double phi = 2.0 * kPi * i / n;
+    const double phi = kPi * i / n;
     for (int j = 0; j < n; ++j) {
       const double r = r_min * std::pow(r_max / r_min, j / static_cast<double>(n));
       map_x.at<float>(i, j) = static_cast<float>(cx + r * std::cos(phi));
@@ -251,7 +337,7 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
     }
   }
   klog = n / std::log(r_max / r_min);
-  kangle = n / (2.0 * kPi);
+  kangle = n / kPi;
   polar_prev.create(n, n, CV_32F);
   polar_cur.create(n, n, CV_32F);
   // The angle axis (rows) is periodic, so only the log-radius axis is windowed.
@@ -263,7 +349,6 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
 
   shift_pc = std::make_unique<PhaseCorrelator>(work);
   warped.create(work, CV_32F);
-  flipped.create(work, CV_32F);
 
   const int g = config.refine_grid;
   const int side = std::min(work.width, work.height) * 2 / (g + 1);
@@ -277,6 +362,10 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
   ref_w.reserve(static_cast<size_t>(g * g));
   residuals.reserve(static_cast<size_t>(g * g));
   sorted.reserve(static_cast<size_t>(g * g));
+  rs_peaks.resize(static_cast<size_t>(config.candidates));
+  t_peaks.resize(static_cast<size_t>(config.candidates));
+  prev_blur.create(work, CV_32F);
+  cur_blur.create(work, CV_32F);
 }
 
 void FourierMellinEstimator::Impl::to_work(const cv::Mat& gray, cv::Mat& out) {
@@ -289,8 +378,7 @@ void FourierMellinEstimator::Impl::to_work(const cv::Mat& gray, cv::Mat& out) {
 }
 
 void FourierMellinEstimator::Impl::magnitude(const cv::Mat& work_img, cv::Mat& mag) {
-  const int x0 = (work.width - square) / 2, y0 = (work.height - square) / 2;
-  square_pc->spectrum(work_img(cv::Rect(x0, y0, square, square)), spec_sq);
+  square_pc->spectrum(work_img(inner), spec_sq);
   // |F| with the quadrants swapped (DC to the centre) and the high-pass emphasis applied.
   const int half = square / 2;
   for (int y = 0; y < square; ++y) {
@@ -396,32 +484,55 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
   cv::remap(mag_cur, polar_cur, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
   polar_pc->spectrum(polar_prev, spec_polar_prev);
   polar_pc->spectrum(polar_cur, spec_polar_cur);
-  const PhasePeak rs = polar_pc->correlate(spec_polar_prev, spec_polar_cur);
-  // The spectrum of cur is that of prev rotated by +theta and scaled by 1/s.
-  double theta = rs.shift.y / kangle;
-  const double scale = std::exp(-rs.shift.x / klog);
-  // |F| is symmetric under 180 degrees: theta is known modulo pi here.
-  if (theta > kPi / 2) theta -= kPi;
-  if (theta <= -kPi / 2) theta += kPi;
+  const int n_rs = polar_pc->correlate_peaks(spec_polar_prev, spec_polar_cur,
+                                             std::span<PhasePeak>(rs_peaks.data(), static_cast<size_t>(config.candidates)));
 
-  // 2. Translation: phase correlation of the de-rotated, de-scaled prev with cur.
+  // 2. Translation: phase correlation of the de-rotated, de-scaled prev with cur, for each
+  // rotation-scale peak, for theta and theta + pi, for the strongest translation peaks.
+  // A large moving object makes its own peaks; the candidates are told apart by how much of
+  // the frame they align (score()), not by peak height alone.
   const cv::Point2d centre((work.width - 1) / 2.0, (work.height - 1) / 2.0);
-  const cv::Matx33d W1 = similarity_about(scale, theta, centre);
-  cv::warpAffine(prev_w, warped, affine_part(W1), work, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
+  const cv::Matx33d F(-1, 0, 2 * centre.x, 0, -1, 2 * centre.y, 0, 0, 1);
   shift_pc->spectrum(cur_w, spec_cur);
-  shift_pc->spectrum(warped, spec_warped);
-  PhasePeak best = shift_pc->correlate(spec_warped, spec_cur);
-  cv::Matx33d H = translation(best.shift) * W1;
-  if (config.resolve_180) {
-    // The other candidate, theta + pi, is the de-rotated frame turned by 180 degrees about
-    // the centre: a flip, no second interpolation.
-    cv::flip(warped, flipped, -1);
-    shift_pc->spectrum(flipped, spec_warped);
-    const PhasePeak other = shift_pc->correlate(spec_warped, spec_cur);
-    if (other.response > best.response) {
-      best = other;
-      const cv::Matx33d F(-1, 0, 2 * centre.x, 0, -1, 2 * centre.y, 0, 0, 1);
-      H = translation(other.shift) * F * W1;
+  const bool choose = n_rs > 1 || config.resolve_180 || config.candidates > 1;
+  if (choose) {
+    cv::GaussianBlur(prev_w, prev_blur, cv::Size(5, 5), 1.5);
+    cv::GaussianBlur(cur_w, cur_blur, cv::Size(5, 5), 1.5);
+  }
+  cv::Matx33d H = cv::Matx33d::eye();
+  double best_score = -1;
+  PhasePeak best;
+  const int n_t = std::min(config.candidates, 2);
+  for (int r = 0; r < n_rs; ++r) {
+    // The spectrum of cur is that of prev rotated by +theta and scaled by 1/s.
+    double theta = rs_peaks[static_cast<size_t>(r)].shift.y / kangle;
+    const double scale = std::exp(-rs_peaks[static_cast<size_t>(r)].shift.x / klog);
+    // |F| is symmetric under 180 degrees: theta is known modulo pi here.
+    if (theta > kPi / 2) theta -= kPi;
+    if (theta <= -kPi / 2) theta += kPi;
+    const cv::Matx33d W1 = similarity_about(scale, theta, centre);
+    cv::warpAffine(prev_w, warped, affine_part(W1), work, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
+    for (int flip = 0; flip < (config.resolve_180 ? 2 : 1); ++flip) {
+      if (flip == 0) {
+        shift_pc->spectrum(warped, spec_warped);
+      } else {
+        // theta + pi is the de-rotated frame turned by 180 degrees about the centre: a flip,
+        // whose spectrum follows from the one just computed (no interpolation, no transform).
+        shift_pc->flipped_spectrum(spec_warped, spec_flipped);
+        spec_flipped.copyTo(spec_warped);
+      }
+      const int found = shift_pc->correlate_peaks(spec_warped, spec_cur,
+                                                  std::span<PhasePeak>(t_peaks.data(), static_cast<size_t>(n_t)));
+      for (int k = 0; k < found; ++k) {
+        const PhasePeak& pk = t_peaks[static_cast<size_t>(k)];
+        const cv::Matx33d Hc = flip ? translation(pk.shift) * F * W1 : translation(pk.shift) * W1;
+        const double sc = choose ? score(Hc) : pk.response;
+        if (sc > best_score) {
+          best_score = sc;
+          best = pk;
+          H = Hc;
+        }
+      }
     }
   }
   em.confidence = best.response;

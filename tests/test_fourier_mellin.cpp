@@ -258,6 +258,19 @@ TEST(FourierMellin, PhaseCorrelatorSubpixelErrorIsSmall) {
   }
 }
 
+TEST(FourierMellin, FlippedSpectrumEqualsSpectrumOfFlippedImage) {
+  const cv::Mat tex = make_texture(300, 4);
+  cv::Mat a, flipped;
+  tex(cv::Rect(10, 20, 120, 90)).convertTo(a, CV_32F);
+  cv::flip(a, flipped, -1);
+  PhaseCorrelator pc(a.size());
+  cv::Mat sa, sf, expected;
+  pc.spectrum(a, sa);
+  pc.flipped_spectrum(sa, sf);
+  pc.spectrum(flipped, expected);
+  EXPECT_LT(cv::norm(sf, expected, cv::NORM_INF), 1e-3 * cv::norm(expected, cv::NORM_INF));
+}
+
 TEST(FourierMellin, RejectsBadConfigAndInput) {
   FourierMellinConfig bad;
   bad.log_polar_size = 8;

@@ -85,6 +85,9 @@ struct FourierMellinConfig {
   /// Try rotation theta + 180 degrees as well and keep the stronger translation peak (the
   /// Fourier magnitude alone cannot tell them apart).
   bool resolve_180 = true;
+  /// Rotation-scale peaks tried (and up to 2 translation peaks each); the candidate that
+  /// aligns most of the frame wins, so a large moving object does not capture the estimate.
+  int candidates = 2;
   /// Refinement passes: phase correlation of a grid of patches between the warped previous
   /// frame and the current one, a robust similarity fit to their residual shifts. 0 = off.
   int refine_passes = 1;

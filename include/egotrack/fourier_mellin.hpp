@@ -7,7 +7,9 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string_view>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -43,17 +45,30 @@ class PhaseCorrelator {
   /// peak), 0 = plain cross-correlation (least sensitive to faint fixed patterns).
   explicit PhaseCorrelator(cv::Size size, Window window = Window::Hann, double whitening = 1.0);
   [[nodiscard]] cv::Size size() const { return size_; }
+  /// Replaces the window by `window` (CV_32F, size()).
+  void set_window(const cv::Mat& window);
   /// The complex spectrum (CV_32FC2) of the zero-mean, windowed image `img` (CV_32F, size()).
   void spectrum(const cv::Mat& img, cv::Mat& spec);
+  /// The spectrum() of the image turned by 180 degrees (cv::flip(img, out, -1)), from the
+  /// spectrum of the image: e^{j 2 pi (k/W + l/H)} conj(F(k, l)), no transform needed
+  /// (every window here is symmetric under the flip).
+  void flipped_spectrum(const cv::Mat& spec, cv::Mat& out) const;
   /// The peak of the phase correlation of two spectra from spectrum(): the shift of b
   /// relative to a, refined to sub-pixel precision from the peak's neighbours in x and y.
   [[nodiscard]] PhasePeak correlate(const cv::Mat& spec_a, const cv::Mat& spec_b);
+  /// The strongest peaks.size() peaks, strongest first, each found after blanking a
+  /// (2 suppress + 1)^2 neighbourhood around the previous ones; returns how many were found.
+  int correlate_peaks(const cv::Mat& spec_a, const cv::Mat& spec_b, std::span<PhasePeak> peaks, int suppress = 3);
+  /// The correlation surface of the last correlate call (CV_32F, size(), shift 0 at (0, 0);
+  /// peaks found by correlate_peaks are blanked), for diagnostics.
+  [[nodiscard]] const cv::Mat& surface() const { return surface_; }
   /// spectrum() of both, then correlate().
   [[nodiscard]] PhasePeak correlate_images(const cv::Mat& a, const cv::Mat& b);
 
  private:
   cv::Size size_;
   float whitening_ = 1.0f;
+  std::vector<cv::Vec2f> ramp_x_, ramp_y_;  // e^{j 2 pi k / W}, e^{j 2 pi l / H}
   cv::Mat window_, tmp_, spec_a_, spec_b_, cps_, surface_;
 };
 
