@@ -144,6 +144,41 @@ void validate(const TrackManagerConfig& c) {
   require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
 }
 
+std::string_view to_string(EdgeMaskSource source) {
+  switch (source) {
+    case EdgeMaskSource::Frame: return "frame";
+    case EdgeMaskSource::Threshold: return "threshold";
+  }
+  return "unknown";
+}
+
+EdgeMaskSource parse_edge_mask_source(std::string_view name) {
+  for (auto s : {EdgeMaskSource::Frame, EdgeMaskSource::Threshold}) {
+    if (name == to_string(s)) return s;
+  }
+  throw ConfigError(fmt::format("unknown detection.edge_source '{}' (expected frame or threshold)", name));
+}
+
+void validate(const DetectionConfig& c) {
+  require(c.threshold > 0.0 && c.threshold < 1.0, "detection.threshold", c.threshold, "lie in (0, 1)");
+  require_share("detection.quantile", c.quantile);
+  require_non_negative("detection.noise_factor", c.noise_factor);
+  require_non_negative("detection.canny_low", c.canny_low);
+  require(c.canny_high >= c.canny_low, "detection.canny_high", c.canny_high,
+          fmt::format("not be below detection.canny_low ({})", c.canny_low));
+  require(c.edge_aspect >= 1.0, "detection.edge_aspect", c.edge_aspect, "be at least 1");
+  require(c.edge_min_length >= 2, "detection.edge_min_length", c.edge_min_length, "be at least 2");
+  require(c.edge_band >= 0 && c.edge_band <= 50, "detection.edge_band", c.edge_band, "lie in [0, 50]");
+  require(c.open_size >= 0 && c.open_size <= 31, "detection.open_size", c.open_size, "lie in [0, 31]");
+  require(c.close_size >= 0 && c.close_size <= 31, "detection.close_size", c.close_size, "lie in [0, 31]");
+  require(c.cluster_distance >= 1 && c.cluster_distance <= 100, "detection.cluster_distance", c.cluster_distance,
+          "lie in [1, 100]");
+  require(c.min_pixels >= 1, "detection.min_pixels", c.min_pixels, "be at least 1");
+  require(c.min_box_side >= 1, "detection.min_box_side", c.min_box_side, "be at least 1");
+  require_share("detection.min_fill", c.min_fill);
+  require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "detection.max_box_area", c.max_box_area, "lie in (0, 1]");
+}
+
 void validate(const TrackerConfig& c) {
   validate(c.ego);
   validate(c.compensation);

@@ -159,6 +159,42 @@ struct TrackManagerConfig {
   int trail_length = 20;        ///< Centres kept for drawing.
 };
 
+/// Where the edge mask of the threshold detector finds its straight edges.
+enum class EdgeMaskSource : std::uint8_t {
+  Frame,      ///< Canny on the current frame: scene edges that misregistration lights up.
+  Threshold,  ///< Seed 000's literal variant: the thresholded difference's own blobs.
+};
+[[nodiscard]] std::string_view to_string(EdgeMaskSource source);
+[[nodiscard]] EdgeMaskSource parse_edge_mask_source(std::string_view name);
+
+/// Seed 000's threshold detection pipeline (3.II) over the compensated difference: threshold,
+/// edge mask, morphology, clustering into blobs, boxes filtered by size and fill.
+struct DetectionConfig {
+  /// Foreground is I_d > max(threshold, noise_factor * q-quantile of I_d over R), the
+  /// quantile read from a histogram of I_d (no pixel sort).
+  double threshold = 0.10;
+  double quantile = 0.5;
+  double noise_factor = 4.0;
+  bool edge_mask = true;          ///< Mask out straight edges (registration errors).
+  EdgeMaskSource edge_source = EdgeMaskSource::Frame;
+  double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
+  double canny_high = 120.0;
+  /// An edge segment (8-connected Canny pixels, or a foreground blob for Threshold) whose
+  /// cv::minAreaRect has long side / short side at least this is a straight edge.
+  double edge_aspect = 6.0;
+  int edge_min_length = 20;       ///< Segments whose oriented rectangle is shorter are kept.
+  int edge_band = 3;              ///< Half-width added around a straight edge's rectangle, px.
+  int open_size = 3;              ///< Side of the opening that removes speckle (0 = off).
+  int close_size = 5;             ///< Side of the closing that fills holes (0 = off).
+  /// Foreground pixels closer than this (px) end up in one blob (Euclidean clustering by
+  /// dilation and connected components).
+  int cluster_distance = 9;
+  int min_pixels = 40;            ///< Blobs with fewer foreground pixels are dropped.
+  int min_box_side = 6;           ///< Boxes narrower or lower than this are dropped, px.
+  double min_fill = 0.15;         ///< Boxes whose foreground share is below this are dropped.
+  double max_box_area = 0.5;      ///< Boxes larger than this share of the frame are dropped.
+};
+
 /// Everything the Tracker facade owns.
 struct TrackerConfig {
   EstimatorConfig ego;
@@ -176,6 +212,7 @@ void validate(const CompensationConfig& c);
 void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
+void validate(const DetectionConfig& c);
 void validate(const TrackerConfig& c);
 
 }  // namespace egotrack
