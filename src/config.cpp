@@ -84,6 +84,31 @@ void validate(const EstimatorConfig& c) {
   require(c.fourier_mellin.log_polar_size >= 32, "fourier_mellin.log_polar_size", c.fourier_mellin.log_polar_size,
           "be at least 32");
   require_non_negative("fourier_mellin.high_pass", c.fourier_mellin.high_pass);
+  const auto& e = c.epipolar;
+  require(e.descriptor != FeatureKind::Klt, "epipolar.descriptor", to_string(e.descriptor), "be sift or orb");
+  require(e.max_corners >= 8, "epipolar.max_corners", e.max_corners, "be at least 8");
+  require(e.harris_quality > 0.0 && e.harris_quality < 1.0, "epipolar.harris_quality", e.harris_quality,
+          "lie in (0, 1)");
+  require(e.harris_k > 0.0 && e.harris_k < 0.25, "epipolar.harris_k", e.harris_k, "lie in (0, 0.25)");
+  require_non_negative("epipolar.min_distance", e.min_distance);
+  require(e.ratio > 0.0 && e.ratio <= 1.0, "epipolar.ratio", e.ratio, "lie in (0, 1]");
+  require_non_negative("epipolar.descriptor_size", e.descriptor_size);
+  require_positive("epipolar.threshold", e.threshold);
+  require(e.iterations >= 1 && e.iterations <= 20, "epipolar.iterations", e.iterations, "lie in [1, 20]");
+  require(e.ransac_confidence > 0.0 && e.ransac_confidence < 1.0, "epipolar.ransac_confidence",
+          e.ransac_confidence, "lie in (0, 1)");
+  require(e.min_background >= 8, "epipolar.min_background", e.min_background, "be at least 8 (eight-point)");
+  require_non_negative("epipolar.static_rotation_deg", e.static_rotation_deg);
+  require_non_negative("epipolar.static_translation", e.static_translation);
+  require_positive("epipolar.static_displacement", e.static_displacement);
+  require(e.refine_window == 0 || (e.refine_window >= 5 && e.refine_window % 2 == 1), "epipolar.refine_window",
+          e.refine_window, "be 0 (off) or odd and at least 5");
+  require_positive("epipolar.refine_max_shift", e.refine_max_shift);
+  if (c.kind == EstimatorKind::Epipolar && c.model != WarpModelKind::Affine && c.model != WarpModelKind::Homography &&
+      c.model != WarpModelKind::Similarity) {
+    throw ConfigError(fmt::format("ego.model ({}) must be affine, similarity or homography for the epipolar estimator",
+                                  to_string(c.model)));
+  }
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }

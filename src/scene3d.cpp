@@ -52,14 +52,14 @@ void validate(const Scene3dConfig& c) {
   require(c.object_coverage >= 0 && c.object_coverage <= 0.8, "object_coverage", c.object_coverage,
           "lie in [0, 0.8]");
   for (int i = 0; i < 3; ++i) {
-    require(c.object_amplitude[i] >= 0 && c.object_amplitude[i] <= 10, "object_amplitude", c.object_amplitude[i],
-            "have components in [0, 10]");
+    require(c.object_speed[i] >= 0 && c.object_speed[i] <= 5, "object_speed", c.object_speed[i],
+            "have components in [0, 5] metres per frame");
+    require(c.object_range[i] >= 0 && c.object_range[i] <= 20, "object_range", c.object_range[i],
+            "have components in [0, 20] metres");
   }
-  require(c.omega_min > 0 && c.omega_min <= c.omega_max, "omega_min", c.omega_min,
-          fmt::format("be positive and not exceed scene3d.omega_max ({})", c.omega_max));
-  require(c.omega_max <= 3.0, "omega_max", c.omega_max, "not exceed 3 radians per frame");
   require(c.noise_sigma >= 0 && c.noise_sigma <= 50, "noise_sigma", c.noise_sigma, "lie in [0, 50]");
   require(c.fps > 0, "fps", c.fps, "be positive");
+  require(c.supersample >= 1 && c.supersample <= 4, "supersample", c.supersample, "lie in [1, 4]");
   require(c.imu_rotation_noise_deg >= 0, "imu_rotation_noise_deg", c.imu_rotation_noise_deg, "not be negative");
   require(c.imu_translation_noise >= 0, "imu_translation_noise", c.imu_translation_noise, "not be negative");
   require(c.stereo_baseline > 0 && c.stereo_baseline <= 5, "stereo_baseline", c.stereo_baseline, "lie in (0, 5]");
@@ -86,7 +86,7 @@ struct Plane {
 struct Object {
   cv::Vec3d centre_cam0;  // centre in the camera frame at frame 1
   double width = 0, height = 0;
-  cv::Vec3d amplitude, omega, phase;
+  cv::Vec3d speed, range, start;  // per axis: signed speed, bounce half-range, start in [0, 4 range)
   double yaw_amplitude = 0, yaw_omega = 0, yaw_phase = 0;
   cv::Mat texture;
   int label = 0;
@@ -309,12 +309,13 @@ std::vector<Object> build_objects(const Scene3dConfig& cfg, const cv::Matx33d& K
     o.height = h_px * Z / K(1, 1);
     const double scale = Z / 10.0;
     for (int a = 0; a < 3; ++a) {
-      o.amplitude[a] = cfg.object_amplitude[a] * (a < 2 ? scale : 1.0) * (0.7 + 0.6 * U(rng));
-      o.omega[a] = cfg.omega_min + (cfg.omega_max - cfg.omega_min) * U(rng);
-      o.phase[a] = 2 * CV_PI * U(rng);
+      const double depth_scale = scale;
+      o.speed[a] = cfg.object_speed[a] * depth_scale * (0.6 + 0.8 * U(rng)) * (U(rng) < 0.5 ? -1 : 1);
+      o.range[a] = cfg.object_range[a] * depth_scale;
+      o.start[a] = 4 * o.range[a] * U(rng);
     }
     o.yaw_amplitude = 10 * kDeg * U(rng);
-    o.yaw_omega = cfg.omega_min + (cfg.omega_max - cfg.omega_min) * U(rng);
+    o.yaw_omega = 0.1 + 0.1 * U(rng);
     o.yaw_phase = 2 * CV_PI * U(rng);
     const double texel = std::max(o.width, o.height) / 256.0;
     o.texture = make_texture(cv::Size(std::clamp(static_cast<int>(o.width / texel), 16, 512),
@@ -328,7 +329,16 @@ std::vector<Object> build_objects(const Scene3dConfig& cfg, const cv::Matx33d& K
 /// The object as a world plane at frame index t (0-based), given the camera pose then.
 Plane object_plane(const Object& o, double t, const CameraPose& pose) {
   cv::Vec3d c = o.centre_cam0;
-  for (int a = 0; a < 3; ++a) c[a] += o.amplitude[a] * (std::sin(o.omega[a] * t + o.phase[a]) - std::sin(o.phase[a]));
+  // Triangle wave of period 4 range: constant speed, reflected at +-range.
+  auto bounce = [](double u, double range) {
+    if (range <= 0) return u;
+    const double x = std::fmod(u / range, 4.0);
+    const double w = x < 0 ? x + 4 : x;
+    return range * (w < 1 ? w : w < 3 ? 2 - w : w - 4);
+  };
+  for (int a = 0; a < 3; ++a) {
+    c[a] += bounce(o.start[a] + o.speed[a] * t, o.range[a]) - bounce(o.start[a], o.range[a]);
+  }
   const cv::Matx33d R_cam_obj = yaw_matrix(o.yaw_amplitude * std::sin(o.yaw_omega * t + o.yaw_phase));
   const cv::Vec3d u = R_cam_obj * cv::Vec3d(1, 0, 0), v = R_cam_obj * cv::Vec3d(0, 1, 0);
   const cv::Vec3d corner = c - u * (o.width / 2) - v * (o.height / 2);
@@ -384,26 +394,47 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
   seq.poses = camera_path(cfg);
   if (cfg.stereo) seq.stereo_baseline = cfg.stereo_baseline;
 
+  // Render at `supersample` times the resolution and average down (INTER_AREA): a camera
+  // integrates over each pixel, and without it far textures alias into corners that jump.
+  const int ss = cfg.supersample;
+  const cv::Size big(cfg.size.width * ss, cfg.size.height * ss);
+  // Pixel centres: x_big = ss * x + (ss - 1) / 2.
+  const cv::Matx33d S(ss, 0, (ss - 1) / 2.0, 0, ss, (ss - 1) / 2.0, 0, 0, 1);
+  const cv::Matx33d K_big = S * seq.K;
   View view;
-  view.color.create(cfg.size, CV_8UC3);
-  view.invz.create(cfg.size, CV_32F);
-  view.label.create(cfg.size, CV_8U);
-  cv::Mat noise(cfg.size, CV_16SC3), noisy;
+  view.color.create(big, CV_8UC3);
+  view.invz.create(big, CV_32F);
+  view.label.create(big, CV_8U);
+  cv::Mat color(cfg.size, CV_8UC3), invz(cfg.size, CV_32F), label(cfg.size, CV_8U);
+  cv::Mat noise(cfg.size, CV_16SC3);
   cv::RNG noise_rng(cfg.seed * 7919u + 17u);
-  std::vector<Plane> object_planes;
   const double image_area = static_cast<double>(cfg.size.area());
 
   auto render = [&](const CameraPose& pose, const CameraPose& anchor, int t, Frame& frame) {
     view.color.setTo(cv::Scalar::all(0));
     view.invz.setTo(0);
     view.label.setTo(0);
-    for (const auto& pl : world.planes) render_plane(pl, seq.K, pose, view);
-    for (const auto& o : objects) render_plane(object_plane(o, t, anchor), seq.K, pose, view);
+    for (const auto& pl : world.planes) render_plane(pl, K_big, pose, view);
+    for (const auto& o : objects) render_plane(object_plane(o, t, anchor), K_big, pose, view);
+    if (ss > 1) {
+      cv::resize(view.color, color, cfg.size, 0, 0, cv::INTER_AREA);
+      // The mean inverse depth of a pixel is its centre's when the pixel lies on one plane.
+      cv::resize(view.invz, invz, cfg.size, 0, 0, cv::INTER_AREA);
+      for (int y = 0; y < cfg.size.height; ++y) {
+        const uchar* src = view.label.ptr<uchar>(y * ss + ss / 2);
+        uchar* dst = label.ptr<uchar>(y);
+        for (int x = 0; x < cfg.size.width; ++x) dst[x] = src[x * ss + ss / 2];
+      }
+    } else {
+      view.color.copyTo(color);
+      view.invz.copyTo(invz);
+      view.label.copyTo(label);
+    }
     if (cfg.noise_sigma > 0) {
       noise_rng.fill(noise, cv::RNG::NORMAL, 0, cfg.noise_sigma);
-      cv::add(view.color, noise, frame.color, cv::noArray(), CV_8UC3);
+      cv::add(color, noise, frame.color, cv::noArray(), CV_8UC3);
     } else {
-      view.color.copyTo(frame.color);
+      color.copyTo(frame.color);
     }
     cv::cvtColor(frame.color, frame.gray, cv::COLOR_BGR2GRAY);
   };
@@ -416,19 +447,19 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
     frame.source = fmt::format("scene3d:{}:{}", to_string(cfg.path), frame.index);
     render(pose, pose, t, frame);
     seq.frames.push_back(frame);
-    seq.labels.push_back(view.label.clone());
-    cv::Mat mask = view.label > 0;
+    seq.labels.push_back(label.clone());
+    cv::Mat mask = label > 0;
     seq.coverage.push_back(cv::countNonZero(mask) / image_area);
     seq.masks.push_back(mask);
     if (cfg.keep_depth) {
       cv::Mat depth(cfg.size, CV_32F);
-      cv::divide(1.0, view.invz, depth);  // 1/0 -> 0 in OpenCV
+      cv::divide(1.0, invz, depth);  // 1/0 -> 0 in OpenCV
       seq.depth.push_back(depth);
     }
     // Visible box of each object.
     std::vector<std::array<int, 5>> ext(objects.size() + 1, {INT32_MAX, INT32_MAX, -1, -1, 0});
     for (int y = 0; y < cfg.size.height; ++y) {
-      const uchar* lb = view.label.ptr<uchar>(y);
+      const uchar* lb = label.ptr<uchar>(y);
       for (int x = 0; x < cfg.size.width; ++x) {
         if (!lb[x]) continue;
         auto& e = ext[lb[x]];

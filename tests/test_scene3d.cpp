@@ -265,9 +265,8 @@ TEST(Scene3d, BadConfigNamesTheKey) {
   c.object_coverage = 0.95;
   expect_key(c, "scene3d.object_coverage");
   c = {};
-  c.omega_min = 0.5;
-  c.omega_max = 0.2;
-  expect_key(c, "scene3d.omega_min");
+  c.object_speed = {0.1, -0.2, 0.1};
+  expect_key(c, "scene3d.object_speed");
   c = {};
   c.imu_rotation_noise_deg = -1;
   expect_key(c, "scene3d.imu_rotation_noise_deg");

@@ -76,6 +76,40 @@ struct FourierMellinConfig {
   double high_pass = 1.0;     ///< Strength of the high-pass emphasis filter.
 };
 
+/// Seed 003's epipolar background split (epipolar.hpp): Harris corners with SIFT (or ORB)
+/// descriptors, F from the IMU prior (or RANSAC without one), split by epipolar distance,
+/// normalised eight-point refits, RANSAC, then the warp fitted on background points.
+struct EpipolarConfig {
+  FeatureKind descriptor = FeatureKind::Sift;  ///< sift or orb (klt is not a descriptor).
+  int max_corners = 1000;         ///< Harris corners per frame.
+  double harris_quality = 0.001;  ///< Corner response threshold relative to the strongest.
+  double harris_k = 0.04;         ///< Harris detector free parameter.
+  double min_distance = 6.0;      ///< Minimum corner spacing, pixels.
+  double ratio = 0.8;             ///< Lowe ratio test on the two nearest descriptors.
+  /// Keypoint size given to the descriptor, px (OpenCV's SIFT describes a patch of radius
+  /// about 5 x size; ORB needs 31); 0 = the descriptor's default (SIFT 4, ORB 31).
+  double descriptor_size = 0.0;
+  double threshold = 1.0;         ///< Epipolar distance above which a feature is foreground, px.
+  int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
+  double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
+  int min_background = 15;        ///< Fewer background features: EgoMotion::ok = false.
+  /// Static-camera branch: when the IMU rotation is below `static_rotation_deg` and the
+  /// translation below `static_translation` (metres), features are split by displacement:
+  /// foreground when they moved more than `static_displacement` pixels.
+  double static_rotation_deg = 0.05;
+  double static_translation = 0.005;
+  double static_displacement = 1.5;
+  /// Fit the registration warp on the background features with RANSAC (ransac.threshold;
+  /// picks the dominant plane) instead of least squares over all of them.
+  bool robust_warp = false;
+  /// Refine each descriptor match to sub-pixel with Lucas-Kanade started at the matched
+  /// corner (window side `refine_window`, px; 0 = off). Not in seed 003: independently
+  /// detected corners are often a different nearby corner, 1-5 px off, which the 1 px split
+  /// then calls moving (see docs/epipolar.md for the measured effect).
+  int refine_window = 11;
+  double refine_max_shift = 6.0;  ///< Drop a match that refinement moves farther than this, px.
+};
+
 /// Ego-motion estimation.
 struct EstimatorConfig {
   EstimatorKind kind = EstimatorKind::TwoPass;
@@ -85,6 +119,7 @@ struct EstimatorConfig {
   ThreeBestConfig three_best;
   RansacConfig ransac;
   FourierMellinConfig fourier_mellin;
+  EpipolarConfig epipolar;
 };
 
 /// Compensated difference (MotionEvidence).

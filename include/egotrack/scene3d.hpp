@@ -45,14 +45,18 @@ struct Scene3dConfig {
   /// Target share of the image the objects cover (sum of their projected areas at frame 1);
   /// the achieved per-frame share is in Scene3dSequence::coverage.
   double object_coverage = 0.2;
-  /// Own motion of the objects relative to the camera, as amplitudes of a 3-D oscillation
-  /// (x, y, z in the camera frame, metres at 10 m depth, scaled with depth) with angular
-  /// frequencies drawn from [omega_min, omega_max] radians per frame and random phases.
-  cv::Vec3d object_amplitude{0.8, 0.5, 1.5};
-  double omega_min = 0.15;
-  double omega_max = 0.35;
+  /// Own motion of the objects relative to the camera: along each axis of the camera frame
+  /// (x, y, z) an object moves at a constant speed (drawn from [0.6, 1.4] x object_speed,
+  /// random sign; metres per frame) and bounces back at +-object_range (metres) around its
+  /// start, like a walker or a car crossing to and fro; plus a slow yaw of up to 10 degrees.
+  /// The values are for an object at 10 m and scale with its depth (so the image motion and
+  /// the relative change of size are about the same for near and far objects).
+  cv::Vec3d object_speed{0.25, 0.12, 0.25};
+  cv::Vec3d object_range{1.2, 0.5, 2.0};
   unsigned seed = 1;
   double noise_sigma = 1.0;       ///< Std of the Gaussian sensor noise, grey levels (>= 0).
+  /// Render at this many times the resolution and average down (anti-aliasing), in [1, 4].
+  int supersample = 2;
   double fps = 10.0;              ///< Frame::timestamp = index / fps.
   /// IMU error model (seed 003 uses a calibrated IMU): per-frame Gaussian noise and a constant
   /// bias, on the rotation (degrees, per axis of the rotation vector) and the translation
