@@ -318,19 +318,22 @@ void Renderer::draw_clusters(std::span<const Cluster> clusters, cv::Mat& panel) 
 void Renderer::draw_tracks(std::span<const Track> tracks, cv::Mat& panel) {
   const RenderLayout& L = layout_;
   const int box_thickness = std::max(2, static_cast<int>(std::lround(L.font * 4)));
-  const double label_font = L.font * 1.2;
-  for (const Track& t : tracks) {
-    if (t.state == TrackState::Ended) continue;
-    const bool confirmed = t.state == TrackState::Confirmed;
-    if (!confirmed && !config_.draw_tentative) continue;
+  auto visible = [&](const Track& t) {
+    return t.state == TrackState::Confirmed || (t.state == TrackState::Tentative && config_.draw_tentative);
+  };
+  auto corners = [&](const Track& t) {
     const cv::Point2d a = map(t.box.tl()), b = map(t.box.br());
-    const cv::Point p0(cvRound(a.x), cvRound(a.y)), p1(cvRound(b.x), cvRound(b.y));
-    if (!confirmed) {
+    return std::pair{cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x), cvRound(b.y))};
+  };
+  // Pass 1: trails and boxes; pass 2: labels, so that no box is drawn over a label.
+  for (const Track& t : tracks) {
+    if (!visible(t)) continue;
+    const auto [p0, p1] = corners(t);
+    if (t.state == TrackState::Tentative) {
       cv::rectangle(panel, p0, p1, kTentativeColor, 1, cv::LINE_8);
       continue;
     }
     const cv::Scalar color = track_color(t.id);
-
     if (config_.trail_length > 0 && t.trail.size() > 1) {
       const std::size_t keep = std::min(t.trail.size(), static_cast<std::size_t>(config_.trail_length));
       trail_.clear();
@@ -345,21 +348,45 @@ void Renderer::draw_tracks(std::span<const Track> tracks, cv::Mat& panel) {
       }
     }
     cv::rectangle(panel, p0, p1, color, box_thickness, cv::LINE_8);
+  }
 
-    // Id label: filled in the track's colour, just above the box (inside it at the top edge).
+  // Id labels: filled in the track's colour. Placed greedily at the first of a few spots
+  // around the box that lies inside the panel and overlaps no label placed before (above
+  // left, above right, below left, below right, inside top left), else where it overlaps least.
+  const double font = L.font * 1.15;
+  const int thickness = std::max(2, static_cast<int>(std::lround(font * 2.6)));  // bold: ids must read at a glance
+  placed_.clear();
+  for (const Track& t : tracks) {
+    if (t.state != TrackState::Confirmed) continue;
+    const auto [p0, p1] = corners(t);
+    const cv::Scalar color = track_color(t.id);
     text_ = fmt::format("{}", t.id);
     int baseline = 0;
-    const cv::Size ts = cv::getTextSize(text_, kFont, label_font, L.thickness + 1, &baseline);
-    const int pad = std::max(2, static_cast<int>(std::lround(label_font * 6)));
+    const cv::Size ts = cv::getTextSize(text_, kFont, font, thickness, &baseline);
+    const int pad = std::max(3, static_cast<int>(std::lround(font * 6)));
     const int lw = ts.width + 2 * pad, lh = ts.height + 2 * pad;
-    int x0 = std::min(p0.x, p1.x) - box_thickness / 2;
-    int y0 = std::min(p0.y, p1.y) - box_thickness / 2 - lh;
-    if (y0 < 0) y0 = std::min(p0.y, p1.y) + box_thickness / 2 + 1;
-    x0 = std::clamp(x0, 0, std::max(0, panel.cols - lw));
-    y0 = std::clamp(y0, 0, std::max(0, panel.rows - lh));
-    cv::rectangle(panel, cv::Rect(x0, y0, lw, lh), color, cv::FILLED);
-    cv::putText(panel, text_, cv::Point(x0 + pad, y0 + pad + ts.height), kFont, label_font, text_on(color),
-                L.thickness + 1, cv::LINE_AA);
+    const int half = box_thickness / 2;
+    const int left = std::min(p0.x, p1.x) - half, right = std::max(p0.x, p1.x) + half + 1;
+    const int top = std::min(p0.y, p1.y) - half, bottom = std::max(p0.y, p1.y) + half + 1;
+    const cv::Point candidates[] = {{left, top - lh}, {right - lw, top - lh}, {left, bottom},
+                                    {right - lw, bottom}, {left + box_thickness, top + box_thickness}};
+    cv::Rect best;
+    int best_overlap = -1;
+    for (const cv::Point& c : candidates) {
+      const cv::Rect r(std::clamp(c.x, 0, std::max(0, panel.cols - lw)), std::clamp(c.y, 0, std::max(0, panel.rows - lh)), lw, lh);
+      // A spot that had to be pushed inside the panel counts as a full overlap: it would cover the box.
+      int overlap = r.tl() == c ? 0 : lw * lh;
+      for (const cv::Rect& q : placed_) overlap += (r & q).area();
+      if (best_overlap < 0 || overlap < best_overlap) {
+        best = r;
+        best_overlap = overlap;
+      }
+      if (overlap == 0) break;
+    }
+    placed_.push_back(best);
+    cv::rectangle(panel, best, color, cv::FILLED);
+    cv::putText(panel, text_, cv::Point(best.x + pad, best.y + pad + ts.height), kFont, font, text_on(color), thickness,
+                cv::LINE_AA);
   }
 }
 
@@ -399,8 +426,10 @@ void Renderer::draw_header(const RenderInput& in) {
   }
   text_.clear();
   auto out = std::back_inserter(text_);
-  fmt::format_to(out, "frame {}  |  {} particles  |  {} clusters  |  {} tracks", in.frame.index,
-                 in.particles.size(), in.clusters.size(), confirmed);
+  auto plural = [](std::size_t n) { return n == 1 ? "" : "s"; };
+  fmt::format_to(out, "frame {}  |  {} particle{}  |  {} cluster{}  |  {} track{}", in.frame.index, in.particles.size(),
+                 plural(in.particles.size()), in.clusters.size(), plural(in.clusters.size()), confirmed,
+                 plural(static_cast<std::size_t>(confirmed)));
   if (tentative > 0 && config_.draw_tentative) fmt::format_to(out, " (+{} tentative)", tentative);
   if (in.fps > 0) fmt::format_to(out, "  |  {:.1f} frames/s", in.fps);
   cv::putText(canvas_, text_, {pad, text_y(0)}, kFont, L.font, kHeaderText, L.thickness, cv::LINE_AA);

@@ -42,6 +42,19 @@ int count_color(const cv::Mat& img, cv::Rect r, cv::Vec3b c) {
   return n;
 }
 
+// Pixels that look like label text: near white or near black (neither a track colour, whose
+// channels span [51, 255], nor the dimmed grey test frames).
+int count_text(const cv::Mat& img, cv::Rect r) {
+  r &= cv::Rect(0, 0, img.cols, img.rows);
+  int n = 0;
+  for (int y = r.y; y < r.br().y; ++y)
+    for (int x = r.x; x < r.br().x; ++x) {
+      const cv::Vec3b c = img.at<cv::Vec3b>(y, x);
+      n += (c[0] > 215 && c[1] > 215 && c[2] > 215) || (c[0] < 30 && c[1] < 30 && c[2] < 30);
+    }
+  return n;
+}
+
 Track confirmed_track(int id, cv::Rect2d box) {
   Track t;
   t.id = id;
@@ -140,7 +153,7 @@ TEST(Render, HeavierParticlesAreDrawnOnTop) {
 
 TEST(Render, ConfirmedTrackBoxAndIdLabel) {
   Renderer r{RenderConfig{}};
-  const Frame f = plain_frame({320, 240}, {40, 40, 40});
+  const Frame f = plain_frame({320, 240}, {200, 200, 200});
   const cv::Rect2d box(100, 90, 60, 50);
   const std::vector<Track> tracks{confirmed_track(7, box)};
   const cv::Mat& img = r.render(RenderInput{f, nullptr, {}, {}, tracks});
@@ -154,26 +167,44 @@ TEST(Render, ConfirmedTrackBoxAndIdLabel) {
   // Inside the box the frame is untouched.
   EXPECT_NE(at(img, r.to_output({box.x + box.width / 2, box.y + box.height / 2}, fs, 0)), color);
   // The label: a filled patch of the track colour just above the box's top-left corner,
-  // with text of another colour in it.
+  // with the id written on it in white or black.
   const cv::Point2d tl = r.to_output(box.tl(), fs, 0);
-  const cv::Rect label_area(cvRound(tl.x) - 2, cvRound(tl.y) - 36, 44, 34);
-  const int filled = count_color(img, label_area, color);
-  EXPECT_GT(filled, 300);
-  // The id itself, in white or black on that patch.
-  const int text = count_color(img, label_area, {255, 255, 255}) + count_color(img, label_area, {0, 0, 0});
-  EXPECT_GT(text, 20);
-  // Nothing of the track colour well above the label.
+  const cv::Rect label_area(cvRound(tl.x) - 3, cvRound(tl.y) - 34, 40, 32);
+  EXPECT_GT(count_color(img, label_area, color), 150);
+  EXPECT_GT(count_text(img, label_area), 15);
+  // Nothing of the track colour well above the label, and no text next to the box.
   EXPECT_EQ(count_color(img, label_area - cv::Point(0, 60), color), 0);
+  EXPECT_EQ(count_text(img, label_area + cv::Point(200, 0)), 0);
 }
 
-TEST(Render, LabelMovesInsideWhenTheBoxTouchesTheTop) {
+TEST(Render, LabelMovesWhenTheBoxTouchesTheTop) {
   Renderer r{RenderConfig{}};
-  const Frame f = plain_frame({320, 240}, {40, 40, 40});
+  const Frame f = plain_frame({320, 240}, {200, 200, 200});
   const cv::Rect2d box(100, 0, 60, 50);
   const std::vector<Track> tracks{confirmed_track(2, box)};
   const cv::Mat& img = r.render(RenderInput{f, nullptr, {}, {}, tracks});
-  const cv::Point2d tl = r.to_output(box.tl(), f.size(), 0);
-  EXPECT_GT(count_color(img, cv::Rect(cvRound(tl.x), cvRound(tl.y) + 2, 44, 34), to_vec(track_color(2))), 300);
+  const RenderLayout L = r.layout(f.size());
+  // No room above: the label goes below the box instead, not off the panel into the header.
+  const cv::Point2d bl = r.to_output({box.x, box.br().y}, f.size(), 0);
+  const cv::Rect below(cvRound(bl.x) - 3, cvRound(bl.y) + 1, 40, 32);
+  EXPECT_GT(count_color(img, below, to_vec(track_color(2))), 150);
+  EXPECT_GT(count_text(img, below), 15);
+  EXPECT_EQ(count_color(img, cv::Rect(0, 0, img.cols, L.header_height), to_vec(track_color(2))), 0);
+}
+
+TEST(Render, LabelsOfNeighboursDoNotOverlap) {
+  Renderer r{RenderConfig{}};
+  const Frame f = plain_frame({320, 240}, {200, 200, 200});
+  // Two boxes side by side whose default (above-left) label spots would collide.
+  const Track a = confirmed_track(1, {100, 100, 6, 40}), b = confirmed_track(2, {102, 100, 30, 40});
+  const cv::Point2d tl = r.to_output({90, 70}, f.size(), 0);
+  const cv::Rect above(cvRound(tl.x), cvRound(tl.y), 120, 58);  // the band above both boxes
+  const std::vector<Track> alone{a}, both{a, b};
+  const int label_a = count_color(r.render(RenderInput{f, nullptr, {}, {}, alone}), above, to_vec(track_color(1)));
+  const cv::Mat& img = r.render(RenderInput{f, nullptr, {}, {}, both});
+  EXPECT_GT(label_a, 150);
+  EXPECT_EQ(count_color(img, above, to_vec(track_color(1))), label_a);  // not covered by label 2
+  EXPECT_GT(count_color(img, above, to_vec(track_color(2))), 150);      // and label 2 is there too
 }
 
 TEST(Render, TentativeAndEndedTracksNotDrawnByDefault) {

@@ -116,6 +116,7 @@ class Renderer {
   std::vector<int> order_;
   std::vector<std::uint8_t> levels_;
   std::vector<cv::Point> trail_;
+  std::vector<cv::Rect> placed_;         // id labels placed this frame
   std::string text_;
 };
 
