@@ -197,6 +197,11 @@ const cv::Mat& Renderer::render(const RenderInput& in) {
   draw_particles(in.particles, overlay);
   if (config_.draw_clusters) draw_clusters(in.clusters, overlay);
   draw_tracks(in.tracks, overlay);
+  // Thin separators between panels, in the header's colour, so two dark difference images
+  // do not run into each other.
+  for (int i = 1; i < L.panels; ++i) {
+    canvas_(cv::Rect(i * L.panel.width, L.line_height, 2, L.output.height - L.line_height)).setTo(kHeaderBackground);
+  }
   draw_header(in);
   return canvas_;
 }

@@ -277,8 +277,9 @@ TEST(Render, PanelsShowTheDifferenceImages) {
 
   // First frame: both difference panels black.
   const cv::Mat first = r.render(RenderInput{f}).clone();
+  // (The first two columns of the second and third panels are the separator.)
   const cv::Rect raw_roi(0, L.header_height, L.panel.width, L.panel.height);
-  const cv::Rect comp_roi = raw_roi + cv::Point(L.panel.width, 0);
+  const cv::Rect comp_roi(L.panel.width + 2, L.header_height, L.panel.width - 2, L.panel.height);
   EXPECT_EQ(cv::countNonZero(first(raw_roi).reshape(1)), 0);
   EXPECT_EQ(cv::countNonZero(first(comp_roi).reshape(1)), 0);
 
@@ -304,6 +305,36 @@ TEST(Render, PanelsShowTheDifferenceImages) {
   ev.diff(cv::Rect(200, 100, 20, 20)).setTo(0.05);
   const cv::Mat& img2 = r.render(RenderInput{f, &ev});
   EXPECT_GT(color_distance(at(img2, r.to_output({210, 110}, f.size(), 1)), zero), 60);
+}
+
+TEST(Render, UntrustedEvidenceAndFailedEgoMotionAreFlagged) {
+  RenderConfig cfg;
+  cfg.panels = true;
+  Renderer r(cfg);
+  auto scene = test::make_render_scene({320, 240});
+  const RenderLayout L = r.layout(scene.frame.size());
+  const cv::Rect header(0, 0, L.output.width, L.header_height);
+  // The warning colour is orange; the header is otherwise grey text and the colour bars.
+  auto orange = [&](const cv::Mat& img) {
+    cv::Mat hsv, mask;
+    cv::cvtColor(img(header), hsv, cv::COLOR_BGR2HSV);
+    cv::inRange(hsv, cv::Scalar(10, 150, 150), cv::Scalar(25, 255, 255), mask);
+    // Ignore the legends (right part of each panel's header slot).
+    int n = 0;
+    for (int i = 0; i < 3; ++i) n += cv::countNonZero(mask(cv::Rect(i * L.panel.width, 0, L.panel.width / 2, L.header_height)));
+    return n;
+  };
+  EXPECT_EQ(orange(r.render(scene.input())), 0);
+  scene.evidence.trusted = false;
+  EXPECT_GT(orange(r.render(scene.input())), 50);
+  scene.evidence.trusted = true;
+  scene.ego.ok = false;
+  scene.ego.message = "9 features, need 12";
+  // Ego summary is right-aligned on line 1 in panel mode: look at the whole header there.
+  cv::Mat hsv, mask;
+  cv::cvtColor(r.render(scene.input())(cv::Rect(0, 0, L.output.width, L.line_height)), hsv, cv::COLOR_BGR2HSV);
+  cv::inRange(hsv, cv::Scalar(10, 150, 150), cv::Scalar(25, 255, 255), mask);
+  EXPECT_GT(cv::countNonZero(mask), 50);
 }
 
 TEST(Render, ReusesItsBuffer) {
