@@ -107,6 +107,14 @@ void validate(const EstimatorConfig& c) {
   require(c.fourier_mellin.log_polar_size >= 32, "fourier_mellin.log_polar_size", c.fourier_mellin.log_polar_size,
           "be at least 32");
   require_non_negative("fourier_mellin.high_pass", c.fourier_mellin.high_pass);
+  require_share("fourier_mellin.polar_whitening", c.fourier_mellin.polar_whitening);
+  require(c.fourier_mellin.max_work_width == 0 || c.fourier_mellin.max_work_width >= 64,
+          "fourier_mellin.max_work_width", c.fourier_mellin.max_work_width, "be 0 or at least 64");
+  require(c.fourier_mellin.refine_passes >= 0 && c.fourier_mellin.refine_passes <= 5,
+          "fourier_mellin.refine_passes", c.fourier_mellin.refine_passes, "lie in [0, 5]");
+  require(c.fourier_mellin.refine_grid >= 2 && c.fourier_mellin.refine_grid <= 8,
+          "fourier_mellin.refine_grid", c.fourier_mellin.refine_grid, "lie in [2, 8]");
+  require_non_negative("fourier_mellin.min_texture", c.fourier_mellin.min_texture);
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }
@@ -144,6 +152,7 @@ void validate(const ClusterConfig& c) {
   require_positive("cluster.cell", c.cell);
   require_share("cluster.min_mass", c.min_mass);
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
+  require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
@@ -155,6 +164,7 @@ void validate(const TrackManagerConfig& c) {
   require(c.max_misses >= 0, "tracks.max_misses", c.max_misses, "not be negative");
   require(c.box_smoothing >= 0.0 && c.box_smoothing < 1.0, "tracks.box_smoothing", c.box_smoothing, "lie in [0, 1)");
   require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
+  require_non_negative("tracks.min_own_speed", c.min_own_speed);
 }
 
 void validate(const TrackerConfig& c) {
@@ -164,6 +174,13 @@ void validate(const TrackerConfig& c) {
   validate(c.cluster);
   validate(c.tracks);
   require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
+}
+
+void validate(const EvaluationConfig& c) {
+  require(c.iou > 0.0 && c.iou <= 1.0, "eval.iou", c.iou, "lie in (0, 1]");
+  require(c.omega_b >= 0.0 && c.omega_b < 1.0, "eval.omega_b", c.omega_b, "lie in [0, 1)");
+  require(c.omega_g >= 0.0 && c.omega_g < 1.0, "eval.omega_g", c.omega_g, "lie in [0, 1)");
+  require(!c.classes.empty(), "eval.classes", "[]", "name at least one class");
 }
 
 void validate(const RenderConfig& c) {

@@ -7,6 +7,7 @@
 /// (5000)"). Stages call it on construction, so a bad value never reaches an algorithm.
 
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -73,7 +74,24 @@ struct RansacConfig {
 struct FourierMellinConfig {
   double min_peak = 0.05;     ///< Phase-correlation response below this: ok = false.
   int log_polar_size = 256;   ///< Side of the log-polar image.
-  double high_pass = 1.0;     ///< Strength of the high-pass emphasis filter.
+  /// Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier
+  /// magnitudes; 0 = off.
+  double high_pass = 1.0;
+  /// Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation
+  /// (1 = classic phase correlation, 0 = plain cross-correlation); see fourier_mellin.cpp.
+  double polar_whitening = 0.5;
+  /// Frames wider than this are registered on a copy downscaled by an integer factor
+  /// (the warp is scaled back to full resolution). 0 = always full resolution.
+  int max_work_width = 320;
+  /// Try rotation theta + 180 degrees as well and keep the stronger translation peak (the
+  /// Fourier magnitude alone cannot tell them apart).
+  bool resolve_180 = true;
+  /// Refinement passes: phase correlation of a grid of patches between the warped previous
+  /// frame and the current one, a robust similarity fit to their residual shifts. 0 = off.
+  int refine_passes = 1;
+  int refine_grid = 4;        ///< Patches per side of the refinement grid.
+  /// Grey-level standard deviation below which a frame is too uniform to register.
+  double min_texture = 2.0;
 };
 
 /// Ego-motion estimation.
@@ -123,6 +141,9 @@ struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
   double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
   int min_particles = 15;       ///< ... or with fewer particles.
+  /// A grid cell is occupied when its weight reaches this multiple of the mean particle
+  /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
+  double min_cell_weight = 0.5;
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
@@ -137,6 +158,11 @@ struct TrackManagerConfig {
   int max_misses = 4;           ///< Misses to end a track.
   double box_smoothing = 0.5;   ///< Exponential smoothing of the box (0 = none, 1 = frozen).
   int trail_length = 20;        ///< Centres kept for drawing.
+  /// Confirm a track only when it moves on its own: its centre's displacement from its
+  /// birth position (carried through every frame's ego-motion), divided by its age, must
+  /// reach this many pixels per frame. Parallax residue along depth edges stays (nearly) put
+  /// once the ego-motion is removed, so it stays tentative. 0 = off.
+  double min_own_speed = 0.5;
 };
 
 /// Everything the Tracker facade owns.
@@ -147,6 +173,16 @@ struct TrackerConfig {
   ClusterConfig cluster;
   TrackManagerConfig tracks;
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
+};
+
+/// Scoring against ground truth (docs/evaluation.md has every definition).
+struct EvaluationConfig {
+  double iou = 0.5;      ///< Match when IoU >= iou (precision/recall, CLEAR MOT, IDF1).
+  double omega_b = 0.5;  ///< Seed 000 TP: overlap > omega_b of the detections' area...
+  double omega_g = 0.5;  ///< ... and > omega_g of the GT box area.
+  /// Ground-truth classes that are scored (MOTChallenge column 8; 1 = pedestrian). Other
+  /// classes, and rows with confidence 0, are ignore regions.
+  std::vector<int> classes{1};
 };
 
 /// Colour maps the renderer can use (OpenCV's cv::COLORMAP_* of the same name).
@@ -192,6 +228,7 @@ void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
 void validate(const TrackerConfig& c);
+void validate(const EvaluationConfig& c);
 void validate(const RenderConfig& c);
 
 }  // namespace egotrack
