@@ -1,0 +1,319 @@
+// egotrack track: run the tracker over a sequence (or a dataset root of sequences) and write
+// the overlay video, tracks (MOTChallenge and JSON lines), the ego-motion CSV and a summary.
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "cli.hpp"
+#include "cli_common.hpp"
+#include "config_file.hpp"
+#include "egotrack/error.hpp"
+#include "egotrack/frame.hpp"
+#include "egotrack/io.hpp"
+#include "egotrack/render.hpp"
+#include "egotrack/tracker.hpp"
+#include "egotrack/video_writer.hpp"
+#include "progress.hpp"
+#include "run_control.hpp"
+
+namespace egotrack::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+struct TrackOptions {
+  std::string input;
+  std::string out_dir;             // -o: the output folder (single input) or root (dataset)
+  std::string ego, tracks, jsonl;  // explicit single files
+  std::string video, frames_dir;
+  bool panels = false;
+  bool no_video = false;
+  bool strict = false;
+  SequenceOptions sequence;
+  TrackerOverrides overrides;
+  RenderConfig render;
+};
+
+/// Where one sequence's outputs go; empty paths are not written.
+struct OutputPlan {
+  fs::path dir;  // empty when only explicit files are written
+  fs::path ego, tracks, jsonl, video, frames_dir, summary;
+};
+
+OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool dataset, const std::string& name) {
+  OutputPlan plan;
+  const bool explicit_files = !o.ego.empty() || !o.tracks.empty() || !o.jsonl.empty() || !o.video.empty();
+  if (!explicit_files || !o.out_dir.empty() || dataset) {
+    fs::path root = o.out_dir.empty() ? fs::path("out") : fs::path(o.out_dir);
+    plan.dir = (dataset || o.out_dir.empty()) ? root / name : root;
+    plan.ego = plan.dir / "ego.csv";
+    plan.tracks = plan.dir / "tracks.txt";
+    plan.jsonl = plan.dir / "tracks.jsonl";
+    if (!o.no_video) plan.video = plan.dir / "overlay.mp4";
+    plan.summary = plan.dir / "summary.json";
+  }
+  // An explicit flag writes that file where it is given (for a dataset, beside the others).
+  auto pick = [&](const std::string& flag, fs::path& slot) {
+    if (flag.empty()) return;
+    slot = dataset ? plan.dir / fs::path(flag).filename() : fs::path(flag);
+  };
+  pick(o.ego, plan.ego);
+  pick(o.tracks, plan.tracks);
+  pick(o.jsonl, plan.jsonl);
+  pick(o.video, plan.video);
+  if (!o.frames_dir.empty()) plan.frames_dir = dataset ? fs::path(o.frames_dir) / name : fs::path(o.frames_dir);
+  (void)input;
+  return plan;
+}
+
+json track_json(const Track& t) {
+  return {{"id", t.id},
+          {"state", t.state == TrackState::Confirmed ? "confirmed" : t.state == TrackState::Ended ? "ended" : "tentative"},
+          {"box", {t.box.x, t.box.y, t.box.width, t.box.height}},
+          {"centre", {t.centre.x, t.centre.y}},
+          {"velocity", {t.velocity.x, t.velocity.y}},
+          {"confidence", t.confidence},
+          {"age", t.age},
+          {"hits", t.hits}};
+}
+
+json cluster_json(const Cluster& c) {
+  return {{"particles", c.num_particles},
+          {"mass", c.mass},
+          {"mean", {c.mean.x, c.mean.y}},
+          {"covariance", {c.covariance(0, 0), c.covariance(0, 1), c.covariance(1, 1)}},
+          {"velocity", {c.velocity.x, c.velocity.y}},
+          {"box", {c.box.x, c.box.y, c.box.width, c.box.height}},
+          {"evidence", c.evidence}};
+}
+
+/// Running means of the per-stage times.
+struct StageStats {
+  StageTimes sum;
+  int frames = 0;
+  void add(const StageTimes& t) {
+    sum.ego += t.ego;
+    sum.compensation += t.compensation;
+    sum.filter += t.filter;
+    sum.clusters += t.clusters;
+    sum.tracks += t.tracks;
+    ++frames;
+  }
+  [[nodiscard]] json to_json() const {
+    auto stage = [&](double total_ms) {
+      const double ms = frames ? total_ms / frames : 0.0;
+      return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}};
+    };
+    return {{"ego_motion", stage(sum.ego)},     {"compensation", stage(sum.compensation)},
+            {"particle_filter", stage(sum.filter)}, {"clusters", stage(sum.clusters)},
+            {"tracks", stage(sum.tracks)},      {"pipeline", stage(sum.total())}};
+  }
+};
+
+/// Runs one sequence; returns its summary (also written to plan.summary).
+json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::path& input, const OutputPlan& plan,
+                  const std::string& name) {
+  FrameSequence frames(input, o.sequence.frame_options(o.strict));
+  frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
+  if (frames.size() < 2) {
+    throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
+  }
+  if (!plan.dir.empty()) fs::create_directories(plan.dir);
+
+  Tracker tracker(config);
+  std::optional<EgoCsvWriter> ego_out;
+  std::optional<MotWriter> tracks_out;
+  std::optional<AtomicFile> jsonl_out;
+  if (!plan.ego.empty()) ego_out.emplace(plan.ego);
+  if (!plan.tracks.empty()) tracks_out.emplace(plan.tracks);
+  if (!plan.jsonl.empty()) jsonl_out.emplace(plan.jsonl);
+
+  RenderConfig render_config = o.render;
+  render_config.panels = render_config.panels || o.panels;
+  const bool rendering = !plan.video.empty() || !plan.frames_dir.empty();
+  std::optional<Renderer> renderer;
+  std::unique_ptr<VideoSink> video;
+  std::unique_ptr<PngSink> pngs;
+  if (rendering) renderer.emplace(render_config);
+
+  Progress progress(name, frames.size(), !global_options().quiet);
+  const auto start = std::chrono::steady_clock::now();
+  StageStats stats;
+  int processed = 0, ego_failures = 0;
+  std::vector<int> confirmed_ids;
+  double fps_smoothed = 0.0;
+  bool interrupted = false;
+
+  while (auto frame = frames.next()) {
+    const auto t_frame = std::chrono::steady_clock::now();
+    const TrackerResult& r = tracker.process(*frame);
+    ++processed;
+    if (!r.first) {
+      stats.add(r.times);
+      if (!r.ego.ok) ++ego_failures;
+      if (ego_out) ego_out->write(r.frame, r.ego);
+    }
+    json line{{"frame", r.frame}};
+    if (!r.first) {
+      line["ego"] = {{"ok", r.ego.ok}, {"model", to_string(r.ego.warp.model)}, {"inliers", r.ego.inliers},
+                     {"rms", r.ego.rms}};
+    }
+    line["particles"] = r.particles.size();
+    line["tracks"] = json::array();
+    for (const Track& t : r.tracks) {
+      if (t.state != TrackState::Confirmed) continue;
+      if (tracks_out) tracks_out->write(BoxRecord{r.frame, t.id, t.box, t.confidence, -1});
+      line["tracks"].push_back(track_json(t));
+      if (std::find(confirmed_ids.begin(), confirmed_ids.end(), t.id) == confirmed_ids.end()) confirmed_ids.push_back(t.id);
+    }
+    line["clusters"] = json::array();
+    for (const Cluster& c : r.clusters) line["clusters"].push_back(cluster_json(c));
+    if (jsonl_out) jsonl_out->stream() << line.dump() << '\n';
+    // Flushed per frame, so an interrupted run keeps every frame it finished.
+    if (tracks_out) tracks_out->flush();
+    if (jsonl_out) jsonl_out->flush();
+    if (ego_out) ego_out->flush();
+
+    if (renderer) {
+      RenderInput in{*frame};
+      in.evidence = r.evidence;
+      in.particles = r.particles;
+      in.clusters = r.clusters;
+      in.tracks = r.tracks;
+      in.fps = fps_smoothed;
+      in.ego = r.first ? nullptr : &r.ego;
+      const cv::Mat& image = renderer->render(in);
+      if (!plan.video.empty() && !video) {
+        video = std::make_unique<VideoSink>(plan.video, image.size(), frames.fps() > 0 ? frames.fps() : 10.0);
+      }
+      if (!plan.frames_dir.empty() && !pngs) pngs = std::make_unique<PngSink>(plan.frames_dir);
+      if (video) video->write(image);
+      if (pngs) pngs->write(image);
+    }
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_frame).count();
+    const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
+    fps_smoothed = fps_smoothed == 0.0 ? fps_now : 0.9 * fps_smoothed + 0.1 * fps_now;
+    progress.update(processed);
+    if (StopRequest::requested()) {
+      interrupted = true;
+      spdlog::warn("{}: interrupted after frame {}; closing outputs", name, r.frame);
+      break;
+    }
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  json outputs = json::object();
+  if (ego_out) { ego_out->close(); outputs["ego"] = plan.ego.string(); }
+  if (tracks_out) { tracks_out->close(); outputs["tracks"] = plan.tracks.string(); }
+  if (jsonl_out) { jsonl_out->commit(); outputs["jsonl"] = plan.jsonl.string(); }
+  if (video) { video->close(); outputs["video"] = video->path().string(); }
+  if (pngs) { pngs->close(); outputs["frames_dir"] = plan.frames_dir.string(); }
+
+  json summary{{"sequence", name},
+               {"input", input.string()},
+               {"frames", processed},
+               {"seconds", seconds},
+               {"fps", seconds > 0 ? processed / seconds : 0.0},
+               {"stages", stats.to_json()},
+               {"ego_failures", ego_failures},
+               {"tracks", confirmed_ids.size()},
+               {"interrupted", interrupted},
+               {"outputs", outputs},
+               {"config", config_to_json(config)}};
+  if (!plan.summary.empty()) {
+    AtomicFile out(plan.summary);
+    out.stream() << summary.dump(2) << '\n';
+    out.commit();
+  }
+  return summary;
+}
+
+void run_track(const TrackOptions& o) {
+  StopRequest::install();
+  TrackerConfig config = o.overrides.apply();
+  const fs::path input(o.input);
+  if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
+
+  const bool dataset = fs::is_directory(input) && FrameSequence::is_dataset_root(input);
+  std::vector<std::pair<std::string, fs::path>> sequences;
+  if (dataset) {
+    for (const auto& entry : fs::directory_iterator(input)) {
+      const auto name = entry.path().filename().string();
+      if (!entry.is_directory() || name.empty() || name[0] == '.') continue;
+      if (FrameSequence::list_images(entry.path()).empty()) continue;
+      sequences.emplace_back(name, entry.path());
+    }
+    std::sort(sequences.begin(), sequences.end());
+  } else {
+    sequences.emplace_back(sequence_name(input), input);
+  }
+
+  json combined = json::array();
+  for (const auto& [name, path] : sequences) {
+    const OutputPlan plan = plan_outputs(o, input, dataset, name);
+    const json s = run_sequence(o, config, path, plan, name);
+    combined.push_back(s);
+    fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}\n", name, s["frames"].get<int>(),
+               s["seconds"].get<double>(), s["fps"].get<double>(), s["tracks"].get<std::size_t>(),
+               plan.dir.empty() ? "" : " -> " + plan.dir.string(), s["interrupted"].get<bool>() ? " (interrupted)" : "");
+    if (StopRequest::requested()) break;
+  }
+  if (dataset) {
+    const fs::path root = o.out_dir.empty() ? fs::path("out") : fs::path(o.out_dir);
+    fs::create_directories(root);
+    json summary{{"input", input.string()}, {"sequences", combined}};
+    int frames = 0;
+    double seconds = 0;
+    for (const auto& s : combined) {
+      frames += s["frames"].get<int>();
+      seconds += s["seconds"].get<double>();
+    }
+    summary["frames"] = frames;
+    summary["seconds"] = seconds;
+    summary["fps"] = seconds > 0 ? frames / seconds : 0.0;
+    AtomicFile out(root / "summary.json");
+    out.stream() << summary.dump(2) << '\n';
+    out.commit();
+    fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), frames,
+               seconds > 0 ? frames / seconds : 0.0, (root / "summary.json").string());
+  }
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<TrackOptions>();
+  auto* cmd = app.add_subcommand("track", "Track independently moving objects in a sequence, a video or a dataset root");
+  cmd->add_option("INPUT", o->input,
+                  "Folder of frames, video file, or dataset root holding one folder of frames per sequence")
+      ->required();
+  cmd->add_option("-o,--output", o->out_dir,
+                  "Output folder (default out/<input name>/; for a dataset root, DIR/<sequence>/)");
+  cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
+  cmd->add_option("--tracks", o->tracks, "Write confirmed tracks (MOTChallenge) here");
+  cmd->add_option("--json", o->jsonl, "Write one JSON object per frame (tracks, clusters) here");
+  cmd->add_option("--video", o->video, "Write the overlay video here (.mp4 H.264, or .avi MJPG)");
+  cmd->add_flag("--no-video", o->no_video, "Do not render the overlay video");
+  cmd->add_flag("--panels", o->panels, "Render uncompensated difference | compensated difference | particles");
+  cmd->add_option("--frames-dir", o->frames_dir, "Also write the rendered frames as PNG into this folder");
+  cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
+  add_sequence_options(*cmd, o->sequence);
+  add_tracker_options(*cmd, o->overrides);
+  cmd->callback([o] {
+    setup_logging(global_options().verbosity, global_options().quiet);
+    run_track(*o);
+  });
+}
+
+const bool registered = register_command(10, setup);
+
+}  // namespace
+}  // namespace egotrack::cli
