@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   CLI::App app{"egotrack: detect and track objects that move on their own in video from a moving camera.\n"
                "Run 'egotrack <command> --help' for the options of a command."};
   app.require_subcommand(1);
+  app.fallthrough();  // global flags (-q, -v) may also follow the subcommand
   app.set_version_flag("--version", "egotrack 0.1.0");
   auto& global = cli::global_options();
   app.add_flag("-q,--quiet", global.quiet, "No progress line")->trigger_on_parse();
