@@ -97,6 +97,8 @@ void validate(const EstimatorConfig& c) {
   require(c.two_pass.epsilon_min <= c.two_pass.epsilon, "two_pass.epsilon_min", c.two_pass.epsilon_min,
           fmt::format("not exceed two_pass.epsilon ({})", c.two_pass.epsilon));
   require(c.two_pass.max_passes >= 2, "two_pass.max_passes", c.two_pass.max_passes, "be at least 2");
+  require(c.two_pass.trim > 0.0 && c.two_pass.trim <= 1.0, "two_pass.trim", c.two_pass.trim, "lie in (0, 1]");
+  require(c.two_pass.trim_passes >= 0, "two_pass.trim_passes", c.two_pass.trim_passes, "not be negative");
   require(c.three_best.min_triangle_area > 0.0 && c.three_best.min_triangle_area < 0.5,
           "three_best.min_triangle_area", c.three_best.min_triangle_area, "lie in (0, 0.5)");
   require(c.three_best.candidates >= 3, "three_best.candidates", c.three_best.candidates, "be at least 3");

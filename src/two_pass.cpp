@@ -61,28 +61,41 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   s.next.resize(corr.size());
   s.residual.resize(corr.size());
   std::optional<Warp> w;
-  int passes = 0;
-  for (int pass = 1; pass <= cfg.max_passes; ++pass) {
+  auto fit_and_residuals = [&](int pass) {
     w = fit_selected(model, corr, s.use);
-    ++passes;
-    if (!w) {
-      return failed(model, fmt::format("degenerate {} fit on pass {}", to_string(model), pass), n);
-    }
+    if (!w) return false;
     for (int i = 0; i < n; ++i) {
       const cv::Point2d d = w->map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
       s.residual[i] = std::hypot(d.x, d.y);
     }
-    if (pass == cfg.max_passes) break;
+    (void)pass;
+    return true;
+  };
+  if (!fit_and_residuals(1)) return failed(model, fmt::format("degenerate {} fit on all correspondences", to_string(model)), n);
+  // Concentration passes (as in FAST-LTS): refit on the share `trim` with the smallest
+  // residuals until that subset repeats. T0 on all points is pulled towards slowly moving
+  // objects; thresholding its residuals directly can lock onto that compromise (measured on
+  // forward motion: 1 px error where the trimmed start gives 0.02 px, docs/registration.md).
+  const int keep = std::max(need, static_cast<int>(std::ceil(cfg.trim * n)));
+  for (int c = 0; c < cfg.trim_passes && keep < n; ++c) {
+    s.sorted = s.residual;
+    std::nth_element(s.sorted.begin(), s.sorted.begin() + (keep - 1), s.sorted.end());
+    const double cut = s.sorted[static_cast<std::size_t>(keep - 1)];
+    for (int i = 0; i < n; ++i) s.next[i] = s.residual[i] <= cut ? 1 : 0;
+    if (s.next == s.use) break;
+    std::swap(s.use, s.next);
+    if (!fit_and_residuals(0)) return failed(model, fmt::format("degenerate {} fit on the trimmed set", to_string(model)), n);
+  }
+  // Jung-Sukhatme's passes: threshold the residuals at epsilon, refit on the inliers, until
+  // the inlier set stops changing.
+  for (int pass = 1; pass < cfg.max_passes; ++pass) {
     double eps = cfg.epsilon;
     if (cfg.robust_epsilon) {
       s.sorted = s.residual;
       const double med = median_of(s.sorted);
       for (auto& r : s.sorted) r = std::abs(r - med);
       const double mad = median_of(s.sorted);
-      // Pass 1 is not capped: T0 is pulled off by the outliers, so every residual may exceed
-      // epsilon; the robust threshold keeps the bulk and the next fits converge onto it.
-      eps = std::max(cfg.epsilon_min, med + cfg.mad_factor * 1.4826 * mad);
-      if (pass > 1) eps = std::min(eps, cfg.epsilon);
+      eps = std::clamp(med + cfg.mad_factor * 1.4826 * mad, cfg.epsilon_min, cfg.epsilon);
     }
     int count = 0;
     for (int i = 0; i < n; ++i) count += (s.next[i] = s.residual[i] < eps ? 1 : 0);
@@ -94,6 +107,9 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
     }
     if (s.next == s.use) break;
     std::swap(s.use, s.next);
+    if (!fit_and_residuals(pass + 1)) {
+      return failed(model, fmt::format("degenerate {} fit on pass {}", to_string(model), pass + 1), n);
+    }
   }
   EgoMotion e;
   e.warp = (model == WarpModelKind::Bilinear || model == WarpModelKind::PseudoPerspective) && !frame.empty()

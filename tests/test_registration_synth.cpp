@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include "egotrack/ego_motion.hpp"
+#include "egotrack/features.hpp"
+#include "egotrack/two_pass.hpp"
 #include "egotrack/synth.hpp"
 #include "egotrack/warp.hpp"
 
@@ -109,4 +111,77 @@ TEST(RegistrationSynth, RansacBaselineIsAccurateToo) {
               a.ok, a.pairs);
   EXPECT_EQ(a.ok, a.pairs);
   EXPECT_LE(a.mean, 0.1);
+}
+
+// The sweep behind TwoPassConfig's defaults (docs/registration.md). Not a check: run with
+//   build/bin/test_registration_synth --gtest_also_run_disabled_tests --gtest_filter='*Sweep*'
+TEST(RegistrationSynth, DISABLED_EpsilonSweep) {
+  struct Case {
+    const char* name;
+    SynthConfig cfg;
+    WarpModelKind model;
+  };
+  std::vector<Case> cases;
+  for (auto m : {CameraMotion::Pan, CameraMotion::Zoom, CameraMotion::Rotate, CameraMotion::Shake, CameraMotion::Mixed,
+                 CameraMotion::Forward}) {
+    for (int hard = 0; hard < 2; ++hard) {
+      SynthConfig c;
+      c.camera = m;
+      c.frames = 40;
+      c.seed = 3 + hard;
+      if (hard) c.objects = 6, c.object_size_max = 0.3, c.object_speed_min = 0.5;
+      cases.push_back({hard ? "hard" : "default", c,
+                       m == CameraMotion::Forward ? WarpModelKind::PseudoPerspective : WarpModelKind::Affine});
+    }
+  }
+  // Correspondences once per pair; the sweep re-fits only.
+  struct Pair {
+    Correspondences c;
+    Warp truth;
+    WarpModelKind model;
+    bool hard;
+  };
+  std::vector<Pair> pairs;
+  for (const auto& k : cases) {
+    const SynthSequence seq = generate_synthetic(k.cfg);
+    CorrespondenceFinder f(FeatureConfig{});
+    for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+      pairs.push_back({f.find(seq.frames[i], seq.frames[i + 1]), seq.ego_truth[i], k.model, k.cfg.objects > 3});
+    }
+  }
+  auto score = [&](const TwoPassConfig& tp) {
+    std::array<std::vector<double>, 2> err;
+    for (const auto& p : pairs) {
+      const EgoMotion e = fit_two_pass(p.c, p.model, tp, {320, 240});
+      err[p.hard].push_back(mean_grid_error(e.ok ? e.warp : Warp::identity(), p.truth, {320, 240}));
+    }
+    std::string out;
+    for (auto& v : err) {
+      const double mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+      std::sort(v.begin(), v.end());
+      out += fmt::format(" | {:6.3f} {:6.3f} {:6.3f}", mean, v[v.size() / 2], v.back());
+    }
+    return out;
+  };
+  std::printf("%zu pairs; columns: mean median worst px (default objects | 6 larger, slower objects)\n", pairs.size());
+  for (int trim : {0, 3}) {
+    for (double cap : {1.0, 2.0, 4.0}) {
+      for (double k : {1.0, 2.0, 3.0, 5.0}) {
+        for (double lo : {0.25, 0.5, 1.0}) {
+          if (lo > cap) continue;
+          TwoPassConfig tp;
+          tp.trim_passes = trim, tp.epsilon = cap, tp.mad_factor = k, tp.epsilon_min = lo;
+          std::printf("trim %d robust cap %.1f k %.0f min %.2f%s\n", trim, cap, k, lo, score(tp).c_str());
+        }
+      }
+    }
+    for (double eps : {0.5, 1.0, 2.0, 4.0}) {
+      TwoPassConfig tp;
+      tp.trim_passes = trim, tp.robust_epsilon = false, tp.epsilon = eps, tp.epsilon_min = std::min(eps, 0.5);
+      std::printf("trim %d fixed  eps %.1f              %s\n", trim, eps, score(tp).c_str());
+    }
+    TwoPassConfig tp;
+    tp.trim_passes = trim, tp.max_passes = 2;
+    std::printf("trim %d default, max_passes 2          %s\n", trim, score(tp).c_str());
+  }
 }

@@ -45,14 +45,20 @@ enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMel
 /// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3).
 struct TwoPassConfig {
   /// Inlier threshold, pixels: |f(t+1) - T0(f(t))| < epsilon. When `robust_epsilon` is on,
-  /// the threshold of each pass is max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)),
-  /// capped at `epsilon`.
+  /// the threshold of each pass is median(r) + mad_factor * 1.4826 * MAD(r) over all
+  /// residuals r, clamped to [epsilon_min, epsilon] (the sweep is in docs/registration.md).
   double epsilon = 2.0;
   bool robust_epsilon = true;
   double mad_factor = 3.0;
   double epsilon_min = 0.5;
   /// Two passes are Jung-Sukhatme's minimum; iterate until the inlier set stops changing.
   int max_passes = 5;
+  /// Before thresholding, refit up to `trim_passes` times on the share `trim` of the
+  /// correspondences with the smallest residuals (least-trimmed-squares concentration), so a
+  /// T0 pulled off by moving objects does not lock the inlier set (docs/registration.md).
+  /// trim_passes = 0 gives plain Jung-Sukhatme.
+  double trim = 0.5;
+  int trim_passes = 3;
 };
 
 /// Seed 001's closed-form affine from the three best matches (3.1.4).

@@ -22,11 +22,12 @@ struct TwoPassScratch {
 
 /// The iterated least-squares fit of `model` on given correspondences.
 ///
-/// Pass k: fit on the current inliers (all in pass 1); residuals r_i = |cur_i - T(prev_i)|
-/// over all N correspondences; threshold eps = epsilon, or, with robust_epsilon, eps =
-/// clamp(median(r) + mad_factor * 1.4826 * MAD(r), epsilon_min, epsilon) (median and MAD
-/// over all N, so they stay robust while outliers are fewer than half); inliers =
-/// {r_i < eps}. Stops when the inlier set repeats or after max_passes fits.
+/// T0 is fitted on all N; then up to trim_passes concentration steps refit on the share
+/// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
+/// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
+/// robust_epsilon eps = clamp(median(r) + mad_factor * 1.4826 * MAD(r), epsilon_min,
+/// epsilon) (median and MAD over all N, robust while outliers are fewer than half),
+/// inliers = {r_i < eps}, refit on them; until the inlier set repeats or max_passes fits.
 /// Returns ok = false with a message when there are fewer correspondences or inliers than
 /// the model needs, or the fit is degenerate. `frame` sizes the H_cur_prev of bilinear and
 /// pseudo-perspective warps. features/estimator are left for the caller.
