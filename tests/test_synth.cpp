@@ -4,13 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "egotrack/error.hpp"
 #include "egotrack/frame.hpp"
@@ -366,4 +366,51 @@ TEST(Synth, SensorNoiseHasTheConfiguredSigma) {
   EXPECT_NEAR(std[0], 2.5, 0.1);  // rounding adds 1/12 variance: sqrt(6.25 + 0.083) = 2.52
   const double corr = n1.reshape(1).dot(n2.reshape(1)) / (cv::norm(n1) * cv::norm(n2));
   EXPECT_LT(std::abs(corr), 0.02);
+}
+
+TEST(SynthCli, WritesFramesGroundTruthAndEgoCsv) {
+  if (test::cli().empty()) GTEST_SKIP() << "no egotrack program";
+  const auto dir = test::scratch("synth_cli");
+  const std::string cmd = test::cli().string() + " -q synth " + (dir / "out").string() +
+                          " --frames 5 --objects 2 --camera pan --size 160x120 --seed 3";
+  ASSERT_EQ(test::run(cmd), 0) << cmd;
+  const auto files = FrameSequence::list_images(dir / "out");
+  ASSERT_EQ(files.size(), 5u);
+  SynthConfig c;
+  c.frames = 5;
+  c.objects = 2;
+  c.camera = CameraMotion::Pan;
+  c.size = {160, 120};
+  c.seed = 3;
+  const auto s = generate_synthetic(c);
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    EXPECT_EQ(files[i].filename().string(), "frame_00000" + std::to_string(i + 1) + ".png");
+    EXPECT_EQ(cv::norm(cv::imread(files[i].string()), s.frames[i].color, cv::NORM_INF), 0) << files[i];
+  }
+  EXPECT_EQ(read_mot(dir / "out" / "gt.txt").size(), s.ground_truth.size());
+  EXPECT_EQ(read_ego_csv(dir / "out" / "ego_gt.csv").size(), 4u);
+}
+
+TEST(SynthCli, BadValuesNameTheOption) {
+  if (test::cli().empty()) GTEST_SKIP() << "no egotrack program";
+  const auto dir = test::scratch("synth_cli_bad");
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"--frames 1", "--frames"},      {"--frames abc", "--frames"}, {"--camera dolly", "--camera"},
+      {"--size 10x", "--size"},        {"--size 8x8", "--size"},     {"--objects -2", "--objects"},
+      {"--seed -1", "--seed"},         {"--format gif", "--format"},
+  };
+  for (const auto& [args, option] : cases) {
+    const auto err = dir / "stderr.txt";
+    const std::string cmd =
+        test::cli().string() + " synth " + (dir / "out").string() + " " + args + " 2> " + err.string();
+    EXPECT_NE(test::run(cmd), 0) << args;
+    std::ifstream in(err);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find(option), std::string::npos) << args << " -> " << text;
+    // Our own checks give one line; CLI11's conversion errors add a "Run with --help" line.
+    if (args != "--frames abc") {
+      EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << "one line: " << text;
+    }
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "gt.txt"));
 }
