@@ -58,6 +58,8 @@ void validate(const SynthConfig& c) {
                      c.object_speed_min, c.object_speed_max));
   if (!(c.object_speed_max <= 64.0))
     fail(fmt::format("synth.object_speed_max ({}) must be at most 64", c.object_speed_max));
+  if (!(c.object_turn_max >= 0.0 && c.object_turn_max <= 10.0))
+    fail(fmt::format("synth.object_turn_max ({}) must be in [0, 10]", c.object_turn_max));
   if (!(c.camera_speed >= 0.0 && c.camera_speed <= 5.0))
     fail(fmt::format("synth.camera_speed ({}) must be in [0, 5]", c.camera_speed));
   if (!(c.object_contrast >= 0.0 && c.object_contrast <= 1.0))
@@ -316,11 +318,21 @@ ObjectLook make_object(cv::Size2d size, double contrast, cv::RNG& rng) {
 
 enum class Role { Enter, Leave, Cross, Stay };
 
+// An object moves at constant speed along a circular arc (constant turn rate; a straight
+// line when turn = 0), in canvas coordinates: through `at` at frame index `ref`.
 struct ObjectPlan {
-  cv::Point2d start;     // centre at frame index 0, canvas (world) coordinates
-  cv::Point2d velocity;  // canvas units per frame
+  cv::Point2d at;        // centre at frame index ref, canvas (world) coordinates
+  int ref = 0;
+  double heading = 0;    // direction of motion at ref, radians
+  double speed = 0;      // canvas units per frame
+  double turn = 0;       // radians per frame
   cv::Size2d size;       // canvas units
-  cv::Point2d centre(int i) const { return start + velocity * static_cast<double>(i); }
+  cv::Point2d centre(int i) const {
+    const double t = i - ref;
+    if (std::abs(turn) < 1e-9) return at + speed * t * cv::Point2d(std::cos(heading), std::sin(heading));
+    const double h = heading + turn * t, r = speed / turn;
+    return at + r * cv::Point2d(std::sin(h) - std::sin(heading), std::cos(heading) - std::cos(h));
+  }
 };
 
 // Object-local coordinates (offset from the object's centre, canvas units) -> frame.
@@ -340,7 +352,7 @@ Mat3 object_to_frame(const Mat3& G, const ObjectPlan& o, int i, bool billboard) 
 // How many frame pixels one canvas unit of the object covers at canvas point c.
 double object_scale(const Mat3& G, cv::Point2d c, bool billboard) {
   ObjectPlan at;
-  at.start = c;
+  at.at = c;
   return billboard ? object_to_frame(G, at, 0, true)(0, 0) : local_scale(G, c);
 }
 
@@ -446,8 +458,11 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       const double scale = object_scale(G[ref], centre_c, billboard);
       ObjectPlan plan;
       plan.size = px_size / scale;
-      plan.velocity = dir * (speed / scale);
-      plan.start = centre_c - plan.velocity * static_cast<double>(ref);
+      plan.at = centre_c;
+      plan.ref = ref;
+      plan.heading = std::atan2(dir.y, dir.x);
+      plan.speed = speed / scale;
+      plan.turn = rng.uniform(-cfg.object_turn_max, cfg.object_turn_max + 1e-12) * kDeg;
 
       std::vector<double> frac(n);
       int visible = 0;

@@ -8,6 +8,7 @@
 #include <iterator>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -27,6 +28,21 @@ SynthConfig config(CameraMotion camera, unsigned seed = 1) {
   c.camera = camera;
   c.seed = seed;
   return c;
+}
+
+// Sequences are generated once per (camera, seed, noise, objects) and shared by the tests, to
+// keep this executable fast.
+const SynthSequence& cached(CameraMotion camera, unsigned seed, bool noise = true, int objects = 3) {
+  static std::map<std::tuple<int, unsigned, bool, int>, SynthSequence> cache;
+  const auto key = std::make_tuple(static_cast<int>(camera), seed, noise, objects);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    SynthConfig c = config(camera, seed);
+    if (!noise) c.noise_sigma = 0;
+    c.objects = objects;
+    it = cache.emplace(key, generate_synthetic(c)).first;
+  }
+  return it->second;
 }
 
 const CameraMotion kAllMotions[] = {CameraMotion::Pan,   CameraMotion::Zoom,    CameraMotion::Rotate,
@@ -129,7 +145,7 @@ TEST(Synth, DeterministicForASeedDifferentForAnother) {
 
 TEST(Synth, WarpMapAgreesWithMatrix) {
   for (auto m : kAllMotions) {
-    const auto s = generate_synthetic(config(m));
+    const auto& s = cached(m, 1);
     for (const auto& w : s.ego_truth) {
       EXPECT_EQ(w.model, m == CameraMotion::Forward ? WarpModelKind::Homography : WarpModelKind::Similarity);
       for (cv::Point2d p : {cv::Point2d(0, 0), cv::Point2d(319, 0), cv::Point2d(160, 120), cv::Point2d(0, 239)}) {
@@ -146,7 +162,7 @@ TEST(Synth, WarpMapAgreesWithMatrix) {
 // rotation <= 1 degree, zoom <= 2%; and the camera does move.
 TEST(Synth, PerFrameMotionIsRealistic) {
   for (auto m : kAllMotions) {
-    const auto s = generate_synthetic(config(m, 3));
+    const auto& s = cached(m, 3);
     double total = 0;
     for (const auto& w : s.ego_truth) {
       const cv::Point2d c(159.5, 119.5);
@@ -170,7 +186,7 @@ TEST(Synth, PerFrameMotionIsRealistic) {
 // frames alone is ~1.5-1.7 grey levels.
 TEST(Synth, EgoTruthAlignsBackground) {
   for (auto m : kAllMotions) {
-    const auto s = generate_synthetic(config(m, 2));
+    const auto& s = cached(m, 2);
     double worst = 0, sum_mad = 0, sum_raw = 0;
     cv::Mat warped, valid, diff, raw;
     for (std::size_t i = 0; i + 1 < s.frames.size(); ++i) {
@@ -204,11 +220,8 @@ TEST(Synth, EgoTruthAlignsBackground) {
 // rendering (same seed, no objects, no noise) lies inside them, and each box holds object.
 TEST(Synth, GroundTruthBoxesHoldTheObjects) {
   for (auto m : kAllMotions) {
-    SynthConfig c = config(m, 4);
-    c.noise_sigma = 0;
-    const auto with = generate_synthetic(c);
-    c.objects = 0;
-    const auto without = generate_synthetic(c);
+    const auto& with = cached(m, 4, false);
+    const auto& without = cached(m, 4, false, 0);
     ASSERT_TRUE(without.ground_truth.empty());
     double changed = 0;
     cv::Mat diff, labels, stats, centroids;
@@ -243,7 +256,7 @@ TEST(Synth, GroundTruthBoxesHoldTheObjects) {
 TEST(Synth, ObjectsEnterAndLeave) {
   for (auto m : kAllMotions) {
     for (unsigned seed : {1u, 2u, 3u}) {
-      const auto s = generate_synthetic(config(m, seed));
+      const auto& s = cached(m, seed);
       std::map<int, std::pair<int, int>> span;  // id -> first, last frame
       for (const auto& r : s.ground_truth) {
         auto [it, fresh] = span.try_emplace(r.id, r.frame, r.frame);
@@ -264,7 +277,7 @@ TEST(Synth, ObjectsEnterAndLeave) {
 // Forward motion towards a slanted plane: the best affine fit of the true homography errs by
 // more than 0.5 px somewhere over the frame.
 TEST(Synth, ForwardHasRealPerspective) {
-  const auto s = generate_synthetic(config(CameraMotion::Forward));
+  const auto& s = cached(CameraMotion::Forward, 1);
   std::vector<cv::Point2f> src, dst;
   double worst_min = 1e9;
   for (const auto& w : s.ego_truth) {
@@ -413,4 +426,44 @@ TEST(SynthCli, BadValuesNameTheOption) {
     }
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "gt.txt"));
+}
+
+// Objects move on their own: the box centre's displacement, after removing the camera motion
+// (ego_truth applied to the previous centre), is about the configured 1-4 px per frame.
+// Objects stand out: their pixels differ from the background by more than a few grey levels.
+TEST(Synth, ObjectsMoveOnTheirOwnAndStandOut) {
+  for (auto m : kAllMotions) {
+    const auto& s = cached(m, 4, false);
+    const auto& bg = cached(m, 4, false, 0);
+    const SynthConfig& c = s.config;
+    std::map<std::pair<int, int>, cv::Rect2d> box;  // (frame, id) -> box
+    for (const auto& r : s.ground_truth) box[{r.frame, r.id}] = r.box;
+    const cv::Rect2d inner(2, 2, c.size.width - 4, c.size.height - 4);
+    std::map<int, std::vector<double>> own;  // id -> own displacement per frame
+    for (const auto& [key, b] : box) {
+      const auto prev = box.find({key.first - 1, key.second});
+      if (prev == box.end()) continue;
+      // Only boxes not cut by the frame edge: their centre is the object's centre.
+      if ((b & inner) != b || (prev->second & inner) != prev->second) continue;
+      const cv::Point2d c0(prev->second.x + prev->second.width / 2, prev->second.y + prev->second.height / 2);
+      const cv::Point2d c1(b.x + b.width / 2, b.y + b.height / 2);
+      own[key.second].push_back(cv::norm(c1 - s.ego_truth[static_cast<std::size_t>(key.first - 2)].map(c0)));
+    }
+    ASSERT_FALSE(own.empty()) << to_string(m);
+    for (auto& [id, d] : own) {
+      if (d.size() < 5) continue;
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      const double median = d[d.size() / 2];
+      EXPECT_GT(median, 0.6) << to_string(m) << " id " << id;
+      EXPECT_LT(median, 5.5) << to_string(m) << " id " << id;
+    }
+    cv::Mat diff;
+    for (const auto& r : s.ground_truth) {
+      if (r.frame % 10 != 0) continue;
+      const auto i = static_cast<std::size_t>(r.frame - 1);
+      cv::absdiff(s.frames[i].gray, bg.frames[i].gray, diff);
+      const cv::Rect b = cv::Rect(r.box) & cv::Rect(0, 0, diff.cols, diff.rows);
+      EXPECT_GT(cv::mean(diff(b))[0], 12.0) << to_string(m) << " frame " << r.frame << " id " << r.id;
+    }
+  }
 }

@@ -51,6 +51,9 @@ struct SynthConfig {
   /// Object speed range relative to the scene, pixels per frame, 0 <= min <= max.
   double object_speed_min = 1.0;
   double object_speed_max = 4.0;
+  /// Objects move along arcs: each turns at a constant rate drawn from [-max, max], degrees
+  /// per frame, in [0, 10] (0 = straight lines).
+  double object_turn_max = 1.0;
   /// Scales the camera motion (1 = the realistic defaults above; 0 = static camera), >= 0.
   double camera_speed = 1.0;
   /// Contrast between object and background texture, in [0, 1]: 0 = objects drawn from the
