@@ -320,3 +320,23 @@ TEST(ParticleFilter, RecoversAfterLosingEverything) {
   for (int t = 0; t < 4; ++t) f.step(identity_ego(), make_evidence(blob_image(kSize, blob)));
   EXPECT_GT(weight_inside(f, cv::Rect2d(blob.x - 4, blob.y - 4, blob.width + 8, blob.height + 8)), 0.7);
 }
+
+// ---- On generated sequences (true ego-motion, test-side compensation): the particles must
+// settle on the moving objects, not on compensation residue (seed 001's failure).
+#include "filter_fixture.hpp"
+
+TEST(ParticleFilterSynthetic, SettlesOnMovingObjects) {
+  for (const auto motion : {CameraMotion::Pan, CameraMotion::Shake, CameraMotion::Mixed, CameraMotion::Forward}) {
+    SynthConfig sc;
+    sc.frames = 40;
+    sc.camera = motion;
+    sc.seed = 3;
+    const auto seq = generate_synthetic(sc);
+    const auto run = test::run_synthetic(seq, TrackerConfig{});
+    std::printf("%-8s particle precision %.3f  MOTA %.3f IDF1 %.3f  recall %.3f precision %.3f  ids %d\n",
+                std::string(to_string(motion)).c_str(), run.particle_precision, run.report.mot.mota,
+                run.report.mot.idf1, run.report.detection.recall, run.report.detection.precision,
+                run.report.mot.track_ids);
+    EXPECT_GT(run.particle_precision, 0.5) << to_string(motion);
+  }
+}

@@ -1,0 +1,86 @@
+#pragma once
+// Test-only helpers of the filter/cluster/track tests: a minimal ego-motion compensation
+// (the library's own is the lead's; this one only has to be plainly right) and a runner
+// that pushes a synthetic sequence through filter -> clusters -> tracks with the TRUE
+// ego-motion, so what is measured is the tracking half of the pipeline.
+
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/clustering.hpp"
+#include "egotrack/config.hpp"
+#include "egotrack/evaluation.hpp"
+#include "egotrack/particle_model.hpp"
+#include "egotrack/synth.hpp"
+#include "egotrack/track_manager.hpp"
+
+namespace egotrack::test {
+
+/// I_d of seed 001 Eq. 6: |cur - prev warped onto cur| in [0, 1], blurred 3x3, values under
+/// `noise_floor` zeroed, 0 outside the warped frame shrunk by `margin`.
+inline MotionEvidence compensate_for_test(const Frame& prev, const Frame& cur, const Warp& warp_cur_prev,
+                                          double noise_floor = 0.04, int margin = 4) {
+  MotionEvidence ev;
+  ev.frame = cur.index;
+  ev.trusted = true;
+  const cv::Mat H(warp_cur_prev.H_cur_prev);
+  cv::Mat a, b;
+  cv::GaussianBlur(prev.gray, a, {3, 3}, 0);
+  cv::GaussianBlur(cur.gray, b, {3, 3}, 0);
+  cv::warpPerspective(a, ev.warped_prev, H, cur.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::Mat ones(prev.size(), CV_8U, cv::Scalar(255));
+  cv::warpPerspective(ones, ev.valid, H, cur.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  if (margin > 0) cv::erode(ev.valid, ev.valid, cv::Mat(), {-1, -1}, margin);
+  cv::Mat d;
+  cv::absdiff(b, ev.warped_prev, d);
+  d.convertTo(ev.diff, CV_32F, 1.0 / 255.0);
+  cv::threshold(ev.diff, ev.diff, noise_floor, 0.0, cv::THRESH_TOZERO);
+  ev.diff.setTo(0.0f, ev.valid == 0);
+  cv::integral(ev.diff, ev.integral, CV_64F);
+  return ev;
+}
+
+/// What a run over a synthetic sequence measured.
+struct SynthRun {
+  double particle_precision = 0.0;  ///< Mean over frames >= settle of the weight in GT boxes.
+  std::vector<double> precision_per_frame;
+  EvaluationReport report;          ///< Confirmed tracks against the ground truth.
+  std::vector<BoxRecord> results;
+};
+
+inline SynthRun run_synthetic(const SynthSequence& seq, const TrackerConfig& cfg, int settle = 5) {
+  SynthRun run;
+  auto filter = make_default_filter(cfg.filter);
+  ParticleClusterer clusterer(cfg.cluster);
+  TrackManager tracks(cfg.tracks);
+  std::vector<Particle> particles;
+  std::vector<Cluster> clusters;
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 1; i < seq.frames.size(); ++i) {
+    const Frame& prev = seq.frames[i - 1];
+    const Frame& cur = seq.frames[i];
+    EgoMotion ego;
+    ego.ok = true;
+    ego.warp = seq.ego_truth[i - 1];
+    const auto ev = compensate_for_test(prev, cur, ego.warp, cfg.compensation.noise_floor, cfg.compensation.margin);
+    filter.step(ego, ev);
+    to_particles(filter, particles);
+    clusterer.cluster(particles, ev, clusters);
+    tracks.update(clusters, ego, cur.index);
+    for (const auto& t : tracks.confirmed()) run.results.push_back({cur.index, t.id, t.box, t.confidence, -1});
+    std::vector<cv::Rect2d> gt;
+    for (const auto& r : seq.ground_truth) {
+      if (r.frame == cur.index) gt.push_back(r.box);
+    }
+    const double p = weight_inside(particles, gt);
+    run.precision_per_frame.push_back(p);
+    if (static_cast<int>(i) >= settle && !gt.empty()) sum += p, ++n;
+  }
+  run.particle_precision = n > 0 ? sum / n : 0.0;
+  run.report = evaluate(seq.ground_truth, run.results);
+  return run;
+}
+
+}  // namespace egotrack::test
