@@ -58,7 +58,7 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   const int mine = stamp_ + index + 1;
   const int W = frame_.width;
   auto& self = accum_[static_cast<std::size_t>(index)];
-  int x0 = INT_MAX, y0 = INT_MAX, x1 = INT_MIN, y1 = INT_MIN;
+  pixels_.clear();
 
   auto meet = [&](int owner) {  // touching another cluster's support: the same object
     const int a = find_root(index), b = find_root(owner - stamp_ - 1);
@@ -66,6 +66,9 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
     const bool a_heavier = accum_[static_cast<std::size_t>(a)].w >= accum_[static_cast<std::size_t>(b)].w;
     accum_[static_cast<std::size_t>(a_heavier ? b : a)].root = a_heavier ? a : b;
   };
+  // Neighbours within kReach pixels: the difference image of a moving object is broken
+  // (uniform parts do not difference), so the flood bridges gaps of kReach - 1 pixels.
+  constexpr int kReach = 2;
 
   for (int y = core.y; y < core.y + core.height; ++y) {
     const float* d = ev.diff.ptr<float>(y);
@@ -84,14 +87,13 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
         const int q = stack_.back();
         stack_.pop_back();
         const int qx = q % W, qy = q / W;
-        x0 = std::min(x0, qx), x1 = std::max(x1, qx), y0 = std::min(y0, qy), y1 = std::max(y1, qy);
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int ny = qy + dy;
-          if (ny < window.y || ny >= window.y + window.height) continue;
+        pixels_.emplace_back(qx, qy);
+        const int ya = std::max(qy - kReach, window.y), yb = std::min(qy + kReach, window.y + window.height - 1);
+        const int xa = std::max(qx - kReach, window.x), xb = std::min(qx + kReach, window.x + window.width - 1);
+        for (int ny = ya; ny <= yb; ++ny) {
           const float* row = ev.diff.ptr<float>(ny);
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = qx + dx;
-            if (nx < window.x || nx >= window.x + window.width || !(row[nx] > thr)) continue;
+          for (int nx = xa; nx <= xb; ++nx) {
+            if (!(row[nx] > thr)) continue;
             const int r = ny * W + nx;
             const int ro = owner_[static_cast<std::size_t>(r)];
             if (ro == mine) continue;
@@ -106,7 +108,35 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
       }
     }
   }
-  if (x1 >= x0) self.support = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+  if (pixels_.empty()) return;
+  self.support = trimmed_box(pixels_);
+}
+
+cv::Rect ParticleClusterer::trimmed_box(const std::vector<cv::Point>& pixels) {
+  // Projection trim: drop border rows, then columns, holding less than kTrim of the fullest
+  // one's support. Thin residue lines attached to an object (a depth edge, the frame border)
+  // would otherwise stretch its box along them.
+  constexpr double kTrim = 0.15;
+  int x0 = INT_MAX, y0 = INT_MAX, x1 = INT_MIN, y1 = INT_MIN;
+  for (const auto& p : pixels) x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+  auto trim = [&](std::vector<int>& count, int& lo, int& hi) {
+    const int peak = *std::max_element(count.begin(), count.end());
+    const auto need = static_cast<int>(std::ceil(kTrim * peak));
+    int a = 0, b = static_cast<int>(count.size()) - 1;
+    while (a < b && count[static_cast<std::size_t>(a)] < need) ++a;
+    while (b > a && count[static_cast<std::size_t>(b)] < need) --b;
+    hi = lo + b;
+    lo = lo + a;
+  };
+  projection_.assign(static_cast<std::size_t>(y1 - y0 + 1), 0);
+  for (const auto& p : pixels) ++projection_[static_cast<std::size_t>(p.y - y0)];
+  trim(projection_, y0, y1);
+  projection_.assign(static_cast<std::size_t>(x1 - x0 + 1), 0);
+  for (const auto& p : pixels) {
+    if (p.y >= y0 && p.y <= y1) ++projection_[static_cast<std::size_t>(p.x - x0)];
+  }
+  trim(projection_, x0, x1);
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
 void ParticleClusterer::cluster(std::span<const Particle> particles, const MotionEvidence& ev,

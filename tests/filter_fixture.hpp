@@ -31,7 +31,8 @@ inline MotionEvidence compensate_for_test(const Frame& prev, const Frame& cur, c
   cv::warpPerspective(a, ev.warped_prev, H, cur.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
   cv::Mat ones(prev.size(), CV_8U, cv::Scalar(255));
   cv::warpPerspective(ones, ev.valid, H, cur.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
-  if (margin > 0) cv::erode(ev.valid, ev.valid, cv::Mat(), {-1, -1}, margin);
+  // Erode with a zero border, so the frame's own edge is shrunk too (blur borders differ).
+  if (margin > 0) cv::erode(ev.valid, ev.valid, cv::Mat(), {-1, -1}, margin, cv::BORDER_CONSTANT, cv::Scalar(0));
   cv::Mat d;
   cv::absdiff(b, ev.warped_prev, d);
   d.convertTo(ev.diff, CV_32F, 1.0 / 255.0);

@@ -22,7 +22,9 @@ namespace egotrack {
 /// Clusters lighter than `min_mass` (share of the total weight) or with fewer than
 /// `min_particles` particles are dropped. The core box is mean +- sqrt(3) sigma per axis (the
 /// exact extent of a uniform spread); with `grow_box` it is replaced by the bounding box of
-/// the pixels with I_d > support_threshold 8-connected to support inside the core box,
+/// the pixels with I_d > support_threshold connected (across gaps of one pixel) to support
+/// inside the core box, border rows and columns holding under 15 % of the fullest one's
+/// support trimmed off (thin residue lines),
 /// searched within the core box enlarged by twice its size (at least 32 px) on each side.
 /// Clusters whose
 /// support is the same blob are merged. Boxes larger than `max_box_area` of the frame are
@@ -52,6 +54,7 @@ class ParticleClusterer {
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
   int find_root(int i);
+  cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
 
   ClusterConfig config_;
   cv::Size frame_;
@@ -61,6 +64,8 @@ class ParticleClusterer {
   std::vector<int> cell_label_;
   std::vector<int> particle_cell_;
   std::vector<int> stack_;
+  std::vector<cv::Point> pixels_;  // support pixels of the cluster being grown
+  std::vector<int> projection_;
   std::vector<Accum> accum_;
   std::vector<int> survivors_;
   std::vector<int> owner_;  // per pixel: stamp_ + cluster index once grown in this call
