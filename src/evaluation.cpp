@@ -10,6 +10,7 @@
 
 #include "egotrack/assignment.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 namespace {
@@ -485,13 +486,12 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
   }
   if (step < 1) throw ConfigError(fmt::format("eval.grid_step ({}) must be at least 1", step));
 
-  // The grid of warp.hpp's mean_grid_error: p = (i step, j step) inside the frame, so the
-  // numbers agree with the registration engineer's.
+  // Mean and median are warp.hpp's, so the numbers agree with the registration benchmarks;
+  // warp.hpp has no max, taken here over the same grid p = (i step, j step).
   std::vector<cv::Point2d> grid;
   for (int y = 0; y < size.height; y += step) {
     for (int x = 0; x < size.width; x += step) grid.emplace_back(x, y);
   }
-  std::vector<double> errors(grid.size());
 
   std::map<int, const WarpSample*> est;
   for (const auto& e : estimate) est[e.frame] = &e;
@@ -507,14 +507,11 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
     FrameRegistrationError e;
     e.frame = frame;
     e.ok = it->second->ok;
-    double sum = 0.0;
-    for (std::size_t k = 0; k < grid.size(); ++k) {
-      errors[k] = cv::norm(it->second->warp.map(grid[k]) - t->warp.map(grid[k]));
-      sum += errors[k];
-    }
-    e.mean = sum / static_cast<double>(grid.size());
-    e.median = median(errors);
-    e.max = *std::max_element(errors.begin(), errors.end());
+    const Warp& w_est = it->second->warp;
+    const Warp& w_true = t->warp;
+    e.mean = mean_grid_error(w_est, w_true, size, step);
+    e.median = median_grid_error(w_est, w_true, size, step);
+    for (const auto& p : grid) e.max = std::max(e.max, cv::norm(w_est.map(p) - w_true.map(p)));
     if (!e.ok) ++s.not_ok;
     s.per_frame.push_back(e);
   }
