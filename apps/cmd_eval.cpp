@@ -201,7 +201,16 @@ void run(const EvalArgs& a) {
     if (untracked) {
       for (auto& r : results) r.id = -1;  // detections: identities are not scored
     }
-    const auto report = evaluate(gt, results, o);
+    const auto report = [&] {
+      try {
+        return evaluate(gt, results, o);
+      } catch (const InputError& e) {
+        // evaluate() says "results: ..." or "ground truth: ...": name the file instead.
+        const std::string m = e.what();
+        const bool res = m.rfind("results", 0) == 0;
+        throw InputError(fmt::format("{}{}", res ? res_path : a.gt, m.substr(m.find(':'))));
+      }
+    }();
     if (a.json) {
       out["gt_file"] = a.gt;
       out["results_file"] = res_path;

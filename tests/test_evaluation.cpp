@@ -562,6 +562,12 @@ TEST(EvaluationCli, MissingFileFailsNamingIt) {
                                        (dir / "gt.txt").string(), missing.string(), err.string()));
   EXPECT_NE(rc, 0);
   EXPECT_NE(slurp(err).find("no_such_tracks.txt"), std::string::npos) << slurp(err);
+  // A track id twice in one frame is an error naming the results file.
+  write_file(dir / "dup_tracks.txt", "1,4,0,0,10,10,1,-1,-1,-1\n1,4,20,0,10,10,1,-1,-1,-1\n");
+  const int rc_dup = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' 2> '{}'", test::cli().string(),
+                                           (dir / "gt.txt").string(), (dir / "dup_tracks.txt").string(), err.string()));
+  EXPECT_NE(rc_dup, 0);
+  EXPECT_NE(slurp(err).find("dup_tracks.txt: frame 1 has id 4"), std::string::npos) << slurp(err);
   // A bad option value names the key.
   const int rc2 = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 1.5 2> '{}'", test::cli().string(),
                                         (dir / "gt.txt").string(), (dir / "gt.txt").string(), err.string()));
