@@ -1,7 +1,11 @@
 // Evaluation metrics on small cases computed by hand (the arithmetic is in the comments).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <map>
+#include <random>
+#include <set>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -444,6 +448,118 @@ TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   EXPECT_THROW((void)registration_error(truth, est, cv::Size(0, 10), 4), ConfigError);
 }
 
+}  // namespace
+}  // namespace egotrack
+
+// ---- Against brute force ------------------------------------------------------------------
+
+namespace egotrack {
+namespace {
+
+// Best (matches, total IoU) over all one-to-one matchings of gt[i..] to unused results.
+std::pair<int, double> brute_match(const std::vector<cv::Rect2d>& gt, const std::vector<cv::Rect2d>& rs,
+                                   std::size_t i, std::vector<char>& used) {
+  if (i == gt.size()) return {0, 0.0};
+  auto best = brute_match(gt, rs, i + 1, used);  // gt[i] unmatched
+  for (std::size_t j = 0; j < rs.size(); ++j) {
+    const double v = iou(gt[i], rs[j]);
+    if (used[j] || v < 0.5) continue;
+    used[j] = 1;
+    auto sub = brute_match(gt, rs, i + 1, used);
+    used[j] = 0;
+    sub.first += 1;
+    sub.second += v;
+    if (sub.first > best.first || (sub.first == best.first && sub.second > best.second + 1e-12)) best = sub;
+  }
+  return best;
+}
+
+// Greedy: repeatedly take the pair of highest IoU (>= 0.5) among unused boxes.
+int greedy_matches(const std::vector<cv::Rect2d>& gt, const std::vector<cv::Rect2d>& rs) {
+  std::vector<char> ug(gt.size(), 0), ur(rs.size(), 0);
+  int n = 0;
+  for (;;) {
+    double best = 0.5;
+    int bi = -1, bj = -1;
+    for (std::size_t i = 0; i < gt.size(); ++i) {
+      for (std::size_t j = 0; j < rs.size(); ++j) {
+        const double v = iou(gt[i], rs[j]);
+        if (!ug[i] && !ur[j] && v >= best) best = v, bi = static_cast<int>(i), bj = static_cast<int>(j);
+      }
+    }
+    if (bi < 0) return n;
+    ug[static_cast<std::size_t>(bi)] = ur[static_cast<std::size_t>(bj)] = 1;
+    ++n;
+  }
+}
+
+// Random crowded frames (fixed seed): the Hungarian matching must find as many pairs, and as
+// much total IoU, as exhaustive search.
+TEST(EvaluationBruteForce, DetectionMatchingIsOptimal) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> pos(0.0, 12.0), size(8.0, 14.0);
+  std::uniform_int_distribution<int> count(0, 5);
+  std::vector<BoxRecord> gt, results;
+  int tp = 0, greedy_tp = 0;
+  double iou_sum = 0.0;
+  for (int f = 1; f <= 200; ++f) {
+    std::vector<cv::Rect2d> g, r;
+    for (int k = count(rng); k > 0; --k) {
+      g.emplace_back(pos(rng), pos(rng) / 3.0, size(rng), size(rng));
+      gt.push_back(box(f, static_cast<int>(g.size()), g.back().x, g.back().y, g.back().width, g.back().height));
+    }
+    for (int k = count(rng); k > 0; --k) {
+      r.emplace_back(pos(rng), pos(rng) / 3.0, size(rng), size(rng));
+      results.push_back(res(f, -1, r.back().x, r.back().y, r.back().width, r.back().height));
+    }
+    std::vector<char> used(r.size(), 0);
+    const auto best = brute_match(g, r, 0, used);
+    greedy_tp += greedy_matches(g, r);
+    tp += best.first;
+    iou_sum += best.second;
+  }
+  EvaluationOptions o;
+  o.frames = FrameSelection::Union;
+  const auto rep = evaluate(gt, results, o);
+  ASSERT_GT(tp, 100);  // the case is not trivial...
+  EXPECT_LT(greedy_tp, tp);  // ...and greedy matching by IoU would get it wrong
+  EXPECT_EQ(rep.detection.tp, tp);
+  EXPECT_NEAR(rep.detection.mean_iou * rep.detection.tp, iou_sum, 1e-9);
+}
+
+// Random identities (fixed seed): IDTP must equal the best over all one-to-one assignments of
+// gt ids to track ids, found by exhaustive search.
+TEST(EvaluationBruteForce, IdentityMatchingIsOptimal) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> track_of(1, 5), coin(0, 3);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<BoxRecord> gt, tracks;
+    std::map<std::pair<int, int>, int> together;  // (gt id, track id) -> frames matched
+    for (int f = 1; f <= 12; ++f) {
+      std::set<int> taken;
+      for (int g = 1; g <= 4; ++g) {
+        gt.push_back(box(f, g, 100.0 * g, 0, 10, 10));
+        if (coin(rng) == 0) continue;  // missed
+        const int t = track_of(rng);
+        if (!taken.insert(t).second) continue;  // one box per track id and frame
+        tracks.push_back(res(f, t, 100.0 * g + 1.0, 0));
+        ++together[{g, t}];
+      }
+    }
+    int best = 0;
+    std::array<int, 5> perm{1, 2, 3, 4, 5};  // gt g gets track perm[g-1]; track perm[4] unused
+    do {
+      int sum = 0;
+      for (int g = 1; g <= 4; ++g) {
+        const auto it = together.find({g, perm[static_cast<std::size_t>(g - 1)]});
+        if (it != together.end()) sum += it->second;
+      }
+      best = std::max(best, sum);
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    const auto rep = evaluate(gt, tracks);
+    EXPECT_EQ(rep.mot.idtp, best) << "trial " << trial;
+  }
+}
 }  // namespace
 }  // namespace egotrack
 
