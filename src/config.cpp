@@ -110,11 +110,38 @@ void validate(const EstimatorConfig& c) {
   require_share("fourier_mellin.polar_whitening", c.fourier_mellin.polar_whitening);
   require(c.fourier_mellin.max_work_width == 0 || c.fourier_mellin.max_work_width >= 64,
           "fourier_mellin.max_work_width", c.fourier_mellin.max_work_width, "be 0 or at least 64");
+  require(c.fourier_mellin.candidates >= 1 && c.fourier_mellin.candidates <= 8, "fourier_mellin.candidates",
+          c.fourier_mellin.candidates, "lie in [1, 8]");
   require(c.fourier_mellin.refine_passes >= 0 && c.fourier_mellin.refine_passes <= 5,
           "fourier_mellin.refine_passes", c.fourier_mellin.refine_passes, "lie in [0, 5]");
   require(c.fourier_mellin.refine_grid >= 2 && c.fourier_mellin.refine_grid <= 8,
           "fourier_mellin.refine_grid", c.fourier_mellin.refine_grid, "lie in [2, 8]");
   require_non_negative("fourier_mellin.min_texture", c.fourier_mellin.min_texture);
+  const auto& e = c.epipolar;
+  require(e.descriptor != FeatureKind::Klt, "epipolar.descriptor", to_string(e.descriptor), "be sift or orb");
+  require(e.max_corners >= 8, "epipolar.max_corners", e.max_corners, "be at least 8");
+  require(e.harris_quality > 0.0 && e.harris_quality < 1.0, "epipolar.harris_quality", e.harris_quality,
+          "lie in (0, 1)");
+  require(e.harris_k > 0.0 && e.harris_k < 0.25, "epipolar.harris_k", e.harris_k, "lie in (0, 0.25)");
+  require_non_negative("epipolar.min_distance", e.min_distance);
+  require(e.ratio > 0.0 && e.ratio <= 1.0, "epipolar.ratio", e.ratio, "lie in (0, 1]");
+  require_non_negative("epipolar.descriptor_size", e.descriptor_size);
+  require_positive("epipolar.threshold", e.threshold);
+  require(e.iterations >= 1 && e.iterations <= 20, "epipolar.iterations", e.iterations, "lie in [1, 20]");
+  require(e.ransac_confidence > 0.0 && e.ransac_confidence < 1.0, "epipolar.ransac_confidence",
+          e.ransac_confidence, "lie in (0, 1)");
+  require(e.min_background >= 8, "epipolar.min_background", e.min_background, "be at least 8 (eight-point)");
+  require_non_negative("epipolar.static_rotation_deg", e.static_rotation_deg);
+  require_non_negative("epipolar.static_translation", e.static_translation);
+  require_positive("epipolar.static_displacement", e.static_displacement);
+  require(e.refine_window == 0 || (e.refine_window >= 5 && e.refine_window % 2 == 1), "epipolar.refine_window",
+          e.refine_window, "be 0 (off) or odd and at least 5");
+  require_positive("epipolar.refine_max_shift", e.refine_max_shift);
+  if (c.kind == EstimatorKind::Epipolar && c.model != WarpModelKind::Affine && c.model != WarpModelKind::Homography &&
+      c.model != WarpModelKind::Similarity) {
+    throw ConfigError(fmt::format("ego.model ({}) must be affine, similarity or homography for the epipolar estimator",
+                                  to_string(c.model)));
+  }
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }
@@ -165,6 +192,41 @@ void validate(const TrackManagerConfig& c) {
   require(c.box_smoothing >= 0.0 && c.box_smoothing < 1.0, "tracks.box_smoothing", c.box_smoothing, "lie in [0, 1)");
   require(c.trail_length >= 0, "tracks.trail_length", c.trail_length, "not be negative");
   require_non_negative("tracks.min_own_speed", c.min_own_speed);
+}
+
+std::string_view to_string(EdgeMaskSource source) {
+  switch (source) {
+    case EdgeMaskSource::Frame: return "frame";
+    case EdgeMaskSource::Threshold: return "threshold";
+  }
+  return "unknown";
+}
+
+EdgeMaskSource parse_edge_mask_source(std::string_view name) {
+  for (auto s : {EdgeMaskSource::Frame, EdgeMaskSource::Threshold}) {
+    if (name == to_string(s)) return s;
+  }
+  throw ConfigError(fmt::format("unknown detection.edge_source '{}' (expected frame or threshold)", name));
+}
+
+void validate(const DetectionConfig& c) {
+  require(c.threshold > 0.0 && c.threshold < 1.0, "detection.threshold", c.threshold, "lie in (0, 1)");
+  require_share("detection.quantile", c.quantile);
+  require_non_negative("detection.noise_factor", c.noise_factor);
+  require_non_negative("detection.canny_low", c.canny_low);
+  require(c.canny_high >= c.canny_low, "detection.canny_high", c.canny_high,
+          fmt::format("not be below detection.canny_low ({})", c.canny_low));
+  require(c.edge_aspect >= 1.0, "detection.edge_aspect", c.edge_aspect, "be at least 1");
+  require(c.edge_min_length >= 2, "detection.edge_min_length", c.edge_min_length, "be at least 2");
+  require(c.edge_band >= 0 && c.edge_band <= 50, "detection.edge_band", c.edge_band, "lie in [0, 50]");
+  require(c.open_size >= 0 && c.open_size <= 31, "detection.open_size", c.open_size, "lie in [0, 31]");
+  require(c.close_size >= 0 && c.close_size <= 31, "detection.close_size", c.close_size, "lie in [0, 31]");
+  require(c.cluster_distance >= 1 && c.cluster_distance <= 100, "detection.cluster_distance", c.cluster_distance,
+          "lie in [1, 100]");
+  require(c.min_pixels >= 1, "detection.min_pixels", c.min_pixels, "be at least 1");
+  require(c.min_box_side >= 1, "detection.min_box_side", c.min_box_side, "be at least 1");
+  require_share("detection.min_fill", c.min_fill);
+  require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "detection.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
 
 void validate(const TrackerConfig& c) {
