@@ -431,8 +431,9 @@ EvaluationReport evaluate(const std::vector<BoxRecord>& gt, const std::vector<Bo
     f.res_ids.push_back(r.id);
   }
 
-  // Drop results that an ignore region claims: match against all GT of the frame (TrackEval's
-  // preprocessing), so a result on a considered object is never taken by a nearby ignore box.
+  // Drop results that an ignore region claims: one joint matching against all GT of the frame
+  // (TrackEval's preprocessing), so an ignore box takes a result only where that is the better
+  // assignment overall, not merely because it overlaps.
   std::vector<cv::Rect2d> all_gt;
   for (auto& f : frames) {
     check_unique_ids(f.gt_ids, f.frame, "ground truth");
