@@ -10,6 +10,8 @@
 
 #include "egotrack/error.hpp"
 #include "egotrack/fourier_mellin.hpp"
+#include "egotrack/synth.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 namespace {
@@ -170,6 +172,37 @@ TEST_F(FourierMellinAccuracy, DownscaledWorkAt640x480) {
   }
   // Full-resolution pixels are twice the working ones.
   EXPECT_LT(sum / std::size(cases), 0.6);
+}
+
+// The generator's sequences (textured canvas, moving objects, sensor noise) with rotating,
+// zooming and mixed similarity cameras at 320x240, scored against their exact ego truth.
+TEST(FourierMellinSynthetic, RotateZoomMixedAt320x240) {
+  for (CameraMotion motion : {CameraMotion::Rotate, CameraMotion::Zoom, CameraMotion::Mixed}) {
+    SynthConfig sc;
+    sc.frames = 16;
+    sc.camera = motion;
+    sc.seed = 4;
+    const SynthSequence seq = generate_synthetic(sc);
+    FourierMellinEstimator fm{FourierMellinConfig{}};
+    double grid = 0, rot = 0, worst = 0;
+    int n = 0;
+    for (size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+      const EgoMotion em = fm.estimate(seq.frames[i], seq.frames[i + 1]);
+      ASSERT_TRUE(em.ok) << to_string(motion) << " frame " << i + 2 << ": " << em.message;
+      const Warp& truth = seq.ego_truth[i];
+      const double ge = mean_grid_error(em.warp, truth, sc.size);
+      const double re = std::abs(std::remainder(
+          rotation_deg(em.warp) - std::atan2(truth.H_cur_prev(1, 0), truth.H_cur_prev(0, 0)) / kDeg, 360.0));
+      grid += ge;
+      rot += re;
+      worst = std::max(worst, ge);
+      ++n;
+    }
+    std::printf("synthetic %-6s: mean grid error %.3f px (worst %.3f), mean rotation error %.4f deg\n",
+                std::string(to_string(motion)).c_str(), grid / n, worst, rot / n);
+    EXPECT_LE(grid / n, 0.3) << to_string(motion);
+    EXPECT_LE(rot / n, 0.2) << to_string(motion);
+  }
 }
 
 TEST(FourierMellin, IdentityForIdenticalFrames) {
