@@ -97,6 +97,7 @@ void validate(const EstimatorConfig& c) {
   require(e.iterations >= 1 && e.iterations <= 20, "epipolar.iterations", e.iterations, "lie in [1, 20]");
   require(e.ransac_confidence > 0.0 && e.ransac_confidence < 1.0, "epipolar.ransac_confidence",
           e.ransac_confidence, "lie in (0, 1)");
+  require_positive("epipolar.ransac_threshold", e.ransac_threshold);
   require(e.min_background >= 8, "epipolar.min_background", e.min_background, "be at least 8 (eight-point)");
   require_non_negative("epipolar.static_rotation_deg", e.static_rotation_deg);
   require_non_negative("epipolar.static_translation", e.static_translation);

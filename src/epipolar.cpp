@@ -82,7 +82,8 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     s.used_prior = true;
   } else {
     // Without an IMU: F from RANSAC on all correspondences (seed 003's "previous method").
-    const auto Fr = to_F(cv::findFundamentalMat(prev, cur, cv::FM_RANSAC, cfg.threshold, cfg.ransac_confidence));
+    const auto Fr =
+        to_F(cv::findFundamentalMat(prev, cur, cv::FM_RANSAC, cfg.ransac_threshold, cfg.ransac_confidence));
     if (!Fr) return failed(s, "RANSAC found no fundamental matrix");
     F = *Fr;
   }
@@ -267,6 +268,18 @@ struct EpipolarEstimator::Impl {
       // background features well under the 1 px threshold.
       cv::cornerSubPix(f.gray, corners, cv::Size(3, 3), cv::Size(-1, -1),
                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.01));
+      // Neighbouring pixel maxima often converge on the same sub-pixel corner: keep the first
+      // (strongest, goodFeaturesToTrack sorts by response) of any pair closer than 1 px.
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        bool dup = false;
+        for (std::size_t j = 0; j < kept && !dup; ++j) {
+          const float dx = corners[i].x - corners[j].x, dy = corners[i].y - corners[j].y;
+          dup = dx * dx + dy * dy < 1.0f;
+        }
+        if (!dup) corners[kept++] = corners[i];
+      }
+      corners.resize(kept);
     }
     d.keypoints.clear();
     for (const auto& c : corners) d.keypoints.emplace_back(c, keypoint_size, 0.0f, 0.0f, 0);

@@ -57,6 +57,7 @@ void validate(const Scene3dConfig& c) {
     require(c.object_range[i] >= 0 && c.object_range[i] <= 20, "object_range", c.object_range[i],
             "have components in [0, 20] metres");
   }
+  require(c.far_contrast >= 0 && c.far_contrast <= 1, "far_contrast", c.far_contrast, "lie in [0, 1]");
   require(c.noise_sigma >= 0 && c.noise_sigma <= 50, "noise_sigma", c.noise_sigma, "lie in [0, 50]");
   require(c.fps > 0, "fps", c.fps, "be positive");
   require(c.supersample >= 1 && c.supersample <= 4, "supersample", c.supersample, "lie in [1, 4]");
@@ -256,10 +257,11 @@ World build_world(const Scene3dConfig& cfg, std::mt19937& rng) {
   const double far = 110, side = 70, top = -60;
   // Ground y = h, tiled; sky y = top; enclosing walls, so every ray hits something.
   add({-side, h, -30}, ex, ez, 2 * side, far + 30, 0.025, {1024, 1024}, true, 0.8);
-  add({-side, top, -30}, ex, ez, 2 * side, far + 30, 0.25, {512, 512}, true, 0.35);
-  add({-side, top, far}, ex, ey, 2 * side, h - top, 0.12, {1024, 512}, true, 0.7);
-  add({-side, top, -30}, ez, ey, far + 30, h - top, 0.12, {1024, 512}, true, 0.7);
-  add({side, top, -30}, ez, ey, far + 30, h - top, 0.12, {1024, 512}, true, 0.7);
+  const double haze = cfg.far_contrast;
+  add({-side, top, -30}, ex, ez, 2 * side, far + 30, 0.25, {512, 512}, true, 0.5 * haze);
+  add({-side, top, far}, ex, ey, 2 * side, h - top, 0.12, {1024, 512}, true, haze);
+  add({-side, top, -30}, ez, ey, far + 30, h - top, 0.12, {1024, 512}, true, haze);
+  add({side, top, -30}, ez, ey, far + 30, h - top, 0.12, {1024, 512}, true, haze);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   // Street facades on both sides (planes x = const) at several offsets, in segments along z.
   for (int s : {-1, 1}) {
@@ -317,10 +319,12 @@ std::vector<Object> build_objects(const Scene3dConfig& cfg, const cv::Matx33d& K
     o.yaw_amplitude = 10 * kDeg * U(rng);
     o.yaw_omega = 0.1 + 0.1 * U(rng);
     o.yaw_phase = 2 * CV_PI * U(rng);
-    const double texel = std::max(o.width, o.height) / 256.0;
-    o.texture = make_texture(cv::Size(std::clamp(static_cast<int>(o.width / texel), 16, 512),
-                                      std::clamp(static_cast<int>(o.height / texel), 16, 512)),
-                             rng, 1.0, true);
+    // As many texture pixels per image pixel as the facades, so objects carry as many corners
+    // per area as the background (the feature share then follows the coverage).
+    const double texel = std::max(o.width, o.height) / 400.0;
+    o.texture = make_texture(cv::Size(std::clamp(static_cast<int>(o.width / texel), 16, 1024),
+                                      std::clamp(static_cast<int>(o.height / texel), 16, 1024)),
+                             rng, 0.9, false);
     objects.push_back(std::move(o));
   }
   return objects;

@@ -85,13 +85,18 @@ struct EpipolarConfig {
   double harris_quality = 0.001;  ///< Corner response threshold relative to the strongest.
   double harris_k = 0.04;         ///< Harris detector free parameter.
   double min_distance = 6.0;      ///< Minimum corner spacing, pixels.
-  double ratio = 0.8;             ///< Lowe ratio test on the two nearest descriptors.
+  double ratio = 0.7;             ///< Lowe ratio test on the two nearest descriptors.
   /// Keypoint size given to the descriptor, px (OpenCV's SIFT describes a patch of radius
   /// about 5 x size; ORB needs 31); 0 = the descriptor's default (SIFT 4, ORB 31).
   double descriptor_size = 0.0;
   double threshold = 1.0;         ///< Epipolar distance above which a feature is foreground, px.
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
+  /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than
+  /// `threshold`: at 1 px a wrong F that also explains part of an object often has more
+  /// inliers than the true one (measured on the 3-D scenes: 79% split accuracy at 1 px,
+  /// 94% at 0.3 px, forward path, 20% coverage).
+  double ransac_threshold = 0.3;
   int min_background = 15;        ///< Fewer background features: EgoMotion::ok = false.
   /// Static-camera branch: when the IMU rotation is below `static_rotation_deg` and the
   /// translation below `static_translation` (metres), features are split by displacement:

@@ -51,9 +51,13 @@ struct Scene3dConfig {
   /// start, like a walker or a car crossing to and fro; plus a slow yaw of up to 10 degrees.
   /// The values are for an object at 10 m and scale with its depth (so the image motion and
   /// the relative change of size are about the same for near and far objects).
-  cv::Vec3d object_speed{0.25, 0.12, 0.25};
-  cv::Vec3d object_range{1.2, 0.5, 2.0};
+  cv::Vec3d object_speed{0.25, 0.2, 0.1};
+  cv::Vec3d object_range{1.5, 0.8, 1.5};
   unsigned seed = 1;
+  /// Texture contrast of the distant walls (110 m) and the sky, relative to the near surfaces'
+  /// 0.9: aerial haze. High values put strong texture behind every facade edge, and the
+  /// T-junctions there make corners that move with neither surface.
+  double far_contrast = 0.3;
   double noise_sigma = 1.0;       ///< Std of the Gaussian sensor noise, grey levels (>= 0).
   /// Render at this many times the resolution and average down (anti-aliasing), in [1, 4].
   int supersample = 2;
