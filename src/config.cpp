@@ -94,6 +94,8 @@ void validate(const EstimatorConfig& c) {
   require(e.ratio > 0.0 && e.ratio <= 1.0, "epipolar.ratio", e.ratio, "lie in (0, 1]");
   require_non_negative("epipolar.descriptor_size", e.descriptor_size);
   require_positive("epipolar.threshold", e.threshold);
+  require(e.prior_threshold >= e.threshold, "epipolar.prior_threshold", e.prior_threshold,
+          fmt::format("not be below epipolar.threshold ({})", e.threshold));
   require(e.iterations >= 1 && e.iterations <= 20, "epipolar.iterations", e.iterations, "lie in [1, 20]");
   require(e.ransac_confidence > 0.0 && e.ransac_confidence < 1.0, "epipolar.ransac_confidence",
           e.ransac_confidence, "lie in (0, 1)");

@@ -88,7 +88,9 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     F = *Fr;
   }
   std::vector<cv::Point2f> bp, bc;
-  int background = classify(F, prev, cur, cfg.threshold, s);
+  // The first split with the IMU prior is wider: the IMU's own error shifts the epipolar
+  // lines by about a pixel, and a 1 px split would then refit on a skewed background set.
+  int background = classify(F, prev, cur, F_prior ? cfg.prior_threshold : cfg.threshold, s);
   for (int it = 0; it < cfg.iterations; ++it) {
     if (background < cfg.min_background) {
       return failed(s, fmt::format("{} background features after split {}, need {}", background, it + 1,
@@ -108,7 +110,7 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     gather(prev, cur, s.foreground, bp, bc);
     cv::Mat inliers;
     const auto Fr =
-        to_F(cv::findFundamentalMat(bp, bc, cv::FM_RANSAC, cfg.threshold, cfg.ransac_confidence, inliers));
+        to_F(cv::findFundamentalMat(bp, bc, cv::FM_RANSAC, cfg.ransac_threshold, cfg.ransac_confidence, inliers));
     if (Fr && cv::countNonZero(inliers) >= cfg.min_background) {
       std::vector<cv::Point2f> ip, ic;
       for (int i = 0; i < inliers.rows; ++i) {
