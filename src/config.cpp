@@ -140,11 +140,6 @@ void validate(const EstimatorConfig& c) {
   require(e.refine_window == 0 || (e.refine_window >= 5 && e.refine_window % 2 == 1), "epipolar.refine_window",
           e.refine_window, "be 0 (off) or odd and at least 5");
   require_positive("epipolar.refine_max_shift", e.refine_max_shift);
-  if (c.kind == EstimatorKind::Epipolar && c.model != WarpModelKind::Affine && c.model != WarpModelKind::Homography &&
-      c.model != WarpModelKind::Similarity) {
-    throw ConfigError(fmt::format("ego.model ({}) must be affine, similarity or homography for the epipolar estimator",
-                                  to_string(c.model)));
-  }
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }

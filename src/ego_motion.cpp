@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "egotrack/epipolar.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/ransac_estimator.hpp"
 #include "egotrack/three_best.hpp"
@@ -15,8 +16,8 @@ std::unique_ptr<EgoMotionEstimator> make_estimator(const EstimatorConfig& config
     case EstimatorKind::TwoPass: return std::make_unique<TwoPassEstimator>(config);
     case EstimatorKind::ThreeBest: return std::make_unique<ThreeBestEstimator>(config);
     case EstimatorKind::Ransac: return std::make_unique<RansacEstimator>(config);
-    case EstimatorKind::FourierMellin:
-    case EstimatorKind::Epipolar: break;
+    case EstimatorKind::Epipolar: return make_epipolar_estimator(config);
+    case EstimatorKind::FourierMellin: break;
   }
   throw ConfigError(fmt::format("estimator '{}' is not available in this build", to_string(config.kind)));
 }

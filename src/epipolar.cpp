@@ -11,6 +11,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "egotrack/error.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 
@@ -166,62 +167,6 @@ struct Described {
   cv::Mat descriptors;
 };
 
-/// Least-squares affine (a0..a5 of Eq. 1) on correspondences; QR on the 3-column design.
-bool fit_affine_lsq(const std::vector<cv::Point2f>& p, const std::vector<cv::Point2f>& q, cv::Matx23d& A) {
-  const int n = static_cast<int>(p.size());
-  if (n < 3) return false;
-  cv::Mat D(n, 3, CV_64F), bx(n, 1, CV_64F), by(n, 1, CV_64F);
-  for (int i = 0; i < n; ++i) {
-    D.at<double>(i, 0) = p[static_cast<std::size_t>(i)].x;
-    D.at<double>(i, 1) = p[static_cast<std::size_t>(i)].y;
-    D.at<double>(i, 2) = 1.0;
-    bx.at<double>(i) = q[static_cast<std::size_t>(i)].x;
-    by.at<double>(i) = q[static_cast<std::size_t>(i)].y;
-  }
-  cv::Mat ax, ay;
-  if (!cv::solve(D, bx, ax, cv::DECOMP_QR) || !cv::solve(D, by, ay, cv::DECOMP_QR)) return false;
-  A = cv::Matx23d(ax.at<double>(0), ax.at<double>(1), ax.at<double>(2), ay.at<double>(0), ay.at<double>(1),
-                  ay.at<double>(2));
-  return true;
-}
-
-/// Least-squares similarity x' = a x - b y + tx, y' = b x + a y + ty.
-bool fit_similarity_lsq(const std::vector<cv::Point2f>& p, const std::vector<cv::Point2f>& q, cv::Matx23d& A) {
-  const int n = static_cast<int>(p.size());
-  if (n < 2) return false;
-  cv::Mat D(2 * n, 4, CV_64F), b(2 * n, 1, CV_64F);
-  for (int i = 0; i < n; ++i) {
-    const auto& a = p[static_cast<std::size_t>(i)];
-    const auto& c = q[static_cast<std::size_t>(i)];
-    double* r0 = D.ptr<double>(2 * i);
-    double* r1 = D.ptr<double>(2 * i + 1);
-    r0[0] = a.x, r0[1] = -a.y, r0[2] = 1, r0[3] = 0;
-    r1[0] = a.y, r1[1] = a.x, r1[2] = 0, r1[3] = 1;
-    b.at<double>(2 * i) = c.x;
-    b.at<double>(2 * i + 1) = c.y;
-  }
-  cv::Mat x;
-  if (!cv::solve(D, b, x, cv::DECOMP_QR)) return false;
-  const double s = x.at<double>(0), r = x.at<double>(1);
-  A = cv::Matx23d(s, -r, x.at<double>(2), r, s, x.at<double>(3));
-  return true;
-}
-
-Warp warp_from_matrix(WarpModelKind model, const cv::Matx33d& H_in) {
-  Warp w = Warp::identity(model);
-  cv::Matx33d H = H_in;
-  if (model == WarpModelKind::Homography) {
-    H *= 1.0 / H(2, 2);
-    for (int i = 0; i < 8; ++i) w.params[static_cast<std::size_t>(i)] = H.val[i];
-  } else if (model == WarpModelKind::Affine) {
-    for (int i = 0; i < 6; ++i) w.params[static_cast<std::size_t>(i)] = H.val[i];
-  } else {  // similarity
-    w.params[0] = H(0, 0), w.params[1] = H(1, 0), w.params[2] = H(0, 2), w.params[3] = H(1, 2);
-  }
-  w.H_cur_prev = H;
-  return w;
-}
-
 }  // namespace
 
 struct EpipolarEstimator::Impl {
@@ -233,6 +178,7 @@ struct EpipolarEstimator::Impl {
   std::vector<std::vector<cv::DMatch>> knn;
   std::vector<cv::DMatch> back;
   std::vector<cv::Point2f> bp, bc, refined;
+  std::vector<std::uint8_t> use;
   std::vector<uchar> status;
   std::vector<float> lk_error;
   bool sift = true;
@@ -333,11 +279,6 @@ EpipolarEstimator::EpipolarEstimator(const EstimatorConfig& config, std::optiona
                                      std::vector<ImuSample> imu)
     : config_(config), K_(K), imu_(std::move(imu)) {
   validate(config_);
-  if (config_.model != WarpModelKind::Affine && config_.model != WarpModelKind::Homography &&
-      config_.model != WarpModelKind::Similarity) {
-    throw ConfigError(fmt::format("ego.model ({}) must be affine, similarity or homography for the epipolar estimator",
-                                  to_string(config_.model)));
-  }
   if (!imu_.empty() && !K_) throw ConfigError("epipolar: an IMU log needs the camera intrinsics K (--intrinsics)");
   std::sort(imu_.begin(), imu_.end(), [](const ImuSample& a, const ImuSample& b) { return a.frame < b.frame; });
   impl_ = std::make_unique<Impl>(config_.epipolar);
@@ -390,43 +331,28 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
   auto& bp = impl_->bp;
   auto& bc = impl_->bc;
   gather(matches_.prev, matches_.cur, split_.foreground, bp, bc);
-  cv::Matx33d H = cv::Matx33d::eye();
-  cv::Mat inlier_mask;
-  bool fitted = false;
-  const auto& rc = config_.ransac;
-  if (config_.model == WarpModelKind::Homography) {
-    const cv::Mat Hm = cv::findHomography(bp, bc, cfg.robust_warp ? cv::RANSAC : 0, rc.threshold, inlier_mask,
-                                          rc.max_iters, rc.confidence);
-    if (Hm.rows == 3 && Hm.cols == 3) {
-      Hm.convertTo(cv::Mat(3, 3, CV_64F, H.val), CV_64F);
-      fitted = true;
+  // Least squares over the background (fit_warp), or over the inliers of a RANSAC homography
+  // among them with epipolar.robust_warp (the dominant plane).
+  auto& use = impl_->use;
+  use.assign(bp.size(), 1);
+  if (cfg.robust_warp && bp.size() >= 4) {
+    cv::Mat inliers;
+    const auto& rc = config_.ransac;
+    const cv::Mat Hm = cv::findHomography(bp, bc, cv::RANSAC, rc.threshold, inliers, rc.max_iters, rc.confidence);
+    if (!Hm.empty()) {
+      for (int i = 0; i < inliers.rows; ++i) use[static_cast<std::size_t>(i)] = inliers.at<uchar>(i);
     }
-  } else {
-    cv::Matx23d A;
-    if (cfg.robust_warp) {
-      const cv::Mat Am = config_.model == WarpModelKind::Affine
-                             ? cv::estimateAffine2D(bp, bc, inlier_mask, cv::RANSAC, rc.threshold,
-                                                    static_cast<std::size_t>(rc.max_iters), rc.confidence)
-                             : cv::estimateAffinePartial2D(bp, bc, inlier_mask, cv::RANSAC, rc.threshold,
-                                                           static_cast<std::size_t>(rc.max_iters), rc.confidence);
-      if (Am.rows == 2 && Am.cols == 3) {
-        Am.convertTo(cv::Mat(2, 3, CV_64F, A.val), CV_64F);
-        fitted = true;
-      }
-    } else {
-      fitted = config_.model == WarpModelKind::Affine ? fit_affine_lsq(bp, bc, A) : fit_similarity_lsq(bp, bc, A);
-    }
-    if (fitted) H = cv::Matx33d(A(0, 0), A(0, 1), A(0, 2), A(1, 0), A(1, 1), A(1, 2), 0, 0, 1);
   }
-  if (!fitted || !cv::checkRange(cv::Mat(H))) {
+  const std::optional<Warp> warp = fit_warp(config_.model, bp, bc, use, cur.size());
+  if (!warp || !cv::checkRange(cv::Mat(warp->H_cur_prev))) {
     ego.message = "the warp fit on the background failed";
     return ego;
   }
-  ego.warp = warp_from_matrix(config_.model, H);
+  ego.warp = *warp;
   double sum = 0;
   int used = 0;
   for (std::size_t i = 0; i < bp.size(); ++i) {
-    if (!inlier_mask.empty() && !inlier_mask.at<uchar>(static_cast<int>(i))) continue;
+    if (!use[i]) continue;
     const cv::Point2d m = ego.warp.map(bp[i]);
     sum += std::pow(m.x - bc[i].x, 2) + std::pow(m.y - bc[i].y, 2);
     ++used;

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/error.hpp"
+#include "egotrack/io.hpp"
 
 namespace egotrack {
 
@@ -592,13 +593,7 @@ void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outd
     write_image(outdir / "masks" / frame_name(seq.frames[i].index), seq.masks[i]);
     if (i < seq.right.size()) write_image(outdir / "right" / frame_name(seq.right[i].index), seq.right[i].color);
   }
-  // MOTChallenge ground truth: frame,id,left,top,width,height,considered,class,visibility.
-  write_text(outdir / "gt.txt", [&](std::ostream& out) {
-    for (const auto& r : seq.ground_truth) {
-      out << fmt::format("{},{},{:.2f},{:.2f},{:.2f},{:.2f},1,1,1\n", r.frame, r.id, r.box.x, r.box.y, r.box.width,
-                         r.box.height);
-    }
-  });
+  write_ground_truth(outdir / "gt.txt", seq.ground_truth);
   write_text(outdir / "camera_gt.csv", [&](std::ostream& out) {
     out << "frame,cx,cy,cz,qw,qx,qy,qz\n";
     for (const auto& p : seq.poses) {

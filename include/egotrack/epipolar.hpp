@@ -69,8 +69,9 @@ struct FeatureMatches {
 ///
 /// K is needed with an IMU log (it turns R, t into F) and must be the intrinsics of the frames
 /// as given (after any resize). Without samples for a pair, the F of that pair comes from
-/// RANSAC. The warp model is config.model (affine, similarity or homography), fitted by least
-/// squares on the background features (RANSAC with epipolar.robust_warp).
+/// RANSAC. The warp model is config.model (any WarpModelKind), fitted by least squares
+/// (fit_warp) on the background features, or on the inliers of a RANSAC homography among them
+/// with epipolar.robust_warp.
 class EpipolarEstimator final : public EgoMotionEstimator {
  public:
   /// Throws ConfigError for a bad config, or when `imu` is non-empty but `K` is absent.
