@@ -129,9 +129,12 @@ void validate(const EstimatorConfig& c) {
   require(e.ratio > 0.0 && e.ratio <= 1.0, "epipolar.ratio", e.ratio, "lie in (0, 1]");
   require_non_negative("epipolar.descriptor_size", e.descriptor_size);
   require_positive("epipolar.threshold", e.threshold);
+  require(e.prior_threshold >= e.threshold, "epipolar.prior_threshold", e.prior_threshold,
+          fmt::format("not be below epipolar.threshold ({})", e.threshold));
   require(e.iterations >= 1 && e.iterations <= 20, "epipolar.iterations", e.iterations, "lie in [1, 20]");
   require(e.ransac_confidence > 0.0 && e.ransac_confidence < 1.0, "epipolar.ransac_confidence",
           e.ransac_confidence, "lie in (0, 1)");
+  require_positive("epipolar.ransac_threshold", e.ransac_threshold);
   require(e.min_background >= 8, "epipolar.min_background", e.min_background, "be at least 8 (eight-point)");
   require_non_negative("epipolar.static_rotation_deg", e.static_rotation_deg);
   require_non_negative("epipolar.static_translation", e.static_translation);
@@ -139,11 +142,6 @@ void validate(const EstimatorConfig& c) {
   require(e.refine_window == 0 || (e.refine_window >= 5 && e.refine_window % 2 == 1), "epipolar.refine_window",
           e.refine_window, "be 0 (off) or odd and at least 5");
   require_positive("epipolar.refine_max_shift", e.refine_max_shift);
-  if (c.kind == EstimatorKind::Epipolar && c.model != WarpModelKind::Affine && c.model != WarpModelKind::Homography &&
-      c.model != WarpModelKind::Similarity) {
-    throw ConfigError(fmt::format("ego.model ({}) must be affine, similarity or homography for the epipolar estimator",
-                                  to_string(c.model)));
-  }
   if (c.kind == EstimatorKind::ThreeBest && c.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(c.model)));
   }
