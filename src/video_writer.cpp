@@ -66,10 +66,16 @@ VideoSink::VideoSink(std::filesystem::path path, cv::Size frame_size, double fps
 }
 
 VideoSink::~VideoSink() {
+  if (!open_) return;
+  open_ = false;
   try {
-    close();
+    writer_.release();  // a playable part file: the container index is written on release
+    if (frames_ == 0) {
+      std::error_code ec;
+      fs::remove(part_, ec);
+    }
   } catch (...) {
-    // A destructor must not throw; the part file stays behind for the user to find.
+    // A destructor must not throw; whatever was written stays in the part file.
   }
 }
 

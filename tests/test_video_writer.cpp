@@ -87,10 +87,9 @@ TEST(VideoWriter, RenderedVideoWithAndWithoutPanels) {
     Renderer renderer(cfg);
     const fs::path out = dir / (panels ? "panels.mp4" : "single.mp4");
     const cv::Size size = renderer.output_size(scene.frame.size());
-    {
-      VideoSink sink(out, size, 15.0);
-      for (int i = 0; i < 8; ++i) sink.write(renderer.render(scene.input(i > 0)));
-    }  // the destructor closes
+    VideoSink sink(out, size, 15.0);
+    for (int i = 0; i < 8; ++i) sink.write(renderer.render(scene.input(i > 0)));
+    sink.close();
     const VideoInfo info = read_video(out);
     EXPECT_EQ(info.frames, 8) << out;
     EXPECT_EQ(info.size, size) << out;
@@ -101,7 +100,7 @@ TEST(VideoWriter, RenderedVideoWithAndWithoutPanels) {
   EXPECT_EQ(read_video(dir / "panels.mp4").size.width, 3 * read_video(dir / "single.mp4").size.width);
 }
 
-TEST(VideoWriter, DestructorLeavesAPlayableFile) {
+TEST(VideoWriter, UnwindingLeavesAPlayablePartFile) {
   const auto dir = test::scratch("video_dtor");
   const fs::path out = dir / "cut.mp4";
   const cv::Size size(320, 240);
@@ -111,9 +110,10 @@ TEST(VideoWriter, DestructorLeavesAPlayableFile) {
     throw std::runtime_error("interrupted");
   } catch (const std::runtime_error&) {
   }
-  EXPECT_TRUE(fs::exists(out));
-  EXPECT_FALSE(fs::exists(dir / "cut.part.mp4"));
-  EXPECT_EQ(read_video(out).frames, 5);
+  // The final name is kept for complete runs; the part file is a finished, playable video.
+  EXPECT_FALSE(fs::exists(out));
+  ASSERT_TRUE(fs::exists(dir / "cut.part.mp4"));
+  EXPECT_EQ(read_video(dir / "cut.part.mp4").frames, 5);
 }
 
 TEST(VideoWriter, AviAsksForMjpg) {
@@ -155,6 +155,7 @@ TEST(VideoWriter, ReplacesAnOlderFileOnlyWhenDone) {
   {
     VideoSink first(out, size, 10.0);
     for (int i = 0; i < 3; ++i) first.write(numbered_frame(size, i));
+    first.close();
   }
   VideoSink second(out, size, 10.0);
   for (int i = 0; i < 6; ++i) second.write(numbered_frame(size, i));
@@ -167,7 +168,11 @@ TEST(VideoWriter, NoFramesLeavesNothing) {
   const auto dir = test::scratch("video_empty");
   const fs::path out = dir / "overlay.mp4";
   { VideoSink sink(out, {320, 240}, 10.0); }
-  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(dir));
+  {
+    VideoSink sink(out, {320, 240}, 10.0);
+    sink.close();
+  }
   EXPECT_TRUE(fs::is_empty(dir));
 }
 

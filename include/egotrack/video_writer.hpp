@@ -2,8 +2,9 @@
 /// @file video_writer.hpp
 /// Where rendered frames go: a video file (H.264 .mp4, falling back to MJPG .avi) or a folder
 /// of numbered PNGs. Both write under a temporary name and rename when complete, so a final
-/// name always denotes a finished file; destructors close, so a run cut short by an exception
-/// still leaves a playable video.
+/// name always denotes a finished file (the same rule as io.hpp's AtomicFile). A VideoSink
+/// destroyed without close() (an exception unwinding the run) still finishes the container,
+/// so the part file it leaves is a playable video of every frame written.
 
 #include <filesystem>
 #include <string>
@@ -33,13 +34,16 @@ class FrameSink {
 ///
 /// While writing, frames go to "<stem>.part<ext>" (the container extension is kept so the
 /// backend picks the right muxer); close() renames it onto path(), replacing an older file of
-/// that name. A sink closed after zero frames removes its part file and leaves nothing.
+/// that name. A sink closed (or destroyed) after zero frames removes its part file and leaves
+/// nothing.
 class VideoSink final : public FrameSink {
  public:
   /// Opens the video, creating missing parent folders. Throws InputError naming the path when
   /// neither writer can open; std::invalid_argument for an empty size or fps <= 0.
   VideoSink(std::filesystem::path path, cv::Size frame_size, double fps);
-  /// Closes (finishes and renames) if still open; never throws.
+  /// If close() was not called: finishes the container but keeps the part name, so the
+  /// final path never holds a video whose run did not complete (call close() when stopping
+  /// on request, e.g. Ctrl-C, to keep the video under its final name). Never throws.
   ~VideoSink() override;
   VideoSink(const VideoSink&) = delete;
   VideoSink& operator=(const VideoSink&) = delete;
