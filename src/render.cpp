@@ -163,6 +163,12 @@ void Renderer::ensure_layout(cv::Size frame) {
 const cv::Mat& Renderer::render(const RenderInput& in) {
   const Frame& frame = in.frame;
   if (frame.empty() && frame.color.empty()) throw std::invalid_argument("Renderer::render: empty frame");
+  if (!frame.color.empty() && frame.color.type() != CV_8UC3) {
+    throw std::invalid_argument(fmt::format("Renderer::render: frame {} color must be CV_8UC3", frame.index));
+  }
+  if (frame.color.empty() && frame.gray.type() != CV_8UC1) {
+    throw std::invalid_argument(fmt::format("Renderer::render: frame {} gray must be CV_8UC1", frame.index));
+  }
   const cv::Size size = frame.color.empty() ? frame.gray.size() : frame.color.size();
   if (in.evidence && !in.evidence->diff.empty() && in.evidence->diff.size() != size) {
     throw std::invalid_argument(fmt::format("Renderer::render: evidence of frame {} is {}x{}, the frame {}x{}",

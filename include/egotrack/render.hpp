@@ -25,6 +25,17 @@
 /// RenderConfig::weight_decades), heavier dots drawn on top; clusters are 2-sigma covariance
 /// ellipses; confirmed tracks are boxes in a stable per-id colour with a filled id label and a
 /// trail of recent centres; ended tracks are never drawn, tentative ones only on request.
+///
+/// Use (one Renderer and one sink per run; both reuse their buffers):
+///
+///     Renderer renderer(render_config);
+///     VideoSink video(out / "overlay.mp4", renderer.output_size(first.size()), fps);  // video_writer.hpp
+///     for (each processed frame) {
+///       const cv::Mat& image = renderer.render({frame, evidence_or_null, particles, clusters,
+///                                               tracks, measured_fps, &ego});
+///       video.write(image);
+///     }
+///     video.close();  // renames overlay.part.mp4 -> overlay.mp4
 
 #include <span>
 #include <string>
