@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <optional>
 
 #include <opencv2/imgcodecs.hpp>
@@ -69,6 +70,16 @@ TEST(VideoWriter, Mp4IsH264AndRoundTrips) {
   const VideoInfo info = read_video(out);
   EXPECT_EQ(info.frames, 12);
   EXPECT_EQ(info.size, size);
+  // Browsers play H.264 Baseline / Main / High (8-bit 4:2:0), not High 4:4:4 (244) or 4:2:2
+  // (122): the avcC box after its fourcc holds configurationVersion 1, then the profile.
+  std::ifstream file(out, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const auto avcc = bytes.find("avcC");
+  ASSERT_NE(avcc, std::string::npos);
+  ASSERT_LT(avcc + 5, bytes.size());
+  EXPECT_EQ(static_cast<unsigned char>(bytes[avcc + 4]), 1);
+  const int profile = static_cast<unsigned char>(bytes[avcc + 5]);
+  EXPECT_TRUE(profile == 66 || profile == 77 || profile == 100) << "H.264 profile_idc " << profile;
   // Content survives encoding: the bar of frame 5 is where it was drawn.
   cv::VideoCapture cap(out.string());
   cv::Mat f;
