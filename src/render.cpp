@@ -469,7 +469,7 @@ void Renderer::draw_header(const RenderInput& in) {
     const std::string max_label = fmt::format("{:g}+", config_.diff_display_max);
     for (int i = 0; i < 3; ++i) {
       const int x = i * L.panel.width;
-      const cv::Point right_top(x + L.panel.width - pad, L.line_height);
+      const cv::Point right_top(x + L.panel.width - 3 * pad, L.line_height);  // clear of the next label
       const int legend_left = i < 2 ? draw_legend(right_top, diff_lut_, "0", max_label.c_str())
                                     : draw_legend(right_top, particle_lut_, "weight: low", "high");
       std::string label = i == 0 ? "uncompensated difference"
