@@ -401,7 +401,7 @@ void Renderer::draw_tracks(std::span<const Track> tracks, cv::Mat& panel) {
   }
 }
 
-int Renderer::draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut, const char* low,
+int Renderer::draw_legend(cv::Point right_top, int left_limit, const std::vector<cv::Vec3b>& lut, const char* low,
                           const char* high) {
   const RenderLayout& L = layout_;
   int baseline = 0;
@@ -412,6 +412,7 @@ int Renderer::draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut
   const int x_high = right_top.x - gap - high_w;
   const int x_bar = x_high - gap - bar_w;
   const int x_low = x_bar - gap - low_w;
+  if (x_low < left_limit || right_top.x > canvas_.cols) return right_top.x;  // no room (tiny frames): no legend
   const int baseline_y = right_top.y + (L.line_height + th.height) / 2;
   const int bar_y = baseline_y - th.height - 1;
   cv::putText(canvas_, low, {x_low, baseline_y}, kFont, L.font, kHeaderText, L.thickness, cv::LINE_AA);
@@ -470,8 +471,8 @@ void Renderer::draw_header(const RenderInput& in) {
     for (int i = 0; i < 3; ++i) {
       const int x = i * L.panel.width;
       const cv::Point right_top(x + L.panel.width - 3 * pad, L.line_height);  // clear of the next label
-      const int legend_left = i < 2 ? draw_legend(right_top, diff_lut_, "0", max_label.c_str())
-                                    : draw_legend(right_top, particle_lut_, "weight: low", "high");
+      const int legend_left = i < 2 ? draw_legend(right_top, x, diff_lut_, "0", max_label.c_str())
+                                    : draw_legend(right_top, x, particle_lut_, "weight: low", "high");
       std::string label = i == 0 ? "uncompensated difference"
                           : i == 1 ? (untrusted ? "compensated difference (untrusted)" : "compensated difference")
                                    : "particles";
@@ -480,7 +481,7 @@ void Renderer::draw_header(const RenderInput& in) {
                   L.thickness, cv::LINE_AA);
     }
   } else {
-    const int legend_left = draw_legend({L.output.width - pad, L.line_height}, particle_lut_, "particle weight: low", "high");
+    const int legend_left = draw_legend({L.output.width - pad, L.line_height}, 0, particle_lut_, "particle weight: low", "high");
     if (!ego.empty()) {
       fit_text(ego, legend_left - 3 * pad, L.font, L.thickness);
       cv::putText(canvas_, ego, {pad, text_y(1)}, kFont, L.font, ego_color, L.thickness, cv::LINE_AA);

@@ -401,6 +401,19 @@ TEST(Render, GreyOnlyFramesAndEvidenceOfTheWrongSize) {
   EXPECT_THROW(r.render(RenderInput{f, &ev}), std::invalid_argument);
 }
 
+TEST(Render, TinyFramesStillRender) {
+  // Too small for the legends and most of the text: they are dropped or clipped, never drawn
+  // outside the image.
+  for (const bool panels : {false, true}) {
+    RenderConfig cfg;
+    cfg.panels = panels;
+    Renderer r(cfg);
+    const auto scene = test::make_render_scene({24, 16});
+    const cv::Mat& img = r.render(scene.input());
+    EXPECT_EQ(img.size(), r.output_size({24, 16}));
+  }
+}
+
 // Writes example frames for a person to look at (and for docs/render_example.png).
 TEST(Render, WritesExampleImages) {
   const auto dir = test::scratch("render");

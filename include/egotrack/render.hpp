@@ -110,8 +110,10 @@ class Renderer {
   void draw_particles(std::span<const Particle> particles, cv::Mat& panel);
   void draw_clusters(std::span<const Cluster> clusters, cv::Mat& panel);
   void draw_tracks(std::span<const Track> tracks, cv::Mat& panel);
-  // Draws "low [colour bar] high" right-aligned at right_top (a header line); returns its left x.
-  int draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut, const char* low, const char* high);
+  // Draws "low [colour bar] high" right-aligned at right_top (a header line), if it fits right
+  // of left_limit; returns its left x (right_top.x when it did not fit).
+  int draw_legend(cv::Point right_top, int left_limit, const std::vector<cv::Vec3b>& lut, const char* low,
+                  const char* high);
   [[nodiscard]] cv::Point2d map(cv::Point2d p) const;
 
   RenderConfig config_;
