@@ -86,12 +86,49 @@ struct FourierMellinConfig {
   /// Try rotation theta + 180 degrees as well and keep the stronger translation peak (the
   /// Fourier magnitude alone cannot tell them apart).
   bool resolve_180 = true;
+  /// Rotation-scale peaks tried (and up to 2 translation peaks each); the candidate that
+  /// aligns most of the frame wins, so a large moving object does not capture the estimate.
+  int candidates = 2;
   /// Refinement passes: phase correlation of a grid of patches between the warped previous
   /// frame and the current one, a robust similarity fit to their residual shifts. 0 = off.
   int refine_passes = 1;
   int refine_grid = 4;        ///< Patches per side of the refinement grid.
   /// Grey-level standard deviation below which a frame is too uniform to register.
   double min_texture = 2.0;
+};
+
+/// Seed 003's epipolar background split (epipolar.hpp): Harris corners with SIFT (or ORB)
+/// descriptors, F from the IMU prior (or RANSAC without one), split by epipolar distance,
+/// normalised eight-point refits, RANSAC, then the warp fitted on background points.
+struct EpipolarConfig {
+  FeatureKind descriptor = FeatureKind::Sift;  ///< sift or orb (klt is not a descriptor).
+  int max_corners = 1000;         ///< Harris corners per frame.
+  double harris_quality = 0.001;  ///< Corner response threshold relative to the strongest.
+  double harris_k = 0.04;         ///< Harris detector free parameter.
+  double min_distance = 6.0;      ///< Minimum corner spacing, pixels.
+  double ratio = 0.8;             ///< Lowe ratio test on the two nearest descriptors.
+  /// Keypoint size given to the descriptor, px (OpenCV's SIFT describes a patch of radius
+  /// about 5 x size; ORB needs 31); 0 = the descriptor's default (SIFT 4, ORB 31).
+  double descriptor_size = 0.0;
+  double threshold = 1.0;         ///< Epipolar distance above which a feature is foreground, px.
+  int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
+  double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
+  int min_background = 15;        ///< Fewer background features: EgoMotion::ok = false.
+  /// Static-camera branch: when the IMU rotation is below `static_rotation_deg` and the
+  /// translation below `static_translation` (metres), features are split by displacement:
+  /// foreground when they moved more than `static_displacement` pixels.
+  double static_rotation_deg = 0.05;
+  double static_translation = 0.005;
+  double static_displacement = 1.5;
+  /// Fit the registration warp on the background features with RANSAC (ransac.threshold;
+  /// picks the dominant plane) instead of least squares over all of them.
+  bool robust_warp = false;
+  /// Refine each descriptor match to sub-pixel with Lucas-Kanade started at the matched
+  /// corner (window side `refine_window`, px; 0 = off). Not in seed 003: independently
+  /// detected corners are often a different nearby corner, 1-5 px off, which the 1 px split
+  /// then calls moving (see docs/epipolar.md for the measured effect).
+  int refine_window = 11;
+  double refine_max_shift = 6.0;  ///< Drop a match that refinement moves farther than this, px.
 };
 
 /// Ego-motion estimation.
@@ -103,6 +140,7 @@ struct EstimatorConfig {
   ThreeBestConfig three_best;
   RansacConfig ransac;
   FourierMellinConfig fourier_mellin;
+  EpipolarConfig epipolar;
 };
 
 /// Compensated difference (MotionEvidence).
@@ -163,6 +201,42 @@ struct TrackManagerConfig {
   /// reach this many pixels per frame. Parallax residue along depth edges stays (nearly) put
   /// once the ego-motion is removed, so it stays tentative. 0 = off.
   double min_own_speed = 0.5;
+};
+
+/// Where the edge mask of the threshold detector finds its straight edges.
+enum class EdgeMaskSource : std::uint8_t {
+  Frame,      ///< Canny on the current frame: scene edges that misregistration lights up.
+  Threshold,  ///< Seed 000's literal variant: the thresholded difference's own blobs.
+};
+[[nodiscard]] std::string_view to_string(EdgeMaskSource source);
+[[nodiscard]] EdgeMaskSource parse_edge_mask_source(std::string_view name);
+
+/// Seed 000's threshold detection pipeline (3.II) over the compensated difference: threshold,
+/// edge mask, morphology, clustering into blobs, boxes filtered by size and fill.
+struct DetectionConfig {
+  /// Foreground is I_d > max(threshold, noise_factor * q-quantile of I_d over R), the
+  /// quantile read from a histogram of I_d (no pixel sort).
+  double threshold = 0.10;
+  double quantile = 0.5;
+  double noise_factor = 4.0;
+  bool edge_mask = true;          ///< Mask out straight edges (registration errors).
+  EdgeMaskSource edge_source = EdgeMaskSource::Frame;
+  double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
+  double canny_high = 120.0;
+  /// An edge segment (8-connected Canny pixels, or a foreground blob for Threshold) whose
+  /// cv::minAreaRect has long side / short side at least this is a straight edge.
+  double edge_aspect = 6.0;
+  int edge_min_length = 20;       ///< Segments whose oriented rectangle is shorter are kept.
+  int edge_band = 3;              ///< Half-width added around a straight edge's rectangle, px.
+  int open_size = 3;              ///< Side of the opening that removes speckle (0 = off).
+  int close_size = 5;             ///< Side of the closing that fills holes (0 = off).
+  /// Foreground pixels closer than this (px) end up in one blob (Euclidean clustering by
+  /// dilation and connected components).
+  int cluster_distance = 9;
+  int min_pixels = 40;            ///< Blobs with fewer foreground pixels are dropped.
+  int min_box_side = 6;           ///< Boxes narrower or lower than this are dropped, px.
+  double min_fill = 0.15;         ///< Boxes whose foreground share is below this are dropped.
+  double max_box_area = 0.5;      ///< Boxes larger than this share of the frame are dropped.
 };
 
 /// Everything the Tracker facade owns.
@@ -227,6 +301,7 @@ void validate(const CompensationConfig& c);
 void validate(const ParticleFilterConfig& c);
 void validate(const ClusterConfig& c);
 void validate(const TrackManagerConfig& c);
+void validate(const DetectionConfig& c);
 void validate(const TrackerConfig& c);
 void validate(const EvaluationConfig& c);
 void validate(const RenderConfig& c);
