@@ -44,11 +44,11 @@ void setup(CLI::App& app) {
       throw egotrack::ConfigError("config: give --dump or --check FILE (see egotrack config --help)");
     }
     if (!options->check.empty()) {
-      (void)load_config_yaml(options->check);
+      (void)load_app_config(options->check);
       if (!global_options().quiet) std::printf("%s: ok\n", options->check.c_str());
       return;
     }
-    const egotrack::TrackerConfig config = load_effective_config(options->config, options->overrides);
+    const AppConfig config = load_effective_config(options->config, options->overrides);
     const std::string text = options->format == "markdown" ? dump_config_markdown(config) : dump_config_yaml(config);
     std::fwrite(text.data(), 1, text.size(), stdout);
   });

@@ -23,9 +23,9 @@
 namespace egotrack::cli {
 namespace {
 
-// The struct the table describes. Should the file grow sections that live outside
-// TrackerConfig, make this a wrapper struct holding them all; nothing else changes.
-using Root = TrackerConfig;
+// The struct the table describes; a new config struct becomes a member of AppConfig and one
+// block of entries in build_table().
+using Root = AppConfig;
 
 // ---------------------------------------------------------------------------------------------
 // Compile-time data-member count of an aggregate: the largest N for which T{x1, ..., xN}
@@ -223,6 +223,8 @@ constexpr std::array kEstimatorKinds{EstimatorKind::TwoPass, EstimatorKind::Thre
                                      EstimatorKind::FourierMellin, EstimatorKind::Epipolar};
 constexpr std::array kWarpModels{WarpModelKind::Affine, WarpModelKind::Bilinear, WarpModelKind::PseudoPerspective,
                                  WarpModelKind::Homography, WarpModelKind::Similarity};
+constexpr std::array kColorMaps{ColorMapKind::Turbo, ColorMapKind::Inferno, ColorMapKind::Viridis, ColorMapKind::Magma,
+                                ColorMapKind::Plasma, ColorMapKind::Jet, ColorMapKind::Hot, ColorMapKind::Bone};
 
 template <>
 struct Codec<FeatureKind> : EnumCodec<FeatureKind, kFeatureKinds, parse_feature_kind> {};
@@ -230,6 +232,8 @@ template <>
 struct Codec<EstimatorKind> : EnumCodec<EstimatorKind, kEstimatorKinds, parse_estimator_kind> {};
 template <>
 struct Codec<WarpModelKind> : EnumCodec<WarpModelKind, kWarpModels, parse_warp_model> {};
+template <>
+struct Codec<ColorMapKind> : EnumCodec<ColorMapKind, kColorMaps, parse_color_map> {};
 
 // ---------------------------------------------------------------------------------------------
 // The table.
@@ -294,7 +298,9 @@ struct Table {
 
 Table build_table() {
   Table t;
-  t.add(ConfigSection{"", "egotrack configuration.", field_count<Root>()});
+  // AppConfig's TrackerConfig base counts as one member of AppConfig; its members are the
+  // top-level keys.
+  t.add(ConfigSection{"", "egotrack configuration.", field_count<TrackerConfig>() + field_count<Root>() - 1});
 
   // One block per config struct; a new struct is one more block.
   t.add(EGOTRACK_SECTION(ego, "Ego-motion estimation: correspondences and the warp fitted to them."));
@@ -331,7 +337,13 @@ Table build_table() {
   t.add(EGOTRACK_SECTION(ego.fourier_mellin, "Fourier-Mellin similarity registration (seed 000, 3.I)."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.min_peak, "Phase-correlation response below this: the ego-motion is not ok."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.log_polar_size, "Side of the log-polar image, pixels."));
-  t.add(EGOTRACK_KEY(ego.fourier_mellin.high_pass, "Strength of the high-pass emphasis filter."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.high_pass, "Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier magnitudes; 0 = off."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.polar_whitening, "Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation (1 = phase correlation, 0 = cross-correlation)."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.max_work_width, "Wider frames are registered on a copy downscaled by an integer factor (0 = always full resolution)."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.resolve_180, "Also try rotation + 180 degrees and keep the stronger translation peak."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.refine_passes, "Refinement passes: patch-grid phase correlation, robust similarity fit to the shifts (0 = off)."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.refine_grid, "Patches per side of the refinement grid."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.min_texture, "Grey-level standard deviation below which a frame is too uniform to register."));
 
   t.add(EGOTRACK_SECTION(compensation, "Ego-motion-compensated difference image (the motion evidence)."));
   t.add(EGOTRACK_KEY(compensation.margin, "Shrink the valid region R by this many pixels."));
@@ -362,6 +374,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(cluster.cell, "Occupancy grid cell, pixels."));
   t.add(EGOTRACK_KEY(cluster.min_mass, "Drop clusters lighter than this share of the total weight."));
   t.add(EGOTRACK_KEY(cluster.min_particles, "Drop clusters with fewer particles than this."));
+  t.add(EGOTRACK_KEY(cluster.min_cell_weight, "A grid cell is occupied when its weight reaches this multiple of the mean particle weight (1/N)."));
   t.add(EGOTRACK_KEY(cluster.grow_box, "Grow the box over the connected support of the difference image near the cluster."));
   t.add(EGOTRACK_KEY(cluster.support_threshold, "Difference above this counts as support when growing the box."));
   t.add(EGOTRACK_KEY(cluster.max_box_area, "Drop boxes larger than this share of the frame."));
@@ -373,8 +386,32 @@ Table build_table() {
   t.add(EGOTRACK_KEY(tracks.max_misses, "Misses that end a track."));
   t.add(EGOTRACK_KEY(tracks.box_smoothing, "Exponential smoothing of the box (0 = none, towards 1 = frozen)."));
   t.add(EGOTRACK_KEY(tracks.trail_length, "Centres kept for drawing the trail."));
+  t.add(EGOTRACK_KEY(tracks.min_own_speed, "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off."));
 
   t.add(EGOTRACK_KEY(threads, "Worker threads; 0 = all cores. Results do not depend on it."));
+
+  t.add(EGOTRACK_SECTION(render, "Overlay video / PNG renderer; sizes are output pixels."));
+  t.add(EGOTRACK_KEY(render.panels, "Three labelled panels side by side (raw difference, compensated difference, particles); false: the overlay alone."));
+  t.add(EGOTRACK_KEY(render.scale, "Scale of the frame before drawing; 0 = automatic (see upscale_below, downscale_above)."));
+  t.add(EGOTRACK_KEY(render.upscale_below, "Automatic scale: frames narrower than this are doubled."));
+  t.add(EGOTRACK_KEY(render.downscale_above, "Automatic scale: wider frames are halved until they fit (0 = never)."));
+  t.add(EGOTRACK_KEY(render.particle_radius, "Particle dot radius, output pixels (0 = one pixel)."));
+  t.add(EGOTRACK_KEY(render.max_particles, "Draw at most this many particles (an even subsample beyond)."));
+  t.add(EGOTRACK_KEY(render.particle_colormap, "Colour map of particle weights, low to high."));
+  t.add(EGOTRACK_KEY(render.diff_colormap, "Colour map of the difference panels."));
+  t.add(EGOTRACK_KEY(render.diff_display_max, "Differences at or above this get the top colour."));
+  t.add(EGOTRACK_KEY(render.weight_decades, "Weights are coloured on a log scale spanning this many decades below the largest."));
+  t.add(EGOTRACK_KEY(render.frame_brightness, "Multiplier on the frame under the overlay, so dots stand out."));
+  t.add(EGOTRACK_KEY(render.trail_length, "Recent track centres drawn as a trail (0 = none)."));
+  t.add(EGOTRACK_KEY(render.font_scale, "cv::putText scale for a 640-pixel-wide panel; grows with width."));
+  t.add(EGOTRACK_KEY(render.draw_tentative, "Also draw tentative tracks (thin, grey, no id label)."));
+  t.add(EGOTRACK_KEY(render.draw_clusters, "Draw each cluster's 2-sigma covariance ellipse."));
+
+  t.add(EGOTRACK_SECTION(eval, "Scoring against ground truth (docs/evaluation.md has every definition)."));
+  t.add(EGOTRACK_KEY(eval.iou, "Match when IoU >= iou (precision/recall, CLEAR MOT, IDF1)."));
+  t.add(EGOTRACK_KEY(eval.omega_b, "Seed 000 true positive: overlap > omega_b of the detection's area..."));
+  t.add(EGOTRACK_KEY(eval.omega_g, "... and > omega_g of the ground-truth box's area."));
+  t.add(EGOTRACK_KEY(eval.classes, "Ground-truth classes scored (MOTChallenge column 8; 1 = pedestrian); others are ignore regions."));
 
   for (std::size_t i = 0; i < t.entries.size(); ++i) {
     if (!t.key_index.emplace(t.entries[i].info.key, i).second) {
@@ -517,7 +554,7 @@ std::string qualify(std::string_view message, const LoadState& state) {
 
 void validate_qualified(const Root& config, const LoadState& state) {
   try {
-    validate(config);
+    cli::validate(config);
   } catch (const ConfigError& e) {
     throw ConfigError(qualify(e.what(), state));
   }
@@ -552,10 +589,18 @@ std::string join_key(const std::vector<std::string>& parts, std::size_t count) {
 
 }  // namespace
 
+void validate(const AppConfig& config) {
+  egotrack::validate(static_cast<const TrackerConfig&>(config));
+  egotrack::validate(config.render);
+  egotrack::validate(config.eval);
+}
+
 const std::vector<ConfigKey>& config_keys() { return table().keys; }
 const std::vector<ConfigSection>& config_sections() { return table().sections; }
 
-std::string dump_config_yaml(const TrackerConfig& config) {
+std::string dump_config_yaml(const TrackerConfig& config) { return dump_config_yaml(AppConfig{config, {}, {}}); }
+
+std::string dump_config_yaml(const AppConfig& config) {
   const Table& t = table();
   std::string out =
       "# egotrack configuration. Every key is optional: a key left out keeps its default.\n"
@@ -589,7 +634,7 @@ std::string dump_config_yaml(const TrackerConfig& config) {
   return out;
 }
 
-std::string dump_config_markdown(const TrackerConfig& config) {
+std::string dump_config_markdown(const AppConfig& config) {
   const Table& t = table();
   auto cell = [](std::string s) {
     std::string out;
@@ -615,7 +660,7 @@ std::string dump_config_markdown(const TrackerConfig& config) {
   return out;
 }
 
-TrackerConfig parse_config_yaml(std::string_view text, std::string_view source, TrackerConfig base) {
+AppConfig parse_config_yaml(std::string_view text, std::string_view source, AppConfig base) {
   YAML::Node root;
   try {
     root = YAML::Load(std::string(text));
@@ -634,7 +679,7 @@ TrackerConfig parse_config_yaml(std::string_view text, std::string_view source, 
   return base;
 }
 
-TrackerConfig load_config_yaml(const std::filesystem::path& file, TrackerConfig base) {
+AppConfig load_app_config(const std::filesystem::path& file, AppConfig base) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) {
     throw InputError(fmt::format("{}: cannot read config file: {}", file.string(),
@@ -647,13 +692,17 @@ TrackerConfig load_config_yaml(const std::filesystem::path& file, TrackerConfig 
   return parse_config_yaml(text.str(), file.string(), std::move(base));
 }
 
-std::string get_config_value(const TrackerConfig& config, std::string_view key) {
+TrackerConfig load_config_yaml(const std::filesystem::path& file, TrackerConfig base) {
+  return load_app_config(file, AppConfig{std::move(base), {}, {}});  // sliced on purpose
+}
+
+std::string get_config_value(const AppConfig& config, std::string_view key) {
   const Entry* e = table().find_key(key);
   if (e == nullptr) throw ConfigError(fmt::format("unknown key '{}'{}", key, suggestion(key)));
   return e->dump(config);
 }
 
-void set_config_value(TrackerConfig& config, std::string_view key, std::string_view value) {
+void set_config_value(AppConfig& config, std::string_view key, std::string_view value) {
   YAML::Node node;
   try {
     node = YAML::Load(std::string(value));
@@ -664,8 +713,8 @@ void set_config_value(TrackerConfig& config, std::string_view key, std::string_v
   load_value(config, std::string(key), node, 0, state);
 }
 
-TrackerConfig load_effective_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  TrackerConfig config = file.empty() ? TrackerConfig{} : load_config_yaml(file);
+AppConfig load_effective_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  AppConfig config = file.empty() ? AppConfig{} : load_app_config(file);
   if (overrides.empty()) return config;
   LoadState state{"--set", {}};
   for (const std::string& item : overrides) {

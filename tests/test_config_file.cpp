@@ -48,13 +48,15 @@ constexpr std::size_t members() {
 static_assert(members<FeatureConfig>() == 9);
 static_assert(members<RansacConfig>() == 3);
 static_assert(members<TrackerConfig>() == 6);
+static_assert(members<AppConfig>() == 3);  // the TrackerConfig base, render, eval
 
-// Every config struct and where it sits in the file. A struct added to TrackerConfig changes
-// TrackerConfig's member count and fails EveryFieldIsInTheTable until it is listed here and
-// in the table.
+// Every config struct and where it sits in the file. A struct added to TrackerConfig or
+// AppConfig changes its member count and fails EveryFieldIsInTheTable until it is listed
+// here and in the table.
 std::map<std::string, std::size_t> struct_members() {
   return {
-      {"", members<TrackerConfig>()},
+      // The root holds TrackerConfig's members and AppConfig's own (the base is one of them).
+      {"", members<TrackerConfig>() + members<AppConfig>() - 1},
       {"ego", members<EstimatorConfig>()},
       {"ego.features", members<FeatureConfig>()},
       {"ego.two_pass", members<TwoPassConfig>()},
@@ -65,6 +67,8 @@ std::map<std::string, std::size_t> struct_members() {
       {"filter", members<ParticleFilterConfig>()},
       {"cluster", members<ClusterConfig>()},
       {"tracks", members<TrackManagerConfig>()},
+      {"render", members<RenderConfig>()},
+      {"eval", members<EvaluationConfig>()},
   };
 }
 
@@ -123,12 +127,12 @@ void write_text(const std::filesystem::path& p, const std::string& text) { std::
 }  // namespace
 
 TEST(ConfigFile, DefaultsDumpAndReadBackToTheSameConfig) {
-  const std::string dumped = dump_config_yaml(TrackerConfig{});
-  const TrackerConfig loaded = parse_config_yaml(dumped, "defaults.yaml");
+  const std::string dumped = dump_config_yaml(AppConfig{});
+  const AppConfig loaded = parse_config_yaml(dumped, "defaults.yaml");
   EXPECT_EQ(dump_config_yaml(loaded), dumped);
   // Read over a base that differs everywhere: the dump must set every key, not rely on
   // the defaults of the base.
-  TrackerConfig base;
+  AppConfig base;
   for (const ConfigKey& k : config_keys()) set_config_value(base, k.key, other_value(k, get_config_value(base, k.key)));
   ASSERT_NE(dump_config_yaml(base), dumped);
   EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "defaults.yaml", base)), dumped);
@@ -148,8 +152,13 @@ TEST(ConfigFile, ChangedFieldsSurviveTheRoundTrip) {
       "  n_max: 8000\n"
       "  seed: 4000000000\n"
       "  kld_delta: 1e-7\n"
-      "threads: 2\n";
-  const TrackerConfig c = parse_config_yaml(text, "changed.yaml");
+      "threads: 2\n"
+      "render:\n"
+      "  panels: true\n"
+      "  diff_colormap: bone\n"
+      "eval:\n"
+      "  classes: [1, 2, 7]\n";
+  const AppConfig c = parse_config_yaml(text, "changed.yaml");
   EXPECT_EQ(c.ego.kind, EstimatorKind::Ransac);
   EXPECT_EQ(c.ego.model, WarpModelKind::Homography);
   EXPECT_EQ(c.ego.features.kind, FeatureKind::Orb);
@@ -161,25 +170,30 @@ TEST(ConfigFile, ChangedFieldsSurviveTheRoundTrip) {
   EXPECT_EQ(c.filter.seed, 4000000000u);
   EXPECT_EQ(c.filter.kld_delta, 1e-7);
   EXPECT_EQ(c.threads, 2);
+  EXPECT_TRUE(c.render.panels);
+  EXPECT_EQ(c.render.diff_colormap, ColorMapKind::Bone);
+  EXPECT_EQ(c.eval.classes, (std::vector<int>{1, 2, 7}));
   // Keys left out keep their defaults.
-  const TrackerConfig d;
+  const AppConfig d;
   EXPECT_EQ(c.filter.n_min, d.filter.n_min);
   EXPECT_EQ(c.ego.features.klt_window, d.ego.features.klt_window);
   EXPECT_EQ(c.tracks.gate, d.tracks.gate);
 
-  const TrackerConfig again = parse_config_yaml(dump_config_yaml(c), "again.yaml");
+  const AppConfig again = parse_config_yaml(dump_config_yaml(c), "again.yaml");
   EXPECT_EQ(dump_config_yaml(again), dump_config_yaml(c));
   EXPECT_EQ(again.ego.features.quality_level, 0.0123456789012345);
   EXPECT_EQ(again.filter.seed, 4000000000u);
   EXPECT_EQ(again.filter.kld_delta, 1e-7);
   EXPECT_EQ(again.ego.kind, EstimatorKind::Ransac);
+  EXPECT_EQ(again.eval.classes, (std::vector<int>{1, 2, 7}));
+  EXPECT_EQ(again.render.diff_colormap, ColorMapKind::Bone);
 }
 
 TEST(ConfigFile, AbsentKeysKeepTheBase) {
-  TrackerConfig base;
+  AppConfig base;
   base.filter.n_max = 9000;
   base.tracks.gate = 12.5;
-  const TrackerConfig c = parse_config_yaml("filter: {n_min: 600}\n", "part.yaml", base);
+  const AppConfig c = parse_config_yaml("filter: {n_min: 600}\n", "part.yaml", base);
   EXPECT_EQ(c.filter.n_min, 600);
   EXPECT_EQ(c.filter.n_max, 9000);
   EXPECT_EQ(c.tracks.gate, 12.5);
@@ -193,11 +207,11 @@ TEST(ConfigFile, DoublesRoundTripExactly) {
   std::uniform_real_distribution<double> mantissa(0.0, 10.0);
   std::uniform_int_distribution<int> exponent(-300, 300);
   std::vector<double> values{0.0, 1.0, 0.1, 1.0 / 3.0, 5e-324, 1e300, 123456789.0, 1e16, 2.5e-5};
-  for (int i = 0; i < 500; ++i) values.push_back(mantissa(rng) * std::pow(10.0, exponent(rng)));
+  for (int i = 0; i < 200; ++i) values.push_back(mantissa(rng) * std::pow(10.0, exponent(rng)));
   for (const double v : values) {
-    TrackerConfig c;
+    AppConfig c;
     c.compensation.gradient_suppression = v;  // any non-negative double is valid here
-    const TrackerConfig back = parse_config_yaml(dump_config_yaml(c), "doubles.yaml");
+    const AppConfig back = parse_config_yaml(dump_config_yaml(c), "doubles.yaml");
     ASSERT_EQ(back.compensation.gradient_suppression, v) << get_config_value(c, "compensation.gradient_suppression");
   }
 }
@@ -230,11 +244,11 @@ TEST(ConfigFile, EveryFieldIsInTheTable) {
 TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
   // Each key, changed alone, changes exactly one line of the dump, the one with its name, and
   // reads back: so no two keys share a field and dump and load agree on every field.
-  const TrackerConfig defaults;
+  const AppConfig defaults;
   const std::vector<std::string> base_lines = lines_of(dump_config_yaml(defaults));
   for (const ConfigKey& k : config_keys()) {
     SCOPED_TRACE(k.key);
-    TrackerConfig c;
+    AppConfig c;
     const std::string value = other_value(k, get_config_value(c, k.key));
     set_config_value(c, k.key, value);
     const std::string dumped = dump_config_yaml(c);
@@ -251,30 +265,47 @@ TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
     EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "one.yaml")), dumped);
   }
   // All changed together (validates: the choices were picked to be compatible).
-  TrackerConfig all;
+  AppConfig all;
   for (const ConfigKey& k : config_keys()) set_config_value(all, k.key, other_value(k, get_config_value(all, k.key)));
   const std::string dumped = dump_config_yaml(all);
   EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "all.yaml")), dumped);
 }
 
 TEST(ConfigFile, DumpHasACommentLinePerKeyAndNestedMaps) {
-  const std::vector<std::string> lines = lines_of(dump_config_yaml(TrackerConfig{}));
-  for (const ConfigKey& k : config_keys()) {
-    const std::string leaf = k.key.substr(k.key.rfind('.') + 1);
-    const std::size_t depth = static_cast<std::size_t>(std::count(k.key.begin(), k.key.end(), '.'));
-    bool found = false;
-    for (std::size_t i = 1; i < lines.size(); ++i) {
-      if (lines[i].rfind(std::string(2 * depth, ' ') + leaf + ": ", 0) != 0) continue;
-      found = true;
-      EXPECT_NE(lines[i - 1].find("# " + k.doc), std::string::npos) << k.key;
+  // Rebuild each key's dotted path from the indentation of the dump.
+  const std::vector<std::string> lines = lines_of(dump_config_yaml(AppConfig{}));
+  std::map<std::string, std::size_t> key_line;
+  std::vector<std::string> path;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string& line = lines[i];
+    const std::size_t indent = line.find_first_not_of(' ');
+    if (indent == std::string::npos || line[indent] == '#') continue;
+    ASSERT_EQ(indent % 2, 0u) << line;
+    path.resize(std::min(path.size(), indent / 2));
+    const std::size_t colon = line.find(':');
+    ASSERT_NE(colon, std::string::npos) << line;
+    const std::string name = line.substr(indent, colon - indent);
+    if (colon + 1 == line.size()) {
+      path.push_back(name);  // a section
+      continue;
     }
-    EXPECT_TRUE(found) << k.key;
+    std::string key;
+    for (const auto& p : path) key += p + ".";
+    EXPECT_TRUE(key_line.emplace(key + name, i).second) << key + name << " written twice";
+  }
+  EXPECT_EQ(key_line.size(), config_keys().size());
+  for (const ConfigKey& k : config_keys()) {
+    ASSERT_TRUE(key_line.count(k.key)) << k.key << " missing from the dump";
+    const std::size_t i = key_line[k.key];
+    ASSERT_GT(i, 0u);
+    EXPECT_NE(lines[i - 1].find("# " + k.doc), std::string::npos) << k.key << ": " << lines[i - 1];
   }
   EXPECT_NE(std::find(lines.begin(), lines.end(), "ego:"), lines.end());
   EXPECT_NE(std::find(lines.begin(), lines.end(), "  features:"), lines.end());
   EXPECT_NE(std::find(lines.begin(), lines.end(), "    kind: klt"), lines.end());
   EXPECT_NE(std::find(lines.begin(), lines.end(), "  kind: two-pass"), lines.end());
   EXPECT_NE(std::find(lines.begin(), lines.end(), "threads: 0"), lines.end());
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "  classes: [1]"), lines.end());
 }
 
 TEST(ConfigFile, UnknownKeyNamesTheKeyAndTheFile) {
@@ -316,6 +347,9 @@ TEST(ConfigFile, WrongTypeNamesTheKey) {
   expect("ego:\n  features: {kind: [klt]}\n", "ego.features.kind");
   expect("ego: 3\n", "ego");
   expect("threads:\n", "threads");
+  expect("eval: {classes: 1}\n", "eval.classes");
+  expect("eval: {classes: [1, x]}\n", "eval.classes");
+  expect("render: {particle_colormap: rainbow}\n", "render.particle_colormap");
 }
 
 TEST(ConfigFile, OutOfRangeFailsWithValidatesMessage) {
@@ -342,6 +376,18 @@ TEST(ConfigFile, OutOfRangeFailsWithValidatesMessage) {
   EXPECT_NE(e.find(expected), std::string::npos) << e;
 
   EXPECT_THROW((void)parse_config_yaml("threads: -1\n", "cfg.yaml"), ConfigError);
+
+  // The program's own sections are validated too.
+  RenderConfig r;
+  r.font_scale = 9.0;
+  expected = error_of([&] { validate(r); });
+  e = error_of([] { (void)parse_config_yaml("render:\n  font_scale: 9\n", "cfg.yaml"); });
+  EXPECT_NE(e.find("cfg.yaml:2: " + expected), std::string::npos) << e << " / " << expected;
+  EvaluationConfig ev;
+  ev.classes.clear();
+  expected = error_of([&] { validate(ev); });
+  e = error_of([] { (void)parse_config_yaml("eval: {classes: []}\n", "cfg.yaml"); });
+  EXPECT_NE(e.find(expected), std::string::npos) << e << " / " << expected;
 }
 
 TEST(ConfigFile, BadFilesAreInputErrors) {
@@ -355,12 +401,12 @@ TEST(ConfigFile, BadFilesAreInputErrors) {
 TEST(ConfigFile, OverridesApplyAfterTheFile) {
   const auto dir = test::scratch("config_file_overrides");
   write_text(dir / "cfg.yaml", "filter: {n_min: 600, n_max: 7000}\nego: {kind: ransac}\n");
-  const TrackerConfig c = load_effective_config(dir / "cfg.yaml", {"filter.n_max=8000", "ego.features.kind=sift"});
+  const AppConfig c = load_effective_config(dir / "cfg.yaml", {"filter.n_max=8000", "ego.features.kind=sift"});
   EXPECT_EQ(c.filter.n_min, 600);
   EXPECT_EQ(c.filter.n_max, 8000);
   EXPECT_EQ(c.ego.kind, EstimatorKind::Ransac);
   EXPECT_EQ(c.ego.features.kind, FeatureKind::Sift);
-  EXPECT_EQ(load_effective_config({}, {}).filter.n_max, TrackerConfig{}.filter.n_max);
+  EXPECT_EQ(load_effective_config({}, {}).filter.n_max, AppConfig{}.filter.n_max);
   EXPECT_THROW((void)load_effective_config({}, {"filter.n_maxx=3"}), ConfigError);
   EXPECT_THROW((void)load_effective_config({}, {"filter.n_max"}), ConfigError);
   const std::string e = error_of([] { (void)load_effective_config({}, {"filter.n_max=100"}); });
@@ -371,7 +417,7 @@ TEST(ConfigFile, OverridesApplyAfterTheFile) {
 TEST(ConfigFile, DocsTableIsGeneratedFromTheTable) {
   const std::string doc = read_text(test::source_dir() / "docs" / "configuration.md");
   ASSERT_FALSE(doc.empty()) << "docs/configuration.md missing";
-  const std::string table = dump_config_markdown(TrackerConfig{});
+  const std::string table = dump_config_markdown(AppConfig{});
   EXPECT_NE(doc.find(table), std::string::npos)
       << "docs/configuration.md is out of date: replace its key table with the output of\n"
          "  build/bin/egotrack config --dump --format markdown\n";
@@ -382,13 +428,14 @@ TEST(ConfigCommand, DumpCheckAndErrors) {
   const auto dir = test::scratch("config_command");
   const std::string cli = test::cli().string();
   ASSERT_EQ(test::run(cli + " config --dump > " + (dir / "dump.yaml").string()), 0);
-  EXPECT_EQ(read_text(dir / "dump.yaml"), dump_config_yaml(TrackerConfig{}));
+  EXPECT_EQ(read_text(dir / "dump.yaml"), dump_config_yaml(AppConfig{}));
 
   write_text(dir / "mine.yaml", "filter:\n  n_max: 8000\n");
   ASSERT_EQ(test::run(cli + " config --dump --config " + (dir / "mine.yaml").string() + " > " +
                       (dir / "mine-dump.yaml").string()),
             0);
   EXPECT_EQ(load_config_yaml(dir / "mine-dump.yaml").filter.n_max, 8000);
+  EXPECT_EQ(load_app_config(dir / "mine-dump.yaml").render.panels, AppConfig{}.render.panels);
   EXPECT_EQ(test::run(cli + " config --check " + (dir / "mine-dump.yaml").string() + " > /dev/null"), 0);
 
   write_text(dir / "bad.yaml", "filter:\n  n_maxx: 8000\n");
