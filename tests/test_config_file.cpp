@@ -2,6 +2,12 @@
 // the egotrack config command and docs/configuration.md.
 #include <gtest/gtest.h>
 
+// The pieces under test live in apps/ (egotrack_appcore); without the program there is
+// nothing to test.
+#if !__has_include("config_file.hpp")
+TEST(ConfigFile, NeedsTheProgram) { GTEST_SKIP() << "built with EGOTRACK_BUILD_APP=OFF"; }
+#else
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -445,3 +451,5 @@ TEST(ConfigCommand, DumpCheckAndErrors) {
   EXPECT_NE(test::run(cli + " config --dump --config " + (dir / "bad.yaml").string() + " > /dev/null 2>&1"), 0);
   EXPECT_NE(test::run(cli + " config > /dev/null 2>&1"), 0);
 }
+
+#endif  // __has_include("config_file.hpp")

@@ -1,6 +1,12 @@
 // The progress line, log set-up and SIGINT/SIGTERM handling of the egotrack program.
 #include <gtest/gtest.h>
 
+// The pieces under test live in apps/ (egotrack_appcore); without the program there is
+// nothing to test.
+#if !__has_include("progress.hpp")
+TEST(Progress, NeedsTheProgram) { GTEST_SKIP() << "built with EGOTRACK_BUILD_APP=OFF"; }
+#else
+
 #include <fcntl.h>
 #include <pty.h>
 #include <termios.h>
@@ -250,3 +256,5 @@ TEST(StopRequestDeathTest, SecondSignalEndsTheProcess) {
       },
       testing::KilledBySignal(SIGINT), "");
 }
+
+#endif  // __has_include("progress.hpp")
