@@ -203,6 +203,11 @@ TEST(ConfigFile, AbsentKeysKeepTheBase) {
   EXPECT_EQ(c.filter.n_min, 600);
   EXPECT_EQ(c.filter.n_max, 9000);
   EXPECT_EQ(c.tracks.gate, 12.5);
+  // Dotted keys may be written flat, and count as the same key as the nested form.
+  const AppConfig flat = parse_config_yaml("filter.n_max: 7000\nego: {features.kind: sift}\n", "flat.yaml");
+  EXPECT_EQ(flat.filter.n_max, 7000);
+  EXPECT_EQ(flat.ego.features.kind, FeatureKind::Sift);
+  EXPECT_THROW((void)parse_config_yaml("filter.n_max: 7000\nfilter: {n_max: 6000}\n", "twice.yaml"), ConfigError);
   // An empty file and an empty section change nothing.
   EXPECT_EQ(dump_config_yaml(parse_config_yaml("", "empty.yaml", base)), dump_config_yaml(base));
   EXPECT_EQ(dump_config_yaml(parse_config_yaml("filter:\n# n_min: 3\n", "empty.yaml", base)), dump_config_yaml(base));
