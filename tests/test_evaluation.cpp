@@ -198,6 +198,12 @@ TEST(EvaluationMotScores, IdSwitchGivesKnownMotaAndIdf1) {
   EXPECT_EQ(r.mot.gt_ids, 2);
   EXPECT_EQ(r.mot.track_ids, 4);
   EXPECT_EQ(r.mot.mostly_tracked, 2);
+  ASSERT_EQ(r.per_frame.size(), 4u);
+  EXPECT_EQ(r.per_frame[2].frame, 3);
+  EXPECT_EQ(r.per_frame[2].id_switches, 1);  // the switch happens at frame 3
+  EXPECT_EQ(r.per_frame[0].id_switches + r.per_frame[1].id_switches + r.per_frame[3].id_switches, 0);
+  EXPECT_EQ(r.per_frame[3].fp, 1);
+  EXPECT_EQ(r.per_frame[3].tp, 2);
 }
 
 // CLEAR MOT keeps a still-valid correspondence: frame 2 has track 5 at IoU 8/12 and track 6
@@ -411,16 +417,16 @@ Warp translation(double tx, double ty) {
 
 // Truth: identity for frames 2..5. Estimates: frame 2 shifted (3, 4) -> 5 px everywhere;
 // frame 3 shifted (6, 8) -> 10 px, flagged not ok; frame 4 missing; frame 5 scales x by 1.1
-// on an 11 x 1 image with step 4: grid x = 0, 4, 8, 10 (last column included) -> errors
-// 0, 0.4, 0.8, 1.0: mean 0.55, max 1.0. Over frames: means 5, 10, 0.55 -> mean 15.55 / 3,
-// median 5; largest per-frame max 10.
+// on a 13 x 1 image with step 4: grid x = 0, 4, 8, 12 -> errors 0, 0.4, 0.8, 1.2: mean 0.6,
+// median 0.6, max 1.2. Over frames: means 5, 10, 0.6 -> mean 15.6 / 3, median 5; largest
+// per-frame max 10.
 TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   const std::vector<WarpSample> truth{{2, Warp::identity(), true}, {3, Warp::identity(), true},
                                       {4, Warp::identity(), true}, {5, Warp::identity(), true}};
   Warp scale = Warp::identity();
   scale.params[0] = 1.1;
   const std::vector<WarpSample> est{{2, translation(3, 4), true}, {3, translation(6, 8), false}, {5, scale, true}};
-  const auto s = registration_error(truth, est, cv::Size(11, 1), 4);
+  const auto s = registration_error(truth, est, cv::Size(13, 1), 4);
   EXPECT_EQ(s.frames, 3);
   EXPECT_EQ(s.missing, 1);
   EXPECT_EQ(s.not_ok, 1);
@@ -429,9 +435,10 @@ TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   EXPECT_NEAR(s.per_frame[1].mean, 10.0, 1e-12);
   EXPECT_FALSE(s.per_frame[1].ok);
   EXPECT_EQ(s.per_frame[2].frame, 5);
-  EXPECT_NEAR(s.per_frame[2].mean, 0.55, 1e-12);
-  EXPECT_NEAR(s.per_frame[2].max, 1.0, 1e-12);
-  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.55) / 3.0, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].mean, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].median, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].max, 1.2, 1e-12);
+  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.6) / 3.0, 1e-12);
   EXPECT_NEAR(s.median, 5.0, 1e-12);
   EXPECT_NEAR(s.max, 10.0, 1e-12);
   EXPECT_THROW((void)registration_error(truth, est, cv::Size(0, 10), 4), ConfigError);
@@ -487,6 +494,7 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_DOUBLE_EQ(j["mot"]["idf1"].get<double>(), 12.0 / 17.0);
   EXPECT_EQ(j["objects"]["n_tp"], 8);
   EXPECT_EQ(j["objects"]["n_fp"], 1);
+  EXPECT_FALSE(j.contains("per_frame"));
 
   // --boxes: same numbers for detection, MOT skipped with a note.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --boxes '{}' --json > '{}'", test::cli().string(),
@@ -496,6 +504,15 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_TRUE(b["mot"].is_null());
   EXPECT_TRUE(b.contains("mot_note"));
   EXPECT_EQ(b["detection"]["tp"], 8);
+
+  // --per-frame adds the counts of each scored frame.
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --json --per-frame > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto pf = nlohmann::json::parse(slurp(out));
+  ASSERT_EQ(pf["per_frame"].size(), 4u);
+  EXPECT_EQ(pf["per_frame"][2]["id_switches"], 1);
+  EXPECT_EQ(pf["per_frame"][3]["fp"], 1);
 
   // The table form runs too and names the metrics.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 0.4 > '{}'", test::cli().string(),
