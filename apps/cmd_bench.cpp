@@ -1,0 +1,214 @@
+// egotrack bench: the whole pipeline without rendering, frames/s per stage and end to end,
+// with the RANSAC baseline timed on the same correspondences in the same run.
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <sys/resource.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "cli_common.hpp"
+#include "egotrack/error.hpp"
+#include "egotrack/evaluation.hpp"
+#include "egotrack/features.hpp"
+#include "egotrack/frame.hpp"
+#include "egotrack/ransac_estimator.hpp"
+#include "egotrack/synth.hpp"
+#include "egotrack/tracker.hpp"
+#include "egotrack/two_pass.hpp"
+#include "egotrack/warp.hpp"
+
+namespace egotrack::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using json = nlohmann::json;
+
+struct BenchOptions {
+  std::string input;
+  std::string size = "320x240";
+  int frames = 120;
+  int repeat = 3;
+  bool json_out = false;
+  SequenceOptions sequence;
+  TrackerOverrides overrides;
+};
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+/// The frames to run over, all in memory so that reading is not timed. With no input, a
+/// generated sequence (mixed camera, 3 objects) whose true ego-motion is known.
+struct BenchFrames {
+  std::vector<Frame> frames;
+  std::vector<Warp> ego_truth;  // empty for real input
+  std::string source;
+};
+
+BenchFrames load_frames(const BenchOptions& o) {
+  BenchFrames out;
+  const cv::Size size = parse_size(o.size, "--size");
+  if (o.input.empty()) {
+    SynthConfig c;
+    c.frames = std::max(2, o.frames);
+    c.size = size;
+    c.objects = 3;
+    c.camera = CameraMotion::Mixed;
+    auto seq = generate_synthetic(c);
+    out.frames = std::move(seq.frames);
+    out.ego_truth = std::move(seq.ego_truth);
+    out.source = fmt::format("generated ({}x{}, mixed camera, 3 objects)", size.width, size.height);
+    return out;
+  }
+  auto options = o.sequence.frame_options();
+  options.resize = size;
+  FrameSequence seq(o.input, options);
+  while (auto f = seq.next()) {
+    out.frames.push_back(std::move(*f));
+    if (static_cast<int>(out.frames.size()) >= o.frames) break;
+  }
+  if (out.frames.size() < 2) throw InputError(fmt::format("{}: needs at least two frames", o.input));
+  out.source = o.input;
+  return out;
+}
+
+void run_bench(const BenchOptions& o) {
+  if (o.repeat < 2) throw ConfigError(fmt::format("--repeat ({}) must be at least 2 (the first pass warms up)", o.repeat));
+  const TrackerConfig config = o.overrides.apply();
+  const BenchFrames bench = load_frames(o);
+  const cv::Size size = bench.frames.front().size();
+
+  // Whole pipeline. The first pass warms caches and buffers and is not counted.
+  Tracker tracker(config);
+  StageTimes sum;
+  double wall_ms = 0.0;
+  int timed = 0;
+  std::size_t particles = 0;
+  for (int pass = 0; pass < o.repeat; ++pass) {
+    tracker.reset();
+    for (const Frame& f : bench.frames) {
+      const auto t0 = Clock::now();
+      const TrackerResult& r = tracker.process(f);
+      const auto t1 = Clock::now();
+      if (pass == 0 || r.first) continue;
+      wall_ms += ms_between(t0, t1);
+      sum.ego += r.times.ego;
+      sum.compensation += r.times.compensation;
+      sum.filter += r.times.filter;
+      sum.clusters += r.times.clusters;
+      sum.tracks += r.times.tracks;
+      particles += r.particles.size();
+      ++timed;
+    }
+  }
+
+  // Two-pass against the RANSAC baseline on the same correspondences.
+  CorrespondenceFinder finder(config.ego.features);
+  std::vector<double> two_pass_ms, ransac_ms, two_pass_err, ransac_err;
+  for (std::size_t i = 1; i < bench.frames.size(); ++i) {
+    const Correspondences corr = finder.find(bench.frames[i - 1], bench.frames[i]);
+    auto t0 = Clock::now();
+    const EgoMotion tp = fit_two_pass(corr, config.ego.model, config.ego.two_pass, size);
+    auto t1 = Clock::now();
+    const EgoMotion rs = fit_ransac(corr, config.ego.model, config.ego.ransac, size);
+    auto t2 = Clock::now();
+    two_pass_ms.push_back(ms_between(t0, t1));
+    ransac_ms.push_back(ms_between(t1, t2));
+    if (!bench.ego_truth.empty()) {
+      if (tp.ok) two_pass_err.push_back(mean_grid_error(tp.warp, bench.ego_truth[i - 1], size));
+      if (rs.ok) ransac_err.push_back(mean_grid_error(rs.warp, bench.ego_truth[i - 1], size));
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+  };
+
+  auto stage = [&](double total_ms) {
+    const double ms = timed ? total_ms / timed : 0.0;
+    return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}};
+  };
+  const double e2e_ms = timed ? wall_ms / timed : 0.0;
+  json result{{"source", bench.source},
+              {"size", fmt::format("{}x{}", size.width, size.height)},
+              {"frames_timed", timed},
+              {"threads", config.threads},
+              {"estimator", std::string(to_string(config.ego.kind))},
+              {"model", std::string(to_string(config.ego.model))},
+              {"mean_particles", timed ? static_cast<double>(particles) / timed : 0.0},
+              {"stages",
+               {{"ego_motion", stage(sum.ego)},
+                {"compensation", stage(sum.compensation)},
+                {"particle_filter", stage(sum.filter)},
+                {"clusters", stage(sum.clusters)},
+                {"tracks", stage(sum.tracks)}}},
+              {"end_to_end_ms", e2e_ms},
+              {"end_to_end_fps", e2e_ms > 0 ? 1000.0 / e2e_ms : 0.0},
+              {"two_pass_fit_ms", median(two_pass_ms)},
+              {"ransac_fit_ms", median(ransac_ms)},
+              {"two_pass_over_ransac", median(ransac_ms) > 0 ? median(two_pass_ms) / median(ransac_ms) : 0.0},
+              {"peak_rss_mb", peak_rss_mb()}};
+  if (!bench.ego_truth.empty()) {
+    result["two_pass_grid_error_px"] = mean(two_pass_err);
+    result["ransac_grid_error_px"] = mean(ransac_err);
+  }
+  if (o.json_out) {
+    fmt::print("{}\n", result.dump(2));
+    return;
+  }
+  fmt::print("egotrack bench: {} at {}, {} timed frames, threads {}, {} + particle filter (mean {:.0f} particles)\n",
+             bench.source, result["size"].get<std::string>(), timed, config.threads == 0 ? "all" : std::to_string(config.threads),
+             result["estimator"].get<std::string>() + " " + result["model"].get<std::string>(),
+             result["mean_particles"].get<double>());
+  fmt::print("  {:<18} {:>9} {:>10}\n", "stage", "ms/frame", "frames/s");
+  for (const char* name : {"ego_motion", "compensation", "particle_filter", "clusters", "tracks"}) {
+    const auto& s = result["stages"][name];
+    fmt::print("  {:<18} {:>9.3f} {:>10.1f}\n", name, s["ms"].get<double>(), s["fps"].get<double>());
+  }
+  fmt::print("  {:<18} {:>9.3f} {:>10.1f}\n", "end to end", e2e_ms, result["end_to_end_fps"].get<double>());
+  fmt::print("  fit on the same correspondences: two-pass {:.3f} ms, RANSAC {:.3f} ms (ratio {:.2f})",
+             result["two_pass_fit_ms"].get<double>(), result["ransac_fit_ms"].get<double>(),
+             result["two_pass_over_ransac"].get<double>());
+  if (!bench.ego_truth.empty()) {
+    fmt::print("; grid error two-pass {:.3f} px, RANSAC {:.3f} px", result["two_pass_grid_error_px"].get<double>(),
+               result["ransac_grid_error_px"].get<double>());
+  }
+  fmt::print("\n  peak RSS {:.1f} MB\n", result["peak_rss_mb"].get<double>());
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<BenchOptions>();
+  auto* cmd = app.add_subcommand("bench", "Frames/s per stage and end to end, without rendering");
+  cmd->add_option("INPUT", o->input, "Folder of frames or video (default: a generated sequence)");
+  cmd->add_option("--size", o->size, "Frame size WxH (input frames are resized)")->capture_default_str();
+  cmd->add_option("--frames", o->frames, "Frames to use")->capture_default_str();
+  cmd->add_option("--repeat", o->repeat, "Passes over the frames; the first warms up")->capture_default_str();
+  cmd->add_flag("--json", o->json_out, "Print one JSON object (end_to_end_fps is the whole-pipeline rate)");
+  add_sequence_options(*cmd, o->sequence);
+  add_tracker_options(*cmd, o->overrides);
+  cmd->callback([o] { run_bench(*o); });
+}
+
+const bool registered = register_command(60, setup);
+
+}  // namespace
+}  // namespace egotrack::cli
