@@ -30,5 +30,6 @@ add_test(NAME install_consumer
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-check
     -DCONFIG=$<CONFIG>
+    -DSAMPLE_DIR=${PROJECT_SOURCE_DIR}/data/sample
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
