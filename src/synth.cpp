@@ -395,6 +395,7 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
   for (std::size_t i = 0; i < G.size(); ++i) Ginv[i] = G[i].inv();
   // Objects should be in view most of the time: enter early, leave late.
   const int min_visible = std::max(2, (2 * n) / 5);
+  const double max_side = 1.3 * cfg.object_size_max * fs.width;
 
   for (int k = 0; k < cfg.objects; ++k) {
     Role role = Role::Stay;
@@ -467,10 +468,12 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       std::vector<double> frac(n);
       int visible = 0;
       bool apart = true;
+      double largest = 0;  // largest side of the object's image while in view
       for (int i = 0; i < n; ++i) {
         const auto q = object_quad(G[i], plan, i, billboard);
         frac[i] = visible_fraction(q, fs);
         if (frac[i] >= kMinVisible) ++visible;
+        if (frac[i] > 0) largest = std::max({largest, quad_box(q).width, quad_box(q).height});
         if (need_apart && frac[i] > 0) {
           const cv::Rect2d b = quad_box(q);
           const cv::Rect2d grown(b.x - 3, b.y - 3, b.width + 6, b.height + 6);
@@ -481,11 +484,12 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       }
       const bool enters = frac[0] < kMinVisible && visible > 0;
       const bool leaves = frac[n - 1] < kMinVisible && visible > 0;
-      bool role_ok = visible >= min_visible;
+      // Zoom and the forward camera change an object's image size; keep it near the range.
+      bool role_ok = visible >= min_visible && largest <= max_side;
       if (role == Role::Enter) role_ok = role_ok && enters;
       if (role == Role::Leave) role_ok = role_ok && leaves && frac[0] >= kMinVisible;
-      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && enters && leaves;
-      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5;
+      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && largest <= max_side && enters && leaves;
+      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5 && largest <= max_side;
       const int score = (visible > 0 ? 1 : 0) + (role_ok ? 2 : 0) + (apart ? 4 : 0);
       if (score > best_score) {
         best_score = score;
