@@ -259,6 +259,9 @@ TEST(Synth, ObjectsEnterAndLeave) {
       const auto& s = cached(m, seed);
       std::map<int, std::pair<int, int>> span;  // id -> first, last frame
       for (const auto& r : s.ground_truth) {
+        // Object images stay near the configured size range even under zoom / forward motion.
+        EXPECT_LE(std::max(r.box.width, r.box.height), 1.3 * s.config.object_size_max * s.config.size.width + 2)
+            << to_string(m) << " seed " << seed << " frame " << r.frame << " id " << r.id;
         auto [it, fresh] = span.try_emplace(r.id, r.frame, r.frame);
         if (!fresh) it->second.second = std::max(it->second.second, r.frame);
       }
