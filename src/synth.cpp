@@ -709,6 +709,16 @@ void write_synthetic(const SynthSequence& seq, const std::filesystem::path& outd
   std::error_code ec;
   std::filesystem::create_directories(outdir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", outdir.string(), ec.message()));
+  // Frames of an earlier, longer run into the same folder would be read as part of this one:
+  // remove files of our own naming pattern (frame_NNNNNN.png / .jpg), nothing else.
+  for (const auto& entry : std::filesystem::directory_iterator(outdir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const bool ours = name.size() == 16 && name.rfind("frame_", 0) == 0 &&
+                      std::all_of(name.begin() + 6, name.begin() + 12, [](char ch) { return ch >= '0' && ch <= '9'; }) &&
+                      (name.substr(12) == ".png" || name.substr(12) == ".jpg");
+    std::error_code rm;
+    if (ours && entry.is_regular_file(rm)) std::filesystem::remove(entry.path(), rm);
+  }
   std::vector<int> params;
   if (options.extension == "jpg") params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
   for (const auto& f : seq.frames) {

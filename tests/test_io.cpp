@@ -234,7 +234,14 @@ TEST(Io, WriteSyntheticWritesReadableFiles) {
   SynthConfig c;
   c.frames = 8;
   const auto seq = generate_synthetic(c);
+  // A longer earlier run in the same folder: its extra frames must not survive.
+  SynthConfig longer = c;
+  longer.frames = 12;
+  write_synthetic(generate_synthetic(longer), dir / "seq", {.extension = "jpg"});
+  write_synthetic(generate_synthetic(longer), dir / "seq");
+  write_text(dir / "seq" / "frame_notes.txt", "kept");
   write_synthetic(seq, dir / "seq");
+  EXPECT_TRUE(fs::exists(dir / "seq" / "frame_notes.txt"));
   const auto files = FrameSequence::list_images(dir / "seq");
   ASSERT_EQ(files.size(), 8u);
   EXPECT_EQ(files.front().filename(), "frame_000001.png");

@@ -91,7 +91,8 @@ struct SynthWriteOptions {
 
 /// Writes frames as `frame_000001.<ext>` ..., the ground truth as `gt.txt` (MOTChallenge gt
 /// rows) and the ego-motion truth as `ego_gt.csv` (ego CSV, one row per frame from the second
-/// on) into `outdir`, creating it. Throws InputError naming the file when writing fails.
+/// on) into `outdir`, creating it. Frame files of an earlier run there (frame_NNNNNN.png/.jpg)
+/// are removed first, so the folder holds exactly this sequence. Throws InputError naming the file when writing fails.
 void write_synthetic(const SynthSequence& sequence, const std::filesystem::path& outdir,
                      const SynthWriteOptions& options = {});
 
