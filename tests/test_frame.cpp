@@ -276,3 +276,34 @@ TEST(Frames, MjpgVideoReadsBackWithTheRightCount) {
   EXPECT_EQ(window.size(), 3);
   EXPECT_EQ(indices(window), (std::vector<int>{4, 5, 6}));
 }
+
+// The real sequences of the shared data (research only, never bundled): folder layouts of
+// DAVIS (0-based names), FBMS (extra files and a GroundTruth subfolder) and a MOT17 root.
+TEST(Frames, SharedRealSequences) {
+  const auto data = test::shared_data_dir();
+  if (data.empty()) GTEST_SKIP() << "no shared data";
+  const auto davis = data / "davis" / "car-shadow" / "JPEGImages";
+  if (fs::is_directory(davis)) {
+    FrameSequence seq(davis, {.stride = 10});
+    EXPECT_EQ(seq.size(), 4);  // 40 frames 00000.jpg ... 00039.jpg
+    auto f = seq.next();
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->index, 1);
+    EXPECT_EQ(fs::path(f->source).filename(), "00000.jpg");
+    EXPECT_EQ(f->size(), cv::Size(854, 480));
+  }
+  const auto bear = data / "fbms-bear02";
+  if (fs::is_directory(bear)) {
+    FrameSequence seq(bear, {.stride = 15});
+    EXPECT_EQ(seq.size(), 31);  // 458 frames: 1, 16, ..., 451
+    std::vector<int> idx = indices(seq);
+    ASSERT_EQ(idx.size(), 31u);
+    EXPECT_EQ(idx[1], 16);
+    EXPECT_EQ(idx.back(), 451);
+  }
+  const auto mot = data / "mot17-mini";
+  if (fs::is_directory(mot)) {
+    EXPECT_TRUE(FrameSequence::is_dataset_root(mot));
+    EXPECT_THROW(FrameSequence{mot}, InputError);
+  }
+}

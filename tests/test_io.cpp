@@ -266,3 +266,23 @@ TEST(Io, WriteSyntheticWritesReadableFiles) {
     EXPECT_NEAR(a.y, b.y, 1e-6);
   }
 }
+
+// The shared real data's ground truth (MOT17 with visibility, DAVIS/FBMS in our gt form).
+TEST(Io, ReadsSharedGroundTruth) {
+  const auto data = test::shared_data_dir();
+  if (data.empty()) GTEST_SKIP() << "no shared data";
+  int files = 0;
+  for (const auto& p : {data / "mot17-mini" / "MOT17-05-FRCNN" / "gt" / "gt.txt", data / "davis" / "car-shadow" / "gt.txt",
+                        data / "fbms-bear02" / "gt.txt"}) {
+    if (!fs::exists(p)) continue;
+    ++files;
+    const auto rows = read_mot(p);
+    EXPECT_FALSE(rows.empty()) << p;
+    for (const auto& r : rows) {
+      EXPECT_GE(r.frame, 1) << p;
+      EXPECT_GT(r.box.width, 0) << p;
+      EXPECT_GE(r.object_class, 1) << p;  // 9-column gt rows carry a class
+    }
+  }
+  if (files == 0) GTEST_SKIP() << "no ground-truth files found";
+}
