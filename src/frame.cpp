@@ -139,12 +139,14 @@ struct FrameSequence::Impl {
   int video_count = 0;  // CAP_PROP_FRAME_COUNT, 0 when unknown
   int video_pos = 0;    // frames consumed (grabbed) so far
   bool video_done = false;
+  cv::Mat raw;          // decoded video frame before resize, reused
 
   // The size every frame must have (of the first frame read, before resize).
   cv::Size expected;
   fs::path expected_from;
 
-  Frame make_frame(cv::Mat color, int index, const std::string& source) {
+  // Fills `f` from `color` (the decoded input image), reusing f's buffers where it can.
+  void make_frame(const cv::Mat& color, int index, const std::string& source, Frame& f) {
     if (expected.empty()) {
       expected = color.size();
       expected_from = source;
@@ -152,25 +154,24 @@ struct FrameSequence::Impl {
       throw InputError(fmt::format("{}: frame size {} differs from {} of {}", source, size_str(color.size()),
                                    size_str(expected), expected_from.string()));
     }
-    Frame f;
     f.index = index;
     f.timestamp = index / fps;
     f.source = source;
     if (!options.resize.empty() && options.resize != color.size()) {
       const bool shrink = options.resize.area() < color.size().area();
       cv::resize(color, f.color, options.resize, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
-    } else {
-      f.color = std::move(color);
+    } else if (color.data != f.color.data) {
+      f.color = color;
     }
     cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
-    return f;
   }
 
-  std::optional<Frame> next_image() {
+  bool next_image(Frame& f) {
     while (cursor < files.size()) {
       const fs::path& file = files[cursor];
       const int index = positions[cursor];
       ++cursor;
+      // imread always allocates (OpenCV 4.6 has no imread into a given Mat).
       cv::Mat color = cv::imread(file.string(), cv::IMREAD_COLOR);
       if (color.empty()) {
         const std::string msg = fmt::format("{}: cannot read image (corrupt or not an image)", file.string());
@@ -178,38 +179,41 @@ struct FrameSequence::Impl {
         warn(msg + ", skipped");
         continue;
       }
-      return make_frame(std::move(color), index, file.string());
+      make_frame(color, index, file.string(), f);
+      return true;
     }
-    return std::nullopt;
+    return false;
   }
 
-  std::optional<Frame> next_video() {
-    if (video_done) return std::nullopt;
+  bool next_video(Frame& f) {
+    if (video_done) return false;
     // The next wanted position: first, first + stride, ...
     const int want = video_pos < options.first
                          ? options.first
                          : options.first + ((video_pos - options.first) / options.stride + 1) * options.stride;
     if (options.last != 0 && want > options.last) {
       video_done = true;
-      return std::nullopt;
+      return false;
     }
     // Skip without decoding (grab), then decode the wanted frame.
     while (video_pos < want - 1) {
       if (!capture.grab()) return end_of_video();
       ++video_pos;
     }
-    cv::Mat color;
-    if (!capture.read(color) || color.empty()) return end_of_video();
+    // Decode straight into the caller's buffer when no resize follows, else into ours.
+    cv::Mat& target = options.resize.empty() ? f.color : raw;
+    if (!capture.read(target) || target.empty()) return end_of_video();
     ++video_pos;
-    if (color.channels() == 1) cv::cvtColor(color, color, cv::COLOR_GRAY2BGR);
-    return make_frame(std::move(color), want, input.string());
+    if (target.channels() == 1) cv::cvtColor(target.clone(), target, cv::COLOR_GRAY2BGR);
+    make_frame(target, want, input.string(), f);
+    return true;
   }
 
-  std::optional<Frame> end_of_video() {
+  bool end_of_video() {
     video_done = true;
     if (video_count > 0 && video_pos < video_count && (options.last == 0 || video_pos < options.last))
       warn(fmt::format("{}: video ended after {} frames, its header said {}", input.string(), video_pos, video_count));
-    return std::nullopt;
+    return false;
   }
 };
 
@@ -257,7 +261,13 @@ FrameSequence::~FrameSequence() = default;
 FrameSequence::FrameSequence(FrameSequence&&) noexcept = default;
 FrameSequence& FrameSequence::operator=(FrameSequence&&) noexcept = default;
 
-std::optional<Frame> FrameSequence::next() { return impl_->video ? impl_->next_video() : impl_->next_image(); }
+bool FrameSequence::next(Frame& frame) { return impl_->video ? impl_->next_video(frame) : impl_->next_image(frame); }
+
+std::optional<Frame> FrameSequence::next() {
+  Frame f;
+  if (!next(f)) return std::nullopt;
+  return f;
+}
 
 int FrameSequence::size() const {
   const auto& d = *impl_;

@@ -272,6 +272,26 @@ TEST(Frames, MjpgVideoReadsBackWithTheRightCount) {
   ASSERT_EQ(values.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(values[i], 20 * (idx[i] - 1), 6);
 
+  // Reading into one Frame reuses its buffers (no fresh memory per frame) and gives the same
+  // pixels as next().
+  FrameSequence fresh(file), reuse(file);
+  Frame into;
+  const uchar* data = nullptr;
+  int n = 0;
+  while (reuse.next(into)) {
+    auto f = fresh.next();
+    ASSERT_TRUE(f);
+    EXPECT_EQ(into.index, f->index);
+    EXPECT_EQ(cv::norm(into.color, f->color, cv::NORM_INF), 0);
+    EXPECT_EQ(cv::norm(into.gray, f->gray, cv::NORM_INF), 0);
+    if (n++ > 0) {
+      EXPECT_EQ(into.color.data, data) << "buffer reallocated at frame " << into.index;
+    }
+    data = into.color.data;
+  }
+  EXPECT_EQ(n, 12);
+  EXPECT_FALSE(fresh.next());
+
   FrameSequence window(file, {.first = 4, .last = 6});
   EXPECT_EQ(window.size(), 3);
   EXPECT_EQ(indices(window), (std::vector<int>{4, 5, 6}));

@@ -48,6 +48,11 @@ class FrameSequence {
   /// The next frame (color CV_8UC3 BGR and gray CV_8UC1, resized if asked), or nullopt at
   /// the end. Frame::timestamp = index / fps(); Frame::source = the image file or the video.
   [[nodiscard]] std::optional<Frame> next();
+  /// Like next(), but fills `frame` reusing its color/gray buffers when the size matches
+  /// (a video decodes straight into them): no fresh memory per frame. Returns false at the
+  /// end. Precondition: nobody else holds a shallow copy of frame.color / frame.gray (cv::Mat
+  /// shares data) — ping-pong two Frames (prev, cur) and swap them instead.
+  bool next(Frame& frame);
   /// How many frames it will yield: for a folder the selected images (fewer if some turn out
   /// unreadable); for a video computed from CAP_PROP_FRAME_COUNT (0 when the video does not
   /// say).
