@@ -174,7 +174,7 @@ CameraPath forward_path(const SynthConfig& cfg, cv::RNG& rng) {
   // so a long sequence never gets closer than 60% of the start distance.
   const double k = std::min(0.012 * cs, 1.0 - std::pow(0.6, 1.0 / std::max(1, n - 1)));
   const double sway_w = 2 * kPi / rng.uniform(80.0, 120.0), sway_p = rng.uniform(0.0, 2 * kPi);
-  const double sway_a = 15.0 * z0 / f * cs / (sway_w * 15.0);  // peak ~1 px per frame
+  const double sway_a = z0 / f * cs / sway_w;  // peak sideways speed ~1 px per frame at depth z0
   const double yaw_w = 2 * kPi / rng.uniform(100.0, 140.0), yaw_p = rng.uniform(0.0, 2 * kPi);
   const double yaw_a = 0.15 * kDeg * cs / yaw_w;  // peak 0.15 degree per frame
   CameraPath path;
