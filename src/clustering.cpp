@@ -13,6 +13,7 @@ namespace egotrack {
 namespace {
 
 constexpr double kSqrt3 = 1.7320508075688772;
+constexpr double kMinSupport = 0.02;  // relative support never goes below this
 
 // Pixels whose centres lie in [lo, hi] (types.hpp convention: pixel i covers [i-0.5, i+0.5)).
 cv::Rect pixels_of(const cv::Rect2d& box, cv::Size frame) {
@@ -54,7 +55,13 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   // cannot pull the box across the frame.
   const int mx = std::max(2 * core.width, 32), my = std::max(2 * core.height, 32);
   const cv::Rect window = cv::Rect(core.x - mx, core.y - my, core.width + 2 * mx, core.height + 2 * my) & frame;
-  const auto thr = static_cast<float>(config_.support_threshold);
+  // Support threshold relative to the object's own contrast, capped by support_threshold: a
+  // faint object (weak texture) keeps its extent, a strong one keeps residue out.
+  const double core_mean = ev.integral.empty() ? config_.support_threshold
+                                               : ev.window_mean(core.x, core.y, core.x + core.width, core.y + core.height);
+  const double rel = config_.support_relative;
+  const auto thr = static_cast<float>(
+      rel > 0.0 ? std::min(config_.support_threshold, std::max(rel * core_mean, kMinSupport)) : config_.support_threshold);
   const int mine = stamp_ + index + 1;
   const int W = frame_.width;
   auto& self = accum_[static_cast<std::size_t>(index)];

@@ -143,6 +143,7 @@ void validate(const ParticleFilterConfig& c) {
   require_share("filter.velocity_damping", c.velocity_damping);
   require_share("filter.inject_evidence", c.inject_evidence);
   require_share("filter.inject_uniform", c.inject_uniform);
+  require_share("filter.mode_balance", c.mode_balance);
   require(c.inject_evidence + c.inject_uniform <= 1.0, "filter.inject_evidence + filter.inject_uniform",
           c.inject_evidence + c.inject_uniform, "not exceed 1");
   require(c.chunk >= 1, "filter.chunk", c.chunk, "be at least 1");
@@ -154,6 +155,7 @@ void validate(const ClusterConfig& c) {
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
   require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
+  require_share("cluster.support_relative", c.support_relative);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
 

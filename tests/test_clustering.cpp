@@ -191,3 +191,36 @@ TEST(Clustering, BadConfigNamesTheKey) {
   c.min_cell_weight = -1;
   EXPECT_THROW(ParticleClusterer{c}, ConfigError);
 }
+
+TEST(Clustering, FaintObjectsKeepTheirExtentThroughTheRelativeSupport) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect object(100, 80, 40, 30);
+  d(object).setTo(0.06f);  // fainter than support_threshold (0.08)
+  const auto ev = make_evidence(d);
+  cv::RNG rng(29);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+  ClusterConfig cfg;  // support_relative 0.5: threshold 0.03 here
+  const auto relative = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(relative.size(), 1U);
+  EXPECT_DOUBLE_EQ(relative[0].box.width, object.width);
+  EXPECT_DOUBLE_EQ(relative[0].box.height, object.height);
+  cfg.support_relative = 0.0;
+  const auto fixed = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(fixed.size(), 1U);
+  EXPECT_LT(fixed[0].box.width, 15.0) << "no support above 0.08: the core box";
+}
+
+TEST(Clustering, ThinLinesAttachedToAnObjectAreTrimmed) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect object(100, 80, 40, 30);
+  d(object).setTo(0.5f);
+  d(cv::Rect(139, 20, 1, 200)).setTo(0.5f);  // a one-pixel residue line through its edge
+  cv::RNG rng(31);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+  const auto clusters = cluster_particles(ps, make_evidence(d), ClusterConfig{});
+  ASSERT_EQ(clusters.size(), 1U);
+  EXPECT_DOUBLE_EQ(clusters[0].box.y, object.y - 0.5);
+  EXPECT_DOUBLE_EQ(clusters[0].box.height, object.height);
+}

@@ -340,3 +340,28 @@ TEST(ParticleFilterSynthetic, SettlesOnMovingObjects) {
     EXPECT_GT(run.particle_precision, 0.5) << to_string(motion);
   }
 }
+
+TEST(ParticleFilter, ModeBalanceKeepsAWeakerObjectPopulated) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect strong(60, 60, 20, 20), weak(220, 160, 20, 20);
+  d(strong).setTo(1.0f);
+  d(weak).setTo(0.3f);
+  const auto ev = make_evidence(d);
+  auto weak_share = [&](double balance) {
+    ParticleFilterConfig cfg;
+    cfg.mode_balance = balance;
+    auto f = make_default_filter(cfg);
+    for (int t = 0; t < 15; ++t) f.step(identity_ego(), ev);
+    // Share of the particles (the weights of the last step are before balancing).
+    const cv::Rect2d box(weak.x - 4, weak.y - 4, weak.width + 8, weak.height + 8);
+    std::size_t inside = 0;
+    for (const auto& s : f.states()) inside += box.contains(cv::Point2d(s.x, s.y)) ? 1 : 0;
+    return static_cast<double>(inside) / static_cast<double>(f.size());
+  };
+  // Likelihoods 1 vs 0.09 per frame: plain weights starve the weak object down to what
+  // injection gives it (~1 %); sqrt-tempered modes settle near 0.3 sqrt(s) = s, s = 9 %.
+  const double plain = weak_share(1.0), balanced = weak_share(0.5);
+  std::printf("weak object's particle share: plain %.3f, balanced %.3f\n", plain, balanced);
+  EXPECT_GT(balanced, 3.0 * plain);
+  EXPECT_GT(balanced, 0.05);
+}

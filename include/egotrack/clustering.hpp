@@ -22,7 +22,8 @@ namespace egotrack {
 /// Clusters lighter than `min_mass` (share of the total weight) or with fewer than
 /// `min_particles` particles are dropped. The core box is mean +- sqrt(3) sigma per axis (the
 /// exact extent of a uniform spread); with `grow_box` it is replaced by the bounding box of
-/// the pixels with I_d > support_threshold connected (across gaps of one pixel) to support
+/// the pixels with I_d above the cluster's support threshold (support_threshold, lowered for
+/// faint objects by support_relative) connected (across gaps of one pixel) to support
 /// inside the core box, border rows and columns holding under 15 % of the fullest one's
 /// support trimmed off (thin residue lines),
 /// searched within the core box enlarged by twice its size (at least 32 px) on each side.

@@ -132,6 +132,11 @@ struct ParticleFilterConfig {
   double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
   double inject_evidence = 0.10;   ///< Share of each generation drawn fresh from I_d.
   double inject_uniform = 0.02;    ///< Share drawn uniformly over the frame.
+  /// Before resampling, rescale each mode (connected component of the particles' occupancy
+  /// grid, cells of bin_size) of mass M to M^mode_balance, so one strong object does not
+  /// starve the others. 1 = plain Bayesian weights; 0 = every mode equal. Needs a model with
+  /// positions (the default one has them).
+  double mode_balance = 1.0;
   unsigned seed = 1;               ///< Random seed; the same seed gives the same particles.
   int chunk = 256;                 ///< Particles per random stream (fixed, thread-independent).
 };
@@ -147,6 +152,10 @@ struct ClusterConfig {
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
+  /// Per cluster, the support threshold is min(support_threshold, max(support_relative * mean
+  /// I_d in the core box, 0.02)): faint objects keep their extent, strong ones keep residue
+  /// out. 0 = always support_threshold.
+  double support_relative = 0.5;
   double max_box_area = 0.5;    ///< Boxes larger than this share of the frame are dropped.
 };
 

@@ -277,11 +277,76 @@ class AdaptiveParticleFilter {
     return k;
   }
 
+  // Mode balance: components of an occupancy grid (cells of bin_size, occupied at half the
+  // mean particle weight, 8-connected) are the modes; a mode of mass M is rescaled to M^alpha.
+  // Why: one particle set on several objects collapses onto the strongest (its weight ratio
+  // compounds every frame); tempering the modes' masses keeps weaker objects populated while
+  // leaving the weights inside each mode as they were.
+  void balance_modes(cv::Size frame) {
+    const double cell = config_.bin_size;
+    const int cols = std::max(1, static_cast<int>(std::ceil(frame.width / cell)));
+    const int rows = std::max(1, static_cast<int>(std::ceil(frame.height / cell)));
+    const auto cells = static_cast<std::size_t>(cols) * rows;
+    mode_weight_.assign(cells, 0.0);  // reuses capacity after the first frame
+    mode_label_.assign(cells, -1);
+    mode_cell_.resize(states_.size());
+    const double inv = 1.0 / cell;
+    for (std::size_t i = 0; i < states_.size(); ++i) {
+      const cv::Point2f p = model_.position(states_[i]);
+      const double gx = (p.x + 0.5) * inv, gy = (p.y + 0.5) * inv;
+      mode_cell_[i] = -1;
+      if (!(gx >= 0.0 && gy >= 0.0 && gx < cols && gy < rows)) continue;
+      const int c = static_cast<int>(gy) * cols + static_cast<int>(gx);
+      mode_cell_[i] = c;
+      mode_weight_[static_cast<std::size_t>(c)] += weights_[i];
+    }
+    const double occupied = 0.5 / static_cast<double>(states_.size());
+    int labels = 0;
+    mode_mass_.clear();
+    for (std::size_t c0 = 0; c0 < cells; ++c0) {
+      if (mode_label_[c0] != -1 || mode_weight_[c0] < occupied) continue;
+      mode_label_[c0] = labels;
+      double mass = 0.0;
+      mode_stack_.push_back(static_cast<int>(c0));
+      while (!mode_stack_.empty()) {
+        const int c = mode_stack_.back();
+        mode_stack_.pop_back();
+        mass += mode_weight_[static_cast<std::size_t>(c)];
+        const int cx = c % cols, cy = c / cols;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = cx + dx, ny = cy + dy;
+            if (nx < 0 || ny < 0 || nx >= cols || ny >= rows) continue;
+            const auto n = static_cast<std::size_t>(ny * cols + nx);
+            if (mode_label_[n] != -1 || mode_weight_[n] < occupied) continue;
+            mode_label_[n] = labels;
+            mode_stack_.push_back(static_cast<int>(n));
+          }
+        }
+      }
+      mode_mass_.push_back(mass > 0.0 ? std::pow(mass, config_.mode_balance - 1.0) : 1.0);
+      ++labels;
+    }
+    double total = 0.0;
+    for (std::size_t i = 0; i < states_.size(); ++i) {
+      const int c = mode_cell_[i];
+      const int l = c < 0 ? -1 : mode_label_[static_cast<std::size_t>(c)];
+      if (l >= 0) weights_[i] = static_cast<float>(weights_[i] * mode_mass_[static_cast<std::size_t>(l)]);
+      total += weights_[i];
+    }
+    if (!(total > 0.0) || !std::isfinite(total)) return;
+    const auto scale = static_cast<float>(1.0 / total);
+    for (auto& w : weights_) w *= scale;
+  }
+
   // KLD-sampling with systematic resampling, plus injection. Leaves the new generation in
   // states_ (resampled first, injected after) and returns how many were resampled.
   std::size_t resample(const MotionEvidence& ev) {
     Rng rng = Rng::stream(config_.seed, generation_, kResampleStream);
     const double u0 = rng.uniform_double();
+    if constexpr (requires(const State& st) { { model_.position(st) } -> std::convertible_to<cv::Point2f>; }) {
+      if (config_.mode_balance < 1.0) balance_modes(ev.size());
+    }
     bin_keys_.resize(states_.size());
     for (std::size_t i = 0; i < states_.size(); ++i) bin_keys_[i] = model_.bin(states_[i]);
 
@@ -372,6 +437,8 @@ class AdaptiveParticleFilter {
   std::vector<double> chunk_sums_;
   std::vector<std::uint64_t> bin_table_;
   std::vector<std::uint32_t> bin_stamp_;
+  std::vector<double> mode_weight_, mode_mass_;
+  std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;
   int occupied_bins_ = 0;
   std::uint64_t generation_ = 0;

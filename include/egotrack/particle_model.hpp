@@ -114,6 +114,9 @@ class PositionVelocityModel {
     return {x, y, spawn_velocity_ * rng.normal(), spawn_velocity_ * rng.normal()};
   }
 
+  /// Position of a state in the frame (lets the filter balance its modes).
+  [[nodiscard]] static cv::Point2f position(const State& s) { return {s.x, s.y}; }
+
   /// Std of a spawned particle's velocity components, pixels per frame.
   [[nodiscard]] float spawn_velocity() const { return spawn_velocity_; }
 
