@@ -108,4 +108,21 @@ cv::Point2f EvidenceSampler::sample(Rng& rng) const {
   return {std::min(x - 0.5f, xmax_), std::min(y - 0.5f, ymax_)};
 }
 
+void EvidenceSampler::draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) const {
+  if (count == 0) return;
+  const double step = total_ / static_cast<double>(count);
+  double tooth = rng.uniform_double() * step;
+  std::size_t idx = 0;
+  const std::size_t last = cdf_.size() - 1;
+  const auto cell = static_cast<float>(cell_);
+  for (std::size_t j = 0; j < count; ++j, tooth += step) {
+    while (idx < last && cdf_[idx] <= tooth) ++idx;
+    const auto gx = static_cast<int>(idx % static_cast<std::size_t>(grid_cols_));
+    const auto gy = static_cast<int>(idx / static_cast<std::size_t>(grid_cols_));
+    const float x = static_cast<float>(gx * cell_) + rng.uniform() * cell - 0.5f;
+    const float y = static_cast<float>(gy * cell_) + rng.uniform() * cell - 0.5f;
+    out.emplace_back(std::min(x, xmax_), std::min(y, ymax_));
+  }
+}
+
 }  // namespace egotrack

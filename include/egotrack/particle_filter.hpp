@@ -103,6 +103,11 @@ class EvidenceSampler {
   [[nodiscard]] bool empty() const { return total_ <= 0.0; }
   /// A position inside the frame, drawn from the evidence. Precondition: !empty().
   [[nodiscard]] cv::Point2f sample(Rng& rng) const;
+  /// Appends `count` positions drawn systematically (one comb of `count` teeth over the
+  /// cumulative mass, a merge walk instead of a binary search per draw: O(cells + count) and
+  /// branch-predictable; measured 11 % of a 20k-particle step before), each with a uniform
+  /// offset inside its cell. Precondition: !empty().
+  void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) const;
   /// Frame size of the last build.
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
@@ -122,19 +127,19 @@ class EvidenceSampler {
 ///   identity), then through the model's own motion with noise from rng;
 /// - `likelihood(s, evidence)`: the unnormalised, positive weight of s (Eq. 9);
 /// - `bin(s)`: the KLD histogram bin of s, as a 64-bit key;
-/// - `spawn_evidence(sampler, rng)`: a fresh state drawn from the evidence (sampler not empty);
-/// - `spawn_uniform(size, rng)`: a fresh state drawn uniformly over a frame of that size.
+/// - `spawn_at(position, rng)`: a fresh state at a position the filter drew for injection
+///   (from the evidence, or uniformly over the frame); the model supplies the rest (velocity).
+/// Optional: `position(s)` -> cv::Point2f enables ParticleFilterConfig::mode_balance.
 /// Calls on one model object may run concurrently: all of them must be const-thread-safe.
 template <class M>
 concept ParticleModel =
     std::copy_constructible<M> && std::is_trivially_copyable_v<typename M::State> &&
     requires(const M& m, typename M::State& s, const typename M::State& cs, const EgoMotion& ego,
-             const MotionEvidence& ev, const EvidenceSampler& sampler, cv::Size size, Rng& rng) {
+             const MotionEvidence& ev, cv::Point2f position, Rng& rng) {
       { m.predict(s, ego, rng) } -> std::same_as<void>;
       { m.likelihood(cs, ev) } -> std::convertible_to<float>;
       { m.bin(cs) } -> std::convertible_to<std::uint64_t>;
-      { m.spawn_evidence(sampler, rng) } -> std::same_as<typename M::State>;
-      { m.spawn_uniform(size, rng) } -> std::same_as<typename M::State>;
+      { m.spawn_at(position, rng) } -> std::same_as<typename M::State>;
     };
 
 /// The adaptive (KLD-sampling) particle filter over a model.
@@ -158,8 +163,7 @@ class AdaptiveParticleFilter {
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
     const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
-    bin_table_.assign(slots, 0);
-    bin_stamp_.assign(slots, 0);
+    bin_table_.assign(slots, BinSlot{});
   }
 
   /// Advances the filter by one frame. `ego` maps the previous frame onto the current one;
@@ -220,18 +224,24 @@ class AdaptiveParticleFilter {
     return static_cast<std::size_t>(std::clamp(std::ceil(n), lo, hi));
   }
 
-  // Fills `out` with fresh particles: `evidence_share` of them from the evidence (when it
-  // holds any), the rest uniformly.
+  // Appends `count` fresh particles to `out`: the evidence share of them at positions drawn
+  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions.
   void spawn(std::vector<State>& out, std::size_t count, double evidence_share, double uniform_share,
              const MotionEvidence& ev) {
     Rng rng = Rng::stream(config_.seed, generation_, kInjectStream);
     const double share = evidence_share + uniform_share;
     std::size_t n_ev = 0;
-    if (evidence_share > 0.0 && ev.trusted && sampler_.build(ev) && share > 0.0) {
-      n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share));
+    if (evidence_share > 0.0 && ev.trusted && share > 0.0 && sampler_.build(ev)) {
+      n_ev = std::min(count, static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share)));
     }
-    for (std::size_t i = 0; i < count; ++i) {
-      out.push_back(i < n_ev ? model_.spawn_evidence(sampler_, rng) : model_.spawn_uniform(ev.size(), rng));
+    positions_.clear();
+    if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
+    for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
+    const cv::Size size = ev.size();
+    for (std::size_t i = n_ev; i < count; ++i) {
+      const cv::Point2f p(rng.uniform() * static_cast<float>(size.width) - 0.5f,
+                          rng.uniform() * static_cast<float>(size.height) - 0.5f);
+      out.push_back(model_.spawn_at(p, rng));
     }
   }
 
@@ -242,39 +252,48 @@ class AdaptiveParticleFilter {
     // first frame that already shows motion is covered.
     spawn(states_, n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev);
     weights_.assign(n, 1.0f / static_cast<float>(n));
-    if (ev.trusted) run_chunks(EgoMotion{}, ev, 0, /*weigh=*/true);
+    run_chunks(EgoMotion{}, ev, 0, /*weigh=*/ev.trusted);
   }
 
-  // Number of distinct bins among the sources a systematic comb of n teeth (offset u0 in
-  // [0, 1)) would draw. Each source's key is inserted once, when it receives a draw.
-  int count_bins(std::size_t n, double u0) {
+  // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
+  // of the drawn sources on the way (each source's key inserted once, into an open-addressing
+  // table whose slots are stamped per pass instead of cleared). Returns the bin count.
+  int resample_counting(std::size_t n, double u0) {
     ++stamp_;
     if (stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
-      std::fill(bin_stamp_.begin(), bin_stamp_.end(), 0U);
+      for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
+    next_.clear();
+    if (n == 0) return 0;
     const std::size_t mask = bin_table_.size() - 1;
-    const double dn = static_cast<double>(n);
+    const double step = 1.0 / static_cast<double>(n);
+    double tooth = u0 * step, cum = 0.0;
     int k = 0;
-    double cum = 0.0;
-    // teeth at (u0 + j) / n; draws of source i = ceil(C_i n - u0) - ceil(C_{i-1} n - u0)
-    double prev_teeth = std::ceil(-u0);
-    for (std::size_t i = 0; i < weights_.size(); ++i) {
-      cum += weights_[i];
-      const double teeth = std::ceil(std::min(cum, 1.0) * dn - u0);
-      if (teeth > prev_teeth) {
-        const std::uint64_t key = bin_keys_[i];
-        std::size_t slot = Rng::mix(key) & mask;
-        while (bin_stamp_[slot] == stamp_ && bin_table_[slot] != key) slot = (slot + 1) & mask;
-        if (bin_stamp_[slot] != stamp_) {
-          bin_stamp_[slot] = stamp_;
-          bin_table_[slot] = key;
-          ++k;
-        }
+    std::size_t i = 0, drawn_from = states_.size();  // source of the last insertion
+    const std::size_t last = states_.size() - 1;
+    for (std::size_t j = 0; j < n; ++j) {
+      while (i < last && cum + weights_[i] <= tooth) cum += weights_[i++];
+      next_.push_back(states_[i]);
+      tooth += step;
+      if (i == drawn_from) continue;
+      drawn_from = i;
+      const std::uint64_t key = bin_keys_[i];
+      std::size_t slot = Rng::mix(key) & mask;
+      while (bin_table_[slot].stamp == stamp_ && bin_table_[slot].key != key) slot = (slot + 1) & mask;
+      if (bin_table_[slot].stamp != stamp_) {
+        bin_table_[slot] = {key, stamp_};
+        ++k;
       }
-      prev_teeth = teeth;
     }
     return k;
+  }
+
+  // Count of injected particles in a generation of n.
+  [[nodiscard]] std::size_t injected(std::size_t n) const {
+    const auto n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_evidence));
+    const auto n_un = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_uniform));
+    return std::min(n, n_ev + n_un);
   }
 
   // Mode balance: components of an occupancy grid (cells of bin_size, occupied at half the
@@ -347,44 +366,27 @@ class AdaptiveParticleFilter {
     if constexpr (requires(const State& st) { { model_.position(st) } -> std::convertible_to<cv::Point2f>; }) {
       if (config_.mode_balance < 1.0) balance_modes(ev.size());
     }
-    bin_keys_.resize(states_.size());
-    for (std::size_t i = 0; i < states_.size(); ++i) bin_keys_[i] = model_.bin(states_[i]);
-
-    // KLD: the count n must reach the bound of the bins its own draws occupy. A systematic
-    // comb cannot be cut short (it is ordered by source), so iterate n <- bound(k(n)) from
-    // the last count: growth continues until the bound is met, a shrink is taken once.
+    // KLD: the generation's count n must reach the bound of the bins its resampled draws
+    // occupy. A systematic comb is ordered by source and cannot be cut short, so iterate from
+    // the last count: draw, count bins, and redraw with the bound while it asks for more (or
+    // for at least 10 % fewer: the hysteresis saves a redraw on most frames).
     std::size_t n = clamp_count(static_cast<double>(states_.size()));
-    for (int iter = 0; iter < 8; ++iter) {
-      occupied_bins_ = count_bins(n, u0);
+    for (int iter = 0;; ++iter) {
+      occupied_bins_ = resample_counting(n - injected(n), u0);
       const std::size_t bound = clamp_count(kld_bound(occupied_bins_, config_.kld_epsilon, config_.kld_delta));
-      if (bound == n) break;
-      const bool shrink = bound < n;
+      const bool grow = bound > n, shrink = 10 * bound < 9 * n;
+      if ((!grow && !shrink) || iter == 8) break;
       n = bound;
-      if (shrink) break;
-    }
-
-    const auto n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_evidence));
-    const auto n_un = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_uniform));
-    const std::size_t n_inject = std::min(n, n_ev + n_un);
-    const std::size_t n_res = n - n_inject;
-
-    // Systematic (low-variance) resampling of n_res particles.
-    next_.clear();
-    if (n_res > 0) {
-      const double step = 1.0 / static_cast<double>(n_res);
-      double tooth = u0 * step;
-      double cum = 0.0;
-      std::size_t i = 0;
-      const std::size_t last = states_.size() - 1;
-      for (std::size_t j = 0; j < n_res; ++j) {
-        while (i < last && cum + weights_[i] <= tooth) cum += weights_[i++];
-        next_.push_back(states_[i]);
-        tooth += step;
+      if (shrink) {  // a smaller comb hits a subset of the bins: its bound is met too
+        occupied_bins_ = resample_counting(n - injected(n), u0);
+        break;
       }
     }
-    spawn(next_, n_inject, config_.inject_evidence, config_.inject_uniform, ev);
+    const std::size_t n_res = next_.size();
+    spawn(next_, n - n_res, config_.inject_evidence, config_.inject_uniform, ev);
     states_.swap(next_);
     weights_.resize(states_.size());
+    bin_keys_.resize(states_.size());
     return n_res;
   }
 
@@ -397,6 +399,8 @@ class AdaptiveParticleFilter {
     State* states = states_.data();
     float* weights = weights_.data();
     double* sums = chunk_sums_.data();
+    bin_keys_.resize(n);
+    std::uint64_t* keys = bin_keys_.data();
     const Model& model = model_;
     const std::uint64_t seed = config_.seed, gen = generation_;
     tbb::parallel_for(
@@ -406,6 +410,7 @@ class AdaptiveParticleFilter {
             const std::size_t begin = c * cs, end = std::min(n, begin + cs);
             Rng rng = Rng::stream(seed, gen, c);
             for (std::size_t i = begin; i < std::min(end, n_predict); ++i) model.predict(states[i], ego, rng);
+            for (std::size_t i = begin; i < end; ++i) keys[i] = model.bin(states[i]);  // for the next resampling
             if (!weigh) continue;
             double sum = 0.0;
             for (std::size_t i = begin; i < end; ++i) {
@@ -433,10 +438,14 @@ class AdaptiveParticleFilter {
   EvidenceSampler sampler_{4, config_.likelihood_power};  // proposal shaped like Eq. 9's weight
   std::vector<State> states_, next_;
   std::vector<float> weights_;
-  std::vector<std::uint64_t> bin_keys_;
+  std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_chunks
+  std::vector<cv::Point2f> positions_;   // evidence draws of one injection
   std::vector<double> chunk_sums_;
-  std::vector<std::uint64_t> bin_table_;
-  std::vector<std::uint32_t> bin_stamp_;
+  struct BinSlot {  // key and stamp side by side: one cache line per probe
+    std::uint64_t key = 0;
+    std::uint32_t stamp = 0;
+  };
+  std::vector<BinSlot> bin_table_;
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;

@@ -103,15 +103,8 @@ class PositionVelocityModel {
     return cell(s.x, inv_bin_) | cell(s.y, inv_bin_) << 16 | cell(s.vx, inv_bin_v_) << 32 | cell(s.vy, inv_bin_v_) << 48;
   }
 
-  [[nodiscard]] State spawn_evidence(const EvidenceSampler& sampler, Rng& rng) const {
-    const cv::Point2f p = sampler.sample(rng);
+  [[nodiscard]] State spawn_at(cv::Point2f p, Rng& rng) const {
     return {p.x, p.y, spawn_velocity_ * rng.normal(), spawn_velocity_ * rng.normal()};
-  }
-
-  [[nodiscard]] State spawn_uniform(cv::Size size, Rng& rng) const {
-    const float x = rng.uniform() * static_cast<float>(size.width) - 0.5f;
-    const float y = rng.uniform() * static_cast<float>(size.height) - 0.5f;
-    return {x, y, spawn_velocity_ * rng.normal(), spawn_velocity_ * rng.normal()};
   }
 
   /// Position of a state in the frame (lets the filter balance its modes).
