@@ -4,12 +4,16 @@
 // that pushes a synthetic sequence through filter -> clusters -> tracks with the TRUE
 // ego-motion, so what is measured is the tracking half of the pipeline.
 
+#include <algorithm>
+#include <filesystem>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/clustering.hpp"
 #include "egotrack/config.hpp"
+#include "egotrack/ego_motion.hpp"
 #include "egotrack/evaluation.hpp"
 #include "egotrack/particle_model.hpp"
 #include "egotrack/synth.hpp"
@@ -81,6 +85,61 @@ inline SynthRun run_synthetic(const SynthSequence& seq, const TrackerConfig& cfg
   }
   run.particle_precision = n > 0 ? sum / n : 0.0;
   run.report = evaluate(seq.ground_truth, run.results);
+  return run;
+}
+
+/// Runs estimator -> compensation -> filter -> clusters -> tracks over a folder of frames
+/// (sorted by name), scaled by `scale`, against MOT ground truth scaled alike.
+inline SynthRun run_folder(const std::filesystem::path& dir, const std::vector<BoxRecord>& gt_full, double scale,
+                           const TrackerConfig& cfg, int settle = 5) {
+  SynthRun run;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() == ".jpg" || e.path().extension() == ".png") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  auto estimator = make_estimator(cfg.ego);
+  auto filter = make_default_filter(cfg.filter);
+  ParticleClusterer clusterer(cfg.cluster);
+  TrackManager tracks(cfg.tracks);
+  std::vector<Particle> particles;
+  std::vector<Cluster> clusters;
+  std::vector<BoxRecord> gt;
+  for (auto r : gt_full) {
+    r.box = cv::Rect2d(r.box.x * scale, r.box.y * scale, r.box.width * scale, r.box.height * scale);
+    gt.push_back(r);
+  }
+  Frame prev;
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    Frame f;
+    f.index = static_cast<int>(i) + 1;
+    f.color = cv::imread(files[i].string(), cv::IMREAD_COLOR);
+    cv::resize(f.color, f.color, {}, scale, scale, cv::INTER_AREA);
+    cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+    if (i == 0) {
+      prev = f;
+      continue;
+    }
+    const EgoMotion ego = estimator->estimate(prev, f);
+    auto ev = compensate_for_test(prev, f, ego.ok ? ego.warp : Warp::identity(), cfg.compensation.noise_floor,
+                                  cfg.compensation.margin);
+    ev.trusted = ego.ok;
+    filter.step(ego, ev);
+    to_particles(filter, particles);
+    clusterer.cluster(particles, ev, clusters);
+    tracks.update(clusters, ego, f.index);
+    for (const auto& t : tracks.confirmed()) run.results.push_back({f.index, t.id, t.box, t.confidence, -1});
+    std::vector<cv::Rect2d> boxes;
+    for (const auto& r : gt) {
+      if (r.frame == f.index) boxes.push_back(r.box);
+    }
+    if (!boxes.empty() && static_cast<int>(i) >= settle) sum += weight_inside(particles, boxes), ++n;
+    prev = f;
+  }
+  run.particle_precision = n > 0 ? sum / n : 0.0;
+  run.report = evaluate(gt, run.results);
   return run;
 }
 

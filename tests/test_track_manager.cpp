@@ -212,3 +212,32 @@ TEST(TrackManager, BadConfigNamesTheKey) {
   c.min_own_speed = -1;
   EXPECT_THROW(TrackManager{c}, ConfigError);
 }
+
+// ---- End to end on real footage (shared data; skipped when absent): two-pass ego-motion,
+// test-side compensation, filter, clusters, tracks at half resolution (427x240). Only one
+// object is annotated per DAVIS sequence, so precision can read low; particle precision and
+// recall are what a filter sitting on compensation errors would fail.
+#include <cstdio>
+
+#include "egotrack/io.hpp"
+#include "filter_fixture.hpp"
+#include "test_support.hpp"
+
+TEST(TrackingRealFootage, DavisParticlesAndTracksFollowTheObject) {
+  const auto root = egotrack::test::shared_data_dir();
+  if (root.empty()) GTEST_SKIP() << "no shared data";
+  struct Case {
+    const char* name;
+    double min_particle_precision, min_recall;
+  };
+  for (const Case c : {Case{"car-shadow", 0.8, 0.7}, Case{"dance-twirl", 0.8, 0.6}}) {
+    const auto dir = root / "davis" / c.name;
+    if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << dir;
+    const auto run = egotrack::test::run_folder(dir / "JPEGImages", read_mot(dir / "gt.txt"), 0.5, TrackerConfig{});
+    std::printf("%-12s particle precision %.3f  recall %.3f precision %.3f  MOTA %.3f IDF1 %.3f  ids %d\n", c.name,
+                run.particle_precision, run.report.detection.recall, run.report.detection.precision,
+                run.report.mot.mota, run.report.mot.idf1, run.report.mot.track_ids);
+    EXPECT_GT(run.particle_precision, c.min_particle_precision) << c.name;
+    EXPECT_GT(run.report.detection.recall, c.min_recall) << c.name;
+  }
+}
