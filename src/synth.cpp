@@ -58,6 +58,8 @@ void validate(const SynthConfig& c) {
                      c.object_speed_min, c.object_speed_max));
   if (!(c.object_speed_max <= 64.0))
     fail(fmt::format("synth.object_speed_max ({}) must be at most 64", c.object_speed_max));
+  if (!(c.object_turn_max >= 0.0 && c.object_turn_max <= 10.0))
+    fail(fmt::format("synth.object_turn_max ({}) must be in [0, 10]", c.object_turn_max));
   if (!(c.camera_speed >= 0.0 && c.camera_speed <= 5.0))
     fail(fmt::format("synth.camera_speed ({}) must be in [0, 5]", c.camera_speed));
   if (!(c.object_contrast >= 0.0 && c.object_contrast <= 1.0))
@@ -316,11 +318,21 @@ ObjectLook make_object(cv::Size2d size, double contrast, cv::RNG& rng) {
 
 enum class Role { Enter, Leave, Cross, Stay };
 
+// An object moves at constant speed along a circular arc (constant turn rate; a straight
+// line when turn = 0), in canvas coordinates: through `at` at frame index `ref`.
 struct ObjectPlan {
-  cv::Point2d start;     // centre at frame index 0, canvas (world) coordinates
-  cv::Point2d velocity;  // canvas units per frame
+  cv::Point2d at;        // centre at frame index ref, canvas (world) coordinates
+  int ref = 0;
+  double heading = 0;    // direction of motion at ref, radians
+  double speed = 0;      // canvas units per frame
+  double turn = 0;       // radians per frame
   cv::Size2d size;       // canvas units
-  cv::Point2d centre(int i) const { return start + velocity * static_cast<double>(i); }
+  cv::Point2d centre(int i) const {
+    const double t = i - ref;
+    if (std::abs(turn) < 1e-9) return at + speed * t * cv::Point2d(std::cos(heading), std::sin(heading));
+    const double h = heading + turn * t, r = speed / turn;
+    return at + r * cv::Point2d(std::sin(h) - std::sin(heading), std::cos(heading) - std::cos(h));
+  }
 };
 
 // Object-local coordinates (offset from the object's centre, canvas units) -> frame.
@@ -340,7 +352,7 @@ Mat3 object_to_frame(const Mat3& G, const ObjectPlan& o, int i, bool billboard) 
 // How many frame pixels one canvas unit of the object covers at canvas point c.
 double object_scale(const Mat3& G, cv::Point2d c, bool billboard) {
   ObjectPlan at;
-  at.start = c;
+  at.at = c;
   return billboard ? object_to_frame(G, at, 0, true)(0, 0) : local_scale(G, c);
 }
 
@@ -446,8 +458,11 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       const double scale = object_scale(G[ref], centre_c, billboard);
       ObjectPlan plan;
       plan.size = px_size / scale;
-      plan.velocity = dir * (speed / scale);
-      plan.start = centre_c - plan.velocity * static_cast<double>(ref);
+      plan.at = centre_c;
+      plan.ref = ref;
+      plan.heading = std::atan2(dir.y, dir.x);
+      plan.speed = speed / scale;
+      plan.turn = rng.uniform(-cfg.object_turn_max, cfg.object_turn_max + 1e-12) * kDeg;
 
       std::vector<double> frac(n);
       int visible = 0;
@@ -498,6 +513,43 @@ void blend(cv::Mat& dst, const cv::Mat& color, const cv::Mat& alpha) {
     }
   }
 }
+
+// Sensor noise, measured faster than cv::RNG::fill(NORMAL) (about 11 ns per sample here, 60%
+// of the whole generator): the output is 8-bit, so round(bg + n) = bg + round(n), and
+// round(n) can be drawn from a table of 65536 rounded Gaussian samples indexed by 16-bit
+// words of a xorshift64* stream (an exact draw from that empirical distribution).
+class SensorNoise {
+ public:
+  SensorNoise(double sigma, cv::RNG& rng) : table_(65536), state_(rng.state | 1) {
+    for (auto& v : table_) v = static_cast<std::int16_t>(std::lround(rng.gaussian(sigma)));
+  }
+  // dst = saturate(src + noise), element-wise over all channels.
+  void add(const cv::Mat& src, cv::Mat& dst) {
+    dst.create(src.size(), src.type());
+    const int n = src.cols * src.channels();
+    for (int y = 0; y < src.rows; ++y) {
+      const auto* s = src.ptr<std::uint8_t>(y);
+      auto* d = dst.ptr<std::uint8_t>(y);
+      int x = 0;
+      for (; x + 4 <= n; x += 4) {
+        const std::uint64_t r = next();
+        for (int k = 0; k < 4; ++k) d[x + k] = cv::saturate_cast<std::uint8_t>(s[x + k] + table_[(r >> (16 * k)) & 0xFFFF]);
+      }
+      const std::uint64_t r = next();
+      for (int k = 0; x < n; ++x, ++k) d[x] = cv::saturate_cast<std::uint8_t>(s[x] + table_[(r >> (16 * k)) & 0xFFFF]);
+    }
+  }
+
+ private:
+  std::uint64_t next() {
+    state_ ^= state_ >> 12;
+    state_ ^= state_ << 25;
+    state_ ^= state_ >> 27;
+    return state_ * 0x2545F4914F6CDD1DULL;
+  }
+  std::vector<std::int16_t> table_;
+  std::uint64_t state_;
+};
 
 Warp to_warp(const Mat3& H_in, bool perspective) {
   Mat3 H = H_in * (1.0 / H_in(2, 2));
@@ -569,7 +621,8 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
   seq.ego_truth.reserve(static_cast<std::size_t>(n - 1));
 
   // Per-frame scratch, allocated once.
-  cv::Mat bg(fs, CV_8UC3), noise(fs, CV_32FC3), obj_buf(fs, CV_8UC3), mask_buf(fs, CV_8UC1);
+  cv::Mat bg(fs, CV_8UC3), obj_buf(fs, CV_8UC3), mask_buf(fs, CV_8UC1);
+  SensorNoise noise(cfg.noise_sigma, rng_noise);
 
   for (int i = 0; i < n; ++i) {
     const Mat3& G = path.G[static_cast<std::size_t>(i)];
@@ -633,8 +686,7 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
     f.timestamp = f.index / 30.0;
     f.source = fmt::format("synthetic:{}:seed{}", to_string(cfg.camera), cfg.seed);
     if (cfg.noise_sigma > 0) {
-      rng_noise.fill(noise, cv::RNG::NORMAL, 0.0, cfg.noise_sigma);
-      cv::add(bg, noise, f.color, cv::noArray(), CV_8UC3);
+      noise.add(bg, f.color);
     } else {
       bg.copyTo(f.color);
     }

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <optional>
 
 #include <opencv2/imgcodecs.hpp>
@@ -69,6 +70,16 @@ TEST(VideoWriter, Mp4IsH264AndRoundTrips) {
   const VideoInfo info = read_video(out);
   EXPECT_EQ(info.frames, 12);
   EXPECT_EQ(info.size, size);
+  // Browsers play H.264 Baseline / Main / High (8-bit 4:2:0), not High 4:4:4 (244) or 4:2:2
+  // (122): the avcC box after its fourcc holds configurationVersion 1, then the profile.
+  std::ifstream file(out, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const auto avcc = bytes.find("avcC");
+  ASSERT_NE(avcc, std::string::npos);
+  ASSERT_LT(avcc + 5, bytes.size());
+  EXPECT_EQ(static_cast<unsigned char>(bytes[avcc + 4]), 1);
+  const int profile = static_cast<unsigned char>(bytes[avcc + 5]);
+  EXPECT_TRUE(profile == 66 || profile == 77 || profile == 100) << "H.264 profile_idc " << profile;
   // Content survives encoding: the bar of frame 5 is where it was drawn.
   cv::VideoCapture cap(out.string());
   cv::Mat f;
@@ -87,10 +98,9 @@ TEST(VideoWriter, RenderedVideoWithAndWithoutPanels) {
     Renderer renderer(cfg);
     const fs::path out = dir / (panels ? "panels.mp4" : "single.mp4");
     const cv::Size size = renderer.output_size(scene.frame.size());
-    {
-      VideoSink sink(out, size, 15.0);
-      for (int i = 0; i < 8; ++i) sink.write(renderer.render(scene.input(i > 0)));
-    }  // the destructor closes
+    VideoSink sink(out, size, 15.0);
+    for (int i = 0; i < 8; ++i) sink.write(renderer.render(scene.input(i > 0)));
+    sink.close();
     const VideoInfo info = read_video(out);
     EXPECT_EQ(info.frames, 8) << out;
     EXPECT_EQ(info.size, size) << out;
@@ -101,7 +111,7 @@ TEST(VideoWriter, RenderedVideoWithAndWithoutPanels) {
   EXPECT_EQ(read_video(dir / "panels.mp4").size.width, 3 * read_video(dir / "single.mp4").size.width);
 }
 
-TEST(VideoWriter, DestructorLeavesAPlayableFile) {
+TEST(VideoWriter, UnwindingLeavesAPlayablePartFile) {
   const auto dir = test::scratch("video_dtor");
   const fs::path out = dir / "cut.mp4";
   const cv::Size size(320, 240);
@@ -111,9 +121,10 @@ TEST(VideoWriter, DestructorLeavesAPlayableFile) {
     throw std::runtime_error("interrupted");
   } catch (const std::runtime_error&) {
   }
-  EXPECT_TRUE(fs::exists(out));
-  EXPECT_FALSE(fs::exists(dir / "cut.part.mp4"));
-  EXPECT_EQ(read_video(out).frames, 5);
+  // The final name is kept for complete runs; the part file is a finished, playable video.
+  EXPECT_FALSE(fs::exists(out));
+  ASSERT_TRUE(fs::exists(dir / "cut.part.mp4"));
+  EXPECT_EQ(read_video(dir / "cut.part.mp4").frames, 5);
 }
 
 TEST(VideoWriter, AviAsksForMjpg) {
@@ -155,6 +166,7 @@ TEST(VideoWriter, ReplacesAnOlderFileOnlyWhenDone) {
   {
     VideoSink first(out, size, 10.0);
     for (int i = 0; i < 3; ++i) first.write(numbered_frame(size, i));
+    first.close();
   }
   VideoSink second(out, size, 10.0);
   for (int i = 0; i < 6; ++i) second.write(numbered_frame(size, i));
@@ -167,7 +179,11 @@ TEST(VideoWriter, NoFramesLeavesNothing) {
   const auto dir = test::scratch("video_empty");
   const fs::path out = dir / "overlay.mp4";
   { VideoSink sink(out, {320, 240}, 10.0); }
-  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(dir));
+  {
+    VideoSink sink(out, {320, 240}, 10.0);
+    sink.close();
+  }
   EXPECT_TRUE(fs::is_empty(dir));
 }
 
