@@ -25,6 +25,17 @@
 /// RenderConfig::weight_decades), heavier dots drawn on top; clusters are 2-sigma covariance
 /// ellipses; confirmed tracks are boxes in a stable per-id colour with a filled id label and a
 /// trail of recent centres; ended tracks are never drawn, tentative ones only on request.
+///
+/// Use (one Renderer and one sink per run; both reuse their buffers):
+///
+///     Renderer renderer(render_config);
+///     VideoSink video(out / "overlay.mp4", renderer.output_size(first.size()), fps);  // video_writer.hpp
+///     for (each processed frame) {
+///       const cv::Mat& image = renderer.render({frame, evidence_or_null, particles, clusters,
+///                                               tracks, measured_fps, &ego});
+///       video.write(image);
+///     }
+///     video.close();  // renames overlay.part.mp4 -> overlay.mp4
 
 #include <span>
 #include <string>
@@ -99,8 +110,10 @@ class Renderer {
   void draw_particles(std::span<const Particle> particles, cv::Mat& panel);
   void draw_clusters(std::span<const Cluster> clusters, cv::Mat& panel);
   void draw_tracks(std::span<const Track> tracks, cv::Mat& panel);
-  // Draws "low [colour bar] high" right-aligned at right_top (a header line); returns its left x.
-  int draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut, const char* low, const char* high);
+  // Draws "low [colour bar] high" right-aligned at right_top (a header line), if it fits right
+  // of left_limit; returns its left x (right_top.x when it did not fit).
+  int draw_legend(cv::Point right_top, int left_limit, const std::vector<cv::Vec3b>& lut, const char* low,
+                  const char* high);
   [[nodiscard]] cv::Point2d map(cv::Point2d p) const;
 
   RenderConfig config_;
