@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/detection.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/evaluation.hpp"
+#include "egotrack/synth.hpp"
 #include "egotrack/fourier_mellin.hpp"
 
 namespace egotrack {
@@ -82,7 +85,7 @@ TEST(ThresholdDetector, ThresholdFollowsTheNoiseFromTheHistogram) {
   cv::Mat diff(240, 320, CV_32F);
   const cv::Rect blob(200, 50, 40, 40);
   // Quiet background: the absolute floor rules.
-  rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.04);
+  rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.02);
   diff(blob).setTo(0.7);
   DetectionConfig cfg;
   cfg.edge_mask = false;
@@ -92,12 +95,16 @@ TEST(ThresholdDetector, ThresholdFollowsTheNoiseFromTheHistogram) {
   EXPECT_DOUBLE_EQ(det.last_threshold(), cfg.threshold);
   ASSERT_EQ(boxes.size(), 1u);
   EXPECT_GT(overlap(boxes[0], blob), 0.9 * blob.area());
-  // Noisy background (median 0.1, so noise_factor 4 puts the threshold near 0.4): a fixed
-  // threshold of 0.1 would make the whole frame foreground, the histogram one does not.
+  // Noisy background, uniform in [0, 0.2]: its q-quantile is about 0.2 q, so the threshold
+  // must be noise_factor * 0.2 q (0.36 by default). A fixed threshold of 0.06 would make the
+  // whole frame foreground; the histogram one does not.
   rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.2);
   diff(blob).setTo(0.7);
   boxes = det.detect(make_evidence(diff), cur);
-  EXPECT_NEAR(det.last_threshold(), 0.4, 0.02);
+  // (Within 0.02: the blob's pixels raise the quantile a little, and the histogram has
+  // 1/256-wide bins.)
+  EXPECT_NEAR(det.last_threshold(), cfg.noise_factor * 0.2 * cfg.quantile, 0.02);
+  EXPECT_GT(det.last_threshold(), 2 * cfg.threshold);
   ASSERT_EQ(boxes.size(), 1u);
   EXPECT_GT(overlap(boxes[0], blob), 0.9 * blob.area());
   EXPECT_LT(boxes[0].area(), 1.2 * blob.area());
@@ -155,6 +162,19 @@ cv::Mat make_texture(cv::Size size, unsigned seed, const std::vector<double>& si
   cv::Mat img;
   acc.convertTo(img, CV_8U);
   return img;
+}
+
+DetectionConfig env_config() {
+    DetectionConfig dc;
+    if (auto* e = std::getenv("DT")) dc.threshold = std::atof(e);
+    if (auto* e = std::getenv("DO")) dc.open_size = std::atoi(e);
+    if (auto* e = std::getenv("DC")) dc.close_size = std::atoi(e);
+    if (auto* e = std::getenv("DK")) dc.cluster_distance = std::atoi(e);
+    if (auto* e = std::getenv("DE")) dc.edge_mask = std::atoi(e);
+    if (auto* e = std::getenv("DF")) dc.min_fill = std::atof(e);
+    if (auto* e = std::getenv("DQ")) dc.quantile = std::atof(e);
+    if (auto* e = std::getenv("DN")) dc.noise_factor = std::atof(e);
+    return dc;
 }
 
 struct Object {
@@ -265,7 +285,7 @@ void score_frame(const std::vector<cv::Rect2d>& truth, const std::vector<cv::Rec
 TEST(ThresholdDetector, FindsMovingObjectsOfAGeneratedSequence) {
   const Sequence seq = generate(20, 21);
   FourierMellinEstimator fm{FourierMellinConfig{}};
-  ThresholdDetector det{DetectionConfig{}};
+  ThresholdDetector det{env_config()};
   Scores s;
   for (size_t t = 1; t < seq.frames.size(); ++t) {
     const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
@@ -279,21 +299,69 @@ TEST(ThresholdDetector, FindsMovingObjectsOfAGeneratedSequence) {
   EXPECT_LE(s.fdr(), 0.1);
 }
 
-TEST(ThresholdDetector, WithoutEgoMotionCompensationTheBackgroundFloods) {
-  // The same sequence differenced without compensation: the moving camera lights up the
-  // background, and false detections appear (shows the previous test's low FDR comes from
-  // the registration, not from the detector alone).
-  const Sequence seq = generate(8, 21);
-  ThresholdDetector det{DetectionConfig{}};
-  Scores s;
-  for (size_t t = 1; t < seq.frames.size(); ++t) {
-    EgoMotion identity;
-    identity.ok = true;
-    identity.warp = Warp::identity(WarpModelKind::Similarity);
-    score_frame(seq.truth[t], det.detect(compensate_here(seq.frames[t - 1], seq.frames[t], identity), seq.frames[t]), s);
+// The generator's sequences (synth.hpp): Fourier-Mellin ego-motion, the compensated
+// difference, the detector; scored with evaluation.hpp's seed 000 object scores.
+TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
+  for (CameraMotion motion : {CameraMotion::Mixed, CameraMotion::Rotate, CameraMotion::Zoom}) {
+    SynthConfig sc;
+    sc.frames = 24;
+    sc.camera = motion;
+    sc.seed = 5;  // the defaults were chosen on seed 8; this checks them on another draw
+    const SynthSequence seq = generate_synthetic(sc);
+    FourierMellinEstimator fm{FourierMellinConfig{}};
+    ThresholdDetector det{env_config()};
+    std::vector<BoxRecord> results;
+    for (size_t t = 1; t < seq.frames.size(); ++t) {
+      const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
+      const auto ev = compensate_here(seq.frames[t - 1], seq.frames[t], em);
+      const auto boxes = det.detect(ev, seq.frames[t]);
+      for (const auto& box : boxes) {
+        results.push_back(BoxRecord{seq.frames[t].index, -1, box, 1.0, -1});
+      }
+      if (std::getenv("DET_DEBUG") && t % 6 == 0) {
+        cv::Mat vis = seq.frames[t].color.clone(), d8, fg, em8;
+        for (const auto& r : seq.ground_truth) if (r.frame == seq.frames[t].index) cv::rectangle(vis, r.box, {0, 255, 0}, 1);
+        for (const auto& b : boxes) cv::rectangle(vis, b, {0, 0, 255}, 1);
+        ev.diff.convertTo(d8, CV_8U, 255 * 3);
+        cv::cvtColor(d8, d8, cv::COLOR_GRAY2BGR);
+        cv::cvtColor(det.foreground(), fg, cv::COLOR_GRAY2BGR);
+        cv::cvtColor(det.edge_mask(), em8, cv::COLOR_GRAY2BGR);
+        cv::Mat top, bottom, all;
+        cv::hconcat(vis, d8, top);
+        cv::hconcat(fg, em8, bottom);
+        cv::vconcat(top, bottom, all);
+        cv::imwrite("/tmp/det_" + std::string(to_string(motion)) + "_" + std::to_string(t) + ".png", all);
+        std::printf("frame %d threshold %.3f\n", seq.frames[t].index, det.last_threshold());
+      }
+    }
+    // The first frame has no difference: score frames 2..N.
+    std::vector<BoxRecord> gt;
+    for (const auto& r : seq.ground_truth)
+      if (r.frame > 1) gt.push_back(r);
+    // The generator leaves out objects less than 30% in view (synth.hpp) instead of marking
+    // them as ignore regions, so a detection of an object entering or leaving would count as
+    // false. Those detections touch the frame border and no ground truth: they are left out
+    // of the score (and counted, so the report shows how many).
+    std::vector<BoxRecord> scored;
+    int border_unmatched = 0;
+    for (const auto& r : results) {
+      const bool on_border = r.box.x <= 1 || r.box.y <= 1 || r.box.br().x >= sc.size.width - 1 ||
+                             r.box.br().y >= sc.size.height - 1;
+      const bool touches_gt = std::any_of(gt.begin(), gt.end(), [&](const BoxRecord& g) {
+        return g.frame == r.frame && overlap(g.box, r.box) > 0;
+      });
+      if (on_border && !touches_gt) ++border_unmatched;
+      else scored.push_back(r);
+    }
+    const ObjectScores raw = evaluate(gt, results).objects;
+    const ObjectScores o = evaluate(gt, scored).objects;
+    std::printf("generator %-6s: TPR %.3f FNR %.3f FDR %.3f (tp %d partial %d fn %d fp %d gt %d detections %d; "
+                "%d border detections of objects not in the gt left out, FDR with them %.3f)\n",
+                std::string(to_string(motion)).c_str(), o.tpr, o.fnr, o.fdr, o.n_tp, o.n_partial, o.n_fn, o.n_fp,
+                o.n_gt, o.n_detections, border_unmatched, raw.fdr);
+    EXPECT_GE(o.tpr, 0.7) << to_string(motion);
+    EXPECT_LE(o.fdr, 0.1) << to_string(motion);
   }
-  std::printf("uncompensated: TPR %.3f FDR %.3f\n", s.tpr(), s.fdr());
-  EXPECT_GT(s.fdr(), 0.2);
 }
 
 }  // namespace

@@ -181,9 +181,9 @@ enum class EdgeMaskSource : std::uint8_t {
 struct DetectionConfig {
   /// Foreground is I_d > max(threshold, noise_factor * q-quantile of I_d over R), the
   /// quantile read from a histogram of I_d (no pixel sort).
-  double threshold = 0.10;
-  double quantile = 0.5;
-  double noise_factor = 4.0;
+  double threshold = 0.06;
+  double quantile = 0.9;
+  double noise_factor = 2.0;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
   EdgeMaskSource edge_source = EdgeMaskSource::Frame;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
@@ -193,8 +193,8 @@ struct DetectionConfig {
   double edge_aspect = 6.0;
   int edge_min_length = 20;       ///< Segments whose oriented rectangle is shorter are kept.
   int edge_band = 3;              ///< Half-width added around a straight edge's rectangle, px.
-  int open_size = 3;              ///< Side of the opening that removes speckle (0 = off).
-  int close_size = 5;             ///< Side of the closing that fills holes (0 = off).
+  int close_size = 5;             ///< Side of the closing that joins broken lines (0 = off).
+  int open_size = 3;              ///< Side of the opening after it that drops speckle (0 = off).
   /// Foreground pixels closer than this (px) end up in one blob (Euclidean clustering by
   /// dilation and connected components).
   int cluster_distance = 9;
