@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/detection.hpp"
 #include "egotrack/error.hpp"
@@ -164,19 +163,6 @@ cv::Mat make_texture(cv::Size size, unsigned seed, const std::vector<double>& si
   return img;
 }
 
-DetectionConfig env_config() {
-    DetectionConfig dc;
-    if (auto* e = std::getenv("DT")) dc.threshold = std::atof(e);
-    if (auto* e = std::getenv("DO")) dc.open_size = std::atoi(e);
-    if (auto* e = std::getenv("DC")) dc.close_size = std::atoi(e);
-    if (auto* e = std::getenv("DK")) dc.cluster_distance = std::atoi(e);
-    if (auto* e = std::getenv("DE")) dc.edge_mask = std::atoi(e);
-    if (auto* e = std::getenv("DF")) dc.min_fill = std::atof(e);
-    if (auto* e = std::getenv("DQ")) dc.quantile = std::atof(e);
-    if (auto* e = std::getenv("DN")) dc.noise_factor = std::atof(e);
-    return dc;
-}
-
 struct Object {
   cv::Mat texture;
   cv::Point2d pos, vel;  // top-left, pixels per frame
@@ -285,7 +271,7 @@ void score_frame(const std::vector<cv::Rect2d>& truth, const std::vector<cv::Rec
 TEST(ThresholdDetector, FindsMovingObjectsOfAGeneratedSequence) {
   const Sequence seq = generate(20, 21);
   FourierMellinEstimator fm{FourierMellinConfig{}};
-  ThresholdDetector det{env_config()};
+  ThresholdDetector det{DetectionConfig{}};
   Scores s;
   for (size_t t = 1; t < seq.frames.size(); ++t) {
     const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
@@ -309,7 +295,7 @@ TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
     sc.seed = 5;  // the defaults were chosen on seed 8; this checks them on another draw
     const SynthSequence seq = generate_synthetic(sc);
     FourierMellinEstimator fm{FourierMellinConfig{}};
-    ThresholdDetector det{env_config()};
+    ThresholdDetector det{DetectionConfig{}};
     std::vector<BoxRecord> results;
     for (size_t t = 1; t < seq.frames.size(); ++t) {
       const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
@@ -317,21 +303,6 @@ TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
       const auto boxes = det.detect(ev, seq.frames[t]);
       for (const auto& box : boxes) {
         results.push_back(BoxRecord{seq.frames[t].index, -1, box, 1.0, -1});
-      }
-      if (std::getenv("DET_DEBUG") && t % 6 == 0) {
-        cv::Mat vis = seq.frames[t].color.clone(), d8, fg, em8;
-        for (const auto& r : seq.ground_truth) if (r.frame == seq.frames[t].index) cv::rectangle(vis, r.box, {0, 255, 0}, 1);
-        for (const auto& b : boxes) cv::rectangle(vis, b, {0, 0, 255}, 1);
-        ev.diff.convertTo(d8, CV_8U, 255 * 3);
-        cv::cvtColor(d8, d8, cv::COLOR_GRAY2BGR);
-        cv::cvtColor(det.foreground(), fg, cv::COLOR_GRAY2BGR);
-        cv::cvtColor(det.edge_mask(), em8, cv::COLOR_GRAY2BGR);
-        cv::Mat top, bottom, all;
-        cv::hconcat(vis, d8, top);
-        cv::hconcat(fg, em8, bottom);
-        cv::vconcat(top, bottom, all);
-        cv::imwrite("/tmp/det_" + std::string(to_string(motion)) + "_" + std::to_string(t) + ".png", all);
-        std::printf("frame %d threshold %.3f\n", seq.frames[t].index, det.last_threshold());
       }
     }
     // The first frame has no difference: score frames 2..N.
