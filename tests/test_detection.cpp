@@ -12,6 +12,8 @@
 #include "egotrack/evaluation.hpp"
 #include "egotrack/synth.hpp"
 #include "egotrack/fourier_mellin.hpp"
+#include "egotrack/io.hpp"
+#include "test_support.hpp"
 
 namespace egotrack {
 namespace {
@@ -333,6 +335,34 @@ TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
     EXPECT_GE(o.tpr, 0.7) << to_string(motion);
     EXPECT_LE(o.fdr, 0.1) << to_string(motion);
   }
+}
+
+TEST(DetectCommand, WritesBoxesThatEvalScores) {
+  if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
+  SynthConfig sc;
+  sc.frames = 8;
+  sc.seed = 3;
+  const auto dir = test::scratch("detect_cli");
+  write_synthetic(generate_synthetic(sc), dir / "seq");
+  const auto boxes = dir / "boxes.txt";
+  ASSERT_EQ(test::run(test::cli().string() + " -q detect " + (dir / "seq").string() + " --boxes " + boxes.string() +
+                      " --ego " + (dir / "ego.csv").string() + " > " + (dir / "log.txt").string()),
+            0);
+  const auto rows = read_mot(boxes);
+  ASSERT_FALSE(rows.empty());
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.id, -1);
+    EXPECT_GE(r.frame, 2);
+    EXPECT_LE(r.frame, 8);
+  }
+  EXPECT_EQ(read_ego_csv(dir / "ego.csv").size(), 7u);
+  EXPECT_EQ(test::run(test::cli().string() + " -q eval --gt " + (dir / "seq" / "gt.txt").string() + " --boxes " +
+                      boxes.string() + " > " + (dir / "eval.txt").string()),
+            0);
+  // A missing input is a one-line error and a non-zero exit.
+  EXPECT_NE(test::run(test::cli().string() + " -q detect " + (dir / "nothing").string() + " 2> " +
+                      (dir / "err.txt").string()),
+            0);
 }
 
 }  // namespace
