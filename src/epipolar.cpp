@@ -262,6 +262,10 @@ struct EpipolarEstimator::Impl {
     out.features_prev = static_cast<int>(a.keypoints.size());
     out.features_cur = static_cast<int>(b.keypoints.size());
     if (a.descriptors.rows < 2 || b.descriptors.rows < 2) return;
+    // OpenCV's matchers append to their output vectors: clear them, or a reused buffer
+    // carries the last pair's matches into this one.
+    knn.clear();
+    back.clear();
     matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
     matcher.match(b.descriptors, a.descriptors, back);
     for (const auto& m : knn) {
