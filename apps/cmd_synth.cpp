@@ -8,6 +8,7 @@
 
 #include "cli.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/scene3d.hpp"
 #include "egotrack/synth.hpp"
 
 namespace {
@@ -20,7 +21,56 @@ struct SynthOptions {
   std::string format = "png";
   int jpeg_quality = 90;
   long long seed = 1;
+  // --scene 3d (egotrack/scene3d.hpp): pinhole camera through a planar 3-D world.
+  std::string scene = "2d";
+  std::string path = "forward";
+  double coverage = 0.2;
+  double imu_rotation_noise = 0.0;
+  double imu_translation_noise = 0.0;
+  bool stereo = false;
 };
+
+cv::Size parse_size(const std::string& text);
+
+/// --scene 3d: frames, masks/, gt.txt, camera_gt.csv, K.yaml, imu.csv.
+void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
+  using egotrack::ConfigError;
+  egotrack::Scene3dConfig c;
+  c.frames = opt.config.frames;
+  c.objects = opt.config.objects;
+  c.noise_sigma = opt.config.noise_sigma;
+  c.seed = static_cast<unsigned>(opt.seed);
+  if (cmd.count("--size")) c.size = parse_size(opt.size);  // else the 3-D default, 640x480
+  try {
+    c.path = egotrack::parse_camera_path(opt.path);
+  } catch (const ConfigError&) {
+    throw ConfigError(fmt::format("--path '{}' must be one of forward, turning, lateral", opt.path));
+  }
+  c.object_coverage = opt.coverage;
+  c.imu_rotation_noise_deg = opt.imu_rotation_noise;
+  c.imu_translation_noise = opt.imu_translation_noise;
+  c.stereo = opt.stereo;
+  try {
+    egotrack::validate(c);
+  } catch (const ConfigError& e) {
+    std::string msg = e.what();
+    for (auto [key, flag] : {std::pair{"scene3d.frames", "--frames"}, std::pair{"scene3d.objects", "--objects"},
+                             std::pair{"scene3d.noise_sigma", "--noise"}, std::pair{"scene3d.object_coverage", "--coverage"},
+                             std::pair{"scene3d.imu_rotation_noise_deg", "--imu-rotation-noise"},
+                             std::pair{"scene3d.imu_translation_noise", "--imu-translation-noise"}}) {
+      if (msg.rfind(key, 0) == 0) msg = flag + msg.substr(std::string(key).size());
+    }
+    throw ConfigError(msg);
+  }
+  const auto seq = egotrack::generate_scene3d(c);
+  egotrack::write_scene3d(seq, opt.outdir);
+  if (!egotrack::cli::global_options().quiet) {
+    std::printf("wrote %zu frames (%dx%d, 3-D scene, path %s, seed %u) with masks/, gt.txt (%zu boxes), "
+                "camera_gt.csv, K.yaml and imu.csv to %s\n",
+                seq.frames.size(), c.size.width, c.size.height, std::string(egotrack::to_string(c.path)).c_str(), c.seed,
+                seq.ground_truth.size(), opt.outdir.c_str());
+  }
+}
 
 cv::Size parse_size(const std::string& text) {
   int w = 0, h = 0;
@@ -46,8 +96,26 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--format", opt->format, "Frame files: png|jpg")->capture_default_str();
   cmd->add_option("--jpeg-quality", opt->jpeg_quality, "JPEG quality for --format jpg (1-100)")->capture_default_str();
-  cmd->callback([opt] {
+  cmd->add_option("--scene", opt->scene, "2d (warped canvas) or 3d (pinhole camera in a planar 3-D world)")
+      ->capture_default_str();
+  cmd->add_option("--path", opt->path, "3d: camera path forward|turning|lateral")->capture_default_str();
+  cmd->add_option("--coverage", opt->coverage, "3d: share of the image the objects cover (0-0.8)")
+      ->capture_default_str();
+  cmd->add_option("--imu-rotation-noise", opt->imu_rotation_noise, "3d: IMU rotation noise per frame, degrees")
+      ->capture_default_str();
+  cmd->add_option("--imu-translation-noise", opt->imu_translation_noise, "3d: IMU translation noise per frame, metres")
+      ->capture_default_str();
+  cmd->add_flag("--stereo", opt->stereo, "3d: also render a right camera (right/)");
+  cmd->callback([opt, cmd] {
     using egotrack::ConfigError;
+    if (opt->scene != "2d" && opt->scene != "3d")
+      throw ConfigError(fmt::format("--scene '{}' must be 2d or 3d", opt->scene));
+    if (opt->seed < 0 || opt->seed > 0xFFFFFFFFLL)
+      throw ConfigError(fmt::format("--seed {} must be in [0, 4294967295]", opt->seed));
+    if (opt->scene == "3d") {
+      run_scene3d(*opt, *cmd);
+      return;
+    }
     auto cfg = opt->config;
     try {
       cfg.camera = egotrack::parse_camera_motion(opt->camera);
