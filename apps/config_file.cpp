@@ -223,6 +223,7 @@ constexpr std::array kEstimatorKinds{EstimatorKind::TwoPass, EstimatorKind::Thre
                                      EstimatorKind::FourierMellin, EstimatorKind::Epipolar};
 constexpr std::array kWarpModels{WarpModelKind::Affine, WarpModelKind::Bilinear, WarpModelKind::PseudoPerspective,
                                  WarpModelKind::Homography, WarpModelKind::Similarity};
+constexpr std::array kEdgeMaskSources{EdgeMaskSource::Frame, EdgeMaskSource::Threshold};
 constexpr std::array kColorMaps{ColorMapKind::Turbo, ColorMapKind::Inferno, ColorMapKind::Viridis, ColorMapKind::Magma,
                                 ColorMapKind::Plasma, ColorMapKind::Jet, ColorMapKind::Hot, ColorMapKind::Bone};
 
@@ -232,6 +233,8 @@ template <>
 struct Codec<EstimatorKind> : EnumCodec<EstimatorKind, kEstimatorKinds, parse_estimator_kind> {};
 template <>
 struct Codec<WarpModelKind> : EnumCodec<WarpModelKind, kWarpModels, parse_warp_model> {};
+template <>
+struct Codec<EdgeMaskSource> : EnumCodec<EdgeMaskSource, kEdgeMaskSources, parse_edge_mask_source> {};
 template <>
 struct Codec<ColorMapKind> : EnumCodec<ColorMapKind, kColorMaps, parse_color_map> {};
 
@@ -341,9 +344,29 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.fourier_mellin.polar_whitening, "Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation (1 = phase correlation, 0 = cross-correlation)."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.max_work_width, "Wider frames are registered on a copy downscaled by an integer factor (0 = always full resolution)."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.resolve_180, "Also try rotation + 180 degrees and keep the stronger translation peak."));
+  t.add(EGOTRACK_KEY(ego.fourier_mellin.candidates, "Rotation-scale peaks tried; the candidate that aligns most of the frame wins."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.refine_passes, "Refinement passes: patch-grid phase correlation, robust similarity fit to the shifts (0 = off)."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.refine_grid, "Patches per side of the refinement grid."));
   t.add(EGOTRACK_KEY(ego.fourier_mellin.min_texture, "Grey-level standard deviation below which a frame is too uniform to register."));
+
+  t.add(EGOTRACK_SECTION(ego.epipolar, "Seed 003's epipolar background split: Harris corners + descriptors, F, split by epipolar distance."));
+  t.add(EGOTRACK_KEY(ego.epipolar.descriptor, "Descriptor of the Harris corners (klt is not a descriptor)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.max_corners, "Harris corners per frame."));
+  t.add(EGOTRACK_KEY(ego.epipolar.harris_quality, "Corner response threshold relative to the strongest."));
+  t.add(EGOTRACK_KEY(ego.epipolar.harris_k, "Harris detector free parameter."));
+  t.add(EGOTRACK_KEY(ego.epipolar.min_distance, "Minimum corner spacing, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.ratio, "Lowe ratio test on the two nearest descriptors."));
+  t.add(EGOTRACK_KEY(ego.epipolar.descriptor_size, "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
+  t.add(EGOTRACK_KEY(ego.epipolar.static_rotation_deg, "Static-camera branch when the IMU rotation is below this, degrees (and the translation below static_translation)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.static_translation, "Static-camera branch: IMU translation below this, metres."));
+  t.add(EGOTRACK_KEY(ego.epipolar.static_displacement, "Static camera: features that moved more than this are foreground, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.robust_warp, "Fit the warp on the background features with RANSAC (ransac.threshold) instead of least squares."));
+  t.add(EGOTRACK_KEY(ego.epipolar.refine_window, "Sub-pixel Lucas-Kanade refinement of each match: window side, pixels (0 = off)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.refine_max_shift, "Drop a match that refinement moves farther than this, pixels."));
 
   t.add(EGOTRACK_SECTION(compensation, "Ego-motion-compensated difference image (the motion evidence)."));
   t.add(EGOTRACK_KEY(compensation.margin, "Shrink the valid region R by this many pixels."));
@@ -389,6 +412,25 @@ Table build_table() {
   t.add(EGOTRACK_KEY(tracks.min_own_speed, "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off."));
 
   t.add(EGOTRACK_KEY(threads, "Worker threads; 0 = all cores. Results do not depend on it."));
+
+  t.add(EGOTRACK_SECTION(detection, "Seed 000's threshold detection (3.II) over the compensated difference: threshold, edge mask, morphology, blobs."));
+  t.add(EGOTRACK_KEY(detection.threshold, "Foreground is I_d > max(threshold, noise_factor * quantile of I_d over R)."));
+  t.add(EGOTRACK_KEY(detection.quantile, "Quantile of I_d over R that sets the noise level (read from a histogram)."));
+  t.add(EGOTRACK_KEY(detection.noise_factor, "Multiple of that quantile a foreground pixel must exceed."));
+  t.add(EGOTRACK_KEY(detection.edge_mask, "Mask out straight edges (registration errors)."));
+  t.add(EGOTRACK_KEY(detection.edge_source, "Where straight edges are found: Canny on the frame, or the thresholded difference (seed 000's literal variant)."));
+  t.add(EGOTRACK_KEY(detection.canny_low, "Canny hysteresis low threshold, grey levels."));
+  t.add(EGOTRACK_KEY(detection.canny_high, "Canny hysteresis high threshold, grey levels."));
+  t.add(EGOTRACK_KEY(detection.edge_aspect, "A segment whose oriented rectangle has long / short side at least this is a straight edge."));
+  t.add(EGOTRACK_KEY(detection.edge_min_length, "Segments whose oriented rectangle is shorter than this are kept, pixels."));
+  t.add(EGOTRACK_KEY(detection.edge_band, "Half-width added around a straight edge's rectangle, pixels."));
+  t.add(EGOTRACK_KEY(detection.open_size, "Side of the opening that removes speckle (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.close_size, "Side of the closing that fills holes (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.cluster_distance, "Foreground pixels closer than this end up in one blob, pixels."));
+  t.add(EGOTRACK_KEY(detection.min_pixels, "Blobs with fewer foreground pixels are dropped."));
+  t.add(EGOTRACK_KEY(detection.min_box_side, "Boxes narrower or lower than this are dropped, pixels."));
+  t.add(EGOTRACK_KEY(detection.min_fill, "Boxes whose foreground share is below this are dropped."));
+  t.add(EGOTRACK_KEY(detection.max_box_area, "Boxes larger than this share of the frame are dropped."));
 
   t.add(EGOTRACK_SECTION(render, "Overlay video / PNG renderer; sizes are output pixels."));
   t.add(EGOTRACK_KEY(render.panels, "Three labelled panels side by side (raw difference, compensated difference, particles); false: the overlay alone."));
@@ -570,6 +612,13 @@ std::string full_doc(const ConfigKey& k) {
   return doc;
 }
 
+// `tracker` with every other part of AppConfig at its defaults.
+AppConfig with_tracker(TrackerConfig tracker) {
+  AppConfig out;
+  static_cast<TrackerConfig&>(out) = std::move(tracker);
+  return out;
+}
+
 std::vector<std::string> split_key(std::string_view key) {
   std::vector<std::string> parts;
   std::size_t start = 0;
@@ -591,6 +640,7 @@ std::string join_key(const std::vector<std::string>& parts, std::size_t count) {
 
 void validate(const AppConfig& config) {
   egotrack::validate(static_cast<const TrackerConfig&>(config));
+  egotrack::validate(config.detection);
   egotrack::validate(config.render);
   egotrack::validate(config.eval);
 }
@@ -598,7 +648,7 @@ void validate(const AppConfig& config) {
 const std::vector<ConfigKey>& config_keys() { return table().keys; }
 const std::vector<ConfigSection>& config_sections() { return table().sections; }
 
-std::string dump_config_yaml(const TrackerConfig& config) { return dump_config_yaml(AppConfig{config, {}, {}}); }
+std::string dump_config_yaml(const TrackerConfig& config) { return dump_config_yaml(with_tracker(config)); }
 
 std::string dump_config_yaml(const AppConfig& config) {
   const Table& t = table();
@@ -693,7 +743,7 @@ AppConfig load_app_config(const std::filesystem::path& file, AppConfig base) {
 }
 
 TrackerConfig load_config_yaml(const std::filesystem::path& file, TrackerConfig base) {
-  return load_app_config(file, AppConfig{std::move(base), {}, {}});  // sliced on purpose
+  return load_app_config(file, with_tracker(std::move(base)));  // sliced on purpose
 }
 
 std::string get_config_value(const AppConfig& config, std::string_view key) {

@@ -1,6 +1,6 @@
 #pragma once
 /// @file config_file.hpp
-/// YAML configuration files: egotrack::TrackerConfig plus the program's RenderConfig and
+/// YAML configuration files: egotrack::TrackerConfig plus DetectionConfig, RenderConfig and
 /// EvaluationConfig (AppConfig below).
 ///
 /// One table of (dotted key, field, doc) entries (apps/config_file.cpp) drives everything
@@ -31,9 +31,11 @@
 namespace egotrack::cli {
 
 /// Everything a config file sets: the tracker's configuration (top-level keys: ego,
-/// compensation, filter, cluster, tracks, threads), the renderer's (render.*) and the
-/// scoring's (eval.*). Derives from TrackerConfig so it can be handed to the Tracker as is.
+/// compensation, filter, cluster, tracks, threads), the threshold detector's (detection.*),
+/// the renderer's (render.*) and the scoring's (eval.*). Derives from TrackerConfig so it
+/// can be handed to the Tracker as is.
 struct AppConfig : TrackerConfig {
+  DetectionConfig detection;
   RenderConfig render;
   EvaluationConfig eval;
 };
@@ -76,7 +78,7 @@ struct ConfigSection {
 /// Post: parse_config_yaml(dump_config_yaml(c), ...) reproduces c exactly (doubles are written
 /// in their shortest round-trip form).
 [[nodiscard]] std::string dump_config_yaml(const AppConfig& config);
-/// As above, with render.* and eval.* at their defaults.
+/// As above, with detection.*, render.* and eval.* at their defaults.
 [[nodiscard]] std::string dump_config_yaml(const TrackerConfig& config);
 
 /// A Markdown table "| Key | Default | Meaning |" of every key, values taken from `config`
@@ -96,7 +98,7 @@ struct ConfigSection {
 /// Throws InputError naming the file when it cannot be read.
 [[nodiscard]] AppConfig load_app_config(const std::filesystem::path& file, AppConfig base = {});
 
-/// The TrackerConfig part of load_app_config(file) over `base` (render.* and eval.* keys
+/// The TrackerConfig part of load_app_config(file) over `base` (detection.*, render.*, eval.*
 /// are checked, then dropped).
 [[nodiscard]] TrackerConfig load_config_yaml(const std::filesystem::path& file, TrackerConfig base = {});
 

@@ -54,7 +54,7 @@ constexpr std::size_t members() {
 static_assert(members<FeatureConfig>() == 9);
 static_assert(members<RansacConfig>() == 3);
 static_assert(members<TrackerConfig>() == 6);
-static_assert(members<AppConfig>() == 3);  // the TrackerConfig base, render, eval
+static_assert(members<AppConfig>() == 4);  // the TrackerConfig base, detection, render, eval
 
 // Every config struct and where it sits in the file. A struct added to TrackerConfig or
 // AppConfig changes its member count and fails EveryFieldIsInTheTable until it is listed
@@ -69,10 +69,12 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.three_best", members<ThreeBestConfig>()},
       {"ego.ransac", members<RansacConfig>()},
       {"ego.fourier_mellin", members<FourierMellinConfig>()},
+      {"ego.epipolar", members<EpipolarConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},
       {"cluster", members<ClusterConfig>()},
       {"tracks", members<TrackManagerConfig>()},
+      {"detection", members<DetectionConfig>()},
       {"render", members<RenderConfig>()},
       {"eval", members<EvaluationConfig>()},
   };
