@@ -30,7 +30,9 @@ using Root = AppConfig;
 // ---------------------------------------------------------------------------------------------
 // Compile-time data-member count of an aggregate: the largest N for which T{x1, ..., xN}
 // compiles with x convertible to anything. Lets a test prove every field is in the table
-// (a struct that gains a member no longer matches its section's entry count).
+// (a struct that gains a member no longer matches its section's entry count). Members of a
+// type with a converting constructor template (std::optional, std::any) would stop the count
+// early; the test's hand-counted static_asserts catch such a break.
 struct AnyField {
   template <class T>
   operator T() const;  // NOLINT: implicit on purpose; only used in unevaluated contexts
@@ -498,7 +500,10 @@ std::string suggestion(std::string_view key) {
   auto consider = [&](const std::string& candidate) {
     if (candidate.empty()) return;
     const std::size_t d = edit_distance(key, candidate);
-    if (d < best_distance) best_distance = d, best = candidate;
+    if (d < best_distance) {
+      best_distance = d;
+      best = candidate;
+    }
   };
   for (const auto& e : table().entries) consider(e.info.key);
   for (const auto& s : table().sections) consider(s.key);
