@@ -32,7 +32,7 @@ using Root = AppConfig;
 // compiles with x convertible to anything. Lets a test prove every field is in the table
 // (a struct that gains a member no longer matches its section's entry count). Members of a
 // type with a converting constructor template (std::optional, std::any) would stop the count
-// early; the test's hand-counted static_asserts catch such a break.
+// early, which the test reports as a mismatch too.
 struct AnyField {
   template <class T>
   operator T() const;  // NOLINT: implicit on purpose; only used in unevaluated contexts
