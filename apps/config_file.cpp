@@ -329,6 +329,8 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.two_pass.mad_factor, "Multiple of the robust residual spread used as the threshold."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon_min, "Lower bound of the robust threshold, pixels."));
   t.add(EGOTRACK_KEY(ego.two_pass.max_passes, "Iterate until the inlier set stops changing, at most this many passes (>= 2)."));
+  t.add(EGOTRACK_KEY(ego.two_pass.trim, "Share of correspondences with the smallest residuals kept by each trimmed (LTS) refit before thresholding."));
+  t.add(EGOTRACK_KEY(ego.two_pass.trim_passes, "Trimmed refits before the Jung-Sukhatme passes (0 = plain two-pass)."));
 
   t.add(EGOTRACK_SECTION(ego.three_best, "Closed-form affine from the three best matches (seed 001, 3.1.4)."));
   t.add(EGOTRACK_KEY(ego.three_best.min_triangle_area, "Reject triples whose triangle is smaller than this share of the frame area."));
@@ -360,8 +362,10 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.ratio, "Lowe ratio test on the two nearest descriptors."));
   t.add(EGOTRACK_KEY(ego.epipolar.descriptor_size, "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31)."));
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Epipolar distance of the first split with the IMU prior, pixels (wider: absorbs IMU error)."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of the initial RANSAC F when there is no IMU, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_rotation_deg, "Static-camera branch when the IMU rotation is below this, degrees (and the translation below static_translation)."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_translation, "Static-camera branch: IMU translation below this, metres."));
@@ -392,6 +396,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(filter.velocity_damping, "v(t+1) = damping * v(t) + noise."));
   t.add(EGOTRACK_KEY(filter.inject_evidence, "Share of each generation drawn fresh from the difference image."));
   t.add(EGOTRACK_KEY(filter.inject_uniform, "Share of each generation drawn uniformly over the frame."));
+  t.add(EGOTRACK_KEY(filter.mode_balance, "Rescale each mode of mass M to M^mode_balance before resampling (1 = plain weights, 0 = equal modes)."));
   t.add(EGOTRACK_KEY(filter.seed, "Random seed; the same seed gives the same particles."));
   t.add(EGOTRACK_KEY(filter.chunk, "Particles per random stream (fixed, so results do not depend on threads)."));
 
@@ -402,6 +407,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(cluster.min_cell_weight, "A grid cell is occupied when its weight reaches this multiple of the mean particle weight (1/N)."));
   t.add(EGOTRACK_KEY(cluster.grow_box, "Grow the box over the connected support of the difference image near the cluster."));
   t.add(EGOTRACK_KEY(cluster.support_threshold, "Difference above this counts as support when growing the box."));
+  t.add(EGOTRACK_KEY(cluster.support_relative, "Per cluster, support above min(support_threshold, max(this * mean difference in the core box, 0.02)); 0 = fixed."));
   t.add(EGOTRACK_KEY(cluster.max_box_area, "Drop boxes larger than this share of the frame."));
 
   t.add(EGOTRACK_SECTION(tracks, "Track management: association, confirmation, smoothing."));
