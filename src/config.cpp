@@ -85,6 +85,9 @@ void validate(const FeatureConfig& c) {
   require(c.klt_window >= 3 && c.klt_window % 2 == 1, "features.klt_window", c.klt_window, "be odd and at least 3");
   require(c.klt_levels >= 0 && c.klt_levels <= 8, "features.klt_levels", c.klt_levels, "lie in [0, 8]");
   require_positive("features.max_fb_error", c.max_fb_error);
+  require(c.detect_level >= 0 && c.detect_level <= c.klt_levels, "features.detect_level", c.detect_level,
+          fmt::format("lie in [0, features.klt_levels ({})]", c.klt_levels));
+  require(c.klt_iterations >= 1, "features.klt_iterations", c.klt_iterations, "be at least 1");
   require(c.ratio > 0.0 && c.ratio <= 1.0, "features.ratio", c.ratio, "lie in (0, 1]");
   require(c.min_correspondences >= 3, "features.min_correspondences", c.min_correspondences, "be at least 3");
 }

@@ -67,11 +67,23 @@ void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
   cv::buildOpticalFlowPyramid(cur.gray, pyr_cur_, win, config_.klt_levels);
   pyr_cur_key_ = key_of(cur);
 
-  cv::goodFeaturesToTrack(prev.gray, corners_, config_.max_features, config_.quality_level, config_.min_distance);
+  // Corners on a coarser level cost a fraction (the eigenvalue image is the cost); LK only
+  // needs texture in its window, so a corner found at half resolution tracks as well.
+  // buildOpticalFlowPyramid stops early on small images: detect on the coarsest it built.
+  const int L = std::max(0, std::min(config_.detect_level, static_cast<int>(pyr_prev_.size()) / 2 - 1));
+  const double scale = static_cast<double>(1 << L);
+  // With derivatives, the pyramid interleaves image and derivative: level L is entry 2L.
+  const cv::Mat& detect_on = L == 0 ? prev.gray : pyr_prev_[static_cast<std::size_t>(2 * L)];
+  cv::goodFeaturesToTrack(detect_on, corners_, config_.max_features, config_.quality_level,
+                          config_.min_distance / scale);
+  if (L > 0) {
+    // Level-L pixel centres map to (x + 0.5) 2^L - 0.5 at full resolution.
+    for (auto& p : corners_) p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
+  }
   result_.features = static_cast<int>(corners_.size());
   if (corners_.empty()) return;
 
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, config_.klt_iterations, 0.01);
   cv::calcOpticalFlowPyrLK(pyr_prev_, pyr_cur_, corners_, tracked_, status_fw_, err_, win, config_.klt_levels, crit);
   // Forward-backward check (Kalal et al.): track back from cur and keep the points that
   // return where they started. DESIGN.md: without it two-pass errs 3.8 px on real data.

@@ -70,7 +70,11 @@ TEST(Ransac, WarpDirectionOnAKnownShift) {
       ASSERT_TRUE(e.ok) << to_string(f) << "/" << to_string(m) << ": " << e.message;
       EXPECT_EQ(e.estimator, "ransac");
       const auto& H = e.warp.H_cur_prev;
-      const double tol = f == FeatureKind::Klt ? 0.1 : 0.5;
+      // ORB keypoints on coarse pyramid levels are off by up to ~1 px, and a 1 px RANSAC
+      // threshold lets the perspective terms of a homography absorb some of it at the
+      // origin (where H's translation is read): a looser bound, still telling (+5, +3)
+      // from (-5, -3). KLT tracks are sub-pixel exact on an integer shift.
+      const double tol = f == FeatureKind::Klt ? 0.1 : 1.0;
       EXPECT_NEAR(H(0, 2) / H(2, 2), 5.0, tol) << to_string(f) << "/" << to_string(m);
       EXPECT_NEAR(H(1, 2) / H(2, 2), 3.0, tol) << to_string(f) << "/" << to_string(m);
     }

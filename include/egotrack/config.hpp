@@ -27,12 +27,20 @@ enum class FeatureKind : std::uint8_t {
 /// Correspondence extraction (KLT tracking or descriptor matching).
 struct FeatureConfig {
   FeatureKind kind = FeatureKind::Klt;
-  int max_features = 300;         ///< Corners (KLT) or keypoints (ORB/SIFT) per frame.
+  /// Corners (KLT) or keypoints (ORB/SIFT) per frame. KLT defaults (200 corners found at
+  /// half resolution, window 11) cost ~1.5 ms per 320x240 pair at the accuracy of 300 /
+  /// full resolution / 21 on generated sequences (docs/registration.md).
+  int max_features = 200;
   double quality_level = 0.01;    ///< goodFeaturesToTrack quality level.
   double min_distance = 8.0;      ///< Minimum corner spacing, pixels.
-  int klt_window = 21;            ///< Lucas-Kanade window side, pixels.
+  int klt_window = 11;            ///< Lucas-Kanade window side, pixels.
   int klt_levels = 3;             ///< Pyramid levels above the base image.
   double max_fb_error = 1.0;      ///< Forward-backward LK check: drop tracks that err more, px.
+  /// Pyramid level whose image goodFeaturesToTrack runs on (0 = full resolution; 1 = half,
+  /// about 3x cheaper); corners are scaled back to full resolution, where LK tracks them.
+  /// At most klt_levels.
+  int detect_level = 1;
+  int klt_iterations = 30;        ///< Lucas-Kanade iterations per level (and epsilon 0.01 px).
   double ratio = 0.8;             ///< Lowe ratio test for SIFT.
   int min_correspondences = 12;   ///< Fewer than this: EgoMotion::ok = false.
 };
@@ -64,9 +72,10 @@ struct TwoPassConfig {
 /// Seed 001's closed-form affine from the three best matches (3.1.4).
 struct ThreeBestConfig {
   /// Reject triples whose triangle is smaller than this share of the frame area.
-  double min_triangle_area = 0.01;
-  /// How many top-ranked matches to search for a well-spread triple.
-  int candidates = 30;
+  double min_triangle_area = 0.1;
+  /// How far down the ranking the worst match of the triple may be (the scan stops at the
+  /// first qualifying triple, so this only bounds the cost when none qualifies).
+  int candidates = 100;
 };
 
 /// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
