@@ -392,6 +392,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(filter.velocity_damping, "v(t+1) = damping * v(t) + noise."));
   t.add(EGOTRACK_KEY(filter.inject_evidence, "Share of each generation drawn fresh from the difference image."));
   t.add(EGOTRACK_KEY(filter.inject_uniform, "Share of each generation drawn uniformly over the frame."));
+  t.add(EGOTRACK_KEY(filter.mode_balance, "Rescale each mode of mass M to M^mode_balance before resampling (1 = plain weights, 0 = equal modes)."));
   t.add(EGOTRACK_KEY(filter.seed, "Random seed; the same seed gives the same particles."));
   t.add(EGOTRACK_KEY(filter.chunk, "Particles per random stream (fixed, so results do not depend on threads)."));
 
@@ -402,6 +403,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(cluster.min_cell_weight, "A grid cell is occupied when its weight reaches this multiple of the mean particle weight (1/N)."));
   t.add(EGOTRACK_KEY(cluster.grow_box, "Grow the box over the connected support of the difference image near the cluster."));
   t.add(EGOTRACK_KEY(cluster.support_threshold, "Difference above this counts as support when growing the box."));
+  t.add(EGOTRACK_KEY(cluster.support_relative, "Per cluster, support above min(support_threshold, max(this * mean difference in the core box, 0.02)); 0 = fixed."));
   t.add(EGOTRACK_KEY(cluster.max_box_area, "Drop boxes larger than this share of the frame."));
 
   t.add(EGOTRACK_SECTION(tracks, "Track management: association, confirmation, smoothing."));
