@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "cli_common.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/evaluation.hpp"
 #include "egotrack/io.hpp"
@@ -69,12 +70,6 @@ void parse_frames(const std::string& text, EvaluationOptions& o) {
     for (int f = a; f <= b; ++f) o.frame_list.push_back(f);
   }
   if (o.frame_list.empty()) throw ConfigError("--frames ('') must be gt, all or a list like 1-20,40");
-}
-
-cv::Size parse_size(const std::string& text) {
-  const auto x = text.find('x');
-  if (x == std::string::npos) throw ConfigError(fmt::format("--size ('{}') must be WIDTHxHEIGHT", text));
-  return {parse_int(text.substr(0, x), "--size width"), parse_int(text.substr(x + 1), "--size height")};
 }
 
 json to_json(const DetectionScores& d) {
@@ -245,7 +240,7 @@ void run(const EvalArgs& a) {
   if (ego_mode) {
     if (a.gt_ego.empty() || a.ego.empty()) throw ConfigError("--gt-ego and --ego go together");
     if (a.size.empty()) throw ConfigError("--size WIDTHxHEIGHT is required with --ego (the grid covers the frame)");
-    const cv::Size size = parse_size(a.size);
+    const cv::Size size = cli::parse_size(a.size, "--size");
     const auto truth = load_warps(a.gt_ego);
     const auto est = load_warps(a.ego);
     const auto reg = registration_error(truth, est, size, a.grid_step);
