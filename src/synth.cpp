@@ -174,7 +174,7 @@ CameraPath forward_path(const SynthConfig& cfg, cv::RNG& rng) {
   // so a long sequence never gets closer than 60% of the start distance.
   const double k = std::min(0.012 * cs, 1.0 - std::pow(0.6, 1.0 / std::max(1, n - 1)));
   const double sway_w = 2 * kPi / rng.uniform(80.0, 120.0), sway_p = rng.uniform(0.0, 2 * kPi);
-  const double sway_a = 15.0 * z0 / f * cs / (sway_w * 15.0);  // peak ~1 px per frame
+  const double sway_a = z0 / f * cs / sway_w;  // peak sideways speed ~1 px per frame at depth z0
   const double yaw_w = 2 * kPi / rng.uniform(100.0, 140.0), yaw_p = rng.uniform(0.0, 2 * kPi);
   const double yaw_a = 0.15 * kDeg * cs / yaw_w;  // peak 0.15 degree per frame
   CameraPath path;
@@ -395,6 +395,7 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
   for (std::size_t i = 0; i < G.size(); ++i) Ginv[i] = G[i].inv();
   // Objects should be in view most of the time: enter early, leave late.
   const int min_visible = std::max(2, (2 * n) / 5);
+  const double max_side = 1.3 * cfg.object_size_max * fs.width;
 
   for (int k = 0; k < cfg.objects; ++k) {
     Role role = Role::Stay;
@@ -467,10 +468,12 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       std::vector<double> frac(n);
       int visible = 0;
       bool apart = true;
+      double largest = 0;  // largest side of the object's image while in view
       for (int i = 0; i < n; ++i) {
         const auto q = object_quad(G[i], plan, i, billboard);
         frac[i] = visible_fraction(q, fs);
         if (frac[i] >= kMinVisible) ++visible;
+        if (frac[i] > 0) largest = std::max({largest, quad_box(q).width, quad_box(q).height});
         if (need_apart && frac[i] > 0) {
           const cv::Rect2d b = quad_box(q);
           const cv::Rect2d grown(b.x - 3, b.y - 3, b.width + 6, b.height + 6);
@@ -481,11 +484,12 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       }
       const bool enters = frac[0] < kMinVisible && visible > 0;
       const bool leaves = frac[n - 1] < kMinVisible && visible > 0;
-      bool role_ok = visible >= min_visible;
+      // Zoom and the forward camera change an object's image size; keep it near the range.
+      bool role_ok = visible >= min_visible && largest <= max_side;
       if (role == Role::Enter) role_ok = role_ok && enters;
       if (role == Role::Leave) role_ok = role_ok && leaves && frac[0] >= kMinVisible;
-      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && enters && leaves;
-      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5;
+      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && largest <= max_side && enters && leaves;
+      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5 && largest <= max_side;
       const int score = (visible > 0 ? 1 : 0) + (role_ok ? 2 : 0) + (apart ? 4 : 0);
       if (score > best_score) {
         best_score = score;
@@ -705,6 +709,16 @@ void write_synthetic(const SynthSequence& seq, const std::filesystem::path& outd
   std::error_code ec;
   std::filesystem::create_directories(outdir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", outdir.string(), ec.message()));
+  // Frames of an earlier, longer run into the same folder would be read as part of this one:
+  // remove files of our own naming pattern (frame_NNNNNN.png / .jpg), nothing else.
+  for (const auto& entry : std::filesystem::directory_iterator(outdir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const bool ours = name.size() == 16 && name.rfind("frame_", 0) == 0 &&
+                      std::all_of(name.begin() + 6, name.begin() + 12, [](char ch) { return ch >= '0' && ch <= '9'; }) &&
+                      (name.substr(12) == ".png" || name.substr(12) == ".jpg");
+    std::error_code rm;
+    if (ours && entry.is_regular_file(rm)) std::filesystem::remove(entry.path(), rm);
+  }
   std::vector<int> params;
   if (options.extension == "jpg") params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
   for (const auto& f : seq.frames) {

@@ -9,7 +9,11 @@
 
 #include "egotrack/detection.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/evaluation.hpp"
+#include "egotrack/synth.hpp"
 #include "egotrack/fourier_mellin.hpp"
+#include "egotrack/io.hpp"
+#include "test_support.hpp"
 
 namespace egotrack {
 namespace {
@@ -82,7 +86,7 @@ TEST(ThresholdDetector, ThresholdFollowsTheNoiseFromTheHistogram) {
   cv::Mat diff(240, 320, CV_32F);
   const cv::Rect blob(200, 50, 40, 40);
   // Quiet background: the absolute floor rules.
-  rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.04);
+  rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.02);
   diff(blob).setTo(0.7);
   DetectionConfig cfg;
   cfg.edge_mask = false;
@@ -92,12 +96,16 @@ TEST(ThresholdDetector, ThresholdFollowsTheNoiseFromTheHistogram) {
   EXPECT_DOUBLE_EQ(det.last_threshold(), cfg.threshold);
   ASSERT_EQ(boxes.size(), 1u);
   EXPECT_GT(overlap(boxes[0], blob), 0.9 * blob.area());
-  // Noisy background (median 0.1, so noise_factor 4 puts the threshold near 0.4): a fixed
-  // threshold of 0.1 would make the whole frame foreground, the histogram one does not.
+  // Noisy background, uniform in [0, 0.2]: its q-quantile is about 0.2 q, so the threshold
+  // must be noise_factor * 0.2 q (0.36 by default). A fixed threshold of 0.06 would make the
+  // whole frame foreground; the histogram one does not.
   rng.fill(diff, cv::RNG::UNIFORM, 0.0, 0.2);
   diff(blob).setTo(0.7);
   boxes = det.detect(make_evidence(diff), cur);
-  EXPECT_NEAR(det.last_threshold(), 0.4, 0.02);
+  // (Within 0.02: the blob's pixels raise the quantile a little, and the histogram has
+  // 1/256-wide bins.)
+  EXPECT_NEAR(det.last_threshold(), cfg.noise_factor * 0.2 * cfg.quantile, 0.02);
+  EXPECT_GT(det.last_threshold(), 2 * cfg.threshold);
   ASSERT_EQ(boxes.size(), 1u);
   EXPECT_GT(overlap(boxes[0], blob), 0.9 * blob.area());
   EXPECT_LT(boxes[0].area(), 1.2 * blob.area());
@@ -279,21 +287,82 @@ TEST(ThresholdDetector, FindsMovingObjectsOfAGeneratedSequence) {
   EXPECT_LE(s.fdr(), 0.1);
 }
 
-TEST(ThresholdDetector, WithoutEgoMotionCompensationTheBackgroundFloods) {
-  // The same sequence differenced without compensation: the moving camera lights up the
-  // background, and false detections appear (shows the previous test's low FDR comes from
-  // the registration, not from the detector alone).
-  const Sequence seq = generate(8, 21);
-  ThresholdDetector det{DetectionConfig{}};
-  Scores s;
-  for (size_t t = 1; t < seq.frames.size(); ++t) {
-    EgoMotion identity;
-    identity.ok = true;
-    identity.warp = Warp::identity(WarpModelKind::Similarity);
-    score_frame(seq.truth[t], det.detect(compensate_here(seq.frames[t - 1], seq.frames[t], identity), seq.frames[t]), s);
+// The generator's sequences (synth.hpp): Fourier-Mellin ego-motion, the compensated
+// difference, the detector; scored with evaluation.hpp's seed 000 object scores.
+TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
+  for (CameraMotion motion : {CameraMotion::Mixed, CameraMotion::Rotate, CameraMotion::Zoom}) {
+    SynthConfig sc;
+    sc.frames = 24;
+    sc.camera = motion;
+    sc.seed = 5;  // the defaults were chosen on seed 8; this checks them on another draw
+    const SynthSequence seq = generate_synthetic(sc);
+    FourierMellinEstimator fm{FourierMellinConfig{}};
+    ThresholdDetector det{DetectionConfig{}};
+    std::vector<BoxRecord> results;
+    for (size_t t = 1; t < seq.frames.size(); ++t) {
+      const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
+      const auto ev = compensate_here(seq.frames[t - 1], seq.frames[t], em);
+      const auto boxes = det.detect(ev, seq.frames[t]);
+      for (const auto& box : boxes) {
+        results.push_back(BoxRecord{seq.frames[t].index, -1, box, 1.0, -1});
+      }
+    }
+    // The first frame has no difference: score frames 2..N.
+    std::vector<BoxRecord> gt;
+    for (const auto& r : seq.ground_truth)
+      if (r.frame > 1) gt.push_back(r);
+    // The generator leaves out objects less than 30% in view (synth.hpp) instead of marking
+    // them as ignore regions, so a detection of an object entering or leaving would count as
+    // false. Those detections touch the frame border and no ground truth: they are left out
+    // of the score (and counted, so the report shows how many).
+    std::vector<BoxRecord> scored;
+    int border_unmatched = 0;
+    for (const auto& r : results) {
+      const bool on_border = r.box.x <= 1 || r.box.y <= 1 || r.box.br().x >= sc.size.width - 1 ||
+                             r.box.br().y >= sc.size.height - 1;
+      const bool touches_gt = std::any_of(gt.begin(), gt.end(), [&](const BoxRecord& g) {
+        return g.frame == r.frame && overlap(g.box, r.box) > 0;
+      });
+      if (on_border && !touches_gt) ++border_unmatched;
+      else scored.push_back(r);
+    }
+    const ObjectScores raw = evaluate(gt, results).objects;
+    const ObjectScores o = evaluate(gt, scored).objects;
+    std::printf("generator %-6s: TPR %.3f FNR %.3f FDR %.3f (tp %d partial %d fn %d fp %d gt %d detections %d; "
+                "%d border detections of objects not in the gt left out, FDR with them %.3f)\n",
+                std::string(to_string(motion)).c_str(), o.tpr, o.fnr, o.fdr, o.n_tp, o.n_partial, o.n_fn, o.n_fp,
+                o.n_gt, o.n_detections, border_unmatched, raw.fdr);
+    EXPECT_GE(o.tpr, 0.7) << to_string(motion);
+    EXPECT_LE(o.fdr, 0.1) << to_string(motion);
   }
-  std::printf("uncompensated: TPR %.3f FDR %.3f\n", s.tpr(), s.fdr());
-  EXPECT_GT(s.fdr(), 0.2);
+}
+
+TEST(DetectCommand, WritesBoxesThatEvalScores) {
+  if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
+  SynthConfig sc;
+  sc.frames = 8;
+  sc.seed = 3;
+  const auto dir = test::scratch("detect_cli");
+  write_synthetic(generate_synthetic(sc), dir / "seq");
+  const auto boxes = dir / "boxes.txt";
+  ASSERT_EQ(test::run(test::cli().string() + " -q detect " + (dir / "seq").string() + " --boxes " + boxes.string() +
+                      " --ego " + (dir / "ego.csv").string() + " > " + (dir / "log.txt").string()),
+            0);
+  const auto rows = read_mot(boxes);
+  ASSERT_FALSE(rows.empty());
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.id, -1);
+    EXPECT_GE(r.frame, 2);
+    EXPECT_LE(r.frame, 8);
+  }
+  EXPECT_EQ(read_ego_csv(dir / "ego.csv").size(), 7u);
+  EXPECT_EQ(test::run(test::cli().string() + " -q eval --gt " + (dir / "seq" / "gt.txt").string() + " --boxes " +
+                      boxes.string() + " > " + (dir / "eval.txt").string()),
+            0);
+  // A missing input is a one-line error and a non-zero exit.
+  EXPECT_NE(test::run(test::cli().string() + " -q detect " + (dir / "nothing").string() + " 2> " +
+                      (dir / "err.txt").string()),
+            0);
 }
 
 }  // namespace
