@@ -1,10 +1,14 @@
 // Fourier-Mellin estimator and its phase correlation, ms per frame pair at 320x240 and
-// 640x480, against cv::phaseCorrelate. Run: build/bin/bench_fourier_mellin
+// 640x480, against cv::phaseCorrelate; and the threshold detector (seed 000's pipeline after
+// the compensated difference) per frame. Run: build/bin/bench_fourier_mellin
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgproc.hpp>
 
+#include "egotrack/compensation.hpp"
+#include "egotrack/detection.hpp"
 #include "egotrack/fourier_mellin.hpp"
+#include "egotrack/synth.hpp"
 
 namespace {
 
@@ -71,6 +75,26 @@ void BM_CvPhaseCorrelate(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(cv::phaseCorrelate(a, b, window));
 }
 BENCHMARK(BM_CvPhaseCorrelate)->Args({320, 240})->Unit(benchmark::kMillisecond);
+
+// The detector on a generator frame (mixed camera, 3 objects) after Fourier-Mellin and
+// compensation; only detect() is timed.
+void BM_ThresholdDetector(benchmark::State& state) {
+  egotrack::SynthConfig sc;
+  sc.frames = 6;
+  sc.size = {static_cast<int>(state.range(0)), static_cast<int>(state.range(1))};
+  const auto seq = egotrack::generate_synthetic(sc);
+  egotrack::FourierMellinEstimator fm{egotrack::FourierMellinConfig{}};
+  const auto ego = fm.estimate(seq.frames[4], seq.frames[5]);
+  const auto evidence = egotrack::compensate(seq.frames[4], seq.frames[5], ego);
+  egotrack::DetectionConfig dc;
+  dc.edge_source = static_cast<egotrack::EdgeMaskSource>(state.range(2));
+  egotrack::ThresholdDetector det(dc);
+  (void)det.detect(evidence, seq.frames[5]);
+  for (auto _ : state) benchmark::DoNotOptimize(det.detect(evidence, seq.frames[5]));
+}
+// width, height, edge source (0 frame, 1 threshold)
+BENCHMARK(BM_ThresholdDetector)->ArgNames({"w", "h", "edges"})->Args({320, 240, 0})->Args({320, 240, 1})
+    ->Args({640, 480, 0})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

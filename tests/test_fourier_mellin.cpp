@@ -3,15 +3,21 @@
 // impossible.
 #include <cmath>
 #include <numbers>
+#include <algorithm>
+#include <filesystem>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "egotrack/error.hpp"
 #include "egotrack/fourier_mellin.hpp"
 #include "egotrack/synth.hpp"
 #include "egotrack/warp.hpp"
+#include "test_support.hpp"
 
 namespace egotrack {
 namespace {
@@ -202,6 +208,65 @@ TEST(FourierMellinSynthetic, RotateZoomMixedAt320x240) {
                 std::string(to_string(motion)).c_str(), grid / n, worst, rot / n);
     EXPECT_LE(grid / n, 0.3) << to_string(motion);
     EXPECT_LE(rot / n, 0.2) << to_string(motion);
+  }
+}
+
+// Real footage has no true warps; the reference is KLT with a forward-backward check and
+// OpenCV's RANSAC similarity (estimateAffinePartial2D), the most accurate registration on real
+// photos here. Consecutive frames, 320 px wide. FM must agree within 0.5 px on a pan with a
+// small object (bear02) and a dancer (dance-twirl); car-shadow (a car filling the centre of
+// the view) is printed, not asserted: there FM partly follows the car (docs/fourier_mellin.md).
+TEST(FourierMellinReal, AgreesWithKltRansacOnConsecutiveFrames) {
+  const auto root = test::shared_data_dir();
+  if (root.empty()) GTEST_SKIP() << "no shared data";
+  struct Seq {
+    const char* folder;
+    bool asserted;
+  };
+  for (const Seq& s : {Seq{"fbms-bear02", true}, Seq{"davis/dance-twirl/JPEGImages", true},
+                       Seq{"davis/car-shadow/JPEGImages", false}}) {
+    std::vector<std::filesystem::path> files;
+    if (!std::filesystem::is_directory(root / s.folder)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(root / s.folder))
+      if (e.path().extension() == ".jpg") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    auto load = [](const std::filesystem::path& p) {
+      Frame f;
+      const cv::Mat c = cv::imread(p.string());
+      cv::resize(c, f.color, cv::Size(), 320.0 / c.cols, 320.0 / c.cols, cv::INTER_AREA);
+      cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+      return f;
+    };
+    FourierMellinEstimator fm{FourierMellinConfig{}};
+    double sum = 0;
+    int n = 0;
+    for (size_t i = 0; i + 1 < files.size() && n < 15; ++i) {
+      const Frame a = load(files[i]), b = load(files[i + 1]);
+      std::vector<cv::Point2f> p, q, back, P, Q;
+      std::vector<uchar> st, st2;
+      std::vector<float> err;
+      cv::goodFeaturesToTrack(a.gray, p, 500, 0.01, 6);
+      cv::calcOpticalFlowPyrLK(a.gray, b.gray, p, q, st, err, cv::Size(21, 21), 4);
+      cv::calcOpticalFlowPyrLK(b.gray, a.gray, q, back, st2, err, cv::Size(21, 21), 4);
+      for (size_t k = 0; k < p.size(); ++k)
+        if (st[k] && st2[k] && cv::norm(back[k] - p[k]) < 0.5) {
+          P.push_back(p[k]);
+          Q.push_back(q[k]);
+        }
+      if (P.size() < 20) continue;
+      const cv::Mat M = cv::estimateAffinePartial2D(P, Q, cv::noArray(), cv::RANSAC, 1.0, 5000);
+      if (M.empty()) continue;
+      const Warp ref = make_similarity(M.at<double>(0, 0), M.at<double>(1, 0), M.at<double>(0, 2), M.at<double>(1, 2));
+      const EgoMotion em = fm.estimate(a, b);
+      ASSERT_TRUE(em.ok) << s.folder << " " << files[i] << ": " << em.message;
+      sum += mean_grid_error(em.warp, ref, a.gray.size());
+      ++n;
+    }
+    ASSERT_GT(n, 5) << s.folder;
+    std::printf("%-30s %2d pairs: mean |FM - KLT/RANSAC| %.3f px\n", s.folder, n, sum / n);
+    if (s.asserted) {
+      EXPECT_LT(sum / n, 0.5) << s.folder;
+    }
   }
 }
 
