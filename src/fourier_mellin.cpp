@@ -235,11 +235,12 @@ struct FourierMellinEstimator::Impl {
   // Working images (CV_32F at working resolution).
   cv::Mat small8, prev_w, cur_w;
   // Rotation-scale stage.
-  std::unique_ptr<PhaseCorrelator> square_pc, polar_pc, shift_pc, patch_pc;
+  std::unique_ptr<PhaseCorrelator> square_pc, polar_pc, shift_pc, patch_pc, final_pc;
   cv::Mat high_pass, spec_sq, mag_prev, mag_cur, map_x, map_y, polar_prev, polar_cur;
   cv::Mat spec_polar_prev, spec_polar_cur;
   // Translation stage.
-  cv::Mat warped, spec_cur, spec_warped, spec_flipped;
+  cv::Size coarse{0, 0};  // resolution of the translation stage
+  cv::Mat prev_c, cur_c, warped_c, warped, spec_cur, spec_warped, spec_flipped;
   // Refinement.
   int patch = 0;
   cv::Mat patch_a, patch_b, spec_pa, spec_pb;
@@ -347,8 +348,16 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
   polar_pc = std::make_unique<PhaseCorrelator>(cv::Size(n, n), PhaseCorrelator::Window::HannColumns,
                                                config.polar_whitening);
 
-  shift_pc = std::make_unique<PhaseCorrelator>(work);
+  coarse = work;
+  if (config.refine_passes > 0 && work.width >= 128 && work.height >= 128) coarse = {work.width / 2, work.height / 2};
+  shift_pc = std::make_unique<PhaseCorrelator>(coarse);
   warped.create(work, CV_32F);
+  warped_c.create(coarse, CV_32F);
+  if (coarse != work) {
+    final_pc = std::make_unique<PhaseCorrelator>(work);
+    prev_c.create(coarse, CV_32F);
+    cur_c.create(coarse, CV_32F);
+  }
 
   const int g = config.refine_grid;
   const int side = std::min(work.width, work.height) * 2 / (g + 1);
@@ -491,9 +500,22 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
   // rotation-scale peak, for theta and theta + pi, for the strongest translation peaks.
   // A large moving object makes its own peaks; the candidates are told apart by how much of
   // the frame they align (score()), not by peak height alone.
-  const cv::Point2d centre((work.width - 1) / 2.0, (work.height - 1) / 2.0);
+  // With refinement to restore sub-pixel accuracy, this stage runs at half the working
+  // resolution: its 7 transforms were the largest cost (see docs/fourier_mellin.md).
+  if (coarse != work) {
+    cv::resize(prev_w, prev_c, coarse, 0, 0, cv::INTER_AREA);
+    cv::resize(cur_w, cur_c, coarse, 0, 0, cv::INTER_AREA);
+  } else {
+    prev_c = prev_w;
+    cur_c = cur_w;
+  }
+  const double cfx = coarse.width / static_cast<double>(work.width);
+  const double cfy = coarse.height / static_cast<double>(work.height);
+  const cv::Matx33d S_cw(cfx, 0, 0.5 * cfx - 0.5, 0, cfy, 0.5 * cfy - 0.5, 0, 0, 1);  // work -> coarse
+  const cv::Matx33d S_wc = S_cw.inv();
+  const cv::Point2d centre((coarse.width - 1) / 2.0, (coarse.height - 1) / 2.0);
   const cv::Matx33d F(-1, 0, 2 * centre.x, 0, -1, 2 * centre.y, 0, 0, 1);
-  shift_pc->spectrum(cur_w, spec_cur);
+  shift_pc->spectrum(cur_c, spec_cur);
   const bool choose = n_rs > 1 || config.resolve_180 || config.candidates > 1;
   if (choose) {
     cv::GaussianBlur(prev_w, prev_blur, cv::Size(5, 5), 1.5);
@@ -511,10 +533,10 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
     if (theta > kPi / 2) theta -= kPi;
     if (theta <= -kPi / 2) theta += kPi;
     const cv::Matx33d W1 = similarity_about(scale, theta, centre);
-    cv::warpAffine(prev_w, warped, affine_part(W1), work, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
+    cv::warpAffine(prev_c, warped_c, affine_part(W1), coarse, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
     for (int flip = 0; flip < (config.resolve_180 ? 2 : 1); ++flip) {
       if (flip == 0) {
-        shift_pc->spectrum(warped, spec_warped);
+        shift_pc->spectrum(warped_c, spec_warped);
       } else {
         // theta + pi is the de-rotated frame turned by 180 degrees about the centre: a flip,
         // whose spectrum follows from the one just computed (no interpolation, no transform).
@@ -525,7 +547,7 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
                                                   std::span<PhasePeak>(t_peaks.data(), static_cast<size_t>(n_t)));
       for (int k = 0; k < found; ++k) {
         const PhasePeak& pk = t_peaks[static_cast<size_t>(k)];
-        const cv::Matx33d Hc = flip ? translation(pk.shift) * F * W1 : translation(pk.shift) * W1;
+        const cv::Matx33d Hc = S_wc * (flip ? translation(pk.shift) * F * W1 : translation(pk.shift) * W1) * S_cw;
         const double sc = choose ? score(Hc) : pk.response;
         if (sc > best_score) {
           best_score = sc;
@@ -550,6 +572,20 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
     em.inliers = used;
     em.matches = config.refine_grid * config.refine_grid;
     em.rms = rms;
+  }
+  if (coarse != work) {
+    // The peak strength of the registered pair at working resolution is the confidence: at
+    // half resolution two unrelated noise images still reach 0.05 (UnrelatedFramesHaveWeakPeak).
+    cv::warpAffine(prev_w, warped, affine_part(H), work, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
+    const PhasePeak final_peak = final_pc->correlate_images(warped, cur_w);
+    em.confidence = final_peak.response;
+    if (final_peak.response < config.min_peak) {
+      em.message = fmt::format("weak phase-correlation peak {:.3f} below fourier_mellin.min_peak {}",
+                               final_peak.response, config.min_peak);
+      em.inliers = em.matches = 0;
+      em.rms = 0;
+      return em;
+    }
   }
 
   // Back to full-resolution pixel coordinates: x_work = (x + 0.5) * f - 0.5 per axis.
