@@ -90,7 +90,7 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
   }
   std::vector<cv::Point2f> bp, bc;
   // The first split with the IMU prior is wider: the IMU's own error shifts the epipolar
-  // lines by about a pixel, and a 1 px split would then refit on a skewed background set.
+  // lines (more where the flow is large), and a 1 px split would refit on a skewed background.
   int background = classify(F, prev, cur, F_prior ? cfg.prior_threshold : cfg.threshold, s);
   for (int it = 0; it < cfg.iterations; ++it) {
     if (background < cfg.min_background) {
@@ -103,7 +103,11 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     if (!F8) return failed(s, "the eight-point fit failed");
     F = *F8;
     ++s.iterations;
-    background = classify(F, prev, cur, cfg.threshold, s);
+    // With the IMU prior the threshold steps down from prior_threshold to threshold over the
+    // iterations: each refit is trusted a little more than the IMU before it.
+    const double w = (it + 1.0) / cfg.iterations;
+    const double thr = F_prior ? cfg.prior_threshold + (cfg.threshold - cfg.prior_threshold) * w : cfg.threshold;
+    background = classify(F, prev, cur, thr, s);
   }
   // RANSAC removes what remains among the background, then one more eight-point fit on its
   // inliers gives the final F, and the final split of every correspondence.

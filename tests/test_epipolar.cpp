@@ -271,7 +271,7 @@ TEST(EpipolarScene, AccuracyAt50PercentWithImu) {
 // calibrated IMU between frames 0.1 s apart: 0.1 deg rotation noise and a 0.02 deg bias per
 // axis (a consumer gyro integrates well under that), 2 cm of translation noise (5% of the step).
 TEST(EpipolarScene, ImuNoiseCostsLessThanTwoPoints) {
-  for (auto path : {CameraPath::Forward, CameraPath::Turning}) {
+  for (auto path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
     auto clean_cfg = scene(path, 0.2, kFrames);
     auto noisy_cfg = clean_cfg;
     noisy_cfg.imu_rotation_noise_deg = 0.1;

@@ -111,10 +111,12 @@ struct EpipolarConfig {
   /// about 5 x size; ORB needs 31); 0 = the descriptor's default (SIFT 4, ORB 31).
   double descriptor_size = 0.0;
   double threshold = 1.0;         ///< Epipolar distance above which a feature is foreground, px.
-  /// Threshold of the first split when F comes from the IMU, px; the later splits use
-  /// `threshold`. Measured (forward path, IMU noise 0.1 deg + 0.02 m per frame): 1 px loses
-  /// 2.1 points of accuracy to the noise, 2 px none.
-  double prior_threshold = 2.0;
+  /// Threshold of the first split when F comes from the IMU, px; it steps down linearly to
+  /// `threshold` over the iterations (the last split and the final one use `threshold`).
+  /// The IMU's error shifts the epipolar lines (more where the flow is large), and a 1 px
+  /// first split then refits on a skewed background. Measured on the 3-D scenes with IMU
+  /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
+  double prior_threshold = 3.0;
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than

@@ -42,12 +42,14 @@ struct EpipolarSplit {
 [[nodiscard]] double epipolar_distance(const cv::Matx33d& F_cur_prev, cv::Point2f prev, cv::Point2f cur);
 
 /// The epipolar split of given correspondences (prev[i] <-> cur[i]). With `F_prior`
-/// (normally fundamental_from_motion of the IMU), the first split uses it; without, F comes
-/// from RANSAC on all correspondences. Then `config.iterations` rounds of: foreground =
-/// distance > threshold, F = normalised eight-point fit on the background; a final RANSAC on
-/// the background marks its outliers foreground. ok = false (with a message) when fewer than
-/// `config.min_background` background features remain or F cannot be fitted.
-/// Precondition: prev.size() == cur.size().
+/// (normally fundamental_from_motion of the IMU), the first split uses it at
+/// config.prior_threshold; without, F comes from RANSAC on all correspondences
+/// (config.ransac_threshold). Then `config.iterations` rounds of: F = normalised eight-point
+/// fit on the background, split again (with the prior, the threshold steps down to
+/// config.threshold); then RANSAC on the background (config.ransac_threshold), an eight-point
+/// fit on its inliers, and the final split of every correspondence at config.threshold.
+/// ok = false (with a message) when fewer than `config.min_background` background features
+/// remain or F cannot be fitted. Precondition: prev.size() == cur.size().
 [[nodiscard]] EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev,
                                               const std::vector<cv::Point2f>& cur,
                                               const std::optional<cv::Matx33d>& F_prior,
