@@ -424,7 +424,7 @@ TEST(EpipolarReport, DISABLED_Table) {
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (double coverage : {0.2, 0.5}) {
     for (auto path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
-      auto cfg = scene(path, coverage, 30);
+      auto cfg = scene(path, coverage, 16);
       const auto s = generate_scene3d(cfg);
       auto noisy_cfg = cfg;
       noisy_cfg.imu_rotation_noise_deg = 0.1;
