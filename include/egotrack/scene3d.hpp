@@ -101,7 +101,8 @@ struct Scene3dSequence {
 };
 
 /// Renders a sequence. Deterministic for a given config (seed). Throws ConfigError for a bad
-/// config. 40 frames of 640x480 take well under two seconds on one core.
+/// config. 40 frames of 640x480 (rendered at 2x) take under 2 s of CPU (measured with
+/// write_scene3d included: 2.2 s).
 [[nodiscard]] Scene3dSequence generate_scene3d(const Scene3dConfig& config);
 
 /// Where a background (static) pixel `p_prev` of frame index `frame - 1` lands in frame
