@@ -97,6 +97,8 @@ void validate(const EstimatorConfig& c) {
   require(c.two_pass.epsilon_min <= c.two_pass.epsilon, "two_pass.epsilon_min", c.two_pass.epsilon_min,
           fmt::format("not exceed two_pass.epsilon ({})", c.two_pass.epsilon));
   require(c.two_pass.max_passes >= 2, "two_pass.max_passes", c.two_pass.max_passes, "be at least 2");
+  require(c.two_pass.trim > 0.0 && c.two_pass.trim <= 1.0, "two_pass.trim", c.two_pass.trim, "lie in (0, 1]");
+  require(c.two_pass.trim_passes >= 0, "two_pass.trim_passes", c.two_pass.trim_passes, "not be negative");
   require(c.three_best.min_triangle_area > 0.0 && c.three_best.min_triangle_area < 0.5,
           "three_best.min_triangle_area", c.three_best.min_triangle_area, "lie in (0, 0.5)");
   require(c.three_best.candidates >= 3, "three_best.candidates", c.three_best.candidates, "be at least 3");
@@ -168,6 +170,7 @@ void validate(const ParticleFilterConfig& c) {
   require_share("filter.velocity_damping", c.velocity_damping);
   require_share("filter.inject_evidence", c.inject_evidence);
   require_share("filter.inject_uniform", c.inject_uniform);
+  require_share("filter.mode_balance", c.mode_balance);
   require(c.inject_evidence + c.inject_uniform <= 1.0, "filter.inject_evidence + filter.inject_uniform",
           c.inject_evidence + c.inject_uniform, "not exceed 1");
   require(c.chunk >= 1, "filter.chunk", c.chunk, "be at least 1");
@@ -179,6 +182,7 @@ void validate(const ClusterConfig& c) {
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
   require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
+  require_share("cluster.support_relative", c.support_relative);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
 

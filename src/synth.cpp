@@ -58,6 +58,8 @@ void validate(const SynthConfig& c) {
                      c.object_speed_min, c.object_speed_max));
   if (!(c.object_speed_max <= 64.0))
     fail(fmt::format("synth.object_speed_max ({}) must be at most 64", c.object_speed_max));
+  if (!(c.object_turn_max >= 0.0 && c.object_turn_max <= 10.0))
+    fail(fmt::format("synth.object_turn_max ({}) must be in [0, 10]", c.object_turn_max));
   if (!(c.camera_speed >= 0.0 && c.camera_speed <= 5.0))
     fail(fmt::format("synth.camera_speed ({}) must be in [0, 5]", c.camera_speed));
   if (!(c.object_contrast >= 0.0 && c.object_contrast <= 1.0))
@@ -172,7 +174,7 @@ CameraPath forward_path(const SynthConfig& cfg, cv::RNG& rng) {
   // so a long sequence never gets closer than 60% of the start distance.
   const double k = std::min(0.012 * cs, 1.0 - std::pow(0.6, 1.0 / std::max(1, n - 1)));
   const double sway_w = 2 * kPi / rng.uniform(80.0, 120.0), sway_p = rng.uniform(0.0, 2 * kPi);
-  const double sway_a = 15.0 * z0 / f * cs / (sway_w * 15.0);  // peak ~1 px per frame
+  const double sway_a = z0 / f * cs / sway_w;  // peak sideways speed ~1 px per frame at depth z0
   const double yaw_w = 2 * kPi / rng.uniform(100.0, 140.0), yaw_p = rng.uniform(0.0, 2 * kPi);
   const double yaw_a = 0.15 * kDeg * cs / yaw_w;  // peak 0.15 degree per frame
   CameraPath path;
@@ -316,11 +318,21 @@ ObjectLook make_object(cv::Size2d size, double contrast, cv::RNG& rng) {
 
 enum class Role { Enter, Leave, Cross, Stay };
 
+// An object moves at constant speed along a circular arc (constant turn rate; a straight
+// line when turn = 0), in canvas coordinates: through `at` at frame index `ref`.
 struct ObjectPlan {
-  cv::Point2d start;     // centre at frame index 0, canvas (world) coordinates
-  cv::Point2d velocity;  // canvas units per frame
+  cv::Point2d at;        // centre at frame index ref, canvas (world) coordinates
+  int ref = 0;
+  double heading = 0;    // direction of motion at ref, radians
+  double speed = 0;      // canvas units per frame
+  double turn = 0;       // radians per frame
   cv::Size2d size;       // canvas units
-  cv::Point2d centre(int i) const { return start + velocity * static_cast<double>(i); }
+  cv::Point2d centre(int i) const {
+    const double t = i - ref;
+    if (std::abs(turn) < 1e-9) return at + speed * t * cv::Point2d(std::cos(heading), std::sin(heading));
+    const double h = heading + turn * t, r = speed / turn;
+    return at + r * cv::Point2d(std::sin(h) - std::sin(heading), std::cos(heading) - std::cos(h));
+  }
 };
 
 // Object-local coordinates (offset from the object's centre, canvas units) -> frame.
@@ -340,7 +352,7 @@ Mat3 object_to_frame(const Mat3& G, const ObjectPlan& o, int i, bool billboard) 
 // How many frame pixels one canvas unit of the object covers at canvas point c.
 double object_scale(const Mat3& G, cv::Point2d c, bool billboard) {
   ObjectPlan at;
-  at.start = c;
+  at.at = c;
   return billboard ? object_to_frame(G, at, 0, true)(0, 0) : local_scale(G, c);
 }
 
@@ -383,6 +395,7 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
   for (std::size_t i = 0; i < G.size(); ++i) Ginv[i] = G[i].inv();
   // Objects should be in view most of the time: enter early, leave late.
   const int min_visible = std::max(2, (2 * n) / 5);
+  const double max_side = 1.3 * cfg.object_size_max * fs.width;
 
   for (int k = 0; k < cfg.objects; ++k) {
     Role role = Role::Stay;
@@ -446,16 +459,21 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       const double scale = object_scale(G[ref], centre_c, billboard);
       ObjectPlan plan;
       plan.size = px_size / scale;
-      plan.velocity = dir * (speed / scale);
-      plan.start = centre_c - plan.velocity * static_cast<double>(ref);
+      plan.at = centre_c;
+      plan.ref = ref;
+      plan.heading = std::atan2(dir.y, dir.x);
+      plan.speed = speed / scale;
+      plan.turn = rng.uniform(-cfg.object_turn_max, cfg.object_turn_max + 1e-12) * kDeg;
 
       std::vector<double> frac(n);
       int visible = 0;
       bool apart = true;
+      double largest = 0;  // largest side of the object's image while in view
       for (int i = 0; i < n; ++i) {
         const auto q = object_quad(G[i], plan, i, billboard);
         frac[i] = visible_fraction(q, fs);
         if (frac[i] >= kMinVisible) ++visible;
+        if (frac[i] > 0) largest = std::max({largest, quad_box(q).width, quad_box(q).height});
         if (need_apart && frac[i] > 0) {
           const cv::Rect2d b = quad_box(q);
           const cv::Rect2d grown(b.x - 3, b.y - 3, b.width + 6, b.height + 6);
@@ -466,11 +484,12 @@ std::vector<ObjectPlan> plan_objects(const SynthConfig& cfg, const std::vector<M
       }
       const bool enters = frac[0] < kMinVisible && visible > 0;
       const bool leaves = frac[n - 1] < kMinVisible && visible > 0;
-      bool role_ok = visible >= min_visible;
+      // Zoom and the forward camera change an object's image size; keep it near the range.
+      bool role_ok = visible >= min_visible && largest <= max_side;
       if (role == Role::Enter) role_ok = role_ok && enters;
       if (role == Role::Leave) role_ok = role_ok && leaves && frac[0] >= kMinVisible;
-      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && enters && leaves;
-      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5;
+      if (role == Role::Cross) role_ok = visible >= std::max(2, n / 4) && largest <= max_side && enters && leaves;
+      if (role == Role::Stay) role_ok = visible >= (3 * n) / 5 && largest <= max_side;
       const int score = (visible > 0 ? 1 : 0) + (role_ok ? 2 : 0) + (apart ? 4 : 0);
       if (score > best_score) {
         best_score = score;
@@ -690,6 +709,16 @@ void write_synthetic(const SynthSequence& seq, const std::filesystem::path& outd
   std::error_code ec;
   std::filesystem::create_directories(outdir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", outdir.string(), ec.message()));
+  // Frames of an earlier, longer run into the same folder would be read as part of this one:
+  // remove files of our own naming pattern (frame_NNNNNN.png / .jpg), nothing else.
+  for (const auto& entry : std::filesystem::directory_iterator(outdir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const bool ours = name.size() == 16 && name.rfind("frame_", 0) == 0 &&
+                      std::all_of(name.begin() + 6, name.begin() + 12, [](char ch) { return ch >= '0' && ch <= '9'; }) &&
+                      (name.substr(12) == ".png" || name.substr(12) == ".jpg");
+    std::error_code rm;
+    if (ours && entry.is_regular_file(rm)) std::filesystem::remove(entry.path(), rm);
+  }
   std::vector<int> params;
   if (options.extension == "jpg") params = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
   for (const auto& f : seq.frames) {

@@ -45,14 +45,20 @@ enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMel
 /// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3).
 struct TwoPassConfig {
   /// Inlier threshold, pixels: |f(t+1) - T0(f(t))| < epsilon. When `robust_epsilon` is on,
-  /// the threshold of each pass is max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)),
-  /// capped at `epsilon`.
+  /// the threshold of each pass is median(r) + mad_factor * 1.4826 * MAD(r) over all
+  /// residuals r, clamped to [epsilon_min, epsilon] (the sweep is in docs/registration.md).
   double epsilon = 2.0;
   bool robust_epsilon = true;
   double mad_factor = 3.0;
   double epsilon_min = 0.5;
   /// Two passes are Jung-Sukhatme's minimum; iterate until the inlier set stops changing.
   int max_passes = 5;
+  /// Before thresholding, refit up to `trim_passes` times on the share `trim` of the
+  /// correspondences with the smallest residuals (least-trimmed-squares concentration), so a
+  /// T0 pulled off by moving objects does not lock the inlier set (docs/registration.md).
+  /// trim_passes = 0 gives plain Jung-Sukhatme.
+  double trim = 0.5;
+  int trim_passes = 3;
 };
 
 /// Seed 001's closed-form affine from the three best matches (3.1.4).
@@ -181,6 +187,11 @@ struct ParticleFilterConfig {
   double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
   double inject_evidence = 0.10;   ///< Share of each generation drawn fresh from I_d.
   double inject_uniform = 0.02;    ///< Share drawn uniformly over the frame.
+  /// Before resampling, rescale each mode (connected component of the particles' occupancy
+  /// grid, cells of bin_size) of mass M to M^mode_balance, so one strong object does not
+  /// starve the others. 1 = plain Bayesian weights; 0 = every mode equal. Needs a model with
+  /// positions (the default one has them).
+  double mode_balance = 1.0;
   unsigned seed = 1;               ///< Random seed; the same seed gives the same particles.
   int chunk = 256;                 ///< Particles per random stream (fixed, thread-independent).
 };
@@ -196,6 +207,10 @@ struct ClusterConfig {
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
+  /// Per cluster, the support threshold is min(support_threshold, max(support_relative * mean
+  /// I_d in the core box, 0.02)): faint objects keep their extent, strong ones keep residue
+  /// out. 0 = always support_threshold.
+  double support_relative = 0.5;
   double max_box_area = 0.5;    ///< Boxes larger than this share of the frame are dropped.
 };
 
@@ -227,9 +242,9 @@ enum class EdgeMaskSource : std::uint8_t {
 struct DetectionConfig {
   /// Foreground is I_d > max(threshold, noise_factor * q-quantile of I_d over R), the
   /// quantile read from a histogram of I_d (no pixel sort).
-  double threshold = 0.10;
-  double quantile = 0.5;
-  double noise_factor = 4.0;
+  double threshold = 0.06;
+  double quantile = 0.9;
+  double noise_factor = 2.0;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
   EdgeMaskSource edge_source = EdgeMaskSource::Frame;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
@@ -239,8 +254,8 @@ struct DetectionConfig {
   double edge_aspect = 6.0;
   int edge_min_length = 20;       ///< Segments whose oriented rectangle is shorter are kept.
   int edge_band = 3;              ///< Half-width added around a straight edge's rectangle, px.
-  int open_size = 3;              ///< Side of the opening that removes speckle (0 = off).
-  int close_size = 5;             ///< Side of the closing that fills holes (0 = off).
+  int close_size = 5;             ///< Side of the closing that joins broken lines (0 = off).
+  int open_size = 3;              ///< Side of the opening after it that drops speckle (0 = off).
   /// Foreground pixels closer than this (px) end up in one blob (Euclidean clustering by
   /// dilation and connected components).
   int cluster_distance = 9;
