@@ -4,6 +4,7 @@
 
 #include "egotrack/epipolar.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/fourier_mellin.hpp"
 #include "egotrack/ransac_estimator.hpp"
 #include "egotrack/three_best.hpp"
 #include "egotrack/two_pass.hpp"
@@ -17,7 +18,7 @@ std::unique_ptr<EgoMotionEstimator> make_estimator(const EstimatorConfig& config
     case EstimatorKind::ThreeBest: return std::make_unique<ThreeBestEstimator>(config);
     case EstimatorKind::Ransac: return std::make_unique<RansacEstimator>(config);
     case EstimatorKind::Epipolar: return make_epipolar_estimator(config);
-    case EstimatorKind::FourierMellin: break;
+    case EstimatorKind::FourierMellin: return std::make_unique<FourierMellinEstimator>(config.fourier_mellin);
   }
   throw ConfigError(fmt::format("estimator '{}' is not available in this build", to_string(config.kind)));
 }

@@ -157,15 +157,10 @@ TEST(TwoPass, ResultDoesNotDependOnTheCache) {
   }
 }
 
-TEST(EstimatorFactory, NamesWhatIsNotAvailableAndBadKeys) {
+TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {
   EstimatorConfig c;
   c.kind = EstimatorKind::FourierMellin;
-  try {
-    (void)make_estimator(c);
-    FAIL() << "expected ConfigError";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("fourier-mellin"), std::string::npos) << e.what();
-  }
+  EXPECT_EQ(make_estimator(c)->name(), "fourier-mellin");
   c = {};
   c.two_pass.max_passes = 1;
   EXPECT_THROW((void)make_estimator(c), ConfigError);
