@@ -57,6 +57,17 @@ EstimatorKind estimator_of(ReportMethod m) {
   return EstimatorKind::TwoPass;
 }
 
+std::string_view estimator_label(EstimatorKind kind) {
+  switch (kind) {
+    case EstimatorKind::TwoPass: return "two-pass";
+    case EstimatorKind::ThreeBest: return "three-best";
+    case EstimatorKind::FourierMellin: return "Fourier-Mellin";
+    case EstimatorKind::Ransac: return "RANSAC";
+    case EstimatorKind::Epipolar: return "epipolar";
+  }
+  return "?";
+}
+
 }  // namespace
 
 std::string_view to_string(ReportMethod method) { return info(method).name; }
@@ -481,8 +492,9 @@ cv::Mat plot_lines(const std::vector<PlotSeries>& series, const PlotStyle& style
     legend.emplace_back(s.label, s.color);
     std::vector<cv::Point> run;
     auto flush = [&] {
-      if (run.size() >= 2) cv::polylines(img, run, false, s.color, 2, cv::LINE_AA);
-      if (run.size() == 1) cv::circle(img, run[0], 2, s.color, cv::FILLED, cv::LINE_AA);
+      // Aliased lines: the PNGs stay about a third smaller, and at 2 px they read as well.
+      if (run.size() >= 2) cv::polylines(img, run, false, s.color, 2, cv::LINE_8);
+      if (run.size() == 1) cv::circle(img, run[0], 2, s.color, cv::FILLED, cv::LINE_8);
       run.clear();
     };
     for (const auto& p : s.points) {
@@ -635,9 +647,16 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
 
     const bool has_truth = std::any_of(s.methods.begin(), s.methods.end(), [](const MethodResult& m) { return m.registration.has_value(); });
     if (has_truth) {
+      // One line per estimator: both Fourier-Mellin methods run the same estimator on the
+      // same frames, so their errors are identical and one line would hide the other.
       std::vector<PlotSeries> series;
+      std::vector<EstimatorKind> drawn;
       for (const auto& m : s.methods) {
-        PlotSeries ps{std::string(label(m.method)), method_color(m.method), {}};
+        if (!m.registration) continue;
+        const EstimatorKind kind = estimator_of(m.method);
+        if (std::find(drawn.begin(), drawn.end(), kind) != drawn.end()) continue;
+        drawn.push_back(kind);
+        PlotSeries ps{std::string(estimator_label(kind)), method_color(m.method), {}};
         for (const auto& f : m.frames) {
           if (f.registration >= 0) ps.points.emplace_back(f.frame, f.registration);
         }
@@ -653,7 +672,8 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       for (const auto& m : s.methods) {
         if (!uses_particle_filter(m.method)) continue;
         PlotSeries ps{std::string(label(m.method)), method_color(m.method), {}};
-        for (const auto& f : m.frames) ps.points.emplace_back(f.frame, f.particles);
+        // The first frame has no particles yet (the filter starts on the first difference).
+        for (std::size_t i = 1; i < m.frames.size(); ++i) ps.points.emplace_back(m.frames[i].frame, m.frames[i].particles);
         series.push_back(std::move(ps));
       }
       if (!series.empty()) {

@@ -153,7 +153,8 @@ struct SequenceReport {
 /// for fm-threshold `boxes.txt`, ids -1) and `ego.csv`, so `egotrack eval` can rescore them.
 void write_method_outputs(const MethodResult& result, const std::filesystem::path& dir);
 
-/// Writes, into `outdir` (created): per sequence `<name>_registration.png` (only with a true
+/// Writes, into `outdir` (created): per sequence `<name>_registration.png` (one line per
+/// estimator: the two Fourier-Mellin methods share theirs; only with a true
 /// ego-motion), `<name>_particles.png`, `<name>_precision_recall.png`, and `report.md` with
 /// the table (one row per sequence x method) and the plots. `command` is quoted on the page;
 /// `skipped` lists inputs left out (with the reason). Throws InputError naming a file that
