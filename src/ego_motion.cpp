@@ -18,7 +18,7 @@ std::unique_ptr<EgoMotionEstimator> make_estimator(const EstimatorConfig& config
     case EstimatorKind::ThreeBest: return std::make_unique<ThreeBestEstimator>(config);
     case EstimatorKind::Ransac: return std::make_unique<RansacEstimator>(config);
     case EstimatorKind::Epipolar: return make_epipolar_estimator(config);
-    case EstimatorKind::FourierMellin: return std::make_unique<FourierMellinEstimator>(config.fourier_mellin);
+    case EstimatorKind::FourierMellin: return make_fourier_mellin_estimator(config);
   }
   throw ConfigError(fmt::format("estimator '{}' is not available in this build", to_string(config.kind)));
 }
