@@ -360,8 +360,10 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.ratio, "Lowe ratio test on the two nearest descriptors."));
   t.add(EGOTRACK_KEY(ego.epipolar.descriptor_size, "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31)."));
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of RANSAC F without IMU and of the final outlier removal, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_rotation_deg, "Static-camera branch when the IMU rotation is below this, degrees (and the translation below static_translation)."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_translation, "Static-camera branch: IMU translation below this, metres."));
