@@ -15,8 +15,10 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "config_file.hpp"
+#include "egotrack/epipolar.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/frame.hpp"
+#include "egotrack/imu.hpp"
 #include "egotrack/io.hpp"
 #include "egotrack/render.hpp"
 #include "egotrack/tracker.hpp"
@@ -35,6 +37,7 @@ struct TrackOptions {
   std::string out_dir;             // -o: the output folder (single input) or root (dataset)
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
+  std::string imu, intrinsics;  // for --estimator epipolar
   bool panels = false;
   bool no_video = false;
   bool strict = false;
@@ -119,6 +122,14 @@ struct StageStats {
   }
 };
 
+/// The tracker; with --imu / --intrinsics, around the epipolar estimator with that prior.
+Tracker make_tracker(const TrackOptions& o, const TrackerConfig& config) {
+  if (o.imu.empty() && o.intrinsics.empty()) return Tracker(config);
+  if (o.imu.empty() || o.intrinsics.empty()) throw ConfigError("--imu and --intrinsics go together");
+  if (config.ego.kind != EstimatorKind::Epipolar) throw ConfigError("--imu needs --estimator epipolar");
+  return Tracker(config, make_epipolar_estimator(config.ego, read_intrinsics(o.intrinsics), read_imu_csv(o.imu)));
+}
+
 /// Runs one sequence; returns its summary (also written to plan.summary).
 json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
@@ -129,7 +140,7 @@ json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::
   }
   if (!plan.dir.empty()) fs::create_directories(plan.dir);
 
-  Tracker tracker(config);
+  Tracker tracker = make_tracker(o, config);
   std::optional<EgoCsvWriter> ego_out;
   std::optional<MotWriter> tracks_out;
   std::optional<AtomicFile> jsonl_out;
@@ -305,6 +316,8 @@ void setup(CLI::App& app) {
   cmd->add_flag("--panels", o->panels, "Render uncompensated difference | compensated difference | particles");
   cmd->add_option("--frames-dir", o->frames_dir, "Also write the rendered frames as PNG into this folder");
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
+  cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
+  cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->callback([o] {

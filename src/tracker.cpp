@@ -43,9 +43,9 @@ struct Tracker::Impl {
   Frame prev;
   TrackerResult result;
 
-  explicit Impl(const TrackerConfig& c)
+  Impl(const TrackerConfig& c, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
-        estimator(make_estimator(config.ego)),
+        estimator(external ? std::move(external) : make_estimator(config.ego)),
         compensator(config.compensation),
         clusterer(config.cluster),
         track_manager(config.tracks) {
@@ -104,14 +104,21 @@ struct Tracker::Impl {
   }
 };
 
-Tracker::Tracker(const TrackerConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+Tracker::Tracker(const TrackerConfig& config) : impl_(std::make_unique<Impl>(config, nullptr)) {}
+Tracker::Tracker(const TrackerConfig& config, std::unique_ptr<EgoMotionEstimator> estimator)
+    : impl_(estimator ? std::make_unique<Impl>(config, std::move(estimator))
+                      : throw ConfigError("Tracker: the external estimator is null")) {}
 Tracker::~Tracker() = default;
 Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 const TrackerResult& Tracker::process(const Frame& frame) { return impl_->process(frame); }
 
-void Tracker::reset() { impl_ = std::make_unique<Impl>(impl_->config); }
+void Tracker::reset() {
+  // Keep the estimator (it may have been built by the caller); renew every other stage.
+  auto estimator = std::move(impl_->estimator);
+  impl_ = std::make_unique<Impl>(impl_->config, std::move(estimator));
+}
 
 const TrackerConfig& Tracker::config() const { return impl_->config; }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "egotrack/config.hpp"
+#include "egotrack/ego_motion.hpp"
 #include "egotrack/types.hpp"
 
 namespace egotrack {
@@ -40,6 +41,10 @@ class Tracker {
  public:
   /// Validates the config (ConfigError naming the key) and builds the stages.
   explicit Tracker(const TrackerConfig& config = {});
+  /// As above, but with an estimator built by the caller (e.g. the epipolar estimator with an
+  /// IMU log and intrinsics, which the config cannot carry). Precondition: `estimator` is not
+  /// null; `config.ego` is then ignored.
+  Tracker(const TrackerConfig& config, std::unique_ptr<EgoMotionEstimator> estimator);
   ~Tracker();
   Tracker(Tracker&&) noexcept;
   Tracker& operator=(Tracker&&) noexcept;
