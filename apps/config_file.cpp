@@ -325,10 +325,12 @@ Table build_table() {
 
   t.add(EGOTRACK_SECTION(ego.two_pass, "Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3)."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon, "Inlier threshold |f(t+1) - T0(f(t))| < epsilon, pixels; the cap when robust_epsilon is on."));
-  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)), capped at epsilon."));
+  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold median(r) + mad_factor * 1.4826 * MAD(r) over the residuals, clamped to [epsilon_min, epsilon]."));
   t.add(EGOTRACK_KEY(ego.two_pass.mad_factor, "Multiple of the robust residual spread used as the threshold."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon_min, "Lower bound of the robust threshold, pixels."));
   t.add(EGOTRACK_KEY(ego.two_pass.max_passes, "Iterate until the inlier set stops changing, at most this many passes (>= 2)."));
+  t.add(EGOTRACK_KEY(ego.two_pass.trim, "Share of the correspondences with the smallest residuals each trimmed refit uses."));
+  t.add(EGOTRACK_KEY(ego.two_pass.trim_passes, "Least-trimmed-squares refits before thresholding, so moving objects do not lock the inlier set (0 = plain Jung-Sukhatme)."));
 
   t.add(EGOTRACK_SECTION(ego.three_best, "Closed-form affine from the three best matches (seed 001, 3.1.4)."));
   t.add(EGOTRACK_KEY(ego.three_best.min_triangle_area, "Reject triples whose triangle is smaller than this share of the frame area."));
@@ -360,8 +362,10 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.ratio, "Lowe ratio test on the two nearest descriptors."));
   t.add(EGOTRACK_KEY(ego.epipolar.descriptor_size, "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31)."));
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
+  t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Threshold of the first split when F comes from the IMU, pixels; later splits use threshold."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of the initial RANSAC F without IMU, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_rotation_deg, "Static-camera branch when the IMU rotation is below this, degrees (and the translation below static_translation)."));
   t.add(EGOTRACK_KEY(ego.epipolar.static_translation, "Static-camera branch: IMU translation below this, metres."));
@@ -392,6 +396,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(filter.velocity_damping, "v(t+1) = damping * v(t) + noise."));
   t.add(EGOTRACK_KEY(filter.inject_evidence, "Share of each generation drawn fresh from the difference image."));
   t.add(EGOTRACK_KEY(filter.inject_uniform, "Share of each generation drawn uniformly over the frame."));
+  t.add(EGOTRACK_KEY(filter.mode_balance, "Before resampling, each mode of mass M gets M^mode_balance (1 = plain Bayesian weights, 0 = all modes equal)."));
   t.add(EGOTRACK_KEY(filter.seed, "Random seed; the same seed gives the same particles."));
   t.add(EGOTRACK_KEY(filter.chunk, "Particles per random stream (fixed, so results do not depend on threads)."));
 
@@ -402,6 +407,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(cluster.min_cell_weight, "A grid cell is occupied when its weight reaches this multiple of the mean particle weight (1/N)."));
   t.add(EGOTRACK_KEY(cluster.grow_box, "Grow the box over the connected support of the difference image near the cluster."));
   t.add(EGOTRACK_KEY(cluster.support_threshold, "Difference above this counts as support when growing the box."));
+  t.add(EGOTRACK_KEY(cluster.support_relative, "Per cluster, support threshold min(support_threshold, max(this * mean I_d in the core box, 0.02)); 0 = always support_threshold."));
   t.add(EGOTRACK_KEY(cluster.max_box_area, "Drop boxes larger than this share of the frame."));
 
   t.add(EGOTRACK_SECTION(tracks, "Track management: association, confirmation, smoothing."));
@@ -426,8 +432,8 @@ Table build_table() {
   t.add(EGOTRACK_KEY(detection.edge_aspect, "A segment whose oriented rectangle has long / short side at least this is a straight edge."));
   t.add(EGOTRACK_KEY(detection.edge_min_length, "Segments whose oriented rectangle is shorter than this are kept, pixels."));
   t.add(EGOTRACK_KEY(detection.edge_band, "Half-width added around a straight edge's rectangle, pixels."));
-  t.add(EGOTRACK_KEY(detection.open_size, "Side of the opening that removes speckle (0 = off)."));
-  t.add(EGOTRACK_KEY(detection.close_size, "Side of the closing that fills holes (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.close_size, "Side of the closing that joins broken lines (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.open_size, "Side of the opening after it that drops speckle (0 = off)."));
   t.add(EGOTRACK_KEY(detection.cluster_distance, "Foreground pixels closer than this end up in one blob, pixels."));
   t.add(EGOTRACK_KEY(detection.min_pixels, "Blobs with fewer foreground pixels are dropped."));
   t.add(EGOTRACK_KEY(detection.min_box_side, "Boxes narrower or lower than this are dropped, pixels."));
