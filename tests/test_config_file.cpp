@@ -50,11 +50,28 @@ constexpr std::size_t members() {
     return N;
   }
 }
-// Hand-counted, so the counter itself is checked.
-static_assert(members<FeatureConfig>() == 9);
-static_assert(members<RansacConfig>() == 3);
-static_assert(members<TrackerConfig>() == 6);
-static_assert(members<AppConfig>() == 4);  // the TrackerConfig base, detection, render, eval
+// The counter itself, on a struct with every kind of member the configs use (hand-counted;
+// not a config struct, so adding config fields never touches this).
+struct Probe {
+  struct Inner {
+    int a = 0;
+    double b = 0;
+  };
+  int i = 1;
+  unsigned u = 2;
+  double d = 0.5;
+  bool b = true;
+  FeatureKind kind = FeatureKind::Orb;
+  std::vector<int> list{1};
+  std::string text;
+  Inner inner;
+};
+static_assert(members<Probe>() == 8);
+static_assert(members<Probe::Inner>() == 2);
+struct DerivedProbe : Probe {
+  int extra = 0;
+};
+static_assert(members<DerivedProbe>() == 2);  // the base counts as one
 
 // Every config struct and where it sits in the file. A struct added to TrackerConfig or
 // AppConfig changes its member count and fails EveryFieldIsInTheTable until it is listed
