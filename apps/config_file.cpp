@@ -320,12 +320,14 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.features.klt_window, "Lucas-Kanade window side, pixels (odd)."));
   t.add(EGOTRACK_KEY(ego.features.klt_levels, "Pyramid levels above the base image."));
   t.add(EGOTRACK_KEY(ego.features.max_fb_error, "Forward-backward LK check: drop tracks that err more, pixels."));
+  t.add(EGOTRACK_KEY(ego.features.detect_level, "Pyramid level goodFeaturesToTrack runs on (0 = full resolution, 1 = half); at most klt_levels."));
+  t.add(EGOTRACK_KEY(ego.features.klt_iterations, "Lucas-Kanade iterations per pyramid level."));
   t.add(EGOTRACK_KEY(ego.features.ratio, "Lowe ratio test for SIFT matching."));
   t.add(EGOTRACK_KEY(ego.features.min_correspondences, "Fewer correspondences than this: the ego-motion is not ok."));
 
   t.add(EGOTRACK_SECTION(ego.two_pass, "Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3)."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon, "Inlier threshold |f(t+1) - T0(f(t))| < epsilon, pixels; the cap when robust_epsilon is on."));
-  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)), capped at epsilon."));
+  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold median(r) + mad_factor * 1.4826 * MAD(r) over the residuals, clamped to [epsilon_min, epsilon]."));
   t.add(EGOTRACK_KEY(ego.two_pass.mad_factor, "Multiple of the robust residual spread used as the threshold."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon_min, "Lower bound of the robust threshold, pixels."));
   t.add(EGOTRACK_KEY(ego.two_pass.max_passes, "Iterate until the inlier set stops changing, at most this many passes (>= 2)."));
@@ -432,8 +434,8 @@ Table build_table() {
   t.add(EGOTRACK_KEY(detection.edge_aspect, "A segment whose oriented rectangle has long / short side at least this is a straight edge."));
   t.add(EGOTRACK_KEY(detection.edge_min_length, "Segments whose oriented rectangle is shorter than this are kept, pixels."));
   t.add(EGOTRACK_KEY(detection.edge_band, "Half-width added around a straight edge's rectangle, pixels."));
-  t.add(EGOTRACK_KEY(detection.open_size, "Side of the opening that removes speckle (0 = off)."));
-  t.add(EGOTRACK_KEY(detection.close_size, "Side of the closing that fills holes (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.close_size, "Side of the closing that joins broken lines (0 = off)."));
+  t.add(EGOTRACK_KEY(detection.open_size, "Side of the opening after it that drops speckle (0 = off)."));
   t.add(EGOTRACK_KEY(detection.cluster_distance, "Foreground pixels closer than this end up in one blob, pixels."));
   t.add(EGOTRACK_KEY(detection.min_pixels, "Blobs with fewer foreground pixels are dropped."));
   t.add(EGOTRACK_KEY(detection.min_box_side, "Boxes narrower or lower than this are dropped, pixels."));
