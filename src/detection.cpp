@@ -30,6 +30,8 @@ ThresholdDetector::ThresholdDetector(const DetectionConfig& config) : config_(co
   // DESIGN.md measured 1-20 ms a frame for it in seed 000's port).
   const int d = config_.cluster_distance | 1;
   cluster_kernel_ = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d));
+  const int t = 2 * config_.edge_band - 1;
+  edge_tolerance_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(std::max(t, 1), std::max(t, 1)));
 }
 
 void ThresholdDetector::prepare(cv::Size size) {
@@ -38,6 +40,7 @@ void ThresholdDetector::prepare(cv::Size size) {
   foreground_.create(size, CV_8U);
   edge_mask_.create(size, CV_8U);
   edges_.create(size, CV_8U);
+  edges_prev_.create(size, CV_8U);
   dilated_.create(size, CV_8U);
   tmp_.create(size, CV_8U);
   labels_.create(size, CV_32S);
@@ -140,6 +143,15 @@ std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, cons
   if (config_.edge_mask) {
     if (config_.edge_source == EdgeMaskSource::Frame) {
       cv::Canny(cur.gray, edges_, config_.canny_low, config_.canny_high);
+      if (!ev.warped_prev.empty() && ev.warped_prev.size() == edges_.size() && ev.warped_prev.type() == CV_8U) {
+        // Only edges found in both frames at the same place (within the tolerance) are
+        // registration errors; a moving object's own straight edges (stripes, sides) have moved
+        // and must not be masked. Measured on the generator's striped objects (mixed, seed 5):
+        // TPR 0.42 masking every straight edge of cur.
+        cv::Canny(ev.warped_prev, edges_prev_, config_.canny_low, config_.canny_high);
+        cv::dilate(edges_prev_, edges_prev_, edge_tolerance_kernel_);
+        cv::bitwise_and(edges_, edges_prev_, edges_);
+      }
       build_edge_mask(edges_, true);
     } else {
       build_edge_mask(foreground_, false);

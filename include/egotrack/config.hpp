@@ -220,7 +220,8 @@ struct TrackManagerConfig {
 
 /// Where the edge mask of the threshold detector finds its straight edges.
 enum class EdgeMaskSource : std::uint8_t {
-  Frame,      ///< Canny on the current frame: scene edges that misregistration lights up.
+  Frame,      ///< Canny on the current frame, kept where the warped previous frame has an edge
+              ///< too (within edge_band): scene edges that misregistration lights up.
   Threshold,  ///< Seed 000's literal variant: the thresholded difference's own blobs.
 };
 [[nodiscard]] std::string_view to_string(EdgeMaskSource source);
@@ -235,7 +236,7 @@ struct DetectionConfig {
   double quantile = 0.9;
   double noise_factor = 2.0;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
-  EdgeMaskSource edge_source = EdgeMaskSource::Frame;
+  EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
   double canny_high = 120.0;
   /// An edge segment (8-connected Canny pixels, or a foreground blob for Threshold) whose
@@ -244,7 +245,7 @@ struct DetectionConfig {
   int edge_min_length = 20;       ///< Segments whose oriented rectangle is shorter are kept.
   int edge_band = 3;              ///< Half-width added around a straight edge's rectangle, px.
   int close_size = 5;             ///< Side of the closing that joins broken lines (0 = off).
-  int open_size = 3;              ///< Side of the opening after it that drops speckle (0 = off).
+  int open_size = 0;              ///< Side of an opening after it that drops speckle (0 = off).
   /// Foreground pixels closer than this (px) end up in one blob (Euclidean clustering by
   /// dilation and connected components).
   int cluster_distance = 9;

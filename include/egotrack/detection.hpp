@@ -45,9 +45,9 @@ class ThresholdDetector {
   cv::Size size_{0, 0};
   double threshold_ = 0.0;
   std::vector<int> histogram_;
-  cv::Mat foreground_, edge_mask_, edges_, blurred_, dilated_, tmp_;
+  cv::Mat foreground_, edge_mask_, edges_, edges_prev_, dilated_, tmp_;
   cv::Mat labels_, stats_, centroids_;
-  cv::Mat open_kernel_, close_kernel_, cluster_kernel_;
+  cv::Mat open_kernel_, close_kernel_, cluster_kernel_, edge_tolerance_kernel_;
   // Per-label scratch, reused between frames.
   std::vector<int> offsets_, fill_;
   std::vector<cv::Point> points_;
