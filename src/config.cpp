@@ -85,6 +85,9 @@ void validate(const FeatureConfig& c) {
   require(c.klt_window >= 3 && c.klt_window % 2 == 1, "features.klt_window", c.klt_window, "be odd and at least 3");
   require(c.klt_levels >= 0 && c.klt_levels <= 8, "features.klt_levels", c.klt_levels, "lie in [0, 8]");
   require_positive("features.max_fb_error", c.max_fb_error);
+  require(c.detect_level >= 0 && c.detect_level <= c.klt_levels, "features.detect_level", c.detect_level,
+          fmt::format("lie in [0, features.klt_levels ({})]", c.klt_levels));
+  require(c.klt_iterations >= 1, "features.klt_iterations", c.klt_iterations, "be at least 1");
   require(c.ratio > 0.0 && c.ratio <= 1.0, "features.ratio", c.ratio, "lie in (0, 1]");
   require(c.min_correspondences >= 3, "features.min_correspondences", c.min_correspondences, "be at least 3");
 }
@@ -170,6 +173,7 @@ void validate(const ParticleFilterConfig& c) {
   require_share("filter.velocity_damping", c.velocity_damping);
   require_share("filter.inject_evidence", c.inject_evidence);
   require_share("filter.inject_uniform", c.inject_uniform);
+  require_share("filter.mode_balance", c.mode_balance);
   require(c.inject_evidence + c.inject_uniform <= 1.0, "filter.inject_evidence + filter.inject_uniform",
           c.inject_evidence + c.inject_uniform, "not exceed 1");
   require(c.chunk >= 1, "filter.chunk", c.chunk, "be at least 1");
@@ -181,6 +185,7 @@ void validate(const ClusterConfig& c) {
   require(c.min_particles >= 1, "cluster.min_particles", c.min_particles, "be at least 1");
   require_non_negative("cluster.min_cell_weight", c.min_cell_weight);
   require_share("cluster.support_threshold", c.support_threshold);
+  require_share("cluster.support_relative", c.support_relative);
   require(c.max_box_area > 0.0 && c.max_box_area <= 1.0, "cluster.max_box_area", c.max_box_area, "lie in (0, 1]");
 }
 

@@ -27,12 +27,20 @@ enum class FeatureKind : std::uint8_t {
 /// Correspondence extraction (KLT tracking or descriptor matching).
 struct FeatureConfig {
   FeatureKind kind = FeatureKind::Klt;
-  int max_features = 300;         ///< Corners (KLT) or keypoints (ORB/SIFT) per frame.
+  /// Corners (KLT) or keypoints (ORB/SIFT) per frame. KLT defaults (200 corners found at
+  /// half resolution, window 11) cost ~1.5 ms per 320x240 pair at the accuracy of 300 /
+  /// full resolution / 21 on generated sequences (docs/registration.md).
+  int max_features = 200;
   double quality_level = 0.01;    ///< goodFeaturesToTrack quality level.
   double min_distance = 8.0;      ///< Minimum corner spacing, pixels.
-  int klt_window = 21;            ///< Lucas-Kanade window side, pixels.
+  int klt_window = 11;            ///< Lucas-Kanade window side, pixels.
   int klt_levels = 3;             ///< Pyramid levels above the base image.
   double max_fb_error = 1.0;      ///< Forward-backward LK check: drop tracks that err more, px.
+  /// Pyramid level whose image goodFeaturesToTrack runs on (0 = full resolution; 1 = half,
+  /// about 3x cheaper); corners are scaled back to full resolution, where LK tracks them.
+  /// At most klt_levels.
+  int detect_level = 1;
+  int klt_iterations = 30;        ///< Lucas-Kanade iterations per level (and epsilon 0.01 px).
   double ratio = 0.8;             ///< Lowe ratio test for SIFT.
   int min_correspondences = 12;   ///< Fewer than this: EgoMotion::ok = false.
 };
@@ -64,9 +72,10 @@ struct TwoPassConfig {
 /// Seed 001's closed-form affine from the three best matches (3.1.4).
 struct ThreeBestConfig {
   /// Reject triples whose triangle is smaller than this share of the frame area.
-  double min_triangle_area = 0.01;
-  /// How many top-ranked matches to search for a well-spread triple.
-  int candidates = 30;
+  double min_triangle_area = 0.1;
+  /// How far down the ranking the worst match of the triple may be (the scan stops at the
+  /// first qualifying triple, so this only bounds the cost when none qualifies).
+  int candidates = 100;
 };
 
 /// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
@@ -117,10 +126,12 @@ struct EpipolarConfig {
   /// about 5 x size; ORB needs 31); 0 = the descriptor's default (SIFT 4, ORB 31).
   double descriptor_size = 0.0;
   double threshold = 1.0;         ///< Epipolar distance above which a feature is foreground, px.
-  /// Threshold of the first split when F comes from the IMU, px; the later splits use
-  /// `threshold`. Measured (forward path, IMU noise 0.1 deg + 0.02 m per frame): 1 px loses
-  /// 2.1 points of accuracy to the noise, 2 px none.
-  double prior_threshold = 2.0;
+  /// Threshold of the first split when F comes from the IMU, px; it steps down linearly to
+  /// `threshold` over the iterations (the last split and the final one use `threshold`).
+  /// The IMU's error shifts the epipolar lines (more where the flow is large), and a 1 px
+  /// first split then refits on a skewed background. Measured on the 3-D scenes with IMU
+  /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
+  double prior_threshold = 3.0;
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than
@@ -185,6 +196,11 @@ struct ParticleFilterConfig {
   double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
   double inject_evidence = 0.10;   ///< Share of each generation drawn fresh from I_d.
   double inject_uniform = 0.02;    ///< Share drawn uniformly over the frame.
+  /// Before resampling, rescale each mode (connected component of the particles' occupancy
+  /// grid, cells of bin_size) of mass M to M^mode_balance, so one strong object does not
+  /// starve the others. 1 = plain Bayesian weights; 0 = every mode equal. Needs a model with
+  /// positions (the default one has them).
+  double mode_balance = 1.0;
   unsigned seed = 1;               ///< Random seed; the same seed gives the same particles.
   int chunk = 256;                 ///< Particles per random stream (fixed, thread-independent).
 };
@@ -200,6 +216,10 @@ struct ClusterConfig {
   /// Grow the box over the connected support of I_d > support_threshold near the cluster.
   bool grow_box = true;
   double support_threshold = 0.08;
+  /// Per cluster, the support threshold is min(support_threshold, max(support_relative * mean
+  /// I_d in the core box, 0.02)): faint objects keep their extent, strong ones keep residue
+  /// out. 0 = always support_threshold.
+  double support_relative = 0.5;
   double max_box_area = 0.5;    ///< Boxes larger than this share of the frame are dropped.
 };
 
