@@ -12,6 +12,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
+#include "config_file.hpp"
 #include "egotrack/compensation.hpp"
 #include "egotrack/detection.hpp"
 #include "egotrack/ego_motion.hpp"
@@ -34,7 +35,8 @@ struct DetectOptions {
   bool strict = false;
   SequenceOptions sequence;
   TrackerOverrides overrides;
-  DetectionConfig detection;
+  double threshold = -1;  // < 0: from the config
+  int min_pixels = -1;
   std::string edge_source;
   bool no_edge_mask = false;
 };
@@ -50,7 +52,10 @@ void run_detect(const DetectOptions& o) {
   // Seed 000's pipeline registers with Fourier-Mellin unless told otherwise.
   if (overrides.estimator.empty() && overrides.config_file.empty()) overrides.estimator = "fourier-mellin";
   const TrackerConfig config = overrides.apply();
-  DetectionConfig dc = o.detection;
+  // detection.* from --config / --set, then the flags.
+  DetectionConfig dc = load_effective_config(o.overrides.config_file, o.overrides.sets).detection;
+  if (o.threshold >= 0) dc.threshold = o.threshold;
+  if (o.min_pixels >= 0) dc.min_pixels = o.min_pixels;
   if (!o.edge_source.empty()) dc.edge_source = parse_edge_mask_source(o.edge_source);
   if (o.no_edge_mask) dc.edge_mask = false;
   validate(dc);
@@ -131,16 +136,16 @@ void setup(CLI::App& app) {
   cmd->add_option("INPUT", o->input, "Folder of frames or video file")->required();
   cmd->add_option("--boxes", o->boxes, "Write the detections (MOTChallenge, id -1) here")->capture_default_str();
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
-  cmd->add_option("--threshold", o->detection.threshold, "Lowest threshold on the compensated difference, in (0, 1)")
-      ->capture_default_str();
-  cmd->add_option("--edge-source", o->edge_source, "Where straight edges are found: frame (default) or threshold");
+  cmd->add_option("--threshold", o->threshold,
+                  "Lowest threshold on the compensated difference, in (0, 1) (default: detection.threshold, 0.06)");
+  cmd->add_option("--edge-source", o->edge_source, "Where straight edges are found: threshold (default) or frame");
   cmd->add_flag("--no-edge-mask", o->no_edge_mask, "Do not mask straight edges out of the difference");
-  cmd->add_option("--min-pixels", o->detection.min_pixels, "Drop blobs with fewer foreground pixels")
-      ->capture_default_str();
+  cmd->add_option("--min-pixels", o->min_pixels, "Drop blobs with fewer foreground pixels (default 40)");
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
-  cmd->footer("The estimator defaults to fourier-mellin (seed 000) unless --estimator or --config says otherwise.");
+  cmd->footer("The estimator defaults to fourier-mellin (seed 000) unless --estimator or --config says otherwise;\n"
+              "the detector reads detection.* from --config / --set, then the flags above.");
   cmd->callback([o] {
     setup_logging(global_options().verbosity, global_options().quiet);
     run_detect(*o);
