@@ -164,24 +164,26 @@ TEST(RegistrationSynth, DISABLED_EpsilonSweep) {
     return out;
   };
   std::printf("%zu pairs; columns: mean median worst px (default objects | 6 larger, slower objects)\n", pairs.size());
-  for (int trim : {0, 3}) {
+  // trim share 1.0 = no concentration passes (plain Jung-Sukhatme thresholding).
+  for (double trim : {1.0, 0.5, 0.3}) {
+    const int tpasses = trim < 1.0 ? 3 : 0;
     for (double cap : {1.0, 2.0, 4.0}) {
-      for (double k : {1.0, 2.0, 3.0, 5.0}) {
+      for (double k : {1.0, 3.0, 5.0}) {
         for (double lo : {0.25, 0.5, 1.0}) {
-          if (lo > cap) continue;
           TwoPassConfig tp;
-          tp.trim_passes = trim, tp.epsilon = cap, tp.mad_factor = k, tp.epsilon_min = lo;
-          std::printf("trim %d robust cap %.1f k %.0f min %.2f%s\n", trim, cap, k, lo, score(tp).c_str());
+          tp.trim = trim, tp.trim_passes = tpasses, tp.epsilon = cap, tp.mad_factor = k, tp.epsilon_min = lo;
+          std::printf("trim %.1f robust cap %.1f k %.0f min %.2f%s\n", trim, cap, k, lo, score(tp).c_str());
         }
       }
     }
     for (double eps : {0.5, 1.0, 2.0, 4.0}) {
       TwoPassConfig tp;
-      tp.trim_passes = trim, tp.robust_epsilon = false, tp.epsilon = eps, tp.epsilon_min = std::min(eps, 0.5);
-      std::printf("trim %d fixed  eps %.1f              %s\n", trim, eps, score(tp).c_str());
+      tp.trim = trim, tp.trim_passes = tpasses, tp.robust_epsilon = false, tp.epsilon = eps;
+      tp.epsilon_min = std::min(eps, 0.5);
+      std::printf("trim %.1f fixed  eps %.1f               %s\n", trim, eps, score(tp).c_str());
     }
     TwoPassConfig tp;
-    tp.trim_passes = trim, tp.max_passes = 2;
-    std::printf("trim %d default, max_passes 2          %s\n", trim, score(tp).c_str());
+    tp.trim = trim, tp.trim_passes = tpasses, tp.max_passes = 2;
+    std::printf("trim %.1f default but max_passes 2     %s\n", trim, score(tp).c_str());
   }
 }

@@ -65,7 +65,7 @@ struct TwoPassConfig {
   /// correspondences with the smallest residuals (least-trimmed-squares concentration), so a
   /// T0 pulled off by moving objects does not lock the inlier set (docs/registration.md).
   /// trim_passes = 0 gives plain Jung-Sukhatme.
-  double trim = 0.5;
+  double trim = 0.3;
   int trim_passes = 3;
 };
 
