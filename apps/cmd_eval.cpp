@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "cli_common.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/evaluation.hpp"
 #include "egotrack/io.hpp"
@@ -28,6 +29,7 @@ struct EvalArgs {
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
   int grid_step = 8;
   bool json = false;
+  bool per_frame = false;
 };
 
 int parse_int(const std::string& text, const char* key) {
@@ -70,12 +72,6 @@ void parse_frames(const std::string& text, EvaluationOptions& o) {
   if (o.frame_list.empty()) throw ConfigError("--frames ('') must be gt, all or a list like 1-20,40");
 }
 
-cv::Size parse_size(const std::string& text) {
-  const auto x = text.find('x');
-  if (x == std::string::npos) throw ConfigError(fmt::format("--size ('{}') must be WIDTHxHEIGHT", text));
-  return {parse_int(text.substr(0, x), "--size width"), parse_int(text.substr(x + 1), "--size height")};
-}
-
 json to_json(const DetectionScores& d) {
   return {{"gt", d.gt},           {"detections", d.detections}, {"tp", d.tp},   {"fp", d.fp},
           {"fn", d.fn},           {"precision", d.precision},   {"recall", d.recall},
@@ -113,7 +109,9 @@ json to_json(const MotScores& m) {
 
 json to_json(const RegistrationScores& r) {
   json frames = json::array();
-  for (const auto& f : r.per_frame) frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"max", f.max}});
+  for (const auto& f : r.per_frame) {
+    frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"median", f.median}, {"max", f.max}});
+  }
   return {{"frames", r.frames}, {"missing", r.missing}, {"not_ok", r.not_ok}, {"mean", r.mean},
           {"median", r.median}, {"max", r.max},         {"per_frame", frames}};
 }
@@ -147,13 +145,21 @@ void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const st
              m.gt_ids, m.track_ids, m.matches, m.fp, m.fn, m.idtp, m.idfp, m.idfn);
 }
 
+void print_frames(const EvaluationReport& r) {
+  fmt::print("\n  frame     gt    det     tp     fp     fn   IDSW\n");
+  for (const auto& f : r.per_frame) {
+    fmt::print("  {:5d} {:6d} {:6d} {:6d} {:6d} {:6d} {:6d}\n", f.frame, f.gt, f.detections, f.tp, f.fp, f.fn,
+               f.id_switches);
+  }
+}
+
 void print_registration(const RegistrationScores& r, const std::string& gt_path, const std::string& est_path,
                         cv::Size size, int step) {
   fmt::print("registration: true {}  estimated {}  ({}x{}, grid every {} px)\n", gt_path, est_path, size.width,
              size.height, step);
-  fmt::print("  frame  ok   mean px    max px\n");
+  fmt::print("  frame  ok   mean px  median px    max px\n");
   for (const auto& f : r.per_frame) {
-    fmt::print("  {:5d}  {:>2}  {:8.4f}  {:8.4f}\n", f.frame, f.ok ? "y" : "n", f.mean, f.max);
+    fmt::print("  {:5d}  {:>2}  {:8.4f}  {:9.4f}  {:8.4f}\n", f.frame, f.ok ? "y" : "n", f.mean, f.median, f.max);
   }
   fmt::print("overall: {} frames ({} not ok, {} without estimate): mean {:.4f}  median {:.4f}  max {:.4f} px\n",
              r.frames, r.not_ok, r.missing, r.mean, r.median, r.max);
@@ -190,7 +196,16 @@ void run(const EvalArgs& a) {
     if (untracked) {
       for (auto& r : results) r.id = -1;  // detections: identities are not scored
     }
-    const auto report = evaluate(gt, results, o);
+    const auto report = [&] {
+      try {
+        return evaluate(gt, results, o);
+      } catch (const InputError& e) {
+        // evaluate() says "results: ..." or "ground truth: ...": name the file instead.
+        const std::string m = e.what();
+        const bool res = m.rfind("results", 0) == 0;
+        throw InputError(fmt::format("{}{}", res ? res_path : a.gt, m.substr(m.find(':'))));
+      }
+    }();
     if (a.json) {
       out["gt_file"] = a.gt;
       out["results_file"] = res_path;
@@ -209,14 +224,23 @@ void run(const EvalArgs& a) {
         out["mot_note"] = untracked ? "--boxes: detections without ids, MOT metrics skipped"
                                     : "some results have id -1, MOT metrics skipped";
       }
+      if (a.per_frame) {
+        json rows = json::array();
+        for (const auto& f : report.per_frame) {
+          rows.push_back({{"frame", f.frame}, {"gt", f.gt}, {"detections", f.detections}, {"tp", f.tp},
+                          {"fp", f.fp}, {"fn", f.fn}, {"id_switches", f.id_switches}});
+        }
+        out["per_frame"] = rows;
+      }
     } else {
       print_boxes(report, o, a.gt, res_path, untracked);
+      if (a.per_frame) print_frames(report);
     }
   }
   if (ego_mode) {
     if (a.gt_ego.empty() || a.ego.empty()) throw ConfigError("--gt-ego and --ego go together");
     if (a.size.empty()) throw ConfigError("--size WIDTHxHEIGHT is required with --ego (the grid covers the frame)");
-    const cv::Size size = parse_size(a.size);
+    const cv::Size size = cli::parse_size(a.size, "--size");
     const auto truth = load_warps(a.gt_ego);
     const auto est = load_warps(a.ego);
     const auto reg = registration_error(truth, est, size, a.grid_step);
@@ -251,6 +275,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--ego", args->ego, "Estimated ego-motion, ego CSV");
   cmd->add_option("--size", args->size, "Frame size WIDTHxHEIGHT for the registration grid");
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
+  cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
   cmd->callback([args] { run(*args); });
 }

@@ -10,6 +10,7 @@
 
 #include "egotrack/assignment.hpp"
 #include "egotrack/error.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 namespace {
@@ -91,18 +92,27 @@ void check_unique_ids(const std::vector<int>& ids, int frame, const char* what) 
   }
 }
 
-DetectionScores score_detections(const std::vector<FrameData>& frames, double thr) {
+DetectionScores score_detections(const std::vector<FrameData>& frames, double thr, std::vector<FrameScores>& per_frame) {
   DetectionScores s;
   double iou_sum = 0.0;
-  for (const auto& f : frames) {
+  per_frame.assign(frames.size(), {});
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const auto& f = frames[k];
+    auto& pf = per_frame[k];
     const auto m = match_iou(f.gt, f.res, thr);
-    s.gt += static_cast<int>(f.gt.size());
-    s.detections += static_cast<int>(f.res.size());
+    pf.frame = f.frame;
+    pf.gt = static_cast<int>(f.gt.size());
+    pf.detections = static_cast<int>(f.res.size());
     for (std::size_t i = 0; i < m.size(); ++i) {
       if (m[i] < 0) continue;
-      ++s.tp;
+      ++pf.tp;
       iou_sum += iou(f.gt[i], f.res[static_cast<std::size_t>(m[i])]);
     }
+    pf.fp = pf.detections - pf.tp;
+    pf.fn = pf.gt - pf.tp;
+    s.gt += pf.gt;
+    s.detections += pf.detections;
+    s.tp += pf.tp;
   }
   s.fp = s.detections - s.tp;
   s.fn = s.gt - s.tp;
@@ -172,7 +182,7 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
   return s;
 }
 
-MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
+MotScores score_mot(const std::vector<FrameData>& frames, double thr, std::vector<FrameScores>& per_frame) {
   MotScores s;
   s.computed = true;
   double iou_sum = 0.0;
@@ -192,7 +202,8 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
   std::vector<int> gt_to_res;
   std::vector<char> res_used;
   std::vector<int> rest_gt, rest_res;
-  for (const auto& f : frames) {
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const auto& f = frames[k];
     const std::size_t ng = f.gt.size(), nr = f.res.size();
     s.gt += static_cast<int>(ng);
     s.detections += static_cast<int>(nr);
@@ -253,7 +264,10 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
       ++s.matches;
       ++h.matched;
       iou_sum += iou(f.gt[i], f.res[static_cast<std::size_t>(j)]);
-      if (h.last_match >= 0 && h.last_match != id) ++s.id_switches;
+      if (h.last_match >= 0 && h.last_match != id) {
+        ++s.id_switches;
+        ++per_frame[k].id_switches;
+      }
       if (h.last_match >= 0 && !h.tracked_prev) ++s.fragmentations;
       h.last_match = id;
       h.tracked_prev = true;
@@ -311,6 +325,15 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr) {
   s.idp = ratio(s.idtp, s.idtp + s.idfp);
   s.idr = ratio(s.idtp, s.idtp + s.idfn);
   return s;
+}
+
+// Median of a non-empty vector (reorders it); the mean of the two middle values for an even
+// count.
+double median(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2 == 1) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
 }  // namespace
@@ -408,8 +431,9 @@ EvaluationReport evaluate(const std::vector<BoxRecord>& gt, const std::vector<Bo
     f.res_ids.push_back(r.id);
   }
 
-  // Drop results that an ignore region claims: match against all GT of the frame (TrackEval's
-  // preprocessing), so a result on a considered object is never taken by a nearby ignore box.
+  // Drop results that an ignore region claims: one joint matching against all GT of the frame
+  // (TrackEval's preprocessing), so an ignore box takes a result only where that is the better
+  // assignment overall, not merely because it overlaps.
   std::vector<cv::Rect2d> all_gt;
   for (auto& f : frames) {
     check_unique_ids(f.gt_ids, f.frame, "ground truth");
@@ -438,9 +462,9 @@ EvaluationReport evaluate(const std::vector<BoxRecord>& gt, const std::vector<Bo
     }
   }
 
-  report.detection = score_detections(frames, options.iou);
+  report.detection = score_detections(frames, options.iou, report.per_frame);
   report.objects = score_objects(frames, options.omega_b, options.omega_g);
-  if (tracked) report.mot = score_mot(frames, options.iou);
+  if (tracked) report.mot = score_mot(frames, options.iou, report.per_frame);
   return report;
 }
 
@@ -463,15 +487,11 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
   }
   if (step < 1) throw ConfigError(fmt::format("eval.grid_step ({}) must be at least 1", step));
 
+  // Mean and median are warp.hpp's, so the numbers agree with the registration benchmarks;
+  // warp.hpp has no max, taken here over the same grid p = (i step, j step).
   std::vector<cv::Point2d> grid;
-  auto axis = [step](int n) {
-    std::vector<double> v;
-    for (int i = 0; i < n; i += step) v.push_back(i);
-    if (v.back() != n - 1) v.push_back(n - 1);
-    return v;
-  };
-  for (double y : axis(size.height)) {
-    for (double x : axis(size.width)) grid.emplace_back(x, y);
+  for (int y = 0; y < size.height; y += step) {
+    for (int x = 0; x < size.width; x += step) grid.emplace_back(x, y);
   }
 
   std::map<int, const WarpSample*> est;
@@ -488,13 +508,11 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
     FrameRegistrationError e;
     e.frame = frame;
     e.ok = it->second->ok;
-    double sum = 0.0;
-    for (const auto& p : grid) {
-      const double d = cv::norm(it->second->warp.map(p) - t->warp.map(p));
-      sum += d;
-      e.max = std::max(e.max, d);
-    }
-    e.mean = sum / static_cast<double>(grid.size());
+    const Warp& w_est = it->second->warp;
+    const Warp& w_true = t->warp;
+    e.mean = mean_grid_error(w_est, w_true, size, step);
+    e.median = median_grid_error(w_est, w_true, size, step);
+    for (const auto& p : grid) e.max = std::max(e.max, cv::norm(w_est.map(p) - w_true.map(p)));
     if (!e.ok) ++s.not_ok;
     s.per_frame.push_back(e);
   }
@@ -508,9 +526,7 @@ RegistrationScores registration_error(std::span<const WarpSample> truth, std::sp
     double sum = 0.0;
     for (double m : means) sum += m;
     s.mean = sum / static_cast<double>(means.size());
-    std::sort(means.begin(), means.end());
-    const std::size_t n = means.size();
-    s.median = n % 2 == 1 ? means[n / 2] : 0.5 * (means[n / 2 - 1] + means[n / 2]);
+    s.median = median(means);
   }
   return s;
 }

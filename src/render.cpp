@@ -163,6 +163,12 @@ void Renderer::ensure_layout(cv::Size frame) {
 const cv::Mat& Renderer::render(const RenderInput& in) {
   const Frame& frame = in.frame;
   if (frame.empty() && frame.color.empty()) throw std::invalid_argument("Renderer::render: empty frame");
+  if (!frame.color.empty() && frame.color.type() != CV_8UC3) {
+    throw std::invalid_argument(fmt::format("Renderer::render: frame {} color must be CV_8UC3", frame.index));
+  }
+  if (frame.color.empty() && frame.gray.type() != CV_8UC1) {
+    throw std::invalid_argument(fmt::format("Renderer::render: frame {} gray must be CV_8UC1", frame.index));
+  }
   const cv::Size size = frame.color.empty() ? frame.gray.size() : frame.color.size();
   if (in.evidence && !in.evidence->diff.empty() && in.evidence->diff.size() != size) {
     throw std::invalid_argument(fmt::format("Renderer::render: evidence of frame {} is {}x{}, the frame {}x{}",
@@ -197,6 +203,11 @@ const cv::Mat& Renderer::render(const RenderInput& in) {
   draw_particles(in.particles, overlay);
   if (config_.draw_clusters) draw_clusters(in.clusters, overlay);
   draw_tracks(in.tracks, overlay);
+  // Thin separators between panels, in the header's colour, so two dark difference images
+  // do not run into each other.
+  for (int i = 1; i < L.panels; ++i) {
+    canvas_(cv::Rect(i * L.panel.width, L.line_height, 2, L.output.height - L.line_height)).setTo(kHeaderBackground);
+  }
   draw_header(in);
   return canvas_;
 }
@@ -318,19 +329,22 @@ void Renderer::draw_clusters(std::span<const Cluster> clusters, cv::Mat& panel) 
 void Renderer::draw_tracks(std::span<const Track> tracks, cv::Mat& panel) {
   const RenderLayout& L = layout_;
   const int box_thickness = std::max(2, static_cast<int>(std::lround(L.font * 4)));
-  const double label_font = L.font * 1.2;
-  for (const Track& t : tracks) {
-    if (t.state == TrackState::Ended) continue;
-    const bool confirmed = t.state == TrackState::Confirmed;
-    if (!confirmed && !config_.draw_tentative) continue;
+  auto visible = [&](const Track& t) {
+    return t.state == TrackState::Confirmed || (t.state == TrackState::Tentative && config_.draw_tentative);
+  };
+  auto corners = [&](const Track& t) {
     const cv::Point2d a = map(t.box.tl()), b = map(t.box.br());
-    const cv::Point p0(cvRound(a.x), cvRound(a.y)), p1(cvRound(b.x), cvRound(b.y));
-    if (!confirmed) {
+    return std::pair{cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x), cvRound(b.y))};
+  };
+  // Pass 1: trails and boxes; pass 2: labels, so that no box is drawn over a label.
+  for (const Track& t : tracks) {
+    if (!visible(t)) continue;
+    const auto [p0, p1] = corners(t);
+    if (t.state == TrackState::Tentative) {
       cv::rectangle(panel, p0, p1, kTentativeColor, 1, cv::LINE_8);
       continue;
     }
     const cv::Scalar color = track_color(t.id);
-
     if (config_.trail_length > 0 && t.trail.size() > 1) {
       const std::size_t keep = std::min(t.trail.size(), static_cast<std::size_t>(config_.trail_length));
       trail_.clear();
@@ -345,25 +359,49 @@ void Renderer::draw_tracks(std::span<const Track> tracks, cv::Mat& panel) {
       }
     }
     cv::rectangle(panel, p0, p1, color, box_thickness, cv::LINE_8);
+  }
 
-    // Id label: filled in the track's colour, just above the box (inside it at the top edge).
+  // Id labels: filled in the track's colour. Placed greedily at the first of a few spots
+  // around the box that lies inside the panel and overlaps no label placed before (above
+  // left, above right, below left, below right, inside top left), else where it overlaps least.
+  const double font = L.font * 1.15;
+  const int thickness = std::max(2, static_cast<int>(std::lround(font * 2.6)));  // bold: ids must read at a glance
+  placed_.clear();
+  for (const Track& t : tracks) {
+    if (t.state != TrackState::Confirmed) continue;
+    const auto [p0, p1] = corners(t);
+    const cv::Scalar color = track_color(t.id);
     text_ = fmt::format("{}", t.id);
     int baseline = 0;
-    const cv::Size ts = cv::getTextSize(text_, kFont, label_font, L.thickness + 1, &baseline);
-    const int pad = std::max(2, static_cast<int>(std::lround(label_font * 6)));
+    const cv::Size ts = cv::getTextSize(text_, kFont, font, thickness, &baseline);
+    const int pad = std::max(3, static_cast<int>(std::lround(font * 6)));
     const int lw = ts.width + 2 * pad, lh = ts.height + 2 * pad;
-    int x0 = std::min(p0.x, p1.x) - box_thickness / 2;
-    int y0 = std::min(p0.y, p1.y) - box_thickness / 2 - lh;
-    if (y0 < 0) y0 = std::min(p0.y, p1.y) + box_thickness / 2 + 1;
-    x0 = std::clamp(x0, 0, std::max(0, panel.cols - lw));
-    y0 = std::clamp(y0, 0, std::max(0, panel.rows - lh));
-    cv::rectangle(panel, cv::Rect(x0, y0, lw, lh), color, cv::FILLED);
-    cv::putText(panel, text_, cv::Point(x0 + pad, y0 + pad + ts.height), kFont, label_font, text_on(color),
-                L.thickness + 1, cv::LINE_AA);
+    const int half = box_thickness / 2;
+    const int left = std::min(p0.x, p1.x) - half, right = std::max(p0.x, p1.x) + half + 1;
+    const int top = std::min(p0.y, p1.y) - half, bottom = std::max(p0.y, p1.y) + half + 1;
+    const cv::Point candidates[] = {{left, top - lh}, {right - lw, top - lh}, {left, bottom},
+                                    {right - lw, bottom}, {left + box_thickness, top + box_thickness}};
+    cv::Rect best;
+    int best_overlap = -1;
+    for (const cv::Point& c : candidates) {
+      const cv::Rect r(std::clamp(c.x, 0, std::max(0, panel.cols - lw)), std::clamp(c.y, 0, std::max(0, panel.rows - lh)), lw, lh);
+      // A spot that had to be pushed inside the panel counts as a full overlap: it would cover the box.
+      int overlap = r.tl() == c ? 0 : lw * lh;
+      for (const cv::Rect& q : placed_) overlap += (r & q).area();
+      if (best_overlap < 0 || overlap < best_overlap) {
+        best = r;
+        best_overlap = overlap;
+      }
+      if (overlap == 0) break;
+    }
+    placed_.push_back(best);
+    cv::rectangle(panel, best, color, cv::FILLED);
+    cv::putText(panel, text_, cv::Point(best.x + pad, best.y + pad + ts.height), kFont, font, text_on(color), thickness,
+                cv::LINE_AA);
   }
 }
 
-int Renderer::draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut, const char* low,
+int Renderer::draw_legend(cv::Point right_top, int left_limit, const std::vector<cv::Vec3b>& lut, const char* low,
                           const char* high) {
   const RenderLayout& L = layout_;
   int baseline = 0;
@@ -374,6 +412,7 @@ int Renderer::draw_legend(cv::Point right_top, const std::vector<cv::Vec3b>& lut
   const int x_high = right_top.x - gap - high_w;
   const int x_bar = x_high - gap - bar_w;
   const int x_low = x_bar - gap - low_w;
+  if (x_low < left_limit || right_top.x > canvas_.cols) return right_top.x;  // no room (tiny frames): no legend
   const int baseline_y = right_top.y + (L.line_height + th.height) / 2;
   const int bar_y = baseline_y - th.height - 1;
   cv::putText(canvas_, low, {x_low, baseline_y}, kFont, L.font, kHeaderText, L.thickness, cv::LINE_AA);
@@ -399,8 +438,10 @@ void Renderer::draw_header(const RenderInput& in) {
   }
   text_.clear();
   auto out = std::back_inserter(text_);
-  fmt::format_to(out, "frame {}  |  {} particles  |  {} clusters  |  {} tracks", in.frame.index,
-                 in.particles.size(), in.clusters.size(), confirmed);
+  auto plural = [](std::size_t n) { return n == 1 ? "" : "s"; };
+  fmt::format_to(out, "frame {}  |  {} particle{}  |  {} cluster{}  |  {} track{}", in.frame.index, in.particles.size(),
+                 plural(in.particles.size()), in.clusters.size(), plural(in.clusters.size()), confirmed,
+                 plural(static_cast<std::size_t>(confirmed)));
   if (tentative > 0 && config_.draw_tentative) fmt::format_to(out, " (+{} tentative)", tentative);
   if (in.fps > 0) fmt::format_to(out, "  |  {:.1f} frames/s", in.fps);
   cv::putText(canvas_, text_, {pad, text_y(0)}, kFont, L.font, kHeaderText, L.thickness, cv::LINE_AA);
@@ -429,9 +470,9 @@ void Renderer::draw_header(const RenderInput& in) {
     const std::string max_label = fmt::format("{:g}+", config_.diff_display_max);
     for (int i = 0; i < 3; ++i) {
       const int x = i * L.panel.width;
-      const cv::Point right_top(x + L.panel.width - pad, L.line_height);
-      const int legend_left = i < 2 ? draw_legend(right_top, diff_lut_, "0", max_label.c_str())
-                                    : draw_legend(right_top, particle_lut_, "weight: low", "high");
+      const cv::Point right_top(x + L.panel.width - 3 * pad, L.line_height);  // clear of the next label
+      const int legend_left = i < 2 ? draw_legend(right_top, x, diff_lut_, "0", max_label.c_str())
+                                    : draw_legend(right_top, x, particle_lut_, "weight: low", "high");
       std::string label = i == 0 ? "uncompensated difference"
                           : i == 1 ? (untrusted ? "compensated difference (untrusted)" : "compensated difference")
                                    : "particles";
@@ -440,7 +481,7 @@ void Renderer::draw_header(const RenderInput& in) {
                   L.thickness, cv::LINE_AA);
     }
   } else {
-    const int legend_left = draw_legend({L.output.width - pad, L.line_height}, particle_lut_, "particle weight: low", "high");
+    const int legend_left = draw_legend({L.output.width - pad, L.line_height}, 0, particle_lut_, "particle weight: low", "high");
     if (!ego.empty()) {
       fit_text(ego, legend_left - 3 * pad, L.font, L.thickness);
       cv::putText(canvas_, ego, {pad, text_y(1)}, kFont, L.font, ego_color, L.thickness, cv::LINE_AA);

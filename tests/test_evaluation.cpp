@@ -1,7 +1,11 @@
 // Evaluation metrics on small cases computed by hand (the arithmetic is in the comments).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <map>
+#include <random>
+#include <set>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -198,6 +202,12 @@ TEST(EvaluationMotScores, IdSwitchGivesKnownMotaAndIdf1) {
   EXPECT_EQ(r.mot.gt_ids, 2);
   EXPECT_EQ(r.mot.track_ids, 4);
   EXPECT_EQ(r.mot.mostly_tracked, 2);
+  ASSERT_EQ(r.per_frame.size(), 4u);
+  EXPECT_EQ(r.per_frame[2].frame, 3);
+  EXPECT_EQ(r.per_frame[2].id_switches, 1);  // the switch happens at frame 3
+  EXPECT_EQ(r.per_frame[0].id_switches + r.per_frame[1].id_switches + r.per_frame[3].id_switches, 0);
+  EXPECT_EQ(r.per_frame[3].fp, 1);
+  EXPECT_EQ(r.per_frame[3].tp, 2);
 }
 
 // CLEAR MOT keeps a still-valid correspondence: frame 2 has track 5 at IoU 8/12 and track 6
@@ -411,16 +421,16 @@ Warp translation(double tx, double ty) {
 
 // Truth: identity for frames 2..5. Estimates: frame 2 shifted (3, 4) -> 5 px everywhere;
 // frame 3 shifted (6, 8) -> 10 px, flagged not ok; frame 4 missing; frame 5 scales x by 1.1
-// on an 11 x 1 image with step 4: grid x = 0, 4, 8, 10 (last column included) -> errors
-// 0, 0.4, 0.8, 1.0: mean 0.55, max 1.0. Over frames: means 5, 10, 0.55 -> mean 15.55 / 3,
-// median 5; largest per-frame max 10.
+// on a 13 x 1 image with step 4: grid x = 0, 4, 8, 12 -> errors 0, 0.4, 0.8, 1.2: mean 0.6,
+// median 0.6, max 1.2. Over frames: means 5, 10, 0.6 -> mean 15.6 / 3, median 5; largest
+// per-frame max 10.
 TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   const std::vector<WarpSample> truth{{2, Warp::identity(), true}, {3, Warp::identity(), true},
                                       {4, Warp::identity(), true}, {5, Warp::identity(), true}};
   Warp scale = Warp::identity();
   scale.params[0] = 1.1;
   const std::vector<WarpSample> est{{2, translation(3, 4), true}, {3, translation(6, 8), false}, {5, scale, true}};
-  const auto s = registration_error(truth, est, cv::Size(11, 1), 4);
+  const auto s = registration_error(truth, est, cv::Size(13, 1), 4);
   EXPECT_EQ(s.frames, 3);
   EXPECT_EQ(s.missing, 1);
   EXPECT_EQ(s.not_ok, 1);
@@ -429,14 +439,127 @@ TEST(EvaluationRegistrationError, GridErrorPerFrameAndOverall) {
   EXPECT_NEAR(s.per_frame[1].mean, 10.0, 1e-12);
   EXPECT_FALSE(s.per_frame[1].ok);
   EXPECT_EQ(s.per_frame[2].frame, 5);
-  EXPECT_NEAR(s.per_frame[2].mean, 0.55, 1e-12);
-  EXPECT_NEAR(s.per_frame[2].max, 1.0, 1e-12);
-  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.55) / 3.0, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].mean, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].median, 0.6, 1e-12);
+  EXPECT_NEAR(s.per_frame[2].max, 1.2, 1e-12);
+  EXPECT_NEAR(s.mean, (5.0 + 10.0 + 0.6) / 3.0, 1e-12);
   EXPECT_NEAR(s.median, 5.0, 1e-12);
   EXPECT_NEAR(s.max, 10.0, 1e-12);
   EXPECT_THROW((void)registration_error(truth, est, cv::Size(0, 10), 4), ConfigError);
 }
 
+}  // namespace
+}  // namespace egotrack
+
+// ---- Against brute force ------------------------------------------------------------------
+
+namespace egotrack {
+namespace {
+
+// Best (matches, total IoU) over all one-to-one matchings of gt[i..] to unused results.
+std::pair<int, double> brute_match(const std::vector<cv::Rect2d>& gt, const std::vector<cv::Rect2d>& rs,
+                                   std::size_t i, std::vector<char>& used) {
+  if (i == gt.size()) return {0, 0.0};
+  auto best = brute_match(gt, rs, i + 1, used);  // gt[i] unmatched
+  for (std::size_t j = 0; j < rs.size(); ++j) {
+    const double v = iou(gt[i], rs[j]);
+    if (used[j] || v < 0.5) continue;
+    used[j] = 1;
+    auto sub = brute_match(gt, rs, i + 1, used);
+    used[j] = 0;
+    sub.first += 1;
+    sub.second += v;
+    if (sub.first > best.first || (sub.first == best.first && sub.second > best.second + 1e-12)) best = sub;
+  }
+  return best;
+}
+
+// Greedy: repeatedly take the pair of highest IoU (>= 0.5) among unused boxes.
+int greedy_matches(const std::vector<cv::Rect2d>& gt, const std::vector<cv::Rect2d>& rs) {
+  std::vector<char> ug(gt.size(), 0), ur(rs.size(), 0);
+  int n = 0;
+  for (;;) {
+    double best = 0.5;
+    int bi = -1, bj = -1;
+    for (std::size_t i = 0; i < gt.size(); ++i) {
+      for (std::size_t j = 0; j < rs.size(); ++j) {
+        const double v = iou(gt[i], rs[j]);
+        if (!ug[i] && !ur[j] && v >= best) best = v, bi = static_cast<int>(i), bj = static_cast<int>(j);
+      }
+    }
+    if (bi < 0) return n;
+    ug[static_cast<std::size_t>(bi)] = ur[static_cast<std::size_t>(bj)] = 1;
+    ++n;
+  }
+}
+
+// Random crowded frames (fixed seed): the Hungarian matching must find as many pairs, and as
+// much total IoU, as exhaustive search.
+TEST(EvaluationBruteForce, DetectionMatchingIsOptimal) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> pos(0.0, 12.0), size(8.0, 14.0);
+  std::uniform_int_distribution<int> count(0, 5);
+  std::vector<BoxRecord> gt, results;
+  int tp = 0, greedy_tp = 0;
+  double iou_sum = 0.0;
+  for (int f = 1; f <= 200; ++f) {
+    std::vector<cv::Rect2d> g, r;
+    for (int k = count(rng); k > 0; --k) {
+      g.emplace_back(pos(rng), pos(rng) / 3.0, size(rng), size(rng));
+      gt.push_back(box(f, static_cast<int>(g.size()), g.back().x, g.back().y, g.back().width, g.back().height));
+    }
+    for (int k = count(rng); k > 0; --k) {
+      r.emplace_back(pos(rng), pos(rng) / 3.0, size(rng), size(rng));
+      results.push_back(res(f, -1, r.back().x, r.back().y, r.back().width, r.back().height));
+    }
+    std::vector<char> used(r.size(), 0);
+    const auto best = brute_match(g, r, 0, used);
+    greedy_tp += greedy_matches(g, r);
+    tp += best.first;
+    iou_sum += best.second;
+  }
+  EvaluationOptions o;
+  o.frames = FrameSelection::Union;
+  const auto rep = evaluate(gt, results, o);
+  ASSERT_GT(tp, 100);  // the case is not trivial...
+  EXPECT_LT(greedy_tp, tp);  // ...and greedy matching by IoU would get it wrong
+  EXPECT_EQ(rep.detection.tp, tp);
+  EXPECT_NEAR(rep.detection.mean_iou * rep.detection.tp, iou_sum, 1e-9);
+}
+
+// Random identities (fixed seed): IDTP must equal the best over all one-to-one assignments of
+// gt ids to track ids, found by exhaustive search.
+TEST(EvaluationBruteForce, IdentityMatchingIsOptimal) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> track_of(1, 5), coin(0, 3);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<BoxRecord> gt, tracks;
+    std::map<std::pair<int, int>, int> together;  // (gt id, track id) -> frames matched
+    for (int f = 1; f <= 12; ++f) {
+      std::set<int> taken;
+      for (int g = 1; g <= 4; ++g) {
+        gt.push_back(box(f, g, 100.0 * g, 0, 10, 10));
+        if (coin(rng) == 0) continue;  // missed
+        const int t = track_of(rng);
+        if (!taken.insert(t).second) continue;  // one box per track id and frame
+        tracks.push_back(res(f, t, 100.0 * g + 1.0, 0));
+        ++together[{g, t}];
+      }
+    }
+    int best = 0;
+    std::array<int, 5> perm{1, 2, 3, 4, 5};  // gt g gets track perm[g-1]; track perm[4] unused
+    do {
+      int sum = 0;
+      for (int g = 1; g <= 4; ++g) {
+        const auto it = together.find({g, perm[static_cast<std::size_t>(g - 1)]});
+        if (it != together.end()) sum += it->second;
+      }
+      best = std::max(best, sum);
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    const auto rep = evaluate(gt, tracks);
+    EXPECT_EQ(rep.mot.idtp, best) << "trial " << trial;
+  }
+}
 }  // namespace
 }  // namespace egotrack
 
@@ -487,6 +610,7 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_DOUBLE_EQ(j["mot"]["idf1"].get<double>(), 12.0 / 17.0);
   EXPECT_EQ(j["objects"]["n_tp"], 8);
   EXPECT_EQ(j["objects"]["n_fp"], 1);
+  EXPECT_FALSE(j.contains("per_frame"));
 
   // --boxes: same numbers for detection, MOT skipped with a note.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --boxes '{}' --json > '{}'", test::cli().string(),
@@ -496,6 +620,15 @@ TEST(EvaluationCli, JsonHasTheNumbers) {
   EXPECT_TRUE(b["mot"].is_null());
   EXPECT_TRUE(b.contains("mot_note"));
   EXPECT_EQ(b["detection"]["tp"], 8);
+
+  // --per-frame adds the counts of each scored frame.
+  ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --json --per-frame > '{}'", test::cli().string(),
+                                  (dir / "gt.txt").string(), (dir / "tracks.txt").string(), out.string())),
+            0);
+  const auto pf = nlohmann::json::parse(slurp(out));
+  ASSERT_EQ(pf["per_frame"].size(), 4u);
+  EXPECT_EQ(pf["per_frame"][2]["id_switches"], 1);
+  EXPECT_EQ(pf["per_frame"][3]["fp"], 1);
 
   // The table form runs too and names the metrics.
   ASSERT_EQ(test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 0.4 > '{}'", test::cli().string(),
@@ -545,6 +678,12 @@ TEST(EvaluationCli, MissingFileFailsNamingIt) {
                                        (dir / "gt.txt").string(), missing.string(), err.string()));
   EXPECT_NE(rc, 0);
   EXPECT_NE(slurp(err).find("no_such_tracks.txt"), std::string::npos) << slurp(err);
+  // A track id twice in one frame is an error naming the results file.
+  write_file(dir / "dup_tracks.txt", "1,4,0,0,10,10,1,-1,-1,-1\n1,4,20,0,10,10,1,-1,-1,-1\n");
+  const int rc_dup = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' 2> '{}'", test::cli().string(),
+                                           (dir / "gt.txt").string(), (dir / "dup_tracks.txt").string(), err.string()));
+  EXPECT_NE(rc_dup, 0);
+  EXPECT_NE(slurp(err).find("dup_tracks.txt: frame 1 has id 4"), std::string::npos) << slurp(err);
   // A bad option value names the key.
   const int rc2 = test::run(fmt::format("'{}' eval --gt '{}' --tracks '{}' --iou 1.5 2> '{}'", test::cli().string(),
                                         (dir / "gt.txt").string(), (dir / "gt.txt").string(), err.string()));
