@@ -320,12 +320,14 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.features.klt_window, "Lucas-Kanade window side, pixels (odd)."));
   t.add(EGOTRACK_KEY(ego.features.klt_levels, "Pyramid levels above the base image."));
   t.add(EGOTRACK_KEY(ego.features.max_fb_error, "Forward-backward LK check: drop tracks that err more, pixels."));
+  t.add(EGOTRACK_KEY(ego.features.detect_level, "Pyramid level goodFeaturesToTrack runs on (0 = full resolution, 1 = half); at most klt_levels."));
+  t.add(EGOTRACK_KEY(ego.features.klt_iterations, "Lucas-Kanade iterations per pyramid level."));
   t.add(EGOTRACK_KEY(ego.features.ratio, "Lowe ratio test for SIFT matching."));
   t.add(EGOTRACK_KEY(ego.features.min_correspondences, "Fewer correspondences than this: the ego-motion is not ok."));
 
   t.add(EGOTRACK_SECTION(ego.two_pass, "Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3)."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon, "Inlier threshold |f(t+1) - T0(f(t))| < epsilon, pixels; the cap when robust_epsilon is on."));
-  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold max(epsilon_min, mad_factor * 1.4826 * MAD(residuals)), capped at epsilon."));
+  t.add(EGOTRACK_KEY(ego.two_pass.robust_epsilon, "Per-pass threshold median + mad_factor * 1.4826 * MAD of the residuals, clamped to [epsilon_min, epsilon]."));
   t.add(EGOTRACK_KEY(ego.two_pass.mad_factor, "Multiple of the robust residual spread used as the threshold."));
   t.add(EGOTRACK_KEY(ego.two_pass.epsilon_min, "Lower bound of the robust threshold, pixels."));
   t.add(EGOTRACK_KEY(ego.two_pass.max_passes, "Iterate until the inlier set stops changing, at most this many passes (>= 2)."));
@@ -334,7 +336,7 @@ Table build_table() {
 
   t.add(EGOTRACK_SECTION(ego.three_best, "Closed-form affine from the three best matches (seed 001, 3.1.4)."));
   t.add(EGOTRACK_KEY(ego.three_best.min_triangle_area, "Reject triples whose triangle is smaller than this share of the frame area."));
-  t.add(EGOTRACK_KEY(ego.three_best.candidates, "Top-ranked matches searched for a well-spread triple."));
+  t.add(EGOTRACK_KEY(ego.three_best.candidates, "How far down the ranking the worst match of the triple may be."));
 
   t.add(EGOTRACK_SECTION(ego.ransac, "OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline."));
   t.add(EGOTRACK_KEY(ego.ransac.threshold, "Reprojection threshold, pixels."));

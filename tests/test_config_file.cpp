@@ -51,7 +51,7 @@ constexpr std::size_t members() {
   }
 }
 // Hand-counted, so the counter itself is checked.
-static_assert(members<FeatureConfig>() == 9);
+static_assert(members<FeatureConfig>() == 11);
 static_assert(members<RansacConfig>() == 3);
 static_assert(members<TrackerConfig>() == 6);
 static_assert(members<AppConfig>() == 4);  // the TrackerConfig base, detection, render, eval
