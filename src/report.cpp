@@ -664,7 +664,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       }
       const std::string file = base + "_registration.png";
       write_png(outdir / file, plot_lines(series, {fmt::format("{}: registration error per frame", s.sequence.name),
-                                                   "frame", "mean grid error (px, log)", {640, 340}, true}));
+                                                   "frame", "mean grid error (px, log)", {600, 300}, true}));
       md += fmt::format("![registration error per frame]({})\n\n", file);
     }
     {
@@ -679,7 +679,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       if (!series.empty()) {
         const std::string file = base + "_particles.png";
         write_png(outdir / file, plot_lines(series, {fmt::format("{}: particle count (KLD-sampling)", s.sequence.name),
-                                                     "frame", "particles", {640, 340}, false}));
+                                                     "frame", "particles", {600, 300}, false}));
         md += fmt::format("![particle count per frame]({})\n\n", file);
       }
     }
@@ -694,7 +694,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       write_png(outdir / file, plot_bars(groups, {"precision", "recall", "F1"},
                                          {{180, 119, 31}, {14, 127, 255}, {120, 120, 120}}, values,
                                          {fmt::format("{}: detection at IoU 0.5", s.sequence.name), "", "score",
-                                          {640, 340}, false}));
+                                          {600, 300}, false}));
       md += fmt::format("![precision and recall per method]({})\n", file);
     }
   }
