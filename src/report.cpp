@@ -558,8 +558,11 @@ cv::Mat plot_bars(const std::vector<std::string>& groups, const std::vector<std:
     const std::string l2 = plus == std::string::npos ? "" : name.substr(plus + 1);
     const int cx = static_cast<int>(std::lround(f.area.x + (g + 0.5) * group_w));
     const int ybase = f.area.y + f.area.height + 16;
-    put(img, l1, {cx - text_size(l1).width / 2, ybase});
-    if (!l2.empty()) put(img, l2, {cx - text_size(l2).width / 2, ybase + 15});
+    // Shrink the label until it fits its group, so neighbouring labels never overlap.
+    double scale = kFontScale;
+    while (scale > 0.25 && std::max(text_size(l1, scale).width, text_size(l2, scale).width) > group_w - 4) scale -= 0.02;
+    put(img, l1, {cx - text_size(l1, scale).width / 2, ybase}, scale);
+    if (!l2.empty()) put(img, l2, {cx - text_size(l2, scale).width / 2, ybase + 15}, scale);
   }
   std::vector<std::pair<std::string, cv::Scalar>> legend;
   for (std::size_t b = 0; b < bars.size(); ++b) legend.emplace_back(bars[b], b < colors.size() ? colors[b] : kInk);
