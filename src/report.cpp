@@ -558,8 +558,11 @@ cv::Mat plot_bars(const std::vector<std::string>& groups, const std::vector<std:
     const std::string l2 = plus == std::string::npos ? "" : name.substr(plus + 1);
     const int cx = static_cast<int>(std::lround(f.area.x + (g + 0.5) * group_w));
     const int ybase = f.area.y + f.area.height + 16;
-    put(img, l1, {cx - text_size(l1).width / 2, ybase});
-    if (!l2.empty()) put(img, l2, {cx - text_size(l2).width / 2, ybase + 15});
+    // Shrink the label until it fits its group, so neighbouring labels never overlap.
+    double scale = kFontScale;
+    while (scale > 0.25 && std::max(text_size(l1, scale).width, text_size(l2, scale).width) > group_w - 4) scale -= 0.02;
+    put(img, l1, {cx - text_size(l1, scale).width / 2, ybase}, scale);
+    if (!l2.empty()) put(img, l2, {cx - text_size(l2, scale).width / 2, ybase + 15}, scale);
   }
   std::vector<std::pair<std::string, cv::Scalar>> legend;
   for (std::size_t b = 0; b < bars.size(); ++b) legend.emplace_back(bars[b], b < colors.size() ? colors[b] : kInk);
@@ -664,7 +667,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       }
       const std::string file = base + "_registration.png";
       write_png(outdir / file, plot_lines(series, {fmt::format("{}: registration error per frame", s.sequence.name),
-                                                   "frame", "mean grid error (px, log)", {640, 340}, true}));
+                                                   "frame", "mean grid error (px, log)", {600, 300}, true}));
       md += fmt::format("![registration error per frame]({})\n\n", file);
     }
     {
@@ -679,7 +682,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       if (!series.empty()) {
         const std::string file = base + "_particles.png";
         write_png(outdir / file, plot_lines(series, {fmt::format("{}: particle count (KLD-sampling)", s.sequence.name),
-                                                     "frame", "particles", {640, 340}, false}));
+                                                     "frame", "particles", {600, 300}, false}));
         md += fmt::format("![particle count per frame]({})\n\n", file);
       }
     }
@@ -694,7 +697,7 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       write_png(outdir / file, plot_bars(groups, {"precision", "recall", "F1"},
                                          {{180, 119, 31}, {14, 127, 255}, {120, 120, 120}}, values,
                                          {fmt::format("{}: detection at IoU 0.5", s.sequence.name), "", "score",
-                                          {640, 340}, false}));
+                                          {600, 300}, false}));
       md += fmt::format("![precision and recall per method]({})\n", file);
     }
   }
