@@ -51,8 +51,10 @@ void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
   cmd.add_option("--threads", o.threads, "Worker threads (0 = all cores); results do not depend on it");
 }
 
-TrackerConfig TrackerOverrides::apply() const {
-  TrackerConfig c = load_effective_config(config_file, sets);
+TrackerConfig TrackerOverrides::apply() const { return apply_app(); }
+
+AppConfig TrackerOverrides::apply_app() const {
+  AppConfig c = load_effective_config(config_file, sets);
   if (!estimator.empty()) c.ego.kind = parse_estimator_kind(estimator);
   if (!model.empty()) c.ego.model = parse_warp_model(model);
   if (!features.empty()) c.ego.features.kind = parse_feature_kind(features);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "egotrack/config.hpp"
+#include "config_file.hpp"
 #include "egotrack/frame.hpp"
 
 namespace egotrack::cli {
@@ -34,6 +35,8 @@ struct TrackerOverrides {
   /// The effective configuration: defaults, the config file over them, then the flags given.
   /// Throws ConfigError naming the option or key.
   [[nodiscard]] TrackerConfig apply() const;
+  /// As apply(), with the sections the tracker does not own (render, detection, eval).
+  [[nodiscard]] AppConfig apply_app() const;
 };
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o);
 

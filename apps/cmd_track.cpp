@@ -131,8 +131,9 @@ Tracker make_tracker(const TrackOptions& o, const TrackerConfig& config) {
 }
 
 /// Runs one sequence; returns its summary (also written to plan.summary).
-json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::path& input, const OutputPlan& plan,
+json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
+  const TrackerConfig& config = app_config;
   FrameSequence frames(input, o.sequence.frame_options(o.strict));
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
@@ -148,7 +149,7 @@ json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::
   if (!plan.tracks.empty()) tracks_out.emplace(plan.tracks);
   if (!plan.jsonl.empty()) jsonl_out.emplace(plan.jsonl);
 
-  RenderConfig render_config = o.render;
+  RenderConfig render_config = app_config.render;
   render_config.panels = render_config.panels || o.panels;
   const bool rendering = !plan.video.empty() || !plan.frames_dir.empty();
   std::optional<Renderer> renderer;
@@ -251,7 +252,7 @@ json run_sequence(const TrackOptions& o, const TrackerConfig& config, const fs::
 
 void run_track(const TrackOptions& o) {
   StopRequest::install();
-  TrackerConfig config = o.overrides.apply();
+  const AppConfig app_config = o.overrides.apply_app();
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
 
@@ -272,7 +273,7 @@ void run_track(const TrackOptions& o) {
   json combined = json::array();
   for (const auto& [name, path] : sequences) {
     const OutputPlan plan = plan_outputs(o, input, dataset, name);
-    const json s = run_sequence(o, config, path, plan, name);
+    const json s = run_sequence(o, app_config, path, plan, name);
     combined.push_back(s);
     fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}\n", name, s["frames"].get<int>(),
                s["seconds"].get<double>(), s["fps"].get<double>(), s["tracks"].get<std::size_t>(),

@@ -271,3 +271,18 @@ TEST(CliTrackErrors, UnknownOptionValueNamesIt) {
     EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << "one line: " << r.text;
   }
 }
+
+TEST(CliTrack, RenderSettingsFromTheConfigFileApply) {
+  const auto seq = make_sequence("render_config", 4);
+  const auto out = test::scratch("cli_track/render_config_out");
+  std::ofstream(out / "cfg.yaml") << "render:\n  panels: true\n";
+  auto r = capture(cli() + " track " + seq.string() + " -o " + (out / "a").string() + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.text;
+  r = capture(cli() + " track " + seq.string() + " -o " + (out / "b").string() + " --quiet --config " +
+              (out / "cfg.yaml").string());
+  ASSERT_EQ(r.status, 0) << r.text;
+  cv::Size plain, panels;
+  EXPECT_EQ(video_frames(out / "a" / "overlay.mp4", &plain), 4);
+  EXPECT_EQ(video_frames(out / "b" / "overlay.mp4", &panels), 4);
+  EXPECT_GT(panels.width, 2 * plain.width) << "render.panels from the config file must reach the renderer";
+}
