@@ -1,9 +1,12 @@
 #pragma once
 // Shared helpers for the tests: where the bundled sample and the shared data live.
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+
+#include <sys/wait.h>
 
 namespace egotrack::test {
 
@@ -29,6 +32,24 @@ inline std::filesystem::path scratch(const std::string& name) {
 inline int run(const std::string& command) {
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// What a shell command printed (stdout and stderr together) and its exit status.
+struct Output {
+  int status = -1;
+  std::string text;
+};
+
+/// Runs a shell command and captures its output.
+inline Output capture(const std::string& command) {
+  Output out;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return out;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) out.text += buffer;
+  const int status = pclose(pipe);
+  out.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
 }
 
 }  // namespace egotrack::test
