@@ -190,7 +190,7 @@ EgoCsvWriter::EgoCsvWriter(const std::filesystem::path& path) : file_(path) {
   file_.stream() << kEgoHeader << kEgoParams << '\n';
 }
 
-void EgoCsvWriter::write(int frame, const EgoMotion& m) {
+EgoCsvRow to_ego_csv_row(int frame, const EgoMotion& m) {
   EgoCsvRow row;
   row.frame = frame;
   row.model = m.warp.model;
@@ -198,8 +198,10 @@ void EgoCsvWriter::write(int frame, const EgoMotion& m) {
   row.inliers = m.inliers;
   row.rms = m.rms;
   row.warp = m.warp;
-  write(row);
+  return row;
 }
+
+void EgoCsvWriter::write(int frame, const EgoMotion& m) { write(to_ego_csv_row(frame, m)); }
 
 void EgoCsvWriter::write(const EgoCsvRow& row) {
   if (file_.committed()) throw std::logic_error("EgoCsvWriter::write after close()");

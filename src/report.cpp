@@ -191,17 +191,6 @@ using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-EgoCsvRow to_row(int frame, const EgoMotion& m) {
-  EgoCsvRow row;
-  row.frame = frame;
-  row.model = m.warp.model;
-  row.ok = m.ok;
-  row.inliers = m.inliers;
-  row.rms = m.rms;
-  row.warp = m.warp;
-  return row;
-}
-
 }  // namespace
 
 MethodResult run_method(const ReportSequence& sequence, ReportMethod method, const ReportOptions& options,
@@ -249,7 +238,7 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
       f.particles = static_cast<int>(tr.particles.size());
       if (!tr.first) {
         f.ego_ok = tr.ego.ok;
-        r.ego.push_back(to_row(tr.frame, tr.ego));
+        r.ego.push_back(to_ego_csv_row(tr.frame, tr.ego));
       }
       for (const Track& t : tr.tracks) {
         if (t.state != TrackState::Confirmed) continue;
@@ -268,7 +257,7 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
       f.ms = ms_since(t0);
       if (!first) {
         f.ego_ok = ego.ok;
-        r.ego.push_back(to_row(frame->index, ego));
+        r.ego.push_back(to_ego_csv_row(frame->index, ego));
       }
       for (const auto& b : boxes) r.boxes.push_back(BoxRecord{frame->index, -1, b, 1.0, -1});
       f.boxes = static_cast<int>(boxes.size());

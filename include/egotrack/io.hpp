@@ -99,6 +99,10 @@ struct EgoCsvRow {
   Warp warp;  ///< model, params (a0..a9) and H_cur_prev (h11..h33) as written.
 };
 
+/// The CSV row of one frame: `frame` is the current frame's index, `motion` maps the previous
+/// frame to it.
+[[nodiscard]] EgoCsvRow to_ego_csv_row(int frame, const EgoMotion& motion);
+
 /// Writes the ego-motion CSV: header
 /// `frame,model,ok,inliers,rms,h11,h12,h13,h21,h22,h23,h31,h32,h33,a0,...,a9`, then one row
 /// per frame from the second on; h is H_cur_prev (for bilinear / pseudo-perspective the
