@@ -102,7 +102,7 @@ void run_detect(const DetectOptions& o) {
         // Confidence: the mean compensated difference inside the box.
         const double conf = evidence.window_mean(static_cast<int>(b.x), static_cast<int>(b.y),
                                                  static_cast<int>(b.x + b.width), static_cast<int>(b.y + b.height));
-        boxes_out.write(BoxRecord{frame->index, -1, b, conf, -1});
+        boxes_out.write(BoxRecord{frame->index, -1, scale_box(b, frames.to_input_scale()), conf, -1});
         ++boxes_written;
       }
       if (ego_out) ego_out->write(frame->index, ego);

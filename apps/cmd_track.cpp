@@ -78,6 +78,14 @@ OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool datas
   return plan;
 }
 
+/// A track with its positions carried back to the input's pixels (--resize).
+Track to_input(Track t, cv::Point2d scale) {
+  t.box = scale_box(t.box, scale);
+  t.centre = {t.centre.x * scale.x, t.centre.y * scale.y};
+  t.velocity = {t.velocity.x * scale.x, t.velocity.y * scale.y};
+  return t;
+}
+
 json track_json(const Track& t) {
   return {{"id", t.id},
           {"state", t.state == TrackState::Confirmed ? "confirmed" : t.state == TrackState::Ended ? "ended" : "tentative"},
@@ -89,13 +97,14 @@ json track_json(const Track& t) {
           {"hits", t.hits}};
 }
 
-json cluster_json(const Cluster& c) {
+json cluster_json(const Cluster& c, cv::Point2d s) {
+  const cv::Rect2d box = scale_box(c.box, s);
   return {{"particles", c.num_particles},
           {"mass", c.mass},
-          {"mean", {c.mean.x, c.mean.y}},
-          {"covariance", {c.covariance(0, 0), c.covariance(0, 1), c.covariance(1, 1)}},
-          {"velocity", {c.velocity.x, c.velocity.y}},
-          {"box", {c.box.x, c.box.y, c.box.width, c.box.height}},
+          {"mean", {c.mean.x * s.x, c.mean.y * s.y}},
+          {"covariance", {c.covariance(0, 0) * s.x * s.x, c.covariance(0, 1) * s.x * s.y, c.covariance(1, 1) * s.y * s.y}},
+          {"velocity", {c.velocity.x * s.x, c.velocity.y * s.y}},
+          {"box", {box.x, box.y, box.width, box.height}},
           {"evidence", c.evidence}};
 }
 
@@ -181,14 +190,17 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
     }
     line["particles"] = r.particles.size();
     line["tracks"] = json::array();
-    for (const Track& t : r.tracks) {
-      if (t.state != TrackState::Confirmed) continue;
+    // Tracks and clusters are written in the input's pixels, whatever --resize processed.
+    const cv::Point2d scale = frames.to_input_scale();
+    for (const Track& processed_track : r.tracks) {
+      if (processed_track.state != TrackState::Confirmed) continue;
+      const Track t = to_input(processed_track, scale);
       if (tracks_out) tracks_out->write(BoxRecord{r.frame, t.id, t.box, t.confidence, -1});
       line["tracks"].push_back(track_json(t));
       if (std::find(confirmed_ids.begin(), confirmed_ids.end(), t.id) == confirmed_ids.end()) confirmed_ids.push_back(t.id);
     }
     line["clusters"] = json::array();
-    for (const Cluster& c : r.clusters) line["clusters"].push_back(cluster_json(c));
+    for (const Cluster& c : r.clusters) line["clusters"].push_back(cluster_json(c, scale));
     if (jsonl_out) jsonl_out->stream() << line.dump() << '\n';
     // Flushed per frame, so an interrupted run keeps every frame it finished.
     if (tracks_out) tracks_out->flush();

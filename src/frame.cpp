@@ -280,6 +280,15 @@ int FrameSequence::size() const {
 
 bool FrameSequence::is_video() const { return impl_->video; }
 const fs::path& FrameSequence::path() const { return impl_->input; }
+cv::Size FrameSequence::input_size() const { return impl_->expected; }
+
+cv::Point2d FrameSequence::to_input_scale() const {
+  const auto& d = *impl_;
+  if (d.expected.empty() || d.options.resize.empty()) return {1.0, 1.0};
+  return {static_cast<double>(d.expected.width) / d.options.resize.width,
+          static_cast<double>(d.expected.height) / d.options.resize.height};
+}
+
 double FrameSequence::fps() const { return impl_->fps; }
 
 void FrameSequence::set_warning_handler(std::function<void(const std::string&)> handler) {

@@ -242,7 +242,7 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
       }
       for (const Track& t : tr.tracks) {
         if (t.state != TrackState::Confirmed) continue;
-        r.boxes.push_back(BoxRecord{tr.frame, t.id, t.box, t.confidence, -1});
+        r.boxes.push_back(BoxRecord{tr.frame, t.id, scale_box(t.box, frames.to_input_scale()), t.confidence, -1});
         ++f.boxes;
       }
     } else {
@@ -259,7 +259,7 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
         f.ego_ok = ego.ok;
         r.ego.push_back(to_ego_csv_row(frame->index, ego));
       }
-      for (const auto& b : boxes) r.boxes.push_back(BoxRecord{frame->index, -1, b, 1.0, -1});
+      for (const auto& b : boxes) r.boxes.push_back(BoxRecord{frame->index, -1, scale_box(b, frames.to_input_scale()), 1.0, -1});
       f.boxes = static_cast<int>(boxes.size());
       prev = std::move(*frame);
     }

@@ -179,6 +179,33 @@ TEST(CliTrack, InterruptKeepsAPlayableVideoAndCompleteTracks) {
 
 // ---- bad input: a one-line error naming the file and the problem, non-zero exit ----
 
+// --resize processes smaller frames, but tracks.txt is in the input's pixels: scored against the
+// sample's full-size ground truth, the boxes still overlap it (unscaled they would sit in the
+// top-left quarter and match nothing).
+TEST(CliTrack, ResizedRunWritesTracksInInputPixels) {
+  const fs::path out = test::scratch("cli_track_resize");
+  const fs::path sample = test::sample_dir();
+  auto r = capture(cli() + " track " + sample.string() + " --resize 160x120 --no-video --quiet -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.text;
+  r = capture(cli() + " eval --gt " + (sample / "gt.txt").string() + " --tracks " + (out / "tracks.txt").string() +
+              " --json");
+  ASSERT_EQ(r.status, 0) << r.text;
+  const auto j = nlohmann::json::parse(r.text);
+  EXPECT_GE(j["detection"]["recall"].get<double>(), 0.5);
+  EXPECT_GE(j["detection"]["mean_iou"].get<double>(), 0.6);
+  // The JSON lines agree with tracks.txt.
+  std::ifstream lines(out / "tracks.jsonl");
+  std::string line;
+  double max_right = 0;
+  while (std::getline(lines, line)) {
+    const auto frame = nlohmann::json::parse(line);
+    for (const auto& t : frame["tracks"]) {
+      max_right = std::max(max_right, t["box"][0].get<double>() + t["box"][2].get<double>());
+    }
+  }
+  EXPECT_GT(max_right, 160.0);
+}
+
 TEST(CliTrackErrors, MissingFolder) {
   const auto r = capture(cli() + " track /nonexistent/frames --quiet");
   EXPECT_NE(r.status, 0);

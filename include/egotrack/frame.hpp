@@ -36,6 +36,11 @@ void validate(const FrameSequenceOptions& options);
 /// an image whose size differs from the first frame's (both sizes named). An unreadable or
 /// corrupt image is skipped with a warning through the warning handler (default: a line on
 /// stderr), or is an InputError with `strict`.
+/// `box` scaled by `scale` (see FrameSequence::to_input_scale).
+[[nodiscard]] inline cv::Rect2d scale_box(const cv::Rect2d& box, cv::Point2d scale) {
+  return {box.x * scale.x, box.y * scale.y, box.width * scale.x, box.height * scale.y};
+}
+
 class FrameSequence {
  public:
   /// Opens a folder of images, an image file or a video file. Throws InputError (bad input)
@@ -63,6 +68,11 @@ class FrameSequence {
   /// Frames per second: the video's CAP_PROP_FPS, or 30 (nominal) for images and videos that
   /// do not say.
   [[nodiscard]] double fps() const;
+  /// The size of the input frames before any resize; empty until the first frame is read.
+  [[nodiscard]] cv::Size input_size() const;
+  /// Factors (x, y) that carry a point of the delivered (resized) frames back to the input's
+  /// pixels: (1, 1) without resize or before the first frame.
+  [[nodiscard]] cv::Point2d to_input_scale() const;
   /// Where warnings (skipped images, a video shorter than its header said) go.
   void set_warning_handler(std::function<void(const std::string&)> handler);
 
