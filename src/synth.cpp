@@ -71,7 +71,9 @@ namespace {
 using Mat3 = cv::Matx33d;
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
-constexpr double kMinVisible = 0.3;  // GT rows need at least this share of the object in view.
+// GT rows of objects with less than this share in view are ignore rows (conf 0): a detector
+// that finds the sliver is neither right nor wrong there (MOTChallenge / TrackEval convention).
+constexpr double kMinVisible = 0.3;
 
 // Independent random streams per aspect, so that e.g. objects = 0 renders the very same
 // background, camera and noise as objects = 3 (the tests compare the two).
@@ -663,12 +665,15 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
       cv::Mat dst = bg(roi);
       blend(dst, ocol, omask);
 
-      // Ground truth: the box of the visible part (mask at least half covering a pixel).
+      // Ground truth: the box of the visible part (mask at least half covering a pixel);
+      // an object less than kMinVisible in view gets an ignore row (conf 0), not no row, so
+      // a correct detection of it entering or leaving is not counted as a false one.
       const double visible = cv::sum(omask)[0] / 255.0;
       const std::vector<cv::Point2f> qv(quad.begin(), quad.end());
       const double full = std::abs(cv::contourArea(qv)) * look.mask_area /
                           ((look.patch.cols - 2.0) * (look.patch.rows - 2.0));
-      if (full <= 0 || visible / full < kMinVisible) continue;
+      if (full <= 0) continue;
+      const bool considered = visible / full >= kMinVisible;
       int x0 = roi.width, y0 = roi.height, x1 = -1, y1 = -1;
       for (int y = 0; y < omask.rows; ++y) {
         const auto* m = omask.ptr<std::uint8_t>(y);
@@ -681,7 +686,7 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
       r.frame = i + 1;
       r.id = static_cast<int>(k) + 1;
       r.box = cv::Rect2d(roi.x + x0, roi.y + y0, x1 - x0 + 1, y1 - y0 + 1);
-      r.confidence = 1.0;
+      r.confidence = considered ? 1.0 : 0.0;
       r.object_class = 1;
       seq.ground_truth.push_back(r);
     }

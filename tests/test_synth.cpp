@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/error.hpp"
+#include "egotrack/evaluation.hpp"
 #include "egotrack/frame.hpp"
 #include "egotrack/io.hpp"
 #include "egotrack/synth.hpp"
@@ -114,7 +115,7 @@ TEST(Synth, ShapesAndIndices) {
     EXPECT_GE(r.box.y, 0);
     EXPECT_LE(r.box.x + r.box.width, 320);
     EXPECT_LE(r.box.y + r.box.height, 240);
-    EXPECT_EQ(r.confidence, 1.0);
+    EXPECT_TRUE(r.confidence == 1.0 || r.confidence == 0.0) << r.confidence;  // considered or ignore
     EXPECT_EQ(r.object_class, 1);
   }
   EXPECT_EQ(ids, (std::set<int>{1, 2, 3}));
@@ -196,12 +197,9 @@ TEST(Synth, EgoTruthAlignsBackground) {
                           cv::BORDER_CONSTANT);
       cv::erode(valid, valid, cv::Mat(), cv::Point(-1, -1), 2);
       const int f0 = s.frames[i].index, f1 = s.frames[i + 1].index;
+      // Boxes of every row, ignore rows too: objects less than 30% in view are there.
       cv::Mat objects = box_mask(s, f0, 3) | box_mask(s, f1, 3);
-      // Objects below the 30% visibility rule have no row: keep off the border too.
-      cv::Mat border = cv::Mat::zeros(s.config.size, CV_8U);
-      border(cv::Rect(0, 0, s.config.size.width, s.config.size.height)).setTo(255);
-      border(cv::Rect(40, 40, s.config.size.width - 80, s.config.size.height - 80)).setTo(0);
-      valid.setTo(0, objects | border);
+      valid.setTo(0, objects);
       cv::absdiff(warped, s.frames[i + 1].gray, diff);
       const double mad = cv::mean(diff, valid)[0];
       worst = std::max(worst, mad);
@@ -232,8 +230,8 @@ TEST(Synth, GroundTruthBoxesHoldTheObjects) {
       // rotated corner can reach 2 px beyond.
       const cv::Mat inside = box_mask(with, with.frames[i].index, 2);
       changed += cv::countNonZero(moved);
-      // Outside the boxes only objects cut by the frame edge (less than 30% inside, so no
-      // row) may show: every such blob touches the border.
+      // Outside the boxes (ignore rows included) only the anti-aliased fringe of an object
+      // whose mask covers no pixel at least half may show: a thin blob on the frame edge.
       const cv::Mat outside = moved & ~inside;
       const int blobs = cv::connectedComponentsWithStats(outside, labels, stats, centroids, 8);
       for (int b = 1; b < blobs; ++b) {
@@ -241,6 +239,8 @@ TEST(Synth, GroundTruthBoxesHoldTheObjects) {
         const int w = stats.at<int>(b, cv::CC_STAT_WIDTH), h = stats.at<int>(b, cv::CC_STAT_HEIGHT);
         EXPECT_TRUE(x == 0 || y == 0 || x + w == diff.cols || y + h == diff.rows)
             << to_string(m) << " frame " << i + 1 << ": changed pixels outside the boxes at " << x << "," << y << " size " << w << "x" << h;
+        EXPECT_LE(std::min(w, h), 2) << to_string(m) << " frame " << i + 1 << ": an object outside every box at " << x
+                                     << "," << y << " size " << w << "x" << h;
       }
       for (const auto& r : with.ground_truth) {
         if (r.frame != with.frames[i].index) continue;
@@ -257,11 +257,12 @@ TEST(Synth, ObjectsEnterAndLeave) {
   for (auto m : kAllMotions) {
     for (unsigned seed : {1u, 2u, 3u}) {
       const auto& s = cached(m, seed);
-      std::map<int, std::pair<int, int>> span;  // id -> first, last frame
+      std::map<int, std::pair<int, int>> span;  // id -> first, last frame considered (conf 1)
       for (const auto& r : s.ground_truth) {
         // Object images stay near the configured size range even under zoom / forward motion.
         EXPECT_LE(std::max(r.box.width, r.box.height), 1.3 * s.config.object_size_max * s.config.size.width + 2)
             << to_string(m) << " seed " << seed << " frame " << r.frame << " id " << r.id;
+        if (r.confidence == 0.0) continue;
         auto [it, fresh] = span.try_emplace(r.id, r.frame, r.frame);
         if (!fresh) it->second.second = std::max(it->second.second, r.frame);
       }
@@ -279,6 +280,75 @@ TEST(Synth, ObjectsEnterAndLeave) {
 
 // Forward motion towards a slanted plane: the best affine fit of the true homography errs by
 // more than 0.5 px somewhere over the frame.
+// Objects less than 30% in view are ignore rows (conf 0), not missing: ignore rows are cut
+// by the frame edge, and an object that comes into view (or goes out of it) passes through
+// them: its considered rows are bracketed by ignore rows.
+TEST(Synth, IgnoreRowsCoverObjectsMostlyOutOfView) {
+  int transitions = 0, through_ignore = 0, ignore_rows = 0;
+  for (auto m : kAllMotions) {
+    for (unsigned seed : {1u, 2u, 3u}) {
+      const auto& s = cached(m, seed);
+      std::map<std::pair<int, int>, double> conf;  // (id, frame) -> confidence
+      for (const auto& r : s.ground_truth) {
+        conf[{r.id, r.frame}] = r.confidence;
+        if (r.confidence != 0.0) continue;
+        ++ignore_rows;
+        const cv::Rect2d& b = r.box;
+        EXPECT_TRUE(b.x <= 0 || b.y <= 0 || b.x + b.width >= s.config.size.width ||
+                    b.y + b.height >= s.config.size.height)
+            << to_string(m) << " seed " << seed << " frame " << r.frame << " id " << r.id << ": ignore row inside the frame";
+      }
+      // Each change from "no row" to "considered" (either way in time) within the sequence.
+      for (const auto& [key, c] : conf) {
+        if (c == 0.0) continue;
+        for (int step : {-1, 1}) {
+          const int f = key.second + step;
+          if (f < 1 || f > s.config.frames) continue;
+          const auto it = conf.find({key.first, f});
+          if (it != conf.end() && it->second != 0.0) continue;  // still considered
+          ++transitions;
+          through_ignore += it != conf.end() ? 1 : 0;
+        }
+      }
+    }
+  }
+  std::printf("%d ignore rows; %d of %d entries / exits of view pass through an ignore row\n", ignore_rows,
+              through_ignore, transitions);
+  EXPECT_GT(transitions, 20);
+  // An object moves a few pixels a frame, so it spends a frame or more below 30% in view
+  // (an exit may skip it when a sliver covers no pixel at least half).
+  EXPECT_GE(through_ignore, 0.9 * transitions);
+}
+
+// A perfect detector, the blobs of pixels the objects change (against the same seed rendered
+// without objects), scores TPR 1 and FDR 0 against the ground truth: a detection of an object
+// entering the frame is not a false one (before the ignore rows it was).
+TEST(Synth, ChangedPixelBlobsScoreAsPerfectDetections) {
+  for (auto m : {CameraMotion::Mixed, CameraMotion::Zoom, CameraMotion::Rotate}) {
+    const auto& with = cached(m, 4, false);
+    const auto& without = cached(m, 4, false, 0);
+    std::vector<BoxRecord> found;
+    cv::Mat diff, labels, stats, centroids;
+    for (std::size_t i = 0; i < with.frames.size(); ++i) {
+      cv::absdiff(with.frames[i].gray, without.frames[i].gray, diff);
+      const int n = cv::connectedComponentsWithStats(diff > 0, labels, stats, centroids, 8);
+      for (int b = 1; b < n; ++b) {
+        if (stats.at<int>(b, cv::CC_STAT_AREA) < 40) continue;  // the detector's min_pixels
+        found.push_back(BoxRecord{with.frames[i].index, -1,
+                                  cv::Rect2d(stats.at<int>(b, cv::CC_STAT_LEFT), stats.at<int>(b, cv::CC_STAT_TOP),
+                                             stats.at<int>(b, cv::CC_STAT_WIDTH), stats.at<int>(b, cv::CC_STAT_HEIGHT)),
+                                  1.0, -1});
+      }
+    }
+    const auto report = evaluate(with.ground_truth, found);
+    EXPECT_GT(report.ignored_gt, 0) << to_string(m);
+    EXPECT_EQ(report.objects.n_fp, 0) << to_string(m);
+    EXPECT_DOUBLE_EQ(report.objects.tpr, 1.0) << to_string(m);
+    // (Not the IoU-matched precision: a blob of changed pixels includes the object's
+    // anti-aliased fringe, which for a 2-px sliver at the border is IoU < 0.5 with its row.)
+  }
+}
+
 TEST(Synth, ForwardHasRealPerspective) {
   const auto& s = cached(CameraMotion::Forward, 1);
   std::vector<cv::Point2f> src, dst;
@@ -346,6 +416,7 @@ TEST(Synth, BundledSampleIsTheGeneratorsOutput) {
     EXPECT_EQ(gt[i].id, s.ground_truth[i].id);
     EXPECT_NEAR(gt[i].box.x, s.ground_truth[i].box.x, 0.005);
     EXPECT_NEAR(gt[i].box.height, s.ground_truth[i].box.height, 0.005);
+    EXPECT_EQ(gt[i].confidence, s.ground_truth[i].confidence);
   }
   const auto ego = read_ego_csv(dir / "ego_gt.csv");
   ASSERT_EQ(ego.size(), s.ego_truth.size());
@@ -462,7 +533,7 @@ TEST(Synth, ObjectsMoveOnTheirOwnAndStandOut) {
     }
     cv::Mat diff;
     for (const auto& r : s.ground_truth) {
-      if (r.frame % 10 != 0) continue;
+      if (r.frame % 10 != 0 || r.confidence == 0.0) continue;  // not ignore rows: slivers at the edge
       const auto i = static_cast<std::size_t>(r.frame - 1);
       cv::absdiff(s.frames[i].gray, bg.frames[i].gray, diff);
       const cv::Rect b = cv::Rect(r.box) & cv::Rect(0, 0, diff.cols, diff.rows);

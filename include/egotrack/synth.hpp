@@ -67,8 +67,10 @@ struct SynthConfig {
 /// of SynthConfig::size; ego_truth.size() == frames.size() - 1 and ego_truth[i] maps a pixel
 /// of frames[i] to frames[i + 1] (model Similarity or Homography; params and H_cur_prev
 /// agree, so Warp::map(p) == H_cur_prev * p); ground_truth holds one BoxRecord(frame, id,
-/// box, 1, 1) per frame and visible object (ids from 1; rows where less than 30% of the
-/// object is inside the frame are omitted), sorted by frame then id.
+/// box, conf, 1) per frame and visible object (ids from 1; box = the pixels its mask covers
+/// at least half), sorted by frame then id; conf is 1 when at least 30% of the object is
+/// inside the frame, else 0: an ignore row (MOTChallenge), which evaluate() neither rewards
+/// nor penalises detections on.
 struct SynthSequence {
   std::vector<Frame> frames;            ///< Frame::index 1..N, color + gray.
   std::vector<BoxRecord> ground_truth;  ///< MOT gt rows, ids from 1.
