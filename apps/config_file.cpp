@@ -421,6 +421,8 @@ Table build_table() {
   t.add(EGOTRACK_KEY(tracks.trail_length, "Centres kept for drawing the trail."));
   t.add(EGOTRACK_KEY(tracks.min_own_speed, "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off."));
 
+  t.add(EGOTRACK_KEY(exclude_tracked, "Take no ego-motion features inside the confirmed tracks of the previous frame."));
+  t.add(EGOTRACK_KEY(exclude_margin, "Grow each excluded track box by this share of its size on every side."));
   t.add(EGOTRACK_KEY(threads, "Worker threads; 0 = all cores. Results do not depend on it."));
 
   t.add(EGOTRACK_SECTION(detection, "Seed 000's threshold detection (3.II) over the compensated difference: threshold, edge mask, morphology, blobs."));

@@ -116,7 +116,38 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
     }
   }
   if (pixels_.empty()) return;
-  self.support = trimmed_box(pixels_);
+  self.support = extend_into_unseen_border(trimmed_box(pixels_), ev.valid);
+}
+
+cv::Rect ParticleClusterer::extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const {
+  // Beside the frame border the previous frame did not see (the camera moved, plus the
+  // margin), I_d is 0 whatever is there: an object whose support reaches that band continues
+  // into it as far as we know, so its box goes on to the frame edge. Without this, every
+  // object entering or leaving loses the band's 5-10 px and, small as it then is, its IoU.
+  if (valid.empty() || valid.size() != frame_ || box.area() == 0) return box;
+  const int cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  auto unseen_to_edge = [&](int x, int y, int dx, int dy) {  // is every pixel from (x, y) on invalid?
+    for (; x >= 0 && y >= 0 && x < frame_.width && y < frame_.height; x += dx, y += dy) {
+      if (valid.at<std::uint8_t>(y, x) != 0) return false;
+    }
+    return true;
+  };
+  constexpr int kGap = 2;  // the support may stop this many pixels short of the band
+  auto reaches = [&](int x, int y, int dx, int dy) {
+    for (int k = 1; k <= kGap + 1; ++k) {
+      const int px = x + k * dx, py = y + k * dy;
+      if (px < 0 || py < 0 || px >= frame_.width || py >= frame_.height) return k > 1;  // at the edge already
+      if (valid.at<std::uint8_t>(py, px) == 0) return unseen_to_edge(px, py, dx, dy);
+    }
+    return false;
+  };
+  const int x1 = box.x + box.width - 1, y1 = box.y + box.height - 1;
+  int left = box.x, top = box.y, right = x1, bottom = y1;
+  if (box.x > 0 && reaches(box.x, cy, -1, 0)) left = 0;
+  if (box.y > 0 && reaches(cx, box.y, 0, -1)) top = 0;
+  if (x1 < frame_.width - 1 && reaches(x1, cy, 1, 0)) right = frame_.width - 1;
+  if (y1 < frame_.height - 1 && reaches(cx, y1, 0, 1)) bottom = frame_.height - 1;
+  return {left, top, right - left + 1, bottom - top + 1};
 }
 
 cv::Rect ParticleClusterer::trimmed_box(const std::vector<cv::Point>& pixels) {

@@ -240,6 +240,7 @@ void validate(const TrackerConfig& c) {
   validate(c.filter);
   validate(c.cluster);
   validate(c.tracks);
+  require(c.exclude_margin >= 0.0 && c.exclude_margin <= 1.0, "exclude_margin", c.exclude_margin, "lie in [0, 1]");
   require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
 }
 

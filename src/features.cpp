@@ -56,6 +56,25 @@ const Correspondences& CorrespondenceFinder::find(const Frame& prev, const Frame
   return result_;
 }
 
+void CorrespondenceFinder::set_excluded_regions(std::span<const cv::Rect2d> regions_prev) {
+  excluded_.assign(regions_prev.begin(), regions_prev.end());
+}
+
+bool CorrespondenceFinder::excluding(cv::Size frame) const {
+  if (excluded_.empty()) return false;
+  double area = 0.0;  // overlaps counted twice: errs towards not excluding
+  const cv::Rect2d whole(0, 0, frame.width, frame.height);
+  for (const auto& r : excluded_) area += (r & whole).area();
+  return area <= kMaxExcludedShare * whole.area();
+}
+
+bool CorrespondenceFinder::excluded(cv::Point2f p) const {
+  for (const auto& r : excluded_) {
+    if (p.x >= r.x && p.y >= r.y && p.x < r.x + r.width && p.y < r.y + r.height) return true;
+  }
+  return false;
+}
+
 void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
   const cv::Size win(config_.klt_window, config_.klt_window);
   const FrameKey kp = key_of(prev);
@@ -74,8 +93,21 @@ void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
   const double scale = static_cast<double>(1 << L);
   // With derivatives, the pyramid interleaves image and derivative: level L is entry 2L.
   const cv::Mat& detect_on = L == 0 ? prev.gray : pyr_prev_[static_cast<std::size_t>(2 * L)];
+  // Excluded regions are masked out of the detection, so all max_features corners fall on
+  // the rest of the frame.
+  const bool masking = excluding(prev.gray.size());
+  if (masking) {
+    detect_mask_.create(detect_on.size(), CV_8UC1);
+    detect_mask_.setTo(255);
+    for (const auto& r : excluded_) {
+      const cv::Rect at_level(cv::Point(static_cast<int>(std::floor(r.x / scale)), static_cast<int>(std::floor(r.y / scale))),
+                              cv::Point(static_cast<int>(std::ceil((r.x + r.width) / scale)),
+                                        static_cast<int>(std::ceil((r.y + r.height) / scale))));
+      detect_mask_(at_level & cv::Rect(0, 0, detect_mask_.cols, detect_mask_.rows)).setTo(0);
+    }
+  }
   cv::goodFeaturesToTrack(detect_on, corners_, config_.max_features, config_.quality_level,
-                          config_.min_distance / scale);
+                          config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());
   if (L > 0) {
     // Level-L pixel centres map to (x + 0.5) 2^L - 0.5 at full resolution.
     for (auto& p : corners_) p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);
@@ -144,7 +176,9 @@ void CorrespondenceFinder::find_descriptors(const Frame& prev, const Frame& cur)
   result_.prev.reserve(matches_.size());
   result_.cur.reserve(matches_.size());
   result_.distance.reserve(matches_.size());
+  const bool masking = excluding(prev.gray.size());
   for (const auto& m : matches_) {
+    if (masking && excluded(kp_prev_[static_cast<std::size_t>(m.queryIdx)].pt)) continue;
     result_.prev.push_back(kp_prev_[static_cast<std::size_t>(m.queryIdx)].pt);
     result_.cur.push_back(kp_cur_[static_cast<std::size_t>(m.trainIdx)].pt);
     result_.distance.push_back(m.distance);

@@ -42,6 +42,7 @@ struct Tracker::Impl {
   TrackManager track_manager;
   Frame prev;
   TrackerResult result;
+  std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
 
   Impl(const TrackerConfig& c, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -65,8 +66,8 @@ struct Tracker::Impl {
     r.frame = frame.index;
     r.times = {};
     r.clusters.clear();
-    r.tracks.clear();
     if (prev.empty()) {
+      r.tracks.clear();
       r.first = true;
       r.ego = EgoMotion{};
       r.evidence = nullptr;
@@ -77,6 +78,17 @@ struct Tracker::Impl {
     r.first = false;
 
     auto t0 = Clock::now();
+    if (config.exclude_tracked) {
+      // r.tracks still holds the previous frame's tracks, in prev's pixels.
+      excluded.clear();
+      const double m = config.exclude_margin;
+      for (const Track& t : r.tracks) {
+        if (t.state != TrackState::Confirmed) continue;
+        excluded.emplace_back(t.box.x - m * t.box.width, t.box.y - m * t.box.height, (1 + 2 * m) * t.box.width,
+                              (1 + 2 * m) * t.box.height);
+      }
+      estimator->set_excluded_regions(excluded);
+    }
     r.ego = estimator->estimate(prev, frame);
     r.times.ego = ms_since(t0);
 

@@ -260,15 +260,20 @@ TEST(ParticleFilter, ParticlesOutsideTheFrameGetTheFloor) {
   const PositionVelocityModel model(cfg);
   const auto ev = make_evidence(cv::Mat(kSize, CV_32F, cv::Scalar(1.0)));
   const double floor_w = std::pow(cfg.likelihood_floor, cfg.likelihood_power);
-  EXPECT_NEAR(model.likelihood({-5.0f, 10.0f, 0, 0}, ev), floor_w, 1e-12);
-  EXPECT_NEAR(model.likelihood({10.0f, 240.0f, 0, 0}, ev), floor_w, 1e-12);
-  EXPECT_NEAR(model.likelihood({100.0f, 100.0f, 0, 0}, ev), std::pow(1.0 + cfg.likelihood_floor, 2.0), 1e-6);
+  EXPECT_NEAR(model.likelihood({-5.0f, 10.0f, 0, 0}, ev), floor_w, 1e-6 * floor_w);  // float weights
+  EXPECT_NEAR(model.likelihood({10.0f, 240.0f, 0, 0}, ev), floor_w, 1e-6 * floor_w);
+  EXPECT_NEAR(model.likelihood({100.0f, 100.0f, 0, 0}, ev), std::pow(1.0 + cfg.likelihood_floor, cfg.likelihood_power), 1e-6);
   // Eq. 9: the window mean. Half of a 9x9 window on a step edge.
   cv::Mat half(kSize, CV_32F, cv::Scalar(0));
   half.colRange(100, 320).setTo(1.0f);
   const auto ev2 = make_evidence(half);
   const double mean = 5.0 / 9.0;  // columns 96..104, of which 100..104 are 1
-  EXPECT_NEAR(model.likelihood({100.0f, 100.0f, 0, 0}, ev2), std::pow(mean + cfg.likelihood_floor, 2.0), 1e-6);
+  EXPECT_NEAR(model.likelihood({100.0f, 100.0f, 0, 0}, ev2), std::pow(mean + cfg.likelihood_floor, cfg.likelihood_power), 1e-6);
+  // The power sharpens it.
+  ParticleFilterConfig sharp = cfg;
+  sharp.likelihood_power = 2.0;
+  const PositionVelocityModel sharp_model(sharp);
+  EXPECT_NEAR(sharp_model.likelihood({100.0f, 100.0f, 0, 0}, ev2), std::pow(mean + cfg.likelihood_floor, 2.0), 1e-6);
 }
 
 TEST(ParticleFilter, BadConfigNamesTheKey) {

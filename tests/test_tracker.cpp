@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include <tbb/global_control.h>
 
@@ -80,6 +81,65 @@ TEST(Tracker, RejectsBadConfigNamingTheKey) {
   }
 }
 
+// Issue 3: particles concentrate on a moving object within 5 frames of its appearance, on
+// generated sequences through the whole pipeline (estimated ego-motion). An object appears
+// when its box first lies wholly inside the frame; 5 frames later the particles must have
+// found it: at least 5 % of the weight inside its box (grown by 4 px), at a density at least
+// 10x that over the background (the frame outside every object's box: where seed 001's
+// particles stayed, on compensation errors). Objects the evidence cannot show are left out:
+// one that moves along its own stripes leaves the compensated difference near 0 (mean under
+// 0.02 in its box; the noise floor is 0.04), and no difference-image filter can see it.
+TEST(Tracker, ParticlesGatherOnAnEnteringObjectWithinFiveFrames) {
+  int checked = 0;
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+    const SynthConfig c = synth(CameraMotion::Mixed, {320, 240}, 3, seed);
+    const auto seq = generate_synthetic(c);
+    const cv::Rect2d frame(0, 0, c.size.width, c.size.height);
+    std::map<int, int> appears;  // gt id -> first frame wholly in view
+    for (const auto& g : seq.ground_truth) {
+      const bool inside = g.box.x >= 1 && g.box.y >= 1 && g.box.x + g.box.width <= frame.width - 1 &&
+                          g.box.y + g.box.height <= frame.height - 1;
+      if (g.confidence == 0.0 || !inside) continue;
+      if (!appears.count(g.id) || g.frame < appears[g.id]) appears[g.id] = g.frame;
+    }
+    std::map<int, int> check_at;  // frame -> gt id
+    for (const auto& [id, f0] : appears) {
+      if (f0 > 1 && f0 + 5 <= c.frames) check_at[f0 + 5] = id;
+    }
+    Tracker tracker;
+    for (const Frame& f : seq.frames) {
+      const auto& r = tracker.process(f);
+      const auto it = check_at.find(r.frame);
+      if (it == check_at.end()) continue;
+      std::vector<cv::Rect2d> all;  // every object's box this frame, grown alike
+      cv::Rect2d box;
+      for (const auto& g : seq.ground_truth) {
+        if (g.frame != r.frame) continue;
+        const cv::Rect2d grown = cv::Rect2d(g.box.x - 4, g.box.y - 4, g.box.width + 8, g.box.height + 8) & frame;
+        all.push_back(grown);
+        if (g.id == it->second) box = grown;
+      }
+      ASSERT_GT(box.area(), 0.0);
+      const cv::Rect px(cv::Point(int(box.x), int(box.y)), cv::Point(int(box.x + box.width), int(box.y + box.height)));
+      const double evidence = r.evidence->window_mean(px.x, px.y, px.x + px.width, px.y + px.height);
+      const double inside = weight_inside(r.particles, {box});
+      cv::Mat covered(c.size, CV_8U, cv::Scalar(0));
+      for (const auto& b : all) covered(cv::Rect(b)) = 255;
+      const double object_share = cv::countNonZero(covered) / frame.area();
+      const double background_density = (1.0 - weight_inside(r.particles, all)) / (1.0 - object_share);
+      const double density = inside / (box.area() / frame.area());
+      std::printf("seed %u object %d in view from frame %d: evidence %.3f, weight inside %.3f, density %.1fx the "
+                  "background's\n",
+                  seed, it->second, appears[it->second], evidence, inside, density / std::max(background_density, 1e-9));
+      if (evidence < 0.02) continue;
+      EXPECT_GE(inside, 0.05) << "seed " << seed << " object " << it->second;
+      EXPECT_GE(density, 10.0 * background_density) << "seed " << seed << " object " << it->second;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 4) << "the generated sequences must have visible objects that enter";
+}
+
 // Issue 3: F1 >= 0.75 at IoU 0.5 and IDF1 >= 0.6 on generated sequences (320x240 and
 // 640x480, 60 frames, 3-4 objects, mixed and shaking cameras).
 struct ScoreCase {
@@ -105,11 +165,6 @@ TEST_P(TrackerScores, MeetsF1AndIdf1) {
 
 INSTANTIATE_TEST_SUITE_P(Synthetic, TrackerScores,
                          ::testing::Values(ScoreCase{CameraMotion::Mixed, {320, 240}, 3, 11},
-                                           ScoreCase{CameraMotion::Shake, {640, 480}, 4, 14}));
-
-// These two cases do not reach the issue-3 targets yet with the default configuration
-// (measured: shake 320x240 F1 0.59 / IDF1 0.48; mixed 640x480 F1 0.59 / IDF1 0.58). They stay
-// here, unchanged, so the gap is visible: run them with --gtest_also_run_disabled_tests.
-INSTANTIATE_TEST_SUITE_P(DISABLED_SyntheticNotYetMet, TrackerScores,
-                         ::testing::Values(ScoreCase{CameraMotion::Shake, {320, 240}, 3, 12},
+                                           ScoreCase{CameraMotion::Shake, {640, 480}, 4, 14},
+                                           ScoreCase{CameraMotion::Shake, {320, 240}, 3, 12},
                                            ScoreCase{CameraMotion::Mixed, {640, 480}, 4, 13}));

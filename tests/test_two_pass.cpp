@@ -157,6 +157,42 @@ TEST(TwoPass, ResultDoesNotDependOnTheCache) {
   }
 }
 
+TEST(TwoPass, ExcludedRegionsKeepAMajorityObjectOutOfTheFit) {
+  // The background moves (+3, +2); an object covering the left 55 % of the frame moves
+  // (+9, +2). Left alone, the fit follows the object (it holds most features); with the
+  // object's region excluded, it follows the background. Both feature kinds, and RANSAC.
+  const cv::Mat big = test::random_texture(kFrame + cv::Size(40, 40), 5, 600);
+  const Frame prev = test::make_frame(big(cv::Rect(20, 20, 320, 240)).clone(), 1);
+  cv::Mat cur_gray = big(cv::Rect(17, 18, 320, 240)).clone();
+  big(cv::Rect(11, 18, 176, 240)).copyTo(cur_gray(cv::Rect(0, 0, 176, 240)));
+  const Frame cur = test::make_frame(cur_gray, 2);
+  const Warp background = make_warp(WarpModelKind::Affine, std::array<double, 6>{1, 0, 3, 0, 1, 2}, kFrame);
+  const std::vector<cv::Rect2d> object{{0, 0, 185, 240}};
+  for (auto kind : {EstimatorKind::TwoPass, EstimatorKind::Ransac}) {
+    for (auto f : {FeatureKind::Klt, FeatureKind::Orb}) {
+      auto config = config_for(f, WarpModelKind::Affine);
+      config.kind = kind;
+      auto plain = make_estimator(config);
+      const EgoMotion followed = plain->estimate(prev, cur);
+      auto excluding = make_estimator(config);
+      excluding->set_excluded_regions(object);
+      const EgoMotion e = excluding->estimate(prev, cur);
+      ASSERT_TRUE(e.ok) << to_string(f) << ": " << e.message;
+      const std::string what = std::string(to_string(kind)) + "/" + std::string(to_string(f));
+      EXPECT_GT(mean_grid_error(followed.warp, background, kFrame), 2.0) << what << ": the object should win unexcluded";
+      // ORB's keypoints come mostly from the object here (24 of 137 matches are left), so its
+      // background fit is coarser; it must still leave the object.
+      EXPECT_LT(mean_grid_error(e.warp, background, kFrame), f == FeatureKind::Klt ? 0.5 : 3.0) << what;
+      EXPECT_LT(mean_grid_error(e.warp, background, kFrame), 0.5 * mean_grid_error(followed.warp, background, kFrame))
+          << what;
+      EXPECT_LT(e.matches, followed.matches) << what;
+      // Clearing the regions brings the plain behaviour back.
+      excluding->set_excluded_regions({});
+      EXPECT_GT(mean_grid_error(excluding->estimate(prev, cur).warp, background, kFrame), 2.0) << what;
+    }
+  }
+}
+
 TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {
   EstimatorConfig c;
   c.kind = EstimatorKind::FourierMellin;

@@ -26,8 +26,9 @@ namespace egotrack {
 /// faint objects by support_relative) connected (across gaps of one pixel) to support
 /// inside the core box, border rows and columns holding under 15 % of the fullest one's
 /// support trimmed off (thin residue lines),
-/// searched within the core box enlarged by twice its size (at least 32 px) on each side.
-/// Clusters whose
+/// searched within the core box enlarged by twice its size (at least 32 px) on each side;
+/// where that support reaches the band along the frame border that the previous frame did
+/// not see (`valid` is 0 there), the box is carried on to the frame edge. Clusters whose
 /// support is the same blob are merged. Boxes larger than `max_box_area` of the frame are
 /// dropped. Boxes follow types.hpp's convention (pixel centres at integers): the box of
 /// pixels x0..x1 is (x0 - 0.5, ., x1 - x0 + 1, .). Output is sorted by mass, heaviest first.
@@ -54,6 +55,8 @@ class ParticleClusterer {
     cv::Rect support;  // bounding box of the grown support, empty when none
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
+  /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
+  [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
   int find_root(int i);
   cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
 

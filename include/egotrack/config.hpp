@@ -187,10 +187,12 @@ struct ParticleFilterConfig {
   double kld_epsilon = 0.05;   ///< KLD error bound epsilon.
   double kld_delta = 0.01;     ///< KLD: bound holds with probability 1 - delta.
   double bin_size = 8.0;       ///< KLD histogram bin side, pixels (position).
-  double bin_velocity = 2.0;   ///< KLD histogram bin side, pixels/frame (velocity).
+  double bin_velocity = 4.0;   ///< KLD histogram bin side, pixels/frame (velocity).
   int window = 9;              ///< m, side of the likelihood window of Eq. 9, pixels (odd).
   double likelihood_floor = 1e-3;  ///< Added to every window mean, so no weight is 0.
-  double likelihood_power = 2.0;   ///< Weight = (mean + floor)^power; sharpens Eq. 9.
+  /// Weight = (mean + floor)^power. 1 is Eq. 9 as written; 2 sharpens it, which favours the
+  /// strongest object so much that weaker ones starve (docs/tracking.md, "Choosing defaults").
+  double likelihood_power = 1.0;
   double position_noise = 2.0;     ///< Std of the position noise of Eq. 8, pixels.
   double velocity_noise = 1.0;     ///< Std of the velocity random walk, pixels/frame.
   double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
@@ -208,8 +210,10 @@ struct ParticleFilterConfig {
 /// Particle clustering.
 struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
-  double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
-  int min_particles = 15;       ///< ... or with fewer particles.
+  /// Drop clusters lighter than this share of the weight. Low, because one particle set over
+  /// several objects gives a weak object a small share; confirmation (tracks) filters noise.
+  double min_mass = 0.005;
+  int min_particles = 8;        ///< ... or with fewer particles.
   /// A grid cell is occupied when its weight reaches this multiple of the mean particle
   /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
   double min_cell_weight = 0.5;
@@ -282,6 +286,13 @@ struct TrackerConfig {
   ParticleFilterConfig filter;
   ClusterConfig cluster;
   TrackManagerConfig tracks;
+  /// Take no ego-motion features inside the boxes of the confirmed tracks of the previous
+  /// frame (each grown by `exclude_margin` of its size on every side): a large moving object
+  /// then cannot pull the camera's warp onto itself (EgoMotionEstimator::set_excluded_regions).
+  /// Off by default: on DAVIS it helps where the track box is right (car-shadow) and hurts
+  /// where it is too big (scooter-black), docs/tracking.md.
+  bool exclude_tracked = false;
+  double exclude_margin = 0.1;
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
 };
 

@@ -5,7 +5,10 @@
 /// header holds the interface they share and the factory.
 
 #include <memory>
+#include <span>
 #include <string_view>
+
+#include <opencv2/core.hpp>
 
 #include "egotrack/config.hpp"
 #include "egotrack/types.hpp"
@@ -23,6 +26,12 @@ class EgoMotionEstimator {
   /// Never throws for expected failures (blank frame, too few features): returns an
   /// EgoMotion with ok = false and a message instead.
   [[nodiscard]] virtual EgoMotion estimate(const Frame& prev, const Frame& cur) = 0;
+  /// Regions of the next call's `prev` that move on their own (e.g. the boxes of confirmed
+  /// tracks, as the Tracker passes them): feature-based estimators take no correspondences
+  /// there, so a large moving object cannot pull the warp onto itself. They hold until
+  /// replaced; an empty span clears them. The default ignores them (estimators without
+  /// features, such as Fourier-Mellin).
+  virtual void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) { (void)regions_prev; }
   /// The command-line name ("two-pass", "three-best", "ransac", ...).
   [[nodiscard]] virtual std::string_view name() const = 0;
 };

@@ -4,6 +4,7 @@
 /// Lucas-Kanade with a forward-backward check) or descriptor matching (ORB, SIFT).
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -43,6 +44,13 @@ class CorrespondenceFinder {
   /// result, never an exception. The reference stays valid until the next call.
   const Correspondences& find(const Frame& prev, const Frame& cur);
 
+  /// Regions of the previous frame (pixels) to take no features from, e.g. the boxes of
+  /// objects known to move on their own; they apply to every later call until replaced (an
+  /// empty span clears them). Regions covering more than `kMaxExcludedShare` of the frame
+  /// are not applied (too little would be left to fit the camera's motion).
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev);
+  static constexpr double kMaxExcludedShare = 0.6;
+
   [[nodiscard]] const FeatureConfig& config() const { return config_; }
 
  private:
@@ -56,11 +64,16 @@ class CorrespondenceFinder {
   static FrameKey key_of(const Frame& f);
 
   void find_klt(const Frame& prev, const Frame& cur);
+  /// Whether the excluded regions apply to a frame of this size (not too much of it).
+  [[nodiscard]] bool excluding(cv::Size frame) const;
+  [[nodiscard]] bool excluded(cv::Point2f p_prev) const;
   void find_descriptors(const Frame& prev, const Frame& cur);
   void describe(const cv::Mat& gray, std::vector<cv::KeyPoint>& kps, cv::Mat& desc);
 
   FeatureConfig config_;
   Correspondences result_;
+  std::vector<cv::Rect2d> excluded_;
+  cv::Mat detect_mask_;  // goodFeaturesToTrack mask at the detection level, reused
 
   // KLT state: pyramids of the previous and the current frame (swapped after each call).
   std::vector<cv::Mat> pyr_prev_, pyr_cur_;

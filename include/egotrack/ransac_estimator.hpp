@@ -38,6 +38,9 @@ class RansacEstimator : public EgoMotionEstimator {
   explicit RansacEstimator(const EstimatorConfig& config);
   [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "ransac"; }
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
+    finder_.set_excluded_regions(regions_prev);
+  }
 
  private:
   EstimatorConfig config_;

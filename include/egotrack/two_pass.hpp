@@ -44,6 +44,9 @@ class TwoPassEstimator : public EgoMotionEstimator {
   explicit TwoPassEstimator(const EstimatorConfig& config);
   [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "two-pass"; }
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
+    finder_.set_excluded_regions(regions_prev);
+  }
   /// The correspondences of the last estimate (for diagnostics and drawing).
   [[nodiscard]] const Correspondences& last_correspondences() const { return *last_; }
 
