@@ -224,3 +224,35 @@ TEST(Clustering, ThinLinesAttachedToAnObjectAreTrimmed) {
   EXPECT_DOUBLE_EQ(clusters[0].box.y, object.y - 0.5);
   EXPECT_DOUBLE_EQ(clusters[0].box.height, object.height);
 }
+
+// Beside the band along the border that the previous frame did not see (valid = 0), an
+// object's support is cut off; the box must go on to the frame edge there, and only there.
+TEST(Clustering, BoxesReachTheFrameEdgeAcrossTheUnseenBand) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  d(cv::Rect(8, 100, 20, 30)).setTo(0.5f);    // entering on the left: stops at the band
+  d(cv::Rect(150, 100, 20, 30)).setTo(0.5f);  // in the middle
+  MotionEvidence ev = make_evidence(d);
+  ev.valid(cv::Rect(0, 0, 8, kSize.height)).setTo(0);  // the unseen band, 8 px wide
+  std::vector<Particle> ps;
+  cv::RNG rng(3);
+  add_group(ps, rng, 300, {18, 115}, 4.0, {1, 0}, 1.0f / 600);
+  add_group(ps, rng, 300, {160, 115}, 4.0, {1, 0}, 1.0f / 600);
+  const auto clusters = cluster_particles(ps, ev, ClusterConfig{});
+  ASSERT_EQ(clusters.size(), 2u);
+  for (const auto& c : clusters) {
+    if (c.mean.x < 80) {
+      EXPECT_NEAR(c.box.x, -0.5, 1e-9) << "the entering object's box reaches the left edge";
+      EXPECT_NEAR(c.box.x + c.box.width, 27.5, 1e-9);
+    } else {
+      EXPECT_NEAR(c.box.x, 149.5, 1e-9) << "a box away from the band is left alone";
+      EXPECT_NEAR(c.box.width, 20.0, 1e-9);
+    }
+    EXPECT_NEAR(c.box.y, 99.5, 1e-9);
+    EXPECT_NEAR(c.box.height, 30.0, 1e-9);
+  }
+  // With the band seen (valid everywhere), the entering object's box stays its support.
+  ev.valid.setTo(255);
+  for (const auto& c : cluster_particles(ps, ev, ClusterConfig{})) {
+    if (c.mean.x < 80) EXPECT_NEAR(c.box.x, 7.5, 1e-9);
+  }
+}
