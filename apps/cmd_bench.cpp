@@ -120,18 +120,33 @@ void run_bench(const BenchOptions& o) {
     }
   }
 
-  // Two-pass against the RANSAC baseline on the same correspondences.
+  // Two-pass against the RANSAC baseline on the same correspondences: each fit with its
+  // reused scratch (as in a stream), both timed `repeat` times per frame pair with the order
+  // alternating (neither always gets the warmer cache); medians over all timings.
   CorrespondenceFinder finder(config.ego.features);
+  TwoPassScratch two_pass_scratch;
+  RansacScratch ransac_scratch;
   std::vector<double> two_pass_ms, ransac_ms, two_pass_err, ransac_err;
   for (std::size_t i = 1; i < bench.frames.size(); ++i) {
     const Correspondences corr = finder.find(bench.frames[i - 1], bench.frames[i]);
-    auto t0 = Clock::now();
-    const EgoMotion tp = fit_two_pass(corr, config.ego.model, config.ego.two_pass, size);
-    auto t1 = Clock::now();
-    const EgoMotion rs = fit_ransac(corr, config.ego.model, config.ego.ransac, size);
-    auto t2 = Clock::now();
-    two_pass_ms.push_back(ms_between(t0, t1));
-    ransac_ms.push_back(ms_between(t1, t2));
+    EgoMotion tp, rs;
+    for (int r = 0; r < o.repeat; ++r) {
+      auto time_two_pass = [&] {
+        const auto t0 = Clock::now();
+        tp = fit_two_pass(corr, config.ego.model, config.ego.two_pass, size, two_pass_scratch);
+        two_pass_ms.push_back(ms_between(t0, Clock::now()));
+      };
+      auto time_ransac = [&] {
+        const auto t0 = Clock::now();
+        rs = fit_ransac(corr, config.ego.model, config.ego.ransac, size, ransac_scratch);
+        ransac_ms.push_back(ms_between(t0, Clock::now()));
+      };
+      if (r % 2 == 0) {
+        time_two_pass(), time_ransac();
+      } else {
+        time_ransac(), time_two_pass();
+      }
+    }
     if (!bench.ego_truth.empty()) {
       if (tp.ok) two_pass_err.push_back(mean_grid_error(tp.warp, bench.ego_truth[i - 1], size));
       if (rs.ok) ransac_err.push_back(mean_grid_error(rs.warp, bench.ego_truth[i - 1], size));

@@ -129,7 +129,10 @@ std::optional<Normalisation> normalisation(std::span<const cv::Point2f> pts, std
   double dist = 0;
   for (std::size_t i = 0; i < pts.size(); ++i) {
     if (!use.empty() && !use[i]) continue;
-    dist += std::hypot(pts[i].x - nm.cx, pts[i].y - nm.cy);
+    // sqrt of the sum of squares, not std::hypot: the coordinates are far from overflow, and
+    // hypot cost a third of an iterated fit (perf, bench_registration Fit/two-pass).
+    const double dx = pts[i].x - nm.cx, dy = pts[i].y - nm.cy;
+    dist += std::sqrt(dx * dx + dy * dy);
   }
   dist /= n;
   if (!(dist > 1e-9)) return std::nullopt;
@@ -206,6 +209,20 @@ Warp warp_from_params(WarpModelKind model, std::span<const double> params) {
 }
 
 }  // namespace detail
+
+bool NormalisedCorrespondences::set(std::span<const cv::Point2f> prev_pts, std::span<const cv::Point2f> cur_pts) {
+  const auto np = detail::normalisation(prev_pts, {});
+  const auto nc = detail::normalisation(cur_pts, {});
+  const std::size_t n = prev_pts.size();
+  x.resize(n), y.resize(n), u.resize(n), v.resize(n);  // no-op once the capacity is there
+  if (!np || !nc || cur_pts.size() != n) return false;
+  prev = *np, cur = *nc;
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = prev.scale * (prev_pts[i].x - prev.cx), y[i] = prev.scale * (prev_pts[i].y - prev.cy);
+    u[i] = cur.scale * (cur_pts[i].x - cur.cx), v[i] = cur.scale * (cur_pts[i].y - cur.cy);
+  }
+  return true;
+}
 
 Warp make_warp(WarpModelKind model, std::span<const double> params, cv::Size frame) {
   Warp w = detail::warp_from_params(model, params);

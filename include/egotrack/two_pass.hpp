@@ -11,6 +11,7 @@
 #include "egotrack/ego_motion.hpp"
 #include "egotrack/features.hpp"
 #include "egotrack/types.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 
@@ -18,6 +19,7 @@ namespace egotrack {
 struct TwoPassScratch {
   std::vector<std::uint8_t> use, next;
   std::vector<double> residual, sorted;
+  NormalisedCorrespondences points;  ///< The correspondences, normalised once per fit.
 };
 
 /// The iterated least-squares fit of `model` on given correspondences.

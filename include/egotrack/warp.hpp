@@ -10,10 +10,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
@@ -113,6 +115,54 @@ Warp warp_from_params(WarpModelKind model, std::span<const double> params);
 std::optional<Normalisation> normalisation(std::span<const cv::Point2f> pts, std::span<const std::uint8_t> use);
 }  // namespace detail
 
+/// The map of model M with params `a` at (x, y): (rx(x, y) . a, ry(x, y) . a), through the
+/// design rows, i.e. exactly the parameterisation the fits use (the same values as Warp::map
+/// for M's kind, and in any coordinates the params were fitted in, pixels or normalised).
+template <LinearWarpModel M>
+[[nodiscard]] inline cv::Point2d model_map(const std::array<double, M::num_params>& a, double x, double y) {
+  constexpr int P = M::num_params;
+  std::array<double, P> rx{}, ry{};
+  M::design_rows(x, y, std::span<double, P>(rx), std::span<double, P>(ry));
+  double u = 0, v = 0;
+  for (int j = 0; j < P; ++j) u += rx[j] * a[j], v += ry[j] * a[j];
+  return {u, v};
+}
+
+namespace detail {
+/// The least-squares params of M on normalised correspondences: `each(sink)` calls
+/// sink(x, y, u, v) once per used correspondence (x, y) -> (u, v), coordinates already
+/// normalised. Normal equations in fixed-size matrices solved with a pivoting LDLT (no heap
+/// allocation; the conditioning comes from the normalisation). nullopt when fewer than P/2
+/// correspondences are used or the system is degenerate.
+template <LinearWarpModel M, class Each>
+[[nodiscard]] std::optional<std::array<double, M::num_params>> solve_normalised(Each&& each) {
+  constexpr int P = M::num_params;
+  Eigen::Matrix<double, P, P> AtA = Eigen::Matrix<double, P, P>::Zero();
+  Eigen::Matrix<double, P, 1> Atb = Eigen::Matrix<double, P, 1>::Zero();
+  std::array<double, P> rx{}, ry{};
+  int used = 0;
+  each([&](double x, double y, double u, double v) {
+    ++used;
+    M::design_rows(x, y, std::span<double, P>(rx), std::span<double, P>(ry));
+    const Eigen::Map<const Eigen::Matrix<double, P, 1>> ex(rx.data()), ey(ry.data());
+    AtA.noalias() += ex * ex.transpose() + ey * ey.transpose();
+    Atb.noalias() += ex * u + ey * v;
+  });
+  if (2 * used < P) return std::nullopt;
+  const Eigen::LDLT<Eigen::Matrix<double, P, P>> ldlt(AtA);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  // Rank check on the pivoted diagonal: normalised coordinates make the columns comparable,
+  // so a tiny pivot relative to the largest means a degenerate configuration.
+  const auto d = ldlt.vectorD().cwiseAbs();
+  if (!(d.minCoeff() > 1e-9 * d.maxCoeff())) return std::nullopt;
+  const Eigen::Matrix<double, P, 1> an = ldlt.solve(Atb);
+  if (!an.allFinite()) return std::nullopt;
+  std::array<double, P> out{};
+  for (int j = 0; j < P; ++j) out[j] = an(j);
+  return out;
+}
+}  // namespace detail
+
 /// Closed-form least-squares params of model M from correspondences prev[i] -> cur[i]
 /// (those with use[i] != 0, or all when `use` is empty), in pixel coordinates.
 ///
@@ -128,33 +178,60 @@ template <LinearWarpModel M>
   const auto np = detail::normalisation(prev, use);
   const auto nc = detail::normalisation(cur, use);
   if (!np || !nc) return std::nullopt;
-  Eigen::Matrix<double, P, P> AtA = Eigen::Matrix<double, P, P>::Zero();
-  Eigen::Matrix<double, P, 1> Atb = Eigen::Matrix<double, P, 1>::Zero();
-  std::array<double, P> rx{}, ry{};
-  int used = 0;
-  for (std::size_t i = 0; i < prev.size(); ++i) {
-    if (!use.empty() && !use[i]) continue;
-    ++used;
-    const double x = np->scale * (prev[i].x - np->cx), y = np->scale * (prev[i].y - np->cy);
-    const double u = nc->scale * (cur[i].x - nc->cx), v = nc->scale * (cur[i].y - nc->cy);
-    M::design_rows(x, y, std::span<double, P>(rx), std::span<double, P>(ry));
-    const Eigen::Map<const Eigen::Matrix<double, P, 1>> ex(rx.data()), ey(ry.data());
-    AtA.noalias() += ex * ex.transpose() + ey * ey.transpose();
-    Atb.noalias() += ex * u + ey * v;
-  }
-  if (2 * used < P) return std::nullopt;
-  const Eigen::LDLT<Eigen::Matrix<double, P, P>> ldlt(AtA);
-  if (ldlt.info() != Eigen::Success) return std::nullopt;
-  // Rank check on the pivoted diagonal: normalised coordinates make the columns comparable,
-  // so a tiny pivot relative to the largest means a degenerate configuration.
-  const auto d = ldlt.vectorD().cwiseAbs();
-  if (!(d.minCoeff() > 1e-9 * d.maxCoeff())) return std::nullopt;
-  const Eigen::Matrix<double, P, 1> an = ldlt.solve(Atb);
-  if (!an.allFinite()) return std::nullopt;
+  const auto an = detail::solve_normalised<M>([&](auto&& sink) {
+    for (std::size_t i = 0; i < prev.size(); ++i) {
+      if (!use.empty() && !use[i]) continue;
+      sink(np->scale * (prev[i].x - np->cx), np->scale * (prev[i].y - np->cy), nc->scale * (cur[i].x - nc->cx),
+           nc->scale * (cur[i].y - nc->cy));
+    }
+  });
+  if (!an) return std::nullopt;
   std::array<double, P> a{};
-  if (!detail::denormalise(M::kind, P, std::span<const double>(an.data(), P), *np, *nc, a)) return std::nullopt;
+  if (!detail::denormalise(M::kind, P, *an, *np, *nc, a)) return std::nullopt;
   return a;
 }
+
+/// Correspondences normalised once, for many fits on subsets of them (iterated least
+/// squares): each fit then neither renormalises nor converts back, and residuals come out
+/// of the normalised coordinates (the normalisation of cur is isotropic, so a distance there
+/// is the pixel distance times cur.scale). Buffers are reused across calls of set().
+struct NormalisedCorrespondences {
+  Normalisation prev, cur;         ///< Over all correspondences.
+  std::vector<double> x, y, u, v;  ///< Normalised prev (x, y) and cur (u, v), index-aligned.
+
+  /// Normalises prev -> cur (same sizes). False when either set has all points coincident.
+  bool set(std::span<const cv::Point2f> prev_pts, std::span<const cv::Point2f> cur_pts);
+  [[nodiscard]] std::size_t size() const { return x.size(); }
+
+  /// Least-squares params of M in normalised coordinates from those with use[i] != 0
+  /// (use.size() == size()). Same nullopt rules as fit_params.
+  template <LinearWarpModel M>
+  [[nodiscard]] std::optional<std::array<double, M::num_params>> fit(std::span<const std::uint8_t> use) const {
+    return detail::solve_normalised<M>([&](auto&& sink) {
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        if (use[i]) sink(x[i], y[i], u[i], v[i]);
+      }
+    });
+  }
+  /// residual[i] = |cur_i - w(prev_i)| in pixels, w given by normalised params `an` of M.
+  template <LinearWarpModel M>
+  void residuals(const std::array<double, M::num_params>& an, std::span<double> residual) const {
+    const double to_pixels = 1.0 / cur.scale;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const cv::Point2d m = model_map<M>(an, x[i], y[i]);
+      const double du = m.x - u[i], dv = m.y - v[i];
+      residual[i] = std::sqrt(du * du + dv * dv) * to_pixels;
+    }
+  }
+  /// Pixel params of M from normalised ones (nullopt never for the models here).
+  template <LinearWarpModel M>
+  [[nodiscard]] std::optional<std::array<double, M::num_params>> to_pixels(
+      const std::array<double, M::num_params>& an) const {
+    std::array<double, M::num_params> a{};
+    if (!detail::denormalise(M::kind, M::num_params, an, prev, cur, a)) return std::nullopt;
+    return a;
+  }
+};
 
 /// fit_params wrapped into a Warp. H_cur_prev is exact for the similarity and affine; for
 /// bilinear and pseudo-perspective it is the least-squares homography over the bounding box
