@@ -12,11 +12,14 @@
 /// byte-identical particles on any number of threads.
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <span>
 #include <type_traits>
 #include <vector>
@@ -24,7 +27,10 @@
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/config.hpp"
@@ -160,6 +166,8 @@ class AdaptiveParticleFilter {
     next_.reserve(n_max);
     weights_.reserve(n_max);
     bin_keys_.reserve(n_max);
+    cum_.reserve(n_max + 1);
+    teeth_.reserve(n_max);
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
     const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
@@ -256,37 +264,115 @@ class AdaptiveParticleFilter {
   }
 
   // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
-  // of the drawn sources on the way (each source's key inserted once, into an open-addressing
-  // table whose slots are stamped per pass instead of cleared). Returns the bin count.
+  // of the drawn sources. Returns the bin count.
+  //
+  // Why in two parts: one serial, branch-free pass forms the running sums of the weights
+  // (cum_[i + 1] = cum_[i] + w_i) and of the teeth (tooth += step) in the same order and
+  // precision as a serial walk would, so the sources drawn are bit-for-bit the serial ones.
+  // The walk itself (whose data-dependent branches cost more than the sums), the copies of
+  // the drawn states and the insertion of their bin keys (the cache misses of the bin table)
+  // then run in parallel over ranges of teeth, each starting from a binary search. The bin
+  // count is the size of a set, so it does not depend on how the teeth are split.
   int resample_counting(std::size_t n, double u0) {
+    next_.resize(n);  // no construction in steady state: next_ holds the previous generation
+    if (n == 0) return 0;
+    const std::size_t count = states_.size();
+    cum_.resize(count + 1);
+    teeth_.resize(n);
+    {
+      const float* w = weights_.data();
+      double* cum = cum_.data();
+      double* teeth = teeth_.data();
+      const double step = 1.0 / static_cast<double>(n);
+      double c = 0.0, tooth = u0 * step;
+      cum[0] = 0.0;
+      const std::size_t both = std::min(count, n);  // two independent chains in one loop
+      for (std::size_t k = 0; k < both; ++k) {
+        cum[k + 1] = (c += w[k]);
+        teeth[k] = tooth;
+        tooth += step;
+      }
+      for (std::size_t k = both; k < count; ++k) cum[k + 1] = (c += w[k]);
+      for (std::size_t k = both; k < n; ++k) {
+        teeth[k] = tooth;
+        tooth += step;
+      }
+    }
     ++stamp_;
-    if (stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
+    if (stamp_ >= kStampLimit) {  // wrapped: clear stamps once every 2^31 passes
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
-    next_.clear();
-    if (n == 0) return 0;
+    const double* cum = cum_.data();
+    const double* teeth = teeth_.data();
+    const State* from = states_.data();
+    State* to = next_.data();
+    const std::size_t last = count - 1;
+    // A tooth draws the first source whose cumulative weight passes it (the last one when
+    // none does): what the serial walk "advance while cum + w_i <= tooth" finds.
+    auto copy_and_count = [&]<bool Concurrent>(const tbb::blocked_range<std::size_t>& r, int k) {
+      std::size_t i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[r.begin()]) - (cum + 1));
+      i = std::min(i, last);
+      std::size_t drawn_from = count;
+      for (std::size_t j = r.begin(); j != r.end(); ++j) {
+        while (i < last && cum[i + 1] <= teeth[j]) ++i;
+        to[j] = from[i];
+        if (i == drawn_from) continue;  // a source drawn several times is one bin insertion
+        drawn_from = i;
+        k += insert_bin<Concurrent>(bin_keys_[i]) ? 1 : 0;
+      }
+      return k;
+    };
+    if (single_threaded()) {  // no atomics needed
+      return copy_and_count.template operator()<false>(tbb::blocked_range<std::size_t>(0, n), 0);
+    }
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()), 0,
+        [&](const tbb::blocked_range<std::size_t>& r, int k) { return copy_and_count.template operator()<true>(r, k); },
+        std::plus<int>());
+  }
+
+  // True when TBB will run everything on this thread (a global_control limit of 1, as the
+  // tracker sets for --threads 1, or a one-thread arena).
+  static bool single_threaded() {
+    return tbb::this_task_arena::max_concurrency() <= 1 ||
+           tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
+  }
+
+  // Inserts `key` into the bin table of the current pass (slots stamped per pass instead of
+  // cleared); true when it was not there yet. With Concurrent, several threads may insert at
+  // once: a slot is claimed by a CAS on its stamp (stamp_ * 2, "claimed"), its key written,
+  // then the stamp set to stamp_ * 2 + 1 ("ready"); a prober that meets a claimed slot waits
+  // the two stores out before comparing keys. Slots are never released within a pass, so
+  // every key has one slot and each distinct key returns true exactly once.
+  template <bool Concurrent>
+  bool insert_bin(std::uint64_t key) {
     const std::size_t mask = bin_table_.size() - 1;
-    const double step = 1.0 / static_cast<double>(n);
-    double tooth = u0 * step, cum = 0.0;
-    int k = 0;
-    std::size_t i = 0, drawn_from = states_.size();  // source of the last insertion
-    const std::size_t last = states_.size() - 1;
-    for (std::size_t j = 0; j < n; ++j) {
-      while (i < last && cum + weights_[i] <= tooth) cum += weights_[i++];
-      next_.push_back(states_[i]);
-      tooth += step;
-      if (i == drawn_from) continue;
-      drawn_from = i;
-      const std::uint64_t key = bin_keys_[i];
-      std::size_t slot = Rng::mix(key) & mask;
-      while (bin_table_[slot].stamp == stamp_ && bin_table_[slot].key != key) slot = (slot + 1) & mask;
-      if (bin_table_[slot].stamp != stamp_) {
-        bin_table_[slot] = {key, stamp_};
-        ++k;
+    const std::uint32_t claimed = 2 * stamp_, ready = claimed + 1;
+    for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
+      BinSlot& b = bin_table_[slot];
+      if constexpr (!Concurrent) {
+        if (b.stamp != ready) {
+          b = {key, ready};
+          return true;
+        }
+        if (b.key == key) return false;
+      } else {
+        std::atomic_ref<std::uint32_t> stamp(b.stamp);
+        std::uint32_t seen = stamp.load(std::memory_order_acquire);
+        if (seen != ready && seen != claimed) {
+          if (stamp.compare_exchange_strong(seen, claimed, std::memory_order_acq_rel)) {
+            std::atomic_ref<std::uint64_t>(b.key).store(key, std::memory_order_relaxed);
+            stamp.store(ready, std::memory_order_release);
+            return true;
+          }
+        }
+        // Claimed by another thread: wait for its key (two stores away), then compare.
+        while ((seen = stamp.load(std::memory_order_acquire)) == claimed) {
+        }
+        if (std::atomic_ref<std::uint64_t>(b.key).load(std::memory_order_relaxed) == key) return false;
       }
     }
-    return k;
   }
 
   // Count of injected particles in a generation of n.
@@ -430,7 +516,12 @@ class AdaptiveParticleFilter {
       return;
     }
     const auto inv = static_cast<float>(1.0 / total);
-    for (auto& w : weights_) w *= inv;
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 4 * cs),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) weights[i] *= inv;
+        },
+        tbb::simple_partitioner());
   }
 
   Model model_;
@@ -446,6 +537,8 @@ class AdaptiveParticleFilter {
     std::uint32_t stamp = 0;
   };
   std::vector<BinSlot> bin_table_;
+  std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
+  static constexpr std::uint32_t kStampLimit = 1U << 31;  // stamps are 2 stamp_ (+ 1)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;
