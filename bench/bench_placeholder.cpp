@@ -1,4 +1,0 @@
-#include <benchmark/benchmark.h>
-static void BM_Nothing(benchmark::State& s) { for (auto _ : s) benchmark::DoNotOptimize(0); }
-BENCHMARK(BM_Nothing);
-BENCHMARK_MAIN();
