@@ -220,6 +220,65 @@ TEST(ParticleFilter, SameSeedSameParticlesOnOneAndTwoThreads) {
                            std::min(one.first.size(), other.first.size()) * sizeof(PositionVelocity)));
 }
 
+TEST(ParticleFilter, SpawnDrawsIsWhatSpawnAtTakes) {
+  // The parallel injection places each spawned particle's numbers by this count.
+  const PositionVelocityModel model{ParticleFilterConfig{}};
+  Rng a(42), b(42);
+  (void)model.spawn_at({10.0f, 20.0f}, a);
+  b.discard(PositionVelocityModel::spawn_draws);
+  EXPECT_EQ(a.next(), b.next());
+}
+
+// The default model without spawn_draws: the filter injects serially.
+class SerialSpawnModel {
+ public:
+  using State = PositionVelocity;
+  explicit SerialSpawnModel(const ParticleFilterConfig& c) : m_(c) {}
+  void predict(State& s, const EgoMotion& ego, Rng& rng) const { m_.predict(s, ego, rng); }
+  [[nodiscard]] float likelihood(const State& s, const MotionEvidence& ev) const { return m_.likelihood(s, ev); }
+  [[nodiscard]] std::uint64_t bin(const State& s) const { return m_.bin(s); }
+  [[nodiscard]] State spawn_at(cv::Point2f p, Rng& rng) const { return m_.spawn_at(p, rng); }
+
+ private:
+  PositionVelocityModel m_;
+};
+
+TEST(ParticleFilter, ParallelInjectionAndResamplingEqualTheSerialOnes) {
+  // Two threads with the default model (parallel injection, parallel resampling walk and bin
+  // count) against one thread with a model that forces serial injection: the same particles,
+  // bit for bit, and the same KLD counts, over frames where the count adapts.
+  ParticleFilterConfig cfg;
+  cfg.n_min = 500;
+  cfg.n_max = 8000;
+  cfg.chunk = 64;
+  std::vector<std::size_t> sizes[2];
+  std::vector<int> bins[2];
+  auto steps = [&](auto& f, int k) {
+    for (int t = 0; t < 12; ++t) {
+      // Spread evidence first (the count rises), then one blob (it falls).
+      const cv::Mat d = t < 4 ? blob_image(kSize, {20, 20, 280, 200}, 0.3f) : blob_image(kSize, {60 + 4 * t, 90, 20, 30});
+      f.step(translation_ego(0.5, -0.25), make_evidence(d, t + 1));
+      sizes[k].push_back(f.size());
+      bins[k].push_back(f.occupied_bins());
+    }
+  };
+  std::vector<PositionVelocity> parallel;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    auto f = make_default_filter(cfg);
+    steps(f, 0);
+    parallel.assign(f.states().begin(), f.states().end());
+  }
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+  AdaptiveParticleFilter<SerialSpawnModel> g(SerialSpawnModel(cfg), cfg);
+  steps(g, 1);
+  EXPECT_EQ(sizes[0], sizes[1]);
+  EXPECT_EQ(bins[0], bins[1]);
+  EXPECT_NE(sizes[0].front(), sizes[0].back());  // the count did adapt
+  ASSERT_EQ(parallel.size(), g.size());
+  EXPECT_EQ(0, std::memcmp(parallel.data(), g.states().data(), parallel.size() * sizeof(PositionVelocity)));
+}
+
 TEST(ParticleFilter, ZeroEvidenceLeavesNoNaN) {
   ParticleFilterConfig cfg;
   auto f = make_default_filter(cfg);

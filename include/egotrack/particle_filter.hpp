@@ -56,6 +56,10 @@ class Rng {
     return z ^ (z >> 31);
   }
 
+  /// Skips the next k draws of next(): O(1), the stream is a counter (what lets a range of
+  /// draws be taken on another thread with the same numbers).
+  void discard(std::uint64_t k) { state_ += k * 0x9e3779b97f4a7c15ULL; }
+
   /// 64 random bits.
   std::uint64_t next() {
     state_ += 0x9e3779b97f4a7c15ULL;
@@ -112,8 +116,10 @@ class EvidenceSampler {
   /// Appends `count` positions drawn systematically (one comb of `count` teeth over the
   /// cumulative mass, a merge walk instead of a binary search per draw: O(cells + count) and
   /// branch-predictable; measured 11 % of a 20k-particle step before), each with a uniform
-  /// offset inside its cell. Precondition: !empty().
-  void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) const;
+  /// offset inside its cell. Takes 1 + 2 count draws of rng, in that order whatever the thread
+  /// count (ranges of the comb are walked in parallel, each from a binary search and its own
+  /// offset into the stream). Precondition: !empty().
+  void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out);
   /// Frame size of the last build.
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
@@ -123,6 +129,7 @@ class EvidenceSampler {
   cv::Size size_;
   int grid_cols_ = 0, grid_rows_ = 0;
   std::vector<double> cdf_;  // inclusive cumulative mass per grid cell, row-major
+  std::vector<double> teeth_;  // the comb of the last draw
   double total_ = 0.0;
   float xmax_ = 0, ymax_ = 0;  // largest positions inside the frame
 };
@@ -135,7 +142,9 @@ class EvidenceSampler {
 /// - `bin(s)`: the KLD histogram bin of s, as a 64-bit key;
 /// - `spawn_at(position, rng)`: a fresh state at a position the filter drew for injection
 ///   (from the evidence, or uniformly over the frame); the model supplies the rest (velocity).
-/// Optional: `position(s)` -> cv::Point2f enables ParticleFilterConfig::mode_balance.
+/// Optional: `position(s)` -> cv::Point2f enables ParticleFilterConfig::mode_balance;
+/// `static constexpr int spawn_draws`, the number of rng.next() calls one spawn_at makes
+/// (exactly), lets injection run in parallel with the serial random numbers.
 /// Calls on one model object may run concurrently: all of them must be const-thread-safe.
 template <class M>
 concept ParticleModel =
@@ -233,7 +242,11 @@ class AdaptiveParticleFilter {
   }
 
   // Appends `count` fresh particles to `out`: the evidence share of them at positions drawn
-  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions.
+  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions. All
+  // from one stream, in this order: the evidence positions, one spawn_at per evidence
+  // position, then (two uniforms, spawn_at) per uniform particle. With the model's
+  // spawn_draws the spawn_at calls run in parallel, each range of particles on a copy of the
+  // stream moved to its offset, so the particles equal the serial ones.
   void spawn(std::vector<State>& out, std::size_t count, double evidence_share, double uniform_share,
              const MotionEvidence& ev) {
     Rng rng = Rng::stream(config_.seed, generation_, kInjectStream);
@@ -244,12 +257,34 @@ class AdaptiveParticleFilter {
     }
     positions_.clear();
     if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
-    for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
     const cv::Size size = ev.size();
-    for (std::size_t i = n_ev; i < count; ++i) {
-      const cv::Point2f p(rng.uniform() * static_cast<float>(size.width) - 0.5f,
-                          rng.uniform() * static_cast<float>(size.height) - 0.5f);
-      out.push_back(model_.spawn_at(p, rng));
+    const auto width = static_cast<float>(size.width), height = static_cast<float>(size.height);
+    if constexpr (requires { { Model::spawn_draws } -> std::convertible_to<int>; }) {
+      constexpr std::uint64_t draws = Model::spawn_draws;
+      const std::size_t base = out.size();
+      out.resize(base + count);
+      State* dst = out.data() + base;
+      const Model& model = model_;
+      const cv::Point2f* pos = positions_.data();
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, count, 4 * chunk_size()),
+          [&](const tbb::blocked_range<std::size_t>& r) {
+            std::size_t j = r.begin();
+            Rng local = rng;
+            local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
+            for (; j < std::min(r.end(), n_ev); ++j) dst[j] = model.spawn_at(pos[j], local);
+            for (; j < r.end(); ++j) {
+              const cv::Point2f p(local.uniform() * width - 0.5f, local.uniform() * height - 0.5f);
+              dst[j] = model.spawn_at(p, local);
+            }
+          },
+          tbb::simple_partitioner());
+    } else {
+      for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
+      for (std::size_t i = n_ev; i < count; ++i) {
+        const cv::Point2f p(rng.uniform() * width - 0.5f, rng.uniform() * height - 0.5f);
+        out.push_back(model_.spawn_at(p, rng));
+      }
     }
   }
 

@@ -103,6 +103,8 @@ class PositionVelocityModel {
     return cell(s.x, inv_bin_) | cell(s.y, inv_bin_) << 16 | cell(s.vx, inv_bin_v_) << 32 | cell(s.vy, inv_bin_v_) << 48;
   }
 
+  /// Rng draws one spawn_at takes (two normals); lets the filter inject in parallel.
+  static constexpr int spawn_draws = 2;
   [[nodiscard]] State spawn_at(cv::Point2f p, Rng& rng) const {
     return {p.x, p.y, spawn_velocity_ * rng.normal(), spawn_velocity_ * rng.normal()};
   }
