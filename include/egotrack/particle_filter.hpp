@@ -21,6 +21,7 @@
 #include <functional>
 #include <limits>
 #include <span>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -402,8 +403,10 @@ class AdaptiveParticleFilter {
             return true;
           }
         }
-        // Claimed by another thread: wait for its key (two stores away), then compare.
-        while ((seen = stamp.load(std::memory_order_acquire)) == claimed) {
+        // Claimed by another thread: wait for its key (two stores away), then compare; yield
+        // when the claimer seems descheduled (an oversubscribed machine).
+        for (int spins = 0; (seen = stamp.load(std::memory_order_acquire)) == claimed; ++spins) {
+          if (spins > 64) std::this_thread::yield();
         }
         if (std::atomic_ref<std::uint64_t>(b.key).load(std::memory_order_relaxed) == key) return false;
       }
