@@ -12,19 +12,26 @@
 /// byte-identical particles on any number of threads.
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <span>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/config.hpp"
@@ -49,6 +56,10 @@ class Rng {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     return z ^ (z >> 31);
   }
+
+  /// Skips the next k draws of next(): O(1), the stream is a counter (what lets a range of
+  /// draws be taken on another thread with the same numbers).
+  void discard(std::uint64_t k) { state_ += k * 0x9e3779b97f4a7c15ULL; }
 
   /// 64 random bits.
   std::uint64_t next() {
@@ -106,8 +117,10 @@ class EvidenceSampler {
   /// Appends `count` positions drawn systematically (one comb of `count` teeth over the
   /// cumulative mass, a merge walk instead of a binary search per draw: O(cells + count) and
   /// branch-predictable; measured 11 % of a 20k-particle step before), each with a uniform
-  /// offset inside its cell. Precondition: !empty().
-  void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) const;
+  /// offset inside its cell. Takes 1 + 2 count draws of rng, in that order whatever the thread
+  /// count (ranges of the comb are walked in parallel, each from a binary search and its own
+  /// offset into the stream). Precondition: !empty().
+  void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out);
   /// Frame size of the last build.
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
@@ -117,6 +130,7 @@ class EvidenceSampler {
   cv::Size size_;
   int grid_cols_ = 0, grid_rows_ = 0;
   std::vector<double> cdf_;  // inclusive cumulative mass per grid cell, row-major
+  std::vector<double> teeth_;  // the comb of the last draw
   double total_ = 0.0;
   float xmax_ = 0, ymax_ = 0;  // largest positions inside the frame
 };
@@ -129,7 +143,9 @@ class EvidenceSampler {
 /// - `bin(s)`: the KLD histogram bin of s, as a 64-bit key;
 /// - `spawn_at(position, rng)`: a fresh state at a position the filter drew for injection
 ///   (from the evidence, or uniformly over the frame); the model supplies the rest (velocity).
-/// Optional: `position(s)` -> cv::Point2f enables ParticleFilterConfig::mode_balance.
+/// Optional: `position(s)` -> cv::Point2f enables ParticleFilterConfig::mode_balance;
+/// `static constexpr int spawn_draws`, the number of rng.next() calls one spawn_at makes
+/// (exactly), lets injection run in parallel with the serial random numbers.
 /// Calls on one model object may run concurrently: all of them must be const-thread-safe.
 template <class M>
 concept ParticleModel =
@@ -160,6 +176,8 @@ class AdaptiveParticleFilter {
     next_.reserve(n_max);
     weights_.reserve(n_max);
     bin_keys_.reserve(n_max);
+    cum_.reserve(n_max + 1);
+    teeth_.reserve(n_max);
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
     const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
@@ -225,7 +243,11 @@ class AdaptiveParticleFilter {
   }
 
   // Appends `count` fresh particles to `out`: the evidence share of them at positions drawn
-  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions.
+  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions. All
+  // from one stream, in this order: the evidence positions, one spawn_at per evidence
+  // position, then (two uniforms, spawn_at) per uniform particle. With the model's
+  // spawn_draws the spawn_at calls run in parallel, each range of particles on a copy of the
+  // stream moved to its offset, so the particles equal the serial ones.
   void spawn(std::vector<State>& out, std::size_t count, double evidence_share, double uniform_share,
              const MotionEvidence& ev) {
     Rng rng = Rng::stream(config_.seed, generation_, kInjectStream);
@@ -236,12 +258,34 @@ class AdaptiveParticleFilter {
     }
     positions_.clear();
     if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
-    for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
     const cv::Size size = ev.size();
-    for (std::size_t i = n_ev; i < count; ++i) {
-      const cv::Point2f p(rng.uniform() * static_cast<float>(size.width) - 0.5f,
-                          rng.uniform() * static_cast<float>(size.height) - 0.5f);
-      out.push_back(model_.spawn_at(p, rng));
+    const auto width = static_cast<float>(size.width), height = static_cast<float>(size.height);
+    if constexpr (requires { { Model::spawn_draws } -> std::convertible_to<int>; }) {
+      constexpr std::uint64_t draws = Model::spawn_draws;
+      const std::size_t base = out.size();
+      out.resize(base + count);
+      State* dst = out.data() + base;
+      const Model& model = model_;
+      const cv::Point2f* pos = positions_.data();
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, count, 4 * chunk_size()),
+          [&](const tbb::blocked_range<std::size_t>& r) {
+            std::size_t j = r.begin();
+            Rng local = rng;
+            local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
+            for (; j < std::min(r.end(), n_ev); ++j) dst[j] = model.spawn_at(pos[j], local);
+            for (; j < r.end(); ++j) {
+              const cv::Point2f p(local.uniform() * width - 0.5f, local.uniform() * height - 0.5f);
+              dst[j] = model.spawn_at(p, local);
+            }
+          },
+          tbb::simple_partitioner());
+    } else {
+      for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
+      for (std::size_t i = n_ev; i < count; ++i) {
+        const cv::Point2f p(rng.uniform() * width - 0.5f, rng.uniform() * height - 0.5f);
+        out.push_back(model_.spawn_at(p, rng));
+      }
     }
   }
 
@@ -256,37 +300,117 @@ class AdaptiveParticleFilter {
   }
 
   // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
-  // of the drawn sources on the way (each source's key inserted once, into an open-addressing
-  // table whose slots are stamped per pass instead of cleared). Returns the bin count.
+  // of the drawn sources. Returns the bin count.
+  //
+  // Why in two parts: one serial, branch-free pass forms the running sums of the weights
+  // (cum_[i + 1] = cum_[i] + w_i) and of the teeth (tooth += step) in the same order and
+  // precision as a serial walk would, so the sources drawn are bit-for-bit the serial ones.
+  // The walk itself (whose data-dependent branches cost more than the sums), the copies of
+  // the drawn states and the insertion of their bin keys (the cache misses of the bin table)
+  // then run in parallel over ranges of teeth, each starting from a binary search. The bin
+  // count is the size of a set, so it does not depend on how the teeth are split.
   int resample_counting(std::size_t n, double u0) {
+    next_.resize(n);  // no construction in steady state: next_ holds the previous generation
+    if (n == 0) return 0;
+    const std::size_t count = states_.size();
+    cum_.resize(count + 1);
+    teeth_.resize(n);
+    {
+      const float* w = weights_.data();
+      double* cum = cum_.data();
+      double* teeth = teeth_.data();
+      const double step = 1.0 / static_cast<double>(n);
+      double c = 0.0, tooth = u0 * step;
+      cum[0] = 0.0;
+      const std::size_t both = std::min(count, n);  // two independent chains in one loop
+      for (std::size_t k = 0; k < both; ++k) {
+        cum[k + 1] = (c += w[k]);
+        teeth[k] = tooth;
+        tooth += step;
+      }
+      for (std::size_t k = both; k < count; ++k) cum[k + 1] = (c += w[k]);
+      for (std::size_t k = both; k < n; ++k) {
+        teeth[k] = tooth;
+        tooth += step;
+      }
+    }
     ++stamp_;
-    if (stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
+    if (stamp_ >= kStampLimit) {  // wrapped: clear stamps once every 2^31 passes
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
-    next_.clear();
-    if (n == 0) return 0;
+    const double* cum = cum_.data();
+    const double* teeth = teeth_.data();
+    const State* from = states_.data();
+    State* to = next_.data();
+    const std::size_t last = count - 1;
+    // A tooth draws the first source whose cumulative weight passes it (the last one when
+    // none does): what the serial walk "advance while cum + w_i <= tooth" finds.
+    auto copy_and_count = [&]<bool Concurrent>(const tbb::blocked_range<std::size_t>& r, int k) {
+      std::size_t i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[r.begin()]) - (cum + 1));
+      i = std::min(i, last);
+      std::size_t drawn_from = count;
+      for (std::size_t j = r.begin(); j != r.end(); ++j) {
+        while (i < last && cum[i + 1] <= teeth[j]) ++i;
+        to[j] = from[i];
+        if (i == drawn_from) continue;  // a source drawn several times is one bin insertion
+        drawn_from = i;
+        k += insert_bin<Concurrent>(bin_keys_[i]) ? 1 : 0;
+      }
+      return k;
+    };
+    if (single_threaded()) {  // no atomics needed
+      return copy_and_count.template operator()<false>(tbb::blocked_range<std::size_t>(0, n), 0);
+    }
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()), 0,
+        [&](const tbb::blocked_range<std::size_t>& r, int k) { return copy_and_count.template operator()<true>(r, k); },
+        std::plus<int>());
+  }
+
+  // True when TBB will run everything on this thread (a global_control limit of 1, as the
+  // tracker sets for --threads 1, or a one-thread arena).
+  static bool single_threaded() {
+    return tbb::this_task_arena::max_concurrency() <= 1 ||
+           tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
+  }
+
+  // Inserts `key` into the bin table of the current pass (slots stamped per pass instead of
+  // cleared); true when it was not there yet. With Concurrent, several threads may insert at
+  // once: a slot is claimed by a CAS on its stamp (stamp_ * 2, "claimed"), its key written,
+  // then the stamp set to stamp_ * 2 + 1 ("ready"); a prober that meets a claimed slot waits
+  // the two stores out before comparing keys. Slots are never released within a pass, so
+  // every key has one slot and each distinct key returns true exactly once.
+  template <bool Concurrent>
+  bool insert_bin(std::uint64_t key) {
     const std::size_t mask = bin_table_.size() - 1;
-    const double step = 1.0 / static_cast<double>(n);
-    double tooth = u0 * step, cum = 0.0;
-    int k = 0;
-    std::size_t i = 0, drawn_from = states_.size();  // source of the last insertion
-    const std::size_t last = states_.size() - 1;
-    for (std::size_t j = 0; j < n; ++j) {
-      while (i < last && cum + weights_[i] <= tooth) cum += weights_[i++];
-      next_.push_back(states_[i]);
-      tooth += step;
-      if (i == drawn_from) continue;
-      drawn_from = i;
-      const std::uint64_t key = bin_keys_[i];
-      std::size_t slot = Rng::mix(key) & mask;
-      while (bin_table_[slot].stamp == stamp_ && bin_table_[slot].key != key) slot = (slot + 1) & mask;
-      if (bin_table_[slot].stamp != stamp_) {
-        bin_table_[slot] = {key, stamp_};
-        ++k;
+    const std::uint32_t claimed = 2 * stamp_, ready = claimed + 1;
+    for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
+      BinSlot& b = bin_table_[slot];
+      if constexpr (!Concurrent) {
+        if (b.stamp != ready) {
+          b = {key, ready};
+          return true;
+        }
+        if (b.key == key) return false;
+      } else {
+        std::atomic_ref<std::uint32_t> stamp(b.stamp);
+        std::uint32_t seen = stamp.load(std::memory_order_acquire);
+        if (seen != ready && seen != claimed) {
+          if (stamp.compare_exchange_strong(seen, claimed, std::memory_order_acq_rel)) {
+            std::atomic_ref<std::uint64_t>(b.key).store(key, std::memory_order_relaxed);
+            stamp.store(ready, std::memory_order_release);
+            return true;
+          }
+        }
+        // Claimed by another thread: wait for its key (two stores away), then compare; yield
+        // when the claimer seems descheduled (an oversubscribed machine).
+        for (int spins = 0; (seen = stamp.load(std::memory_order_acquire)) == claimed; ++spins) {
+          if (spins > 64) std::this_thread::yield();
+        }
+        if (std::atomic_ref<std::uint64_t>(b.key).load(std::memory_order_relaxed) == key) return false;
       }
     }
-    return k;
   }
 
   // Count of injected particles in a generation of n.
@@ -430,7 +554,12 @@ class AdaptiveParticleFilter {
       return;
     }
     const auto inv = static_cast<float>(1.0 / total);
-    for (auto& w : weights_) w *= inv;
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 4 * cs),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) weights[i] *= inv;
+        },
+        tbb::simple_partitioner());
   }
 
   Model model_;
@@ -446,6 +575,8 @@ class AdaptiveParticleFilter {
     std::uint32_t stamp = 0;
   };
   std::vector<BinSlot> bin_table_;
+  std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
+  static constexpr std::uint32_t kStampLimit = 1U << 31;  // stamps are 2 stamp_ (+ 1)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;
