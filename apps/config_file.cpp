@@ -427,6 +427,9 @@ Table build_table() {
   t.add(EGOTRACK_KEY(detection.threshold, "Foreground is I_d > max(threshold, noise_factor * quantile of I_d over R)."));
   t.add(EGOTRACK_KEY(detection.quantile, "Quantile of I_d over R that sets the noise level (read from a histogram)."));
   t.add(EGOTRACK_KEY(detection.noise_factor, "Multiple of that quantile a foreground pixel must exceed."));
+  t.add(EGOTRACK_KEY(detection.shift_tolerance, "A pixel is unexplained when no shift of up to this many pixels (0-1) explains it, cur vs warped prev both ways; 0 = gate off."));
+  t.add(EGOTRACK_KEY(detection.gate_min_share, "Blobs with fewer unexplained pixels than this share of their pixels are dropped (misregistration residue)."));
+  t.add(EGOTRACK_KEY(detection.gate_blur, "Gaussian blur side applied to the current frame before that gate; must match compensation.blur (0 = none)."));
   t.add(EGOTRACK_KEY(detection.edge_mask, "Mask out straight edges (registration errors)."));
   t.add(EGOTRACK_KEY(detection.edge_source, "Where straight edges are found: Canny on the frame, or the thresholded difference (seed 000's literal variant)."));
   t.add(EGOTRACK_KEY(detection.canny_low, "Canny hysteresis low threshold, grey levels."));

@@ -218,6 +218,11 @@ void validate(const DetectionConfig& c) {
   require(c.threshold > 0.0 && c.threshold < 1.0, "detection.threshold", c.threshold, "lie in (0, 1)");
   require_share("detection.quantile", c.quantile);
   require_non_negative("detection.noise_factor", c.noise_factor);
+  require(c.shift_tolerance >= 0.0 && c.shift_tolerance <= 1.0, "detection.shift_tolerance", c.shift_tolerance,
+          "lie in [0, 1]");
+  require_share("detection.gate_min_share", c.gate_min_share);
+  require(c.gate_blur == 0 || (c.gate_blur >= 3 && c.gate_blur <= 31 && c.gate_blur % 2 == 1), "detection.gate_blur",
+          c.gate_blur, "be 0 or odd in [3, 31]");
   require_non_negative("detection.canny_low", c.canny_low);
   require(c.canny_high >= c.canny_low, "detection.canny_high", c.canny_high,
           fmt::format("not be below detection.canny_low ({})", c.canny_low));

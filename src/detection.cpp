@@ -30,6 +30,7 @@ ThresholdDetector::ThresholdDetector(const DetectionConfig& config) : config_(co
   // DESIGN.md measured 1-20 ms a frame for it in seed 000's port).
   const int d = config_.cluster_distance | 1;
   cluster_kernel_ = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d));
+  gate_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
   const int t = 2 * config_.edge_band - 1;
   edge_tolerance_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(std::max(t, 1), std::max(t, 1)));
 }
@@ -44,6 +45,7 @@ void ThresholdDetector::prepare(cv::Size size) {
   dilated_.create(size, CV_8U);
   tmp_.create(size, CV_8U);
   labels_.create(size, CV_32S);
+  for (cv::Mat* m : {&cur_blur_, &lo_, &hi_, &below_, &above_, &gate_, &gate2_}) m->create(size, CV_8U);
   points_.reserve(static_cast<size_t>(size.area() / 8));
 }
 
@@ -123,6 +125,46 @@ void ThresholdDetector::build_edge_mask(const cv::Mat& source, bool source_is_ed
   }
 }
 
+void ThresholdDetector::apply_shift_gate(const cv::Mat& W, const cv::Mat& cur_gray) {
+  // Misregistration by up to s px moves every background pixel by at most s: cur then lies
+  // within the range the warped previous frame takes over such shifts, and that frame within
+  // the range of cur. A moving object breaks that on part of its blob (its outline against
+  // the background at least); residue of misregistered texture breaks it almost nowhere,
+  // whatever its contrast (the edge mask only catches long straight edges). Applied per blob
+  // (gate_min_share), not per pixel: a pixel gate also erased textured objects moving by
+  // about a pixel over themselves (generator zoom seed 2: TPR 0.96 -> 0.54 with the true
+  // warp). Measured on the generator's mixed and rotate sequences, seed 1, whose
+  // Fourier-Mellin warps are ~0.5 px off: FDR 0.66 and 0.53 without the gate, 0.03 and 0
+  // with it. Erosion / dilation are OpenCV's separable min / max filters.
+  const cv::Mat* C = &cur_gray;
+  if (config_.gate_blur > 0) {
+    cv::GaussianBlur(cur_gray, cur_blur_, cv::Size(config_.gate_blur, config_.gate_blur), 0.0, 0.0,
+                     cv::BORDER_REPLICATE);
+    C = &cur_blur_;
+  }
+  // A shift by s <= 1 px, linearly interpolated, takes W(x) at most s of the way to its
+  // smallest / largest 8-neighbour: the range is [W - s (W - min), W + s (max - W)].
+  const double s = config_.shift_tolerance;
+  // gate_ = cur outside that range of W (saturating u8 differences are 0 inside it).
+  cv::erode(W, lo_, gate_kernel_);
+  cv::dilate(W, hi_, gate_kernel_);
+  cv::addWeighted(W, 1.0 - s, lo_, s, 0.0, lo_);
+  cv::addWeighted(W, 1.0 - s, hi_, s, 0.0, hi_);
+  cv::subtract(*C, hi_, above_);
+  cv::subtract(lo_, *C, below_);
+  cv::max(above_, below_, gate_);
+  // gate2_ = W outside the same range of cur.
+  cv::erode(*C, lo_, gate_kernel_);
+  cv::dilate(*C, hi_, gate_kernel_);
+  cv::addWeighted(*C, 1.0 - s, lo_, s, 0.0, lo_);
+  cv::addWeighted(*C, 1.0 - s, hi_, s, 0.0, hi_);
+  cv::subtract(W, hi_, above_);
+  cv::subtract(lo_, W, below_);
+  cv::max(above_, below_, gate2_);
+  cv::min(gate_, gate2_, gate_);
+  cv::compare(gate_, 0, gate_, cv::CMP_GT);
+}
+
 std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, const Frame& cur) {
   if (ev.diff.type() != CV_32F || ev.diff.size() != cur.gray.size() ||
       (!ev.valid.empty() && (ev.valid.type() != CV_8U || ev.valid.size() != ev.diff.size()))) {
@@ -138,6 +180,9 @@ std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, cons
   threshold_ = histogram_threshold(ev);
   cv::compare(ev.diff, threshold_, foreground_, cv::CMP_GT);
   if (!ev.valid.empty()) cv::bitwise_and(foreground_, ev.valid, foreground_);
+  const bool gated = config_.shift_tolerance > 0 && ev.warped_prev.size() == size_ &&
+                     ev.warped_prev.type() == CV_8U && cur.gray.type() == CV_8U;
+  if (gated) apply_shift_gate(ev.warped_prev, cur.gray);
 
   // 2. Edge mask.
   if (config_.edge_mask) {
@@ -171,13 +216,15 @@ std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, cons
   // pixel count come from the undilated foreground, so the dilation does not grow boxes.
   cv::dilate(foreground_, dilated_, cluster_kernel_);
   const int n = cv::connectedComponentsWithStats(dilated_, labels_, stats_, centroids_, 8, CV_32S);
-  blobs_.assign(static_cast<size_t>(n), Blob{size_.width, size_.height, -1, -1, 0});
+  blobs_.assign(static_cast<size_t>(n), Blob{size_.width, size_.height, -1, -1, 0, 0});
   for (int y = 0; y < size_.height; ++y) {
     const auto* f = foreground_.ptr<std::uint8_t>(y);
+    const auto* gt = gated ? gate_.ptr<std::uint8_t>(y) : f;
     const int* lab = labels_.ptr<int>(y);
     for (int x = 0; x < size_.width; ++x) {
       if (!f[x]) continue;
       Blob& b = blobs_[static_cast<size_t>(lab[x])];
+      b.unexplained += gt[x] ? 1 : 0;
       b.x0 = std::min(b.x0, x);
       b.y0 = std::min(b.y0, y);
       b.x1 = std::max(b.x1, x);
@@ -195,6 +242,9 @@ std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, cons
     if (w < config_.min_box_side || h < config_.min_box_side) continue;
     const double area = static_cast<double>(w) * h;
     if (area > max_area || b.count < config_.min_fill * area) continue;
+    // A blob that shifts of up to shift_tolerance px explain almost everywhere is residue of
+    // misregistration, not a moving object.
+    if (b.unexplained < config_.gate_min_share * b.count) continue;
     boxes.emplace_back(b.x0, b.y0, w, h);
   }
   std::sort(boxes.begin(), boxes.end(), [](const cv::Rect2d& a, const cv::Rect2d& b) { return a.area() > b.area(); });

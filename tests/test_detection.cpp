@@ -218,17 +218,18 @@ Sequence generate(int n_frames, unsigned seed) {
 }
 
 // The compensated difference as the lead's compensate() defines it (blur 3, margin 4,
-// noise floor 0.04), built here so the test does not depend on it.
+// noise floor 0.04; warped_prev is the blurred previous frame, warped), built here so the
+// test does not depend on it.
 MotionEvidence compensate_here(const Frame& prev, const Frame& cur, const EgoMotion& em) {
   const cv::Matx33d& H = em.warp.H_cur_prev;
   const cv::Mat A = (cv::Mat_<double>(2, 3) << H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2));
   cv::Mat warped, valid, p, c, diff;
-  cv::warpAffine(prev.gray, warped, A, cur.gray.size(), cv::INTER_LINEAR);
+  cv::GaussianBlur(prev.gray, p, cv::Size(3, 3), 0, 0, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(cur.gray, c, cv::Size(3, 3), 0, 0, cv::BORDER_REPLICATE);
+  cv::warpAffine(p, warped, A, cur.gray.size(), cv::INTER_LINEAR);
   cv::warpAffine(cv::Mat(cur.gray.size(), CV_8U, cv::Scalar(255)), valid, A, cur.gray.size(), cv::INTER_NEAREST);
   cv::erode(valid, valid, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
-  cv::GaussianBlur(warped, p, cv::Size(3, 3), 0);
-  cv::GaussianBlur(cur.gray, c, cv::Size(3, 3), 0);
-  cv::absdiff(p, c, diff);
+  cv::absdiff(warped, c, diff);
   diff.convertTo(diff, CV_32F, 1.0 / 255.0);
   cv::threshold(diff, diff, 0.04, 0, cv::THRESH_TOZERO);
   diff.setTo(0, valid == 0);
@@ -288,56 +289,85 @@ TEST(ThresholdDetector, FindsMovingObjectsOfAGeneratedSequence) {
 }
 
 // The generator's sequences (synth.hpp): Fourier-Mellin ego-motion, the compensated
-// difference, the detector; scored with evaluation.hpp's seed 000 object scores.
+// difference, the detector; scored with evaluation.hpp's seed 000 object scores, pooled over
+// six seeds per camera motion (single sequences vary: 3 objects, ~40 GT boxes each). Objects
+// less than 30% in view are ignore rows of the ground truth (synth.hpp): a detection on one is
+// neither a hit nor a false one. Every other detection counts.
 TEST(ThresholdDetector, SeedObjectScoresOnGeneratorSequences) {
   for (CameraMotion motion : {CameraMotion::Mixed, CameraMotion::Rotate, CameraMotion::Zoom}) {
+    std::vector<BoxRecord> gt_all, results_all;
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      SynthConfig sc;
+      sc.frames = 24;
+      sc.camera = motion;
+      sc.seed = seed;
+      const SynthSequence seq = generate_synthetic(sc);
+      FourierMellinEstimator fm{FourierMellinConfig{}};
+      ThresholdDetector det{DetectionConfig{}};
+      std::vector<BoxRecord> results, gt;
+      for (size_t t = 1; t < seq.frames.size(); ++t) {
+        const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
+        const auto ev = compensate_here(seq.frames[t - 1], seq.frames[t], em);
+        for (const auto& box : det.detect(ev, seq.frames[t])) {
+          results.push_back(BoxRecord{seq.frames[t].index, -1, box, 1.0, -1});
+        }
+      }
+      // The first frame has no difference: score frames 2..N.
+      for (const auto& r : seq.ground_truth)
+        if (r.frame > 1) gt.push_back(r);
+      const ObjectScores o = evaluate(gt, results).objects;
+      std::printf("generator %-6s seed %u: TPR %.3f FDR %.3f (tp %d partial %d fn %d fp %d gt %d detections %d)\n",
+                  std::string(to_string(motion)).c_str(), seed, o.tpr, o.fdr, o.n_tp, o.n_partial, o.n_fn, o.n_fp,
+                  o.n_gt, o.n_detections);
+      // Pool: frame numbers made unique per seed, so evaluate() sees one long sequence.
+      for (auto r : gt) {
+        r.frame += 1000 * static_cast<int>(seed);
+        gt_all.push_back(r);
+      }
+      for (auto r : results) {
+        r.frame += 1000 * static_cast<int>(seed);
+        results_all.push_back(r);
+      }
+    }
+    const ObjectScores o = evaluate(gt_all, results_all).objects;
+    std::printf("generator %-6s seeds 1-6: TPR %.3f FNR %.3f FDR %.3f (tp %d partial %d fn %d fp %d gt %d detections %d)\n",
+                std::string(to_string(motion)).c_str(), o.tpr, o.fnr, o.fdr, o.n_tp, o.n_partial, o.n_fn, o.n_fp,
+                o.n_gt, o.n_detections);
+    EXPECT_GE(o.tpr, 0.7) << to_string(motion);
+    EXPECT_LE(o.fdr, 0.1) << to_string(motion);
+  }
+}
+
+// The shift gate is what holds the FDR where the registration is a fraction of a pixel off:
+// generator seed 1 (mixed, rotate), whose Fourier-Mellin warps err by ~0.5 px, has many false
+// detections of misregistered texture without it.
+TEST(ThresholdDetector, ShiftGateDropsMisregistrationResidue) {
+  for (CameraMotion motion : {CameraMotion::Mixed, CameraMotion::Rotate}) {
     SynthConfig sc;
     sc.frames = 24;
     sc.camera = motion;
-    sc.seed = 5;  // the defaults were chosen on seed 8; this checks them on another draw
+    sc.seed = 1;
     const SynthSequence seq = generate_synthetic(sc);
     FourierMellinEstimator fm{FourierMellinConfig{}};
-    ThresholdDetector det{DetectionConfig{}};
-    std::vector<BoxRecord> results;
+    DetectionConfig off;
+    off.shift_tolerance = 0;
+    ThresholdDetector gated{DetectionConfig{}}, plain{off};
+    std::vector<BoxRecord> with, without;
     for (size_t t = 1; t < seq.frames.size(); ++t) {
       const EgoMotion em = fm.estimate(seq.frames[t - 1], seq.frames[t]);
       const auto ev = compensate_here(seq.frames[t - 1], seq.frames[t], em);
-      const auto boxes = det.detect(ev, seq.frames[t]);
-      for (const auto& box : boxes) {
-        results.push_back(BoxRecord{seq.frames[t].index, -1, box, 1.0, -1});
-      }
+      for (const auto& box : gated.detect(ev, seq.frames[t])) with.push_back({seq.frames[t].index, -1, box, 1.0, -1});
+      for (const auto& box : plain.detect(ev, seq.frames[t])) without.push_back({seq.frames[t].index, -1, box, 1.0, -1});
+      // The gate marks some pixels unexplained where objects are, not everywhere.
+      const double share = cv::countNonZero(gated.shift_gate()) / static_cast<double>(seq.frames[t].gray.total());
+      EXPECT_LT(share, 0.2) << to_string(motion) << " frame " << t + 1;
     }
-    // The first frame has no difference: score frames 2..N.
-    std::vector<BoxRecord> gt;
-    for (const auto& r : seq.ground_truth)
-      if (r.frame > 1) gt.push_back(r);
-    // The generator leaves out objects less than 30% in view (synth.hpp) instead of marking
-    // them as ignore regions, so a detection of an object entering or leaving would count as
-    // false. Those detections touch the frame border and no ground truth: they are left out
-    // of the score (and counted, so the report shows how many).
-    std::vector<BoxRecord> scored;
-    int border_unmatched = 0;
-    for (const auto& r : results) {
-      const bool on_border = r.box.x <= 1 || r.box.y <= 1 || r.box.br().x >= sc.size.width - 1 ||
-                             r.box.br().y >= sc.size.height - 1;
-      const bool touches_gt = std::any_of(gt.begin(), gt.end(), [&](const BoxRecord& g) {
-        return g.frame == r.frame && overlap(g.box, r.box) > 0;
-      });
-      if (on_border && !touches_gt) ++border_unmatched;
-      else scored.push_back(r);
-    }
-    const ObjectScores raw = evaluate(gt, results).objects;
-    const ObjectScores o = evaluate(gt, scored).objects;
-    std::printf("generator %-6s: TPR %.3f FNR %.3f FDR %.3f (tp %d partial %d fn %d fp %d gt %d detections %d; "
-                "%d border detections of objects not in the gt left out, FDR with them %.3f)\n",
-                std::string(to_string(motion)).c_str(), o.tpr, o.fnr, o.fdr, o.n_tp, o.n_partial, o.n_fn, o.n_fp,
-                o.n_gt, o.n_detections, border_unmatched, raw.fdr);
-    // Zoom is printed, not asserted: since synth commit 6c8d9a8 (objects kept smaller under
-    // zoom) the detector misses some of them (TPR 0.64 on seed 5; 0.93 before). Known, open.
-    if (motion != CameraMotion::Zoom) {
-      EXPECT_GE(o.tpr, 0.7) << to_string(motion);
-      EXPECT_LE(o.fdr, 0.1) << to_string(motion);
-    }
+    const ObjectScores a = evaluate(seq.ground_truth, with).objects, b = evaluate(seq.ground_truth, without).objects;
+    std::printf("generator %-6s seed 1: with the gate TPR %.3f FDR %.3f, without TPR %.3f FDR %.3f\n",
+                std::string(to_string(motion)).c_str(), a.tpr, a.fdr, b.tpr, b.fdr);
+    EXPECT_GT(b.fdr, 0.3) << to_string(motion) << ": the sequence no longer shows the problem";
+    EXPECT_LE(a.fdr, 0.1) << to_string(motion);
+    EXPECT_GE(a.tpr, 0.7) << to_string(motion);
   }
 }
 

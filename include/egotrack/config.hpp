@@ -255,6 +255,18 @@ struct DetectionConfig {
   double threshold = 0.06;
   double quantile = 0.9;
   double noise_factor = 2.0;
+  /// Shift-tolerant gate against misregistration (not in seed 000), px in [0, 1]: a pixel is
+  /// "unexplained" when no shift of up to this much explains it, i.e. cur lies outside the
+  /// range the warped previous frame takes over such shifts (linear between a pixel and its
+  /// 8 neighbours) and that frame outside the same range of cur. Needs
+  /// MotionEvidence::warped_prev (else skipped); 0 = off.
+  double shift_tolerance = 1.0;
+  /// Blobs with fewer unexplained pixels than this share of their foreground are dropped:
+  /// residue of misregistered texture, not a moving object.
+  double gate_min_share = 0.1;
+  /// Gaussian blur side the gate applies to cur.gray first; must match the blur of
+  /// MotionEvidence::warped_prev (compensation.blur), 0 = none.
+  int gate_blur = 3;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
   EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).

@@ -2,8 +2,9 @@
 /// @file detection.hpp
 /// Seed 000's motion detection by temporal differencing (3.II), as a stage on its own: it
 /// turns one frame's MotionEvidence into boxes of independently moving things, without the
-/// particle filter. Threshold (from a histogram), edge mask (straight edges are
-/// registration errors), morphology, clustering into blobs, boxes filtered by size and fill.
+/// particle filter. Threshold (from a histogram), a shift-tolerant gate (sub-pixel
+/// misregistration; not in the seed), edge mask (straight edges are registration errors),
+/// morphology, clustering into blobs, boxes filtered by size and fill.
 
 #include <cstdint>
 #include <vector>
@@ -33,8 +34,11 @@ class ThresholdDetector {
   [[nodiscard]] double last_threshold() const { return threshold_; }
   /// ... the foreground after edge mask and morphology (CV_8U, 255 = moving) ...
   [[nodiscard]] const cv::Mat& foreground() const { return foreground_; }
-  /// ... and the straight-edge mask that was removed from it (CV_8U, 255 = masked).
+  /// ... the straight-edge mask that was removed from it (CV_8U, 255 = masked) ...
   [[nodiscard]] const cv::Mat& edge_mask() const { return edge_mask_; }
+  /// ... and the shift gate: pixels no shift of up to shift_tolerance px explains (CV_8U,
+  /// 255; not computed, and stale, when the gate is off or the evidence has no warped_prev).
+  [[nodiscard]] const cv::Mat& shift_gate() const { return gate_; }
 
  private:
   void prepare(cv::Size size);
@@ -45,7 +49,10 @@ class ThresholdDetector {
   cv::Size size_{0, 0};
   double threshold_ = 0.0;
   std::vector<int> histogram_;
+  void apply_shift_gate(const cv::Mat& warped_prev, const cv::Mat& cur_gray);
+
   cv::Mat foreground_, edge_mask_, edges_, edges_prev_, dilated_, tmp_;
+  cv::Mat cur_blur_, lo_, hi_, below_, above_, gate_, gate2_, gate_kernel_;
   cv::Mat labels_, stats_, centroids_;
   cv::Mat open_kernel_, close_kernel_, cluster_kernel_, edge_tolerance_kernel_;
   // Per-label scratch, reused between frames.
@@ -53,6 +60,7 @@ class ThresholdDetector {
   std::vector<cv::Point> points_;
   struct Blob {
     int x0, y0, x1, y1, count;
+    int unexplained;  // pixels no small shift explains (the gate), or count without the gate
   };
   std::vector<Blob> blobs_;
 };
