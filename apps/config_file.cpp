@@ -366,6 +366,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.robust_refit, "Each refit drops the background's outliers by least median of squares before the eight-point fit (false = seed 003's plain fit)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of RANSAC F without IMU and of the final outlier removal, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));

@@ -58,6 +58,17 @@ void gather(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>
   }
 }
 
+/// MSAC's score of F: sum over all correspondences of min(d^2, t^2), d the epipolar distance.
+double truncated_cost(const cv::Matx33d& F, const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
+                      double t) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < prev.size(); ++i) {
+    const double d = epipolar_distance(F, prev[i], cur[i]);
+    sum += std::min(d * d, t * t);
+  }
+  return sum;
+}
+
 std::optional<cv::Matx33d> to_F(const cv::Mat& m) {
   if (m.rows != 3 || m.cols != 3) return std::nullopt;  // empty, or 9x3 (several 7-point solutions)
   cv::Matx33d F;
@@ -89,6 +100,7 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     F = *Fr;
   }
   std::vector<cv::Point2f> bp, bc;
+  cv::Mat refit_inliers;
   // The first split with the IMU prior is wider: the IMU's own error shifts the epipolar
   // lines (more where the flow is large), and a 1 px split would refit on a skewed background.
   int background = classify(F, prev, cur, F_prior ? cfg.prior_threshold : cfg.threshold, s);
@@ -101,7 +113,42 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     // Normalised eight-point (OpenCV's FM_8POINT normalises the points, Hartley 1997).
     const auto F8 = to_F(cv::findFundamentalMat(bp, bc, cv::FM_8POINT));
     if (!F8) return failed(s, "the eight-point fit failed");
-    F = *F8;
+    if (cfg.robust_refit) {
+      // The split's background still holds the movers that happen to lie near their epipolar
+      // lines (10-20% of it when objects cover half the image, more where they move along
+      // them), and a least-squares refit follows them: one bad start, the next split is
+      // worse, and so on (3-D turning scene, 50% coverage, noisy IMU: accuracy 0.94 -> 0.84
+      // -> 0.77 -> 0.73 over the refits of one pair). Candidates: F so far (the IMU's at
+      // first), the plain eight-point fit, and an eight-point fit on the inliers of least
+      // median of squares (robust while movers are under half of the split's background);
+      // the one with the lowest truncated cost over all correspondences wins (MSAC's score),
+      // so a refit never scores worse than the F it started from.
+      cv::Matx33d best = F;
+      double best_cost = truncated_cost(F, prev, cur, cfg.threshold);
+      const double plain_cost = truncated_cost(*F8, prev, cur, cfg.threshold);
+      if (plain_cost < best_cost) {
+        best = *F8;
+        best_cost = plain_cost;
+      }
+      const auto Fm = to_F(cv::findFundamentalMat(bp, bc, cv::FM_LMEDS, cfg.threshold, cfg.ransac_confidence,
+                                                  refit_inliers));
+      if (Fm && cv::countNonZero(refit_inliers) >= 8) {
+        std::size_t kept = 0;
+        for (int i = 0; i < refit_inliers.rows; ++i) {
+          if (!refit_inliers.at<uchar>(i)) continue;
+          bp[kept] = bp[static_cast<std::size_t>(i)];
+          bc[kept] = bc[static_cast<std::size_t>(i)];
+          ++kept;
+        }
+        bp.resize(kept);
+        bc.resize(kept);
+        const auto Fr = to_F(cv::findFundamentalMat(bp, bc, cv::FM_8POINT));
+        if (Fr && truncated_cost(*Fr, prev, cur, cfg.threshold) < best_cost) best = *Fr;
+      }
+      F = best;
+    } else {
+      F = *F8;
+    }
     ++s.iterations;
     // With the IMU prior the threshold steps down from prior_threshold to threshold over the
     // iterations: each refit is trusted a little more than the IMU before it.
@@ -125,7 +172,12 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
         }
       }
       const auto F8 = to_F(cv::findFundamentalMat(ip, ic, cv::FM_8POINT));
-      F = F8 ? *F8 : *Fr;
+      const cv::Matx33d Ff = F8 ? *F8 : *Fr;
+      // With robust_refit the final fit, too, must not score worse than the F before it.
+      if (!cfg.robust_refit ||
+          truncated_cost(Ff, prev, cur, cfg.threshold) <= truncated_cost(F, prev, cur, cfg.threshold)) {
+        F = Ff;
+      }
       background = classify(F, prev, cur, cfg.threshold, s);
     }
   }

@@ -267,26 +267,41 @@ TEST(EpipolarScene, AccuracyAt50PercentWithImu) {
   }
 }
 
-// Issue 7: IMU noise at realistic levels costs < 2 points of accuracy. Realistic for a
-// calibrated IMU between frames 0.1 s apart: 0.1 deg rotation noise and a 0.02 deg bias per
-// axis (a consumer gyro integrates well under that), 2 cm of translation noise (5% of the step).
+// Issue 7: IMU noise at realistic levels costs < 2 points of accuracy, at 20% and at 50%
+// coverage (where movers are most of the features and the refits must not follow those near
+// their epipolar lines: epipolar.robust_refit). Realistic for a calibrated IMU between frames
+// 0.1 s apart: 0.1 deg rotation noise and a 0.02 deg bias per axis (a consumer gyro integrates
+// well under that), 2 cm of translation noise (5% of the step).
 TEST(EpipolarScene, ImuNoiseCostsLessThanTwoPoints) {
-  for (auto path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
-    auto clean_cfg = scene(path, 0.2, kFrames);
-    auto noisy_cfg = clean_cfg;
-    noisy_cfg.imu_rotation_noise_deg = 0.1;
-    noisy_cfg.imu_translation_noise = 0.02;
-    noisy_cfg.imu_rotation_bias_deg = {0.02, -0.02, 0.02};
-    const auto& clean = cached_scene(clean_cfg);
-    const auto noisy = generate_scene3d(noisy_cfg);
-    // Same images, only the IMU differs.
-    ASSERT_EQ(cv::norm(clean.frames[3].gray, noisy.frames[3].gray, cv::NORM_INF), 0.0);
+  for (const auto& [path, coverage] : {std::pair{CameraPath::Forward, 0.2}, std::pair{CameraPath::Turning, 0.2},
+                                       std::pair{CameraPath::Lateral, 0.2}, std::pair{CameraPath::Forward, 0.5},
+                                       std::pair{CameraPath::Turning, 0.5}, std::pair{CameraPath::Lateral, 0.5}}) {
+    const auto& clean = cached_scene(scene(path, coverage, kFrames));
+    // The same images with a noisy IMU: the generator's error model (scene3d.hpp) applied to
+    // the true motion here, so the six scenes are rendered once (the 20% ones with the
+    // generator's own noisy IMU are EpipolarReport's rows).
+    Scene3dSequence noisy = clean;
+    std::mt19937 rng(17);
+    std::normal_distribution<double> N(0.0, 1.0);
+    const cv::Vec3d bias_deg(0.02, -0.02, 0.02);
+    for (std::size_t k = 0; k < noisy.imu.size(); ++k) {
+      const ImuSample& t = clean.imu_true[k];
+      cv::Vec3d r, d;
+      for (int i = 0; i < 3; ++i) {
+        r[i] = (bias_deg[i] + 0.1 * N(rng)) * CV_PI / 180.0;
+        d[i] = 0.02 * N(rng);
+      }
+      noisy.imu[k].q_cur_prev = matrix_to_quaternion(rotation_from_vector(r) * quaternion_to_matrix(t.q_cur_prev));
+      noisy.imu[k].t_cur_prev = t.t_cur_prev + d;
+    }
     const Score a = run_epipolar(clean, true), b = run_epipolar(noisy, true);
     EXPECT_EQ(b.failed, 0);
-    EXPECT_LT(a.accuracy() - b.accuracy(), 0.02) << to_string(path) << ": clean " << describe(a) << "; noisy "
-                                                 << describe(b);
-    std::printf("IMU noise, %s: clean %.4f, noisy %.4f\n", std::string(to_string(path)).c_str(), a.accuracy(),
-                b.accuracy());
+    EXPECT_LT(a.accuracy() - b.accuracy(), 0.02) << to_string(path) << " " << coverage << ": clean " << describe(a)
+                                                 << "; noisy " << describe(b);
+    // The noisy IMU still meets the accuracy targets.
+    EXPECT_GE(b.accuracy(), coverage < 0.3 ? 0.97 : 0.90) << to_string(path) << " " << coverage << ": " << describe(b);
+    std::printf("IMU noise, %s, %.0f%% coverage: clean %.4f, noisy %.4f\n", std::string(to_string(path)).c_str(),
+                coverage * 100, a.accuracy(), b.accuracy());
   }
 }
 

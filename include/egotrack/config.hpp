@@ -133,6 +133,11 @@ struct EpipolarConfig {
   /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
   double prior_threshold = 3.0;
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
+  /// Each refit first drops the split's background outliers by least median of squares
+  /// (cv::FM_LMEDS) and fits the eight-point F on the rest; false = seed 003's plain
+  /// eight-point fit on the whole background (followed movers near their epipolar lines when
+  /// objects cover half the image: docs/epipolar.md).
+  bool robust_refit = true;
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than
   /// `threshold`: at 1 px a wrong F that also explains part of an object often has more
