@@ -366,6 +366,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.robust_refit, "Each refit drops the background's outliers by least median of squares before the eight-point fit (false = seed 003's plain fit)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of RANSAC F without IMU and of the final outlier removal, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
@@ -429,6 +430,9 @@ Table build_table() {
   t.add(EGOTRACK_KEY(detection.threshold, "Foreground is I_d > max(threshold, noise_factor * quantile of I_d over R)."));
   t.add(EGOTRACK_KEY(detection.quantile, "Quantile of I_d over R that sets the noise level (read from a histogram)."));
   t.add(EGOTRACK_KEY(detection.noise_factor, "Multiple of that quantile a foreground pixel must exceed."));
+  t.add(EGOTRACK_KEY(detection.shift_tolerance, "A pixel is unexplained when no shift of up to this many pixels (0-1) explains it, cur vs warped prev both ways; 0 = gate off."));
+  t.add(EGOTRACK_KEY(detection.gate_min_share, "Blobs with fewer unexplained pixels than this share of their pixels are dropped (misregistration residue)."));
+  t.add(EGOTRACK_KEY(detection.gate_blur, "Gaussian blur side applied to the current frame before that gate; must match compensation.blur (0 = none)."));
   t.add(EGOTRACK_KEY(detection.edge_mask, "Mask out straight edges (registration errors)."));
   t.add(EGOTRACK_KEY(detection.edge_source, "Where straight edges are found: Canny on the frame, or the thresholded difference (seed 000's literal variant)."));
   t.add(EGOTRACK_KEY(detection.canny_low, "Canny hysteresis low threshold, grey levels."));

@@ -133,6 +133,11 @@ struct EpipolarConfig {
   /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
   double prior_threshold = 3.0;
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
+  /// Each refit first drops the split's background outliers by least median of squares
+  /// (cv::FM_LMEDS) and fits the eight-point F on the rest; false = seed 003's plain
+  /// eight-point fit on the whole background (followed movers near their epipolar lines when
+  /// objects cover half the image: docs/epipolar.md).
+  bool robust_refit = true;
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than
   /// `threshold`: at 1 px a wrong F that also explains part of an object often has more
@@ -259,6 +264,18 @@ struct DetectionConfig {
   double threshold = 0.06;
   double quantile = 0.9;
   double noise_factor = 2.0;
+  /// Shift-tolerant gate against misregistration (not in seed 000), px in [0, 1]: a pixel is
+  /// "unexplained" when no shift of up to this much explains it, i.e. cur lies outside the
+  /// range the warped previous frame takes over such shifts (linear between a pixel and its
+  /// 8 neighbours) and that frame outside the same range of cur. Needs
+  /// MotionEvidence::warped_prev (else skipped); 0 = off.
+  double shift_tolerance = 1.0;
+  /// Blobs with fewer unexplained pixels than this share of their foreground are dropped:
+  /// residue of misregistered texture, not a moving object.
+  double gate_min_share = 0.1;
+  /// Gaussian blur side the gate applies to cur.gray first; must match the blur of
+  /// MotionEvidence::warped_prev (compensation.blur), 0 = none.
+  int gate_blur = 3;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
   EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
