@@ -253,6 +253,8 @@ TEST(Clustering, BoxesReachTheFrameEdgeAcrossTheUnseenBand) {
   // With the band seen (valid everywhere), the entering object's box stays its support.
   ev.valid.setTo(255);
   for (const auto& c : cluster_particles(ps, ev, ClusterConfig{})) {
-    if (c.mean.x < 80) EXPECT_NEAR(c.box.x, 7.5, 1e-9);
+    if (c.mean.x < 80) {
+      EXPECT_NEAR(c.box.x, 7.5, 1e-9);
+    }
   }
 }
