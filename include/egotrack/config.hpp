@@ -180,8 +180,10 @@ struct CompensationConfig {
   int blur = 3;               ///< Gaussian blur kernel side applied before differencing (0 = off).
   double noise_floor = 0.04;  ///< Differences below this (in [0,1]) are set to 0.
   /// Weigh the difference down where the warped frame has strong gradients (parallax and
-  /// sub-pixel misregistration along edges): d' = d * g0 / (g0 + |grad|). 0 = off.
-  double gradient_suppression = 0.0;
+  /// sub-pixel misregistration along edges): d' = d * g0 / (g0 + |grad|), g0 in grey levels
+  /// per pixel. 0 = off. 20 raised DAVIS recall and precision and most generated sequences'
+  /// F1 (docs/tracking.md, "Parallax residue").
+  double gradient_suppression = 20.0;
   bool keep_raw_diff = true;  ///< Also compute the uncompensated difference (for panels).
 };
 
