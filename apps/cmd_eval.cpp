@@ -14,6 +14,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
+#include "config_file.hpp"
 #include "egotrack/error.hpp"
 #include "egotrack/evaluation.hpp"
 #include "egotrack/io.hpp"
@@ -27,6 +28,10 @@ using nlohmann::json;
 struct EvalArgs {
   std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
+  // eval.* from --config / --set; the flags above override them when given.
+  std::string config_file;
+  std::vector<std::string> sets;
+  bool has_iou = false, has_omega_b = false, has_omega_g = false, has_classes = false;
   int grid_step = 8;
   bool json = false;
   bool per_frame = false;
@@ -182,11 +187,14 @@ void run(const EvalArgs& a) {
     if (a.gt.empty()) throw ConfigError("--gt is required with --tracks / --boxes");
     if (a.tracks.empty() == a.boxes.empty()) throw ConfigError("--gt needs exactly one of --tracks and --boxes");
     EvaluationOptions o;
-    o.iou = a.iou;
-    o.omega_b = a.omega_b;
-    o.omega_g = a.omega_g;
-    o.classes.clear();
-    for (const auto& c : split(a.classes, ',')) o.classes.push_back(parse_int(c, "--classes"));
+    static_cast<EvaluationConfig&>(o) = cli::load_effective_config(a.config_file, a.sets).eval;
+    if (a.has_iou) o.iou = a.iou;
+    if (a.has_omega_b) o.omega_b = a.omega_b;
+    if (a.has_omega_g) o.omega_g = a.omega_g;
+    if (a.has_classes) {
+      o.classes.clear();
+      for (const auto& c : split(a.classes, ',')) o.classes.push_back(parse_int(c, "--classes"));
+    }
     parse_frames(a.frames, o);
     validate(static_cast<const EvaluationConfig&>(o));
     const bool untracked = !a.boxes.empty();
@@ -277,7 +285,15 @@ void setup(CLI::App& app) {
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
   cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
-  cmd->callback([args] { run(*args); });
+  cmd->add_option("--config", args->config_file, "YAML configuration: eval.* (see 'egotrack config --dump'); the flags above override it");
+  cmd->add_option("--set", args->sets, "Override one configuration key, e.g. --set eval.iou=0.3 (repeatable)");
+  cmd->callback([args, cmd] {
+    args->has_iou = cmd->count("--iou") > 0;
+    args->has_omega_b = cmd->count("--omega-b") > 0;
+    args->has_omega_g = cmd->count("--omega-g") > 0;
+    args->has_classes = cmd->count("--classes") > 0;
+    run(*args);
+  });
 }
 
 const bool registered = egotrack::cli::register_command(30, setup);

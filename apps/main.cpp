@@ -48,7 +48,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are not errors: CLI11 prints them.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    // One line like every other error (CLI11's own exit() adds "Run with --help ...").
+    std::fprintf(stderr, "egotrack: error: %s\n", e.what());
+    return e.get_exit_code();
   } catch (const InputError& e) {
     std::fprintf(stderr, "egotrack: error: %s\n", e.what());
     return 1;

@@ -2,6 +2,7 @@
 // registration errors, and detection of the moving objects of a generated sequence scored
 // with seed 000's object-level TPR / FDR.
 #include <cmath>
+#include <fstream>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -393,6 +394,29 @@ TEST(DetectCommand, WritesBoxesThatEvalScores) {
   EXPECT_EQ(test::run(test::cli().string() + " -q eval --gt " + (dir / "seq" / "gt.txt").string() + " --boxes " +
                       boxes.string() + " > " + (dir / "eval.txt").string()),
             0);
+  // eval reads eval.* from --config / --set; its flags override them.
+  auto eval_json = [&](const std::string& extra) {
+    const auto r = test::capture(test::cli().string() + " -q eval --json --gt " + (dir / "seq" / "gt.txt").string() +
+                                 " --boxes " + boxes.string() + " " + extra);
+    EXPECT_EQ(r.status, 0) << extra << ": " << r.text;
+    return r.text;
+  };
+  const auto iou_of = [](const std::string& text) {
+    const auto at = text.find("\"iou\":");
+    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + 6));
+  };
+  EXPECT_DOUBLE_EQ(iou_of(eval_json("")), 0.5);
+  EXPECT_DOUBLE_EQ(iou_of(eval_json("--set eval.iou=0.3")), 0.3);
+  {
+    std::ofstream cfg(dir / "eval.yaml");
+    cfg << "eval:\n  iou: 0.7\n";
+  }
+  EXPECT_DOUBLE_EQ(iou_of(eval_json("--config " + (dir / "eval.yaml").string())), 0.7);
+  EXPECT_DOUBLE_EQ(iou_of(eval_json("--config " + (dir / "eval.yaml").string() + " --iou 0.4")), 0.4);
+  const auto bad = test::capture(test::cli().string() + " -q eval --gt " + (dir / "seq" / "gt.txt").string() +
+                                 " --boxes " + boxes.string() + " --set eval.iou=2");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.text.find("eval.iou"), std::string::npos) << bad.text;
   // A missing input is a one-line error and a non-zero exit.
   EXPECT_NE(test::run(test::cli().string() + " -q detect " + (dir / "nothing").string() + " 2> " +
                       (dir / "err.txt").string()),

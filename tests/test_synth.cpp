@@ -494,10 +494,9 @@ TEST(SynthCli, BadValuesNameTheOption) {
     std::ifstream in(err);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_NE(text.find(option), std::string::npos) << args << " -> " << text;
-    // Our own checks give one line; CLI11's conversion errors add a "Run with --help" line.
-    if (args != "--frames abc") {
-      EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << "one line: " << text;
-    }
+    // One line, our own checks and CLI11's conversion errors alike.
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << "one line: " << text;
+    EXPECT_EQ(text.rfind("egotrack: error: ", 0), 0u) << text;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "gt.txt"));
 }
