@@ -11,6 +11,7 @@
 #include "egotrack/ego_motion.hpp"
 #include "egotrack/features.hpp"
 #include "egotrack/types.hpp"
+#include "egotrack/warp.hpp"
 
 namespace egotrack {
 
@@ -18,6 +19,7 @@ namespace egotrack {
 struct TwoPassScratch {
   std::vector<std::uint8_t> use, next;
   std::vector<double> residual, sorted;
+  NormalisedCorrespondences points;  ///< The correspondences, normalised once per fit.
 };
 
 /// The iterated least-squares fit of `model` on given correspondences.
@@ -44,6 +46,9 @@ class TwoPassEstimator : public EgoMotionEstimator {
   explicit TwoPassEstimator(const EstimatorConfig& config);
   [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "two-pass"; }
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
+    finder_.set_excluded_regions(regions_prev);
+  }
   /// The correspondences of the last estimate (for diagnostics and drawing).
   [[nodiscard]] const Correspondences& last_correspondences() const { return *last_; }
 
