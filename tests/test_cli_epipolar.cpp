@@ -42,20 +42,18 @@ void write_file(const fs::path& p, const std::string& text) {
   out << text;
 }
 
-/// A 3-D scene of `frames` frames at 320x240 (forward path, seed 3), written once per program.
-const fs::path& scene_dir() {
-  static const fs::path dir = [] {
-    const auto d = test::scratch("cli_epipolar/scene");
-    const auto r = capture(cli() + " -q synth " + d.string() + " --scene 3d --path forward --size 320x240 --frames 8 --seed 3");
-    EXPECT_EQ(r.status, 0) << r.text;
-    return d;
-  }();
-  return dir;
+/// A 3-D scene of 8 frames at 320x240 (forward path, seed 3), written by `egotrack synth`
+/// into the test's own scratch folder (ctest may run the tests of this file in parallel).
+fs::path make_scene(const std::string& test_name) {
+  const auto d = test::scratch("cli_epipolar/" + test_name + "/scene");
+  const auto r = capture(cli() + " -q synth " + d.string() + " --scene 3d --path forward --size 320x240 --frames 8 --seed 3");
+  EXPECT_EQ(r.status, 0) << r.text;
+  return d;
 }
 
 /// `track` with the epipolar estimator on the scene and the given IMU log / intrinsics.
-test::Output track(const fs::path& out, const fs::path& imu, const fs::path& intrinsics) {
-  return capture(cli() + " -q track " + scene_dir().string() + " -o " + out.string() +
+test::Output track(const fs::path& scene, const fs::path& out, const fs::path& imu, const fs::path& intrinsics) {
+  return capture(cli() + " -q track " + scene.string() + " -o " + out.string() +
                  " --no-video --estimator epipolar --imu " + imu.string() + " --intrinsics " + intrinsics.string());
 }
 
@@ -72,11 +70,11 @@ void expect_one_line_error(const test::Output& r, const std::string& must_contai
 
 TEST(CliEpipolar, TracksA3dSceneWithImuAndIntrinsics) {
   if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
-  const auto& scene = scene_dir();
+  const auto scene = make_scene("track");
   ASSERT_TRUE(fs::exists(scene / "imu.csv"));
   ASSERT_TRUE(fs::exists(scene / "K.yaml"));
-  const auto out = test::scratch("cli_epipolar/out");
-  const auto r = track(out, scene / "imu.csv", scene / "K.yaml");
+  const auto out = test::scratch("cli_epipolar/track/out");
+  const auto r = track(scene, out, scene / "imu.csv", scene / "K.yaml");
   ASSERT_EQ(r.status, 0) << r.text;
   for (const char* f : {"tracks.txt", "tracks.jsonl", "ego.csv", "summary.json"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
@@ -102,8 +100,8 @@ TEST(CliEpipolar, TracksA3dSceneWithImuAndIntrinsics) {
 
 TEST(CliEpipolar, BadImuLogNamesFileAndLine) {
   if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
-  const auto& scene = scene_dir();
-  const auto dir = test::scratch("cli_epipolar/bad_imu");
+  const auto scene = make_scene("bad_imu");
+  const auto dir = test::scratch("cli_epipolar/bad_imu/files");
   const auto good = lines_of(read_file(scene / "imu.csv"));
   ASSERT_GE(good.size(), 5u);  // header + a row per frame from the second on
   ASSERT_EQ(good[0].rfind("frame", 0), 0u) << good[0];
@@ -115,7 +113,7 @@ TEST(CliEpipolar, BadImuLogNamesFileAndLine) {
     text += '\n';
   }
   write_file(dir / "columns.csv", text);
-  expect_one_line_error(track(dir / "out1", dir / "columns.csv", scene / "K.yaml"),
+  expect_one_line_error(track(scene, dir / "out1", dir / "columns.csv", scene / "K.yaml"),
                         (dir / "columns.csv").string() + ":3: 7 columns, expected 8");
 
   // A frame left out: row 3 (frame 3) is dropped, so line 3 holds frame 4.
@@ -124,26 +122,26 @@ TEST(CliEpipolar, BadImuLogNamesFileAndLine) {
     if (i != 2) text += good[i] + '\n';
   }
   write_file(dir / "missing.csv", text);
-  expect_one_line_error(track(dir / "out2", dir / "missing.csv", scene / "K.yaml"),
+  expect_one_line_error(track(scene, dir / "out2", dir / "missing.csv", scene / "K.yaml"),
                         (dir / "missing.csv").string() + ":3: frame 4 follows frame 2: missing frame 3");
 
   // No such file.
-  expect_one_line_error(track(dir / "out3", dir / "nothing.csv", scene / "K.yaml"), (dir / "nothing.csv").string());
+  expect_one_line_error(track(scene, dir / "out3", dir / "nothing.csv", scene / "K.yaml"), (dir / "nothing.csv").string());
   EXPECT_FALSE(fs::exists(dir / "out1" / "tracks.txt"));
 }
 
 TEST(CliEpipolar, BadIntrinsicsNameFileAndLine) {
   if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
-  const auto& scene = scene_dir();
-  const auto dir = test::scratch("cli_epipolar/bad_k");
+  const auto scene = make_scene("bad_k");
+  const auto dir = test::scratch("cli_epipolar/bad_k/files");
   // YAML that does not parse: an unclosed sequence on line 4, which OpenCV's parser notices
   // on line 5.
   write_file(dir / "broken.yaml", "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: [3\n   cols: 3\n");
-  expect_one_line_error(track(dir / "out1", scene / "imu.csv", dir / "broken.yaml"),
+  expect_one_line_error(track(scene, dir / "out1", scene / "imu.csv", dir / "broken.yaml"),
                         (dir / "broken.yaml").string() + ":5: the intrinsics file does not parse");
   // A file that parses but holds no K.
   write_file(dir / "nok.yaml", "%YAML:1.0\n---\nwidth: 320\n");
-  expect_one_line_error(track(dir / "out2", scene / "imu.csv", dir / "nok.yaml"),
+  expect_one_line_error(track(scene, dir / "out2", scene / "imu.csv", dir / "nok.yaml"),
                         (dir / "nok.yaml").string() + ": no key 'K'");
   // The IMU needs the intrinsics (and the epipolar estimator).
   expect_one_line_error(capture(cli() + " -q track " + scene.string() + " -o " + (dir / "out3").string() +
