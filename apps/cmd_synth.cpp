@@ -28,6 +28,7 @@ struct SynthOptions {
   double imu_rotation_noise = 0.0;
   double imu_translation_noise = 0.0;
   bool stereo = false;
+  double baseline = 0.12;
 };
 
 cv::Size parse_size(const std::string& text);
@@ -50,6 +51,7 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
   c.imu_rotation_noise_deg = opt.imu_rotation_noise;
   c.imu_translation_noise = opt.imu_translation_noise;
   c.stereo = opt.stereo;
+  c.stereo_baseline = opt.baseline;
   try {
     egotrack::validate(c);
   } catch (const ConfigError& e) {
@@ -57,7 +59,8 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
     for (auto [key, flag] : {std::pair{"scene3d.frames", "--frames"}, std::pair{"scene3d.objects", "--objects"},
                              std::pair{"scene3d.noise_sigma", "--noise"}, std::pair{"scene3d.object_coverage", "--coverage"},
                              std::pair{"scene3d.imu_rotation_noise_deg", "--imu-rotation-noise"},
-                             std::pair{"scene3d.imu_translation_noise", "--imu-translation-noise"}}) {
+                             std::pair{"scene3d.imu_translation_noise", "--imu-translation-noise"},
+                             std::pair{"scene3d.stereo_baseline", "--baseline"}}) {
       if (msg.rfind(key, 0) == 0) msg = flag + msg.substr(std::string(key).size());
     }
     throw ConfigError(msg);
@@ -66,9 +69,9 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
   egotrack::write_scene3d(seq, opt.outdir);
   if (!egotrack::cli::global_options().quiet) {
     std::printf("wrote %zu frames (%dx%d, 3-D scene, path %s, seed %u) with masks/, gt.txt (%zu boxes), "
-                "camera_gt.csv, K.yaml and imu.csv to %s\n",
+                "camera_gt.csv, K.yaml%s and imu.csv to %s\n",
                 seq.frames.size(), c.size.width, c.size.height, std::string(egotrack::to_string(c.path)).c_str(), c.seed,
-                seq.ground_truth.size(), opt.outdir.c_str());
+                seq.ground_truth.size(), c.stereo ? ", right/, disparity/, calib.yaml" : "", opt.outdir.c_str());
   }
 }
 
@@ -105,7 +108,9 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--imu-translation-noise", opt->imu_translation_noise, "3d: IMU translation noise per frame, metres")
       ->capture_default_str();
-  cmd->add_flag("--stereo", opt->stereo, "3d: also render a right camera (right/)");
+  cmd->add_flag("--stereo", opt->stereo,
+                "3d: also render a right camera (right/), ground-truth disparity (disparity/) and calib.yaml");
+  cmd->add_option("--baseline", opt->baseline, "3d --stereo: stereo baseline, metres")->capture_default_str();
   cmd->callback([opt, cmd] {
     using egotrack::ConfigError;
     if (opt->scene != "2d" && opt->scene != "3d")

@@ -21,6 +21,8 @@
 #include "egotrack/imu.hpp"
 #include "egotrack/io.hpp"
 #include "egotrack/render.hpp"
+#include "egotrack/stereo.hpp"
+#include "egotrack/stereo_pipeline.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/video_writer.hpp"
 #include "progress.hpp"
@@ -38,6 +40,9 @@ struct TrackOptions {
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
   std::string imu, intrinsics;  // for --estimator epipolar
+  std::string right, stereo_calib;       // seed 002's stereo path
+  std::string evidence;                  // residual-flow | difference (default: by --right)
+  std::string stereo_boxes, stereo_motion;
   bool panels = false;
   bool no_video = false;
   bool strict = false;
@@ -50,6 +55,7 @@ struct TrackOptions {
 struct OutputPlan {
   fs::path dir;  // empty when only explicit files are written
   fs::path ego, tracks, jsonl, video, frames_dir, summary;
+  fs::path stereo_boxes, stereo_motion;  // stereo path only
 };
 
 OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool dataset, const std::string& name) {
@@ -73,6 +79,12 @@ OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool datas
   pick(o.tracks, plan.tracks);
   pick(o.jsonl, plan.jsonl);
   pick(o.video, plan.video);
+  if (!o.right.empty() && !plan.dir.empty()) {
+    plan.stereo_boxes = plan.dir / "stereo_boxes.txt";
+    plan.stereo_motion = plan.dir / "stereo_motion.csv";
+  }
+  pick(o.stereo_boxes, plan.stereo_boxes);
+  pick(o.stereo_motion, plan.stereo_motion);
   if (!o.frames_dir.empty()) plan.frames_dir = dataset ? fs::path(o.frames_dir) / name : fs::path(o.frames_dir);
   (void)input;
   return plan;
@@ -99,9 +111,11 @@ json cluster_json(const Cluster& c) {
           {"evidence", c.evidence}};
 }
 
-/// Running means of the per-stage times.
+/// Running means of the per-stage times (and of the stereo stages, when they run).
 struct StageStats {
   StageTimes sum;
+  StereoTimes stereo;
+  bool with_stereo = false;
   int frames = 0;
   void add(const StageTimes& t) {
     sum.ego += t.ego;
@@ -111,16 +125,49 @@ struct StageStats {
     sum.tracks += t.tracks;
     ++frames;
   }
+  void add(const StereoTimes& t) {
+    with_stereo = true;
+    stereo.disparity += t.disparity;
+    stereo.flow += t.flow;
+    stereo.odometry += t.odometry;
+    stereo.residual += t.residual;
+    stereo.segmentation += t.segmentation;
+  }
   [[nodiscard]] json to_json() const {
     auto stage = [&](double total_ms) {
       const double ms = frames ? total_ms / frames : 0.0;
       return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}};
     };
-    return {{"ego_motion", stage(sum.ego)},     {"compensation", stage(sum.compensation)},
-            {"particle_filter", stage(sum.filter)}, {"clusters", stage(sum.clusters)},
-            {"tracks", stage(sum.tracks)},      {"pipeline", stage(sum.total())}};
+    json out{{"ego_motion", stage(sum.ego)},     {"compensation", stage(sum.compensation)},
+             {"particle_filter", stage(sum.filter)}, {"clusters", stage(sum.clusters)},
+             {"tracks", stage(sum.tracks)},      {"pipeline", stage(sum.total() + stereo.total())}};
+    if (with_stereo) {
+      // The stereo path replaces ego_motion and compensation (both 0 then).
+      out["stereo_disparity"] = stage(stereo.disparity);
+      out["stereo_flow"] = stage(stereo.flow);
+      out["stereo_odometry"] = stage(stereo.odometry);
+      out["stereo_residual"] = stage(stereo.residual);
+      out["stereo_segmentation"] = stage(stereo.segmentation);
+    }
+    return out;
   }
 };
+
+/// Whether the residual-flow evidence runs, from --evidence and --right / --stereo-calib.
+bool stereo_requested(const TrackOptions& o) {
+  if (!o.evidence.empty() && o.evidence != "residual-flow" && o.evidence != "difference") {
+    throw ConfigError(fmt::format("--evidence '{}' must be residual-flow or difference", o.evidence));
+  }
+  const bool stereo_inputs = !o.right.empty() || !o.stereo_calib.empty();
+  if (o.evidence == "difference" && stereo_inputs) {
+    throw ConfigError("--right and --stereo-calib need --evidence residual-flow (difference is the mono path)");
+  }
+  if (!stereo_inputs && o.evidence != "residual-flow") return false;
+  if (o.right.empty() || o.stereo_calib.empty()) {
+    throw ConfigError("--evidence residual-flow needs --right RIGHT and --stereo-calib FILE together");
+  }
+  return true;
+}
 
 /// The tracker; with --imu / --intrinsics, around the epipolar estimator with that prior.
 Tracker make_tracker(const TrackOptions& o, const TrackerConfig& config) {
@@ -142,6 +189,28 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
   if (!plan.dir.empty()) fs::create_directories(plan.dir);
 
   Tracker tracker = make_tracker(o, config);
+  // Seed 002's stereo path: right frames read in step with the left ones.
+  std::optional<StereoPipeline> stereo;
+  std::optional<FrameSequence> right_frames;
+  std::optional<MotWriter> boxes_out;
+  std::optional<AtomicFile> motion_out;
+  if (!o.right.empty()) {
+    const StereoCalib calib = read_stereo_calib(o.stereo_calib);
+    const fs::path right(o.right);
+    if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
+    right_frames.emplace(right, o.sequence.frame_options(o.strict));
+    right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
+    if (right_frames->size() != frames.size()) {
+      throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
+                                   input.string(), frames.size()));
+    }
+    stereo.emplace(app_config.stereo, calib);
+    if (!plan.stereo_boxes.empty()) boxes_out.emplace(plan.stereo_boxes);
+    if (!plan.stereo_motion.empty()) {
+      motion_out.emplace(plan.stereo_motion);
+      motion_out->stream() << "frame,ok,vx,vy,vz,wx,wy,wz,corners,points,inliers,rms\n";
+    }
+  }
   std::optional<EgoCsvWriter> ego_out;
   std::optional<MotWriter> tracks_out;
   std::optional<AtomicFile> jsonl_out;
@@ -165,9 +234,38 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
   double fps_smoothed = 0.0;
   bool interrupted = false;
 
+  TrackerResult first_stereo;  // the stereo path's first frame: disparity only
   while (auto frame = frames.next()) {
     const auto t_frame = std::chrono::steady_clock::now();
-    const TrackerResult& r = tracker.process(*frame);
+    const TrackerResult* result = nullptr;
+    if (stereo) {
+      auto right_frame = right_frames->next();
+      if (!right_frame) {
+        throw InputError(fmt::format("{}: no right frame for left frame {} ({})", o.right, frame->index, frame->source));
+      }
+      const StereoResult& s = stereo->process(*frame, *right_frame);
+      if (s.first) {
+        first_stereo.frame = frame->index;
+        result = &first_stereo;
+      } else {
+        result = &tracker.process(*frame, s.ego, *s.evidence);
+        stats.add(s.times);
+        if (boxes_out) {
+          for (const auto& b : s.boxes) boxes_out->write(BoxRecord{frame->index, -1, b, 1.0, -1});
+          boxes_out->flush();
+        }
+        if (motion_out) {
+          const auto& m = s.motion;
+          motion_out->stream() << fmt::format("{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{},{:.4f}\n",
+                                              frame->index, m.ok ? 1 : 0, m.V[0], m.V[1], m.V[2], m.W[0], m.W[1],
+                                              m.W[2], m.corners, m.points, m.inliers, m.rms);
+          motion_out->flush();
+        }
+      }
+    } else {
+      result = &tracker.process(*frame);
+    }
+    const TrackerResult& r = *result;
     ++processed;
     if (!r.first) {
       stats.add(r.times);
@@ -230,6 +328,8 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
   if (jsonl_out) { jsonl_out->commit(); outputs["jsonl"] = plan.jsonl.string(); }
   if (video) { video->close(); outputs["video"] = video->path().string(); }
   if (pngs) { pngs->close(); outputs["frames_dir"] = plan.frames_dir.string(); }
+  if (boxes_out) { boxes_out->close(); outputs["stereo_boxes"] = plan.stereo_boxes.string(); }
+  if (motion_out) { motion_out->commit(); outputs["stereo_motion"] = plan.stereo_motion.string(); }
 
   json summary{{"sequence", name},
                {"input", input.string()},
@@ -237,6 +337,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
                {"seconds", seconds},
                {"fps", seconds > 0 ? processed / seconds : 0.0},
                {"stages", stats.to_json()},
+               {"evidence", stereo ? "residual-flow" : "difference"},
                {"ego_failures", ego_failures},
                {"tracks", confirmed_ids.size()},
                {"interrupted", interrupted},
@@ -253,10 +354,16 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
 void run_track(const TrackOptions& o) {
   StopRequest::install();
   const AppConfig app_config = o.overrides.apply_app();
+  const bool with_stereo = stereo_requested(o);
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
+  if (with_stereo) {
+    (void)read_stereo_calib(o.stereo_calib);  // a missing or unparsable file fails before any output
+    if (!fs::exists(o.right)) throw InputError(fmt::format("{}: no such file or folder (--right)", o.right));
+  }
 
   const bool dataset = fs::is_directory(input) && FrameSequence::is_dataset_root(input);
+  if (dataset && with_stereo) throw ConfigError("--right takes one sequence, not a dataset root");
   std::vector<std::pair<std::string, fs::path>> sequences;
   if (dataset) {
     for (const auto& entry : fs::directory_iterator(input)) {
@@ -319,6 +426,12 @@ void setup(CLI::App& app) {
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
   cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
+  cmd->add_option("--right", o->right, "Right camera's frames (folder or video, rectified) for seed 002's stereo path");
+  cmd->add_option("--stereo-calib", o->stereo_calib, "Stereo calibration (OpenCV YAML: K, baseline in metres)");
+  cmd->add_option("--evidence", o->evidence,
+                  "Motion evidence: residual-flow (stereo, default with --right) or difference (mono, default)");
+  cmd->add_option("--stereo-boxes", o->stereo_boxes, "Write seed 002's residual-flow boxes (MOTChallenge, id -1) here");
+  cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->callback([o] {

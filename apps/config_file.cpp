@@ -239,6 +239,10 @@ template <>
 struct Codec<EdgeMaskSource> : EnumCodec<EdgeMaskSource, kEdgeMaskSources, parse_edge_mask_source> {};
 template <>
 struct Codec<ColorMapKind> : EnumCodec<ColorMapKind, kColorMaps, parse_color_map> {};
+constexpr std::array kFlowMethods{FlowMethod::DisUltrafast, FlowMethod::DisFast, FlowMethod::DisMedium,
+                                  FlowMethod::Farneback};
+template <>
+struct Codec<FlowMethod> : EnumCodec<FlowMethod, kFlowMethods, parse_flow_method> {};
 
 // ---------------------------------------------------------------------------------------------
 // The table.
@@ -465,6 +469,40 @@ Table build_table() {
   t.add(EGOTRACK_KEY(eval.omega_g, "... and > omega_g of the ground-truth box's area."));
   t.add(EGOTRACK_KEY(eval.classes, "Ground-truth classes scored (MOTChallenge column 8; 1 = pedestrian); others are ignore regions."));
 
+  t.add(EGOTRACK_SECTION(stereo, "Seed 002's stereo-motion fusion: SGBM disparity, mixed flow, visual odometry, residual flow (docs/stereo.md)."));
+  t.add(EGOTRACK_KEY(stereo.num_disparities, "SGBM disparity search range, pixels (rounded up to a multiple of 16)."));
+  t.add(EGOTRACK_KEY(stereo.block_size, "SGBM matching block side, pixels (odd)."));
+  t.add(EGOTRACK_KEY(stereo.uniqueness, "SGBM uniqueness ratio, percent."));
+  t.add(EGOTRACK_KEY(stereo.speckle_window, "SGBM speckle filter region size (0 = off)."));
+  t.add(EGOTRACK_KEY(stereo.speckle_range, "SGBM speckle filter disparity range."));
+  t.add(EGOTRACK_KEY(stereo.disp12_max_diff, "SGBM left-right check tolerance, pixels (-1 = off)."));
+  t.add(EGOTRACK_KEY(stereo.three_way, "SGBM MODE_SGBM_3WAY (else MODE_SGBM)."));
+  t.add(EGOTRACK_KEY(stereo.min_disparity, "Disparities below this are invalid, pixels."));
+  t.add(EGOTRACK_KEY(stereo.flow, "Mixed flow between consecutive left frames: DIS (preset) or Farneback."));
+  t.add(EGOTRACK_KEY(stereo.vo_corners, "Harris corners detected for the visual odometry."));
+  t.add(EGOTRACK_KEY(stereo.vo_quality, "goodFeaturesToTrack quality level of those corners."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_distance, "Minimum corner spacing, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_ground_only, "Use only corners on the ground plane (seed 002's height constraint, Eq. 8)."));
+  t.add(EGOTRACK_KEY(stereo.camera_height, "Camera height above the ground, metres (vo_ground_only)."));
+  t.add(EGOTRACK_KEY(stereo.camera_tilt_deg, "Downward tilt of the optical axis, degrees (vo_ground_only)."));
+  t.add(EGOTRACK_KEY(stereo.ground_tolerance, "Height band of ground points, metres (vo_ground_only)."));
+  t.add(EGOTRACK_KEY(stereo.vo_discrete, "Eq. 7 with the matched position in the depth-change terms (exact in translation); false: the literal instantaneous model."));
+  t.add(EGOTRACK_KEY(stereo.vo_threshold, "RANSAC inlier threshold on the flow residual, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_iterations, "RANSAC iterations over 3-point samples."));
+  t.add(EGOTRACK_KEY(stereo.vo_refine, "Refine the rigid motion on the inliers with cv::solvePnPRefineLM."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_points, "Fewer inlier corners: the motion is not ok."));
+  t.add(EGOTRACK_KEY(stereo.vo_seed, "RANSAC random seed."));
+  t.add(EGOTRACK_KEY(stereo.residual_normalize, "Divide the residual flow by its predicted std (flow and disparity noise); false: pixels."));
+  t.add(EGOTRACK_KEY(stereo.flow_sigma, "Assumed std of the mixed flow, pixels (residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.disparity_sigma, "Assumed std of the disparity, pixels (residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.residual_floor, "Evidence = clamp((r - residual_floor) / residual_scale, 0, 1)."));
+  t.add(EGOTRACK_KEY(stereo.residual_scale, "See residual_floor (sigmas, or pixels without residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.margin, "Pixels this close to the border are invalid."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_threshold, "Seed 002 boxes: lower bound of the Otsu threshold on the residual."));
+  t.add(EGOTRACK_KEY(stereo.seg_close, "Seed 002 boxes: closing before connected components (0 = off)."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_area, "Seed 002 boxes: components with fewer pixels are dropped."));
+  t.add(EGOTRACK_KEY(stereo.seg_max_box_area, "Seed 002 boxes: larger boxes than this share of the frame are dropped."));
+
   for (std::size_t i = 0; i < t.entries.size(); ++i) {
     if (!t.key_index.emplace(t.entries[i].info.key, i).second) {
       throw std::logic_error("config table: key '" + t.entries[i].info.key + "' listed twice");
@@ -656,6 +694,7 @@ void validate(const AppConfig& config) {
   egotrack::validate(config.detection);
   egotrack::validate(config.render);
   egotrack::validate(config.eval);
+  egotrack::validate(config.stereo);
 }
 
 const std::vector<ConfigKey>& config_keys() { return table().keys; }

@@ -32,12 +32,13 @@ namespace egotrack::cli {
 
 /// Everything a config file sets: the tracker's configuration (top-level keys: ego,
 /// compensation, filter, cluster, tracks, threads), the threshold detector's (detection.*),
-/// the renderer's (render.*) and the scoring's (eval.*). Derives from TrackerConfig so it
+/// the renderer's (render.*), the scoring's (eval.*) and the stereo path's (stereo.*). Derives from TrackerConfig so it
 /// can be handed to the Tracker as is.
 struct AppConfig : TrackerConfig {
   DetectionConfig detection;
   RenderConfig render;
   EvaluationConfig eval;
+  StereoConfig stereo;  ///< stereo.*: seed 002's residual-flow path (track --right).
 };
 
 /// Validates every part (egotrack::validate of each); throws ConfigError naming the key.

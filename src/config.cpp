@@ -55,6 +55,23 @@ EstimatorKind parse_estimator_kind(std::string_view name) {
       "unknown estimator '{}' (expected two-pass, three-best, ransac, fourier-mellin or epipolar)", name));
 }
 
+std::string_view to_string(FlowMethod method) {
+  switch (method) {
+    case FlowMethod::DisUltrafast: return "dis-ultrafast";
+    case FlowMethod::DisFast: return "dis-fast";
+    case FlowMethod::DisMedium: return "dis-medium";
+    case FlowMethod::Farneback: return "farneback";
+  }
+  return "unknown";
+}
+
+FlowMethod parse_flow_method(std::string_view name) {
+  for (auto m : {FlowMethod::DisUltrafast, FlowMethod::DisFast, FlowMethod::DisMedium, FlowMethod::Farneback}) {
+    if (name == to_string(m)) return m;
+  }
+  throw ConfigError(fmt::format("unknown flow method '{}' (expected dis-ultrafast, dis-fast, dis-medium or farneback)", name));
+}
+
 std::string_view to_string(ColorMapKind kind) {
   switch (kind) {
     case ColorMapKind::Turbo: return "turbo";
@@ -241,6 +258,40 @@ void validate(const TrackerConfig& c) {
   validate(c.cluster);
   validate(c.tracks);
   require(c.threads >= 0, "threads", c.threads, "not be negative (0 = all cores)");
+}
+
+void validate(const StereoConfig& c) {
+  require(c.num_disparities >= 1 && c.num_disparities <= 512, "stereo.num_disparities", c.num_disparities,
+          "lie in [1, 512]");
+  require(c.block_size >= 1 && c.block_size <= 31 && c.block_size % 2 == 1, "stereo.block_size", c.block_size,
+          "be odd and in [1, 31]");
+  require(c.uniqueness >= 0 && c.uniqueness <= 100, "stereo.uniqueness", c.uniqueness, "lie in [0, 100]");
+  require(c.speckle_window >= 0, "stereo.speckle_window", c.speckle_window, "not be negative");
+  require(c.speckle_range >= 0, "stereo.speckle_range", c.speckle_range, "not be negative");
+  require(c.disp12_max_diff >= -1, "stereo.disp12_max_diff", c.disp12_max_diff, "be -1 (off) or more");
+  require(c.min_disparity >= 0.0 && c.min_disparity < c.num_disparities, "stereo.min_disparity", c.min_disparity,
+          fmt::format("lie in [0, stereo.num_disparities ({}))", c.num_disparities));
+  require(c.vo_corners >= 6, "stereo.vo_corners", c.vo_corners, "be at least 6");
+  require(c.vo_quality > 0.0 && c.vo_quality < 1.0, "stereo.vo_quality", c.vo_quality, "lie in (0, 1)");
+  require_non_negative("stereo.vo_min_distance", c.vo_min_distance);
+  require_positive("stereo.camera_height", c.camera_height);
+  require(c.camera_tilt_deg > -80.0 && c.camera_tilt_deg < 80.0, "stereo.camera_tilt_deg", c.camera_tilt_deg,
+          "lie in (-80, 80)");
+  require_positive("stereo.ground_tolerance", c.ground_tolerance);
+  require_positive("stereo.vo_threshold", c.vo_threshold);
+  require(c.vo_iterations >= 1, "stereo.vo_iterations", c.vo_iterations, "be at least 1");
+  require(c.vo_min_points >= 3, "stereo.vo_min_points", c.vo_min_points, "be at least 3");
+  require_positive("stereo.flow_sigma", c.flow_sigma);
+  require_non_negative("stereo.disparity_sigma", c.disparity_sigma);
+  require_non_negative("stereo.residual_floor", c.residual_floor);
+  require_positive("stereo.residual_scale", c.residual_scale);
+  require(c.margin >= 0, "stereo.margin", c.margin, "not be negative");
+  require_non_negative("stereo.seg_min_threshold", c.seg_min_threshold);
+  require(c.seg_close == 0 || (c.seg_close >= 2 && c.seg_close <= 51), "stereo.seg_close", c.seg_close,
+          "be 0 (off) or in [2, 51]");
+  require(c.seg_min_area >= 1, "stereo.seg_min_area", c.seg_min_area, "be at least 1");
+  require(c.seg_max_box_area > 0.0 && c.seg_max_box_area <= 1.0, "stereo.seg_max_box_area", c.seg_max_box_area,
+          "lie in (0, 1]");
 }
 
 void validate(const EvaluationConfig& c) {

@@ -1,4 +1,5 @@
 #include "egotrack/scene3d.hpp"
+#include "egotrack/stereo.hpp"
 
 #include <algorithm>
 #include <array>
@@ -583,15 +584,42 @@ void write_text(const std::filesystem::path& path, Fn&& body) {
 
 }  // namespace
 
+cv::Mat stereo_disparity(const Scene3dSequence& seq, int frame) {
+  const auto i = static_cast<std::size_t>(frame - 1);
+  if (frame < 1 || seq.right.empty() || !(seq.stereo_baseline > 0) || i >= seq.depth.size()) return {};
+  const cv::Mat& depth = seq.depth[i];
+  cv::Mat d(depth.size(), CV_32F);
+  const double fb = seq.K(0, 0) * seq.stereo_baseline;
+  for (int y = 0; y < depth.rows; ++y) {
+    const float* z = depth.ptr<float>(y);
+    float* out = d.ptr<float>(y);
+    for (int x = 0; x < depth.cols; ++x) out[x] = z[x] > 0 ? static_cast<float>(fb / z[x]) : 0.0f;
+  }
+  return d;
+}
+
 void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outdir) {
   std::error_code ec;
   std::filesystem::create_directories(outdir / "masks", ec);
   if (ec) throw InputError(fmt::format("{}: cannot create the folder: {}", outdir.string(), ec.message()));
-  if (!seq.right.empty()) std::filesystem::create_directories(outdir / "right", ec);
+  const bool stereo = !seq.right.empty();
+  const bool gt_disparity = stereo && seq.depth.size() == seq.frames.size();
+  if (stereo) std::filesystem::create_directories(outdir / "right", ec);
+  if (gt_disparity) std::filesystem::create_directories(outdir / "disparity", ec);
   for (std::size_t i = 0; i < seq.frames.size(); ++i) {
     write_image(outdir / frame_name(seq.frames[i].index), seq.frames[i].color);
     write_image(outdir / "masks" / frame_name(seq.frames[i].index), seq.masks[i]);
     if (i < seq.right.size()) write_image(outdir / "right" / frame_name(seq.right[i].index), seq.right[i].color);
+    if (gt_disparity) {
+      write_disparity_png(stereo_disparity(seq, seq.frames[i].index), outdir / "disparity" / frame_name(seq.frames[i].index));
+    }
+  }
+  if (stereo) {
+    StereoCalib calib;
+    calib.K = seq.K;
+    calib.baseline = seq.stereo_baseline;
+    calib.image_size = seq.frames.empty() ? cv::Size() : seq.frames.front().size();
+    write_stereo_calib(calib, outdir / "calib.yaml");
   }
   write_ground_truth(outdir / "gt.txt", seq.ground_truth);
   write_text(outdir / "camera_gt.csv", [&](std::ostream& out) {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <optional>
 
+#include <fmt/format.h>
 #include <tbb/global_control.h>
 
 #include "egotrack/clustering.hpp"
@@ -82,10 +83,34 @@ struct Tracker::Impl {
 
     t0 = Clock::now();
     const MotionEvidence& evidence = compensator.compute(prev, frame, r.ego);
-    r.evidence = &evidence;
     r.times.compensation = ms_since(t0);
 
-    t0 = Clock::now();
+    filter_cluster_track(frame, evidence);
+    prev = frame;
+    return r;
+  }
+
+  const TrackerResult& process(const Frame& frame, const EgoMotion& ego, const MotionEvidence& evidence) {
+    if (evidence.size() != frame.size()) {
+      throw InputError(fmt::format("{}: evidence {}x{} differs from the frame's size {}x{}", frame.source,
+                                   evidence.size().width, evidence.size().height, frame.size().width,
+                                   frame.size().height));
+    }
+    auto& r = result;
+    r.frame = frame.index;
+    r.times = {};
+    r.clusters.clear();
+    r.tracks.clear();
+    r.first = false;
+    r.ego = ego;
+    filter_cluster_track(frame, evidence);
+    return r;
+  }
+
+  void filter_cluster_track(const Frame& frame, const MotionEvidence& evidence) {
+    auto& r = result;
+    r.evidence = &evidence;
+    auto t0 = Clock::now();
     if (!filter) filter.emplace(make_default_filter(config.filter));
     filter->step(r.ego, evidence);
     to_particles(*filter, r.particles);
@@ -98,9 +123,6 @@ struct Tracker::Impl {
     t0 = Clock::now();
     r.tracks = track_manager.update(r.clusters, r.ego, frame.index);
     r.times.tracks = ms_since(t0);
-
-    prev = frame;
-    return r;
   }
 };
 
@@ -113,6 +135,9 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 const TrackerResult& Tracker::process(const Frame& frame) { return impl_->process(frame); }
+const TrackerResult& Tracker::process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence) {
+  return impl_->process(frame, ego_cur_prev, evidence);
+}
 
 void Tracker::reset() {
   // Keep the estimator (it may have been built by the caller); renew every other stage.

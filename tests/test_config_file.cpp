@@ -94,6 +94,7 @@ std::map<std::string, std::size_t> struct_members() {
       {"detection", members<DetectionConfig>()},
       {"render", members<RenderConfig>()},
       {"eval", members<EvaluationConfig>()},
+      {"stereo", members<StereoConfig>()},
   };
 }
 

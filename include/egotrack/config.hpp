@@ -330,6 +330,71 @@ struct RenderConfig {
   bool draw_clusters = true;      ///< Draw each cluster's 2-sigma covariance ellipse.
 };
 
+/// Mixed-flow method of the stereo path (residual_flow.hpp).
+enum class FlowMethod : std::uint8_t {
+  DisUltrafast,  ///< cv::DISOpticalFlow, PRESET_ULTRAFAST.
+  DisFast,       ///< cv::DISOpticalFlow, PRESET_FAST.
+  DisMedium,     ///< cv::DISOpticalFlow, PRESET_MEDIUM (default).
+  Farneback,     ///< cv::calcOpticalFlowFarneback (polynomial expansion).
+};
+[[nodiscard]] std::string_view to_string(FlowMethod method);
+/// "dis-ultrafast", "dis-fast", "dis-medium" or "farneback"; throws ConfigError naming the value otherwise.
+[[nodiscard]] FlowMethod parse_flow_method(std::string_view name);
+
+/// Seed 002's stereo-motion fusion (stereo.hpp, stereo_odometry.hpp, residual_flow.hpp):
+/// SGBM disparity, mixed flow between consecutive left frames, visual odometry (V, W) from
+/// Eq. 7 over Harris corners, the residual flow as motion evidence, and seed 002's boxes.
+struct StereoConfig {
+  // -- Disparity: cv::StereoSGBM on the rectified pair (minDisparity 0).
+  /// Disparity search range, pixels; rounded up to a multiple of 16 (SGBM's requirement).
+  int num_disparities = 64;
+  int block_size = 5;              ///< SGBM matching block side, pixels (odd).
+  int uniqueness = 10;             ///< SGBM uniqueness ratio, percent.
+  int speckle_window = 100;        ///< SGBM speckle filter region size (0 = off).
+  int speckle_range = 2;           ///< SGBM speckle filter disparity range (x16 internally).
+  int disp12_max_diff = 1;         ///< SGBM left-right check tolerance, pixels (-1 = off).
+  bool three_way = true;           ///< cv::StereoSGBM::MODE_SGBM_3WAY (else MODE_SGBM).
+  /// Disparities below this are invalid (depth too uncertain; also marks no-match), pixels.
+  double min_disparity = 0.5;
+  // -- Mixed flow between consecutive left frames (current -> previous).
+  FlowMethod flow = FlowMethod::DisMedium;
+  // -- Visual odometry (seed 002 2.4): Harris corners with valid depth.
+  int vo_corners = 400;            ///< Harris corners detected in the current left frame.
+  double vo_quality = 0.005;       ///< goodFeaturesToTrack quality level (Harris, k = 0.04).
+  double vo_min_distance = 8.0;    ///< Minimum corner spacing, pixels.
+  /// Use only corners on the ground plane (seed 002's height constraint, Eq. 8): camera
+  /// coordinate Y within ground_tolerance of the ground height at that depth.
+  bool vo_ground_only = false;
+  double camera_height = 1.5;      ///< Camera height above the ground, metres (ground_only).
+  double camera_tilt_deg = 0.0;    ///< Downward tilt of the optical axis, degrees (ground_only).
+  double ground_tolerance = 0.25;  ///< Height band of ground points, metres (ground_only).
+  /// Solve Eq. 7 with the matched position x' in the depth-change terms (first-order in
+  /// rotation, exact in translation) instead of the literal instantaneous model (x' = x).
+  bool vo_discrete = true;
+  double vo_threshold = 1.5;       ///< RANSAC inlier threshold on the flow residual, pixels.
+  int vo_iterations = 300;         ///< RANSAC iterations over 3-point (6-equation) samples.
+  /// Refine the rigid motion on the inliers with cv::solvePnPRefineLM (exact rotation).
+  bool vo_refine = true;
+  int vo_min_points = 12;          ///< Fewer inlier corners: the motion is not ok.
+  unsigned vo_seed = 1;            ///< RANSAC random seed.
+  // -- Residual flow -> MotionEvidence.
+  /// Residual magnitudes are divided by their predicted standard deviation (flow noise plus
+  /// the disparity noise carried through the translation term) before scaling; false: raw px.
+  bool residual_normalize = true;
+  double flow_sigma = 0.5;         ///< Assumed std of the mixed flow, pixels (normalize).
+  double disparity_sigma = 0.25;   ///< Assumed std of the disparity, pixels (normalize).
+  /// Evidence = clamp((r - residual_floor) / residual_scale, 0, 1), r the residual magnitude
+  /// (in sigmas when residual_normalize, else pixels).
+  double residual_floor = 2.0;
+  double residual_scale = 6.0;
+  int margin = 4;                  ///< Pixels this close to the border are invalid.
+  // -- Seed 002's own segmentation of the residual flow into boxes (2.5).
+  double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
+  int seg_close = 5;               ///< Side of the closing before connected components (0 = off).
+  int seg_min_area = 80;           ///< Components with fewer pixels are dropped.
+  double seg_max_box_area = 0.5;   ///< Boxes larger than this share of the frame are dropped.
+};
+
 /// Throws ConfigError naming the first bad key.
 void validate(const FeatureConfig& c);
 void validate(const EstimatorConfig& c);
@@ -341,5 +406,6 @@ void validate(const DetectionConfig& c);
 void validate(const TrackerConfig& c);
 void validate(const EvaluationConfig& c);
 void validate(const RenderConfig& c);
+void validate(const StereoConfig& c);
 
 }  // namespace egotrack

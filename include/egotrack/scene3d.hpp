@@ -110,11 +110,17 @@ struct Scene3dSequence {
 /// is outside the image or on a moving object, or the point falls behind the camera.
 [[nodiscard]] std::optional<cv::Point2d> static_motion(const Scene3dSequence& seq, int frame, cv::Point2d p_prev);
 
+/// Ground-truth disparity of frame `frame` (1-based) of a stereo sequence: f * baseline / z
+/// from the left camera's depth map, CV_32F pixels, 0 where nothing was drawn. Empty when the
+/// sequence is not stereo or keeps no depth.
+[[nodiscard]] cv::Mat stereo_disparity(const Scene3dSequence& seq, int frame);
+
 /// Writes a sequence to `outdir` (created): frames as frame_000001.png..., gt.txt (MOT ground
 /// truth rows frame,id,left,top,width,height,1,1,1), masks/frame_000001.png..., camera_gt.csv
 /// (frame,cx,cy,cz,qw,qx,qy,qz: centre and R_world_cam), K.yaml (write_intrinsics), imu.csv
-/// (write_imu_csv) and, for stereo, right/frame_000001.png.... Throws InputError when a file
-/// cannot be written.
+/// (write_imu_csv) and, for stereo, right/frame_000001.png..., disparity/frame_000001.png...
+/// (ground truth, KITTI-style 16-bit PNG: write_disparity_png of stereo.hpp) and calib.yaml
+/// (write_stereo_calib: K, baseline). Throws InputError when a file cannot be written.
 void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outdir);
 
 }  // namespace egotrack

@@ -52,6 +52,14 @@ class Tracker {
   /// Processes the next frame. Throws InputError when its size differs from the first frame's.
   const TrackerResult& process(const Frame& frame);
 
+  /// Runs the particle filter, clustering and track management on evidence made by the caller
+  /// (e.g. the stereo residual flow, stereo_pipeline.hpp), skipping the tracker's own
+  /// estimator and compensation. `ego_cur_prev` (maps the previous frame to `frame`) carries
+  /// particles and tracks along; the result's `evidence` points to `evidence`, so it must
+  /// outlive the use of the result. Every call is a filter step (result.first is false).
+  /// Throws InputError when the evidence's size differs from the frame's.
+  const TrackerResult& process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence);
+
   /// Forgets all state; the next frame is treated as the first.
   void reset();
 

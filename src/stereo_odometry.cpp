@@ -1,0 +1,284 @@
+#include "egotrack/stereo_odometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/error.hpp"
+
+namespace egotrack {
+namespace {
+
+cv::Vec3d rotation_vector(const cv::Matx33d& R) {
+  cv::Vec3d r;
+  cv::Rodrigues(R, r);
+  return r;
+}
+
+cv::Matx33d rotation_matrix(const cv::Vec3d& r) {
+  cv::Matx33d R;
+  cv::Rodrigues(r, R);
+  return R;
+}
+
+/// The two rows of Eq. 7 for one point, unknowns (tx, ty, tz, wx, wy, wz) of the rigid motion
+/// X_prev = R(w) X_cur + t (see the header for the relation to seed 002's V, W).
+/// With x, y relative to the principal point and f the focal length (fx, fy separately):
+///   u = (fx tx - x' tz) / Z - wx x' y / fy + wy (fx + x' x / fx) - wz fx y / fy
+///   v = (fy ty - y' tz) / Z - wx (fy + y' y / fy) + wy y' x / fx + wz fy x / fx
+/// where x' = x + u, y' = y + v in the discrete form and x' = x, y' = y in the instantaneous one.
+void eq7_rows(const FlowPoint& p, double fx, double fy, double cx, double cy, bool discrete, double* a0, double* a1,
+              double& b0, double& b1) {
+  const double x = p.cur.x - cx, y = p.cur.y - cy;
+  const double u = p.prev.x - p.cur.x, v = p.prev.y - p.cur.y;
+  const double xp = discrete ? x + u : x, yp = discrete ? y + v : y;
+  const double iz = 1.0 / p.depth;
+  a0[0] = fx * iz, a0[1] = 0, a0[2] = -xp * iz;
+  a0[3] = -xp * y / fy, a0[4] = fx + xp * x / fx, a0[5] = -fx * y / fy;
+  a1[0] = 0, a1[1] = fy * iz, a1[2] = -yp * iz;
+  a1[3] = -(fy + yp * y / fy), a1[4] = yp * x / fx, a1[5] = fy * x / fx;
+  b0 = u, b1 = v;
+}
+
+/// Flow residual (pixels) of a point under the linearised motion.
+double eq7_residual(const FlowPoint& p, const cv::Vec6d& m, double fx, double fy, double cx, double cy, bool discrete) {
+  double a0[6], a1[6], b0 = 0, b1 = 0;
+  eq7_rows(p, fx, fy, cx, cy, discrete, a0, a1, b0, b1);
+  double r0 = -b0, r1 = -b1;
+  for (int k = 0; k < 6; ++k) r0 += a0[k] * m[k], r1 += a1[k] * m[k];
+  return std::hypot(r0, r1);
+}
+
+/// Flow residual (pixels) of a point under the exact rigid motion.
+double rigid_residual(const FlowPoint& p, const cv::Matx33d& R, const cv::Vec3d& t, const cv::Matx33d& K) {
+  const cv::Vec3d ray((p.cur.x - K(0, 2)) / K(0, 0), (p.cur.y - K(1, 2)) / K(1, 1), 1.0);
+  const cv::Vec3d X = R * (ray * p.depth) + t;
+  if (X[2] <= 1e-9) return 1e9;
+  const double x = K(0, 0) * X[0] / X[2] + K(0, 2), y = K(1, 1) * X[1] / X[2] + K(1, 2);
+  return std::hypot(x - p.prev.x, y - p.prev.y);
+}
+
+}  // namespace
+
+StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur) {
+  StereoMotion m;
+  m.ok = true;
+  m.R_prev_cur = prev.R_world_cam.t() * cur.R_world_cam;
+  m.t_prev_cur = prev.R_world_cam.t() * (cur.centre - prev.centre);
+  m.V = m.t_prev_cur;
+  m.W = rotation_vector(m.R_prev_cur);
+  return m;
+}
+
+MotionError motion_error(const StereoMotion& estimate, const StereoMotion& truth) {
+  MotionError e;
+  const double dv = cv::norm(estimate.V - truth.V), nv = cv::norm(truth.V);
+  const double dw = cv::norm(estimate.W - truth.W), nw = cv::norm(truth.W);
+  e.translation = nv > 0 ? dv / nv : (dv > 0 ? HUGE_VAL : 0.0);
+  e.rotation = nw > 0 ? dw / nw : (dw > 0 ? HUGE_VAL : 0.0);
+  e.rotation_deg = dw * 180.0 / CV_PI;
+  return e;
+}
+
+std::optional<cv::Vec6d> solve_eq7(const std::vector<FlowPoint>& points, const cv::Matx33d& K, bool discrete,
+                                   const std::vector<int>* subset) {
+  const int n = subset ? static_cast<int>(subset->size()) : static_cast<int>(points.size());
+  if (n < 3) return std::nullopt;
+  const double fx = K(0, 0), fy = K(1, 1), cx = K(0, 2), cy = K(1, 2);
+  // Columns are scaled to comparable size (translation ~ f/Z, rotation ~ f) before the QR, so
+  // the rank decision does not depend on the units.
+  // Row-major, so each point's two rows are written in place through their data pointers.
+  Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor> A(2 * n, 6);
+  Eigen::VectorXd b(2 * n);
+  for (int i = 0; i < n; ++i) {
+    const FlowPoint& p = points[static_cast<std::size_t>(subset ? (*subset)[static_cast<std::size_t>(i)] : i)];
+    double b0 = 0, b1 = 0;
+    eq7_rows(p, fx, fy, cx, cy, discrete, A.row(2 * i).data(), A.row(2 * i + 1).data(), b0, b1);
+    b[2 * i] = b0, b[2 * i + 1] = b1;
+  }
+  Eigen::Matrix<double, 6, 1> scale;
+  for (int k = 0; k < 6; ++k) {
+    const double s = A.col(k).norm();
+    if (!(s > 0)) return std::nullopt;
+    scale[k] = 1.0 / s;
+    A.col(k) *= scale[k];
+  }
+  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 6>> qr(A);  // (column-major copy)
+  qr.setThreshold(1e-9);
+  if (qr.rank() < 6) return std::nullopt;
+  const Eigen::Matrix<double, 6, 1> x = qr.solve(b).cwiseProduct(scale);
+  if (!x.allFinite()) return std::nullopt;
+  return cv::Vec6d(x[0], x[1], x[2], x[3], x[4], x[5]);
+}
+
+struct StereoOdometry::Impl {
+  StereoConfig config;
+  StereoCalib calib;
+  std::mt19937 rng;
+  std::vector<cv::Point2f> corners;
+  cv::Mat mask;
+  std::vector<FlowPoint> points;
+  std::vector<std::uint8_t> inlier_mask;
+  std::vector<int> sample, inlier_index;
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  StereoMotion motion;
+
+  Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k), rng(c.vo_seed) {}
+
+  bool on_ground(const FlowPoint& p) const {
+    // Seed 002 Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
+    // Y_g = (H - Z sin(theta)) / cos(theta) for a camera tilted down by theta.
+    const double th = config.camera_tilt_deg * CV_PI / 180.0;
+    const double Y = (p.cur.y - calib.K(1, 2)) / calib.K(1, 1) * p.depth;
+    const double Yg = (config.camera_height - p.depth * std::sin(th)) / std::cos(th);
+    return std::abs(Y - Yg) < config.ground_tolerance;
+  }
+
+  int count_inliers(const cv::Vec6d& m, std::vector<int>& out) const {
+    const double fx = calib.K(0, 0), fy = calib.K(1, 1), cx = calib.K(0, 2), cy = calib.K(1, 2);
+    out.clear();
+    for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+      if (eq7_residual(points[static_cast<std::size_t>(i)], m, fx, fy, cx, cy, config.vo_discrete) < config.vo_threshold) {
+        out.push_back(i);
+      }
+    }
+    return static_cast<int>(out.size());
+  }
+
+  const StereoMotion& estimate(const cv::Mat& gray, const cv::Mat& disparity, const cv::Mat& flow) {
+    if (gray.type() != CV_8UC1 || disparity.type() != CV_32F || flow.type() != CV_32FC2) {
+      throw InputError("stereo odometry: expected an 8-bit grey frame, a CV_32F disparity and a CV_32FC2 flow");
+    }
+    if (gray.size() != disparity.size() || gray.size() != flow.size()) {
+      throw InputError("stereo odometry: frame, disparity and flow differ in size");
+    }
+    motion = StereoMotion{};
+    points.clear();
+    inlier_mask.clear();
+    const cv::Matx33d& K = calib.K;
+    mask.create(gray.size(), CV_8U);
+    for (int y = 0; y < gray.rows; ++y) {
+      const float* d = disparity.ptr<float>(y);
+      uchar* m = mask.ptr<uchar>(y);
+      for (int x = 0; x < gray.cols; ++x) m[x] = d[x] > 0 ? 255 : 0;
+    }
+    cv::goodFeaturesToTrack(gray, corners, config.vo_corners, config.vo_quality, config.vo_min_distance, mask, 3, true, 0.04);
+    motion.corners = static_cast<int>(corners.size());
+    const float w = static_cast<float>(gray.cols - 1), h = static_cast<float>(gray.rows - 1);
+    for (const auto& c : corners) {
+      const int x = cvRound(c.x), y = cvRound(c.y);
+      const float d = disparity.at<float>(y, x);
+      if (!(d > 0)) continue;
+      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
+      const float px = static_cast<float>(x) + f[0], py = static_cast<float>(y) + f[1];
+      if (!(px >= 0 && py >= 0 && px <= w && py <= h)) continue;
+      // The flow and the disparity are sampled at the pixel; the point is the pixel centre.
+      FlowPoint p{cv::Point2d(x, y), cv::Point2d(px, py), calib.depth(d)};
+      if (config.vo_ground_only && !on_ground(p)) continue;
+      points.push_back(p);
+    }
+    motion.points = static_cast<int>(points.size());
+    inlier_mask.assign(points.size(), 0);
+    if (motion.points < config.vo_min_points) {
+      motion.message = fmt::format("{} points with depth and flow, need {}", motion.points, config.vo_min_points);
+      return motion;
+    }
+
+    // RANSAC over minimal 3-point samples (6 equations, 6 unknowns).
+    std::uniform_int_distribution<int> pick(0, motion.points - 1);
+    std::optional<cv::Vec6d> best;
+    int best_count = 0;
+    for (int it = 0; it < config.vo_iterations; ++it) {
+      sample.clear();
+      while (sample.size() < 3) {
+        const int i = pick(rng);
+        if (std::find(sample.begin(), sample.end(), i) == sample.end()) sample.push_back(i);
+      }
+      const auto m = solve_eq7(points, K, config.vo_discrete, &sample);
+      if (!m) continue;
+      const int count = count_inliers(*m, inlier_index);
+      if (count > best_count) best_count = count, best = m;
+    }
+    if (!best) {
+      motion.message = "no non-degenerate sample of 3 points";
+      return motion;
+    }
+    // Least squares on the inliers (seed 002 Eq. 13), twice, re-selecting the inliers.
+    cv::Vec6d m = *best;
+    for (int pass = 0; pass < 2; ++pass) {
+      count_inliers(m, inlier_index);
+      if (static_cast<int>(inlier_index.size()) < config.vo_min_points) break;
+      const auto refit = solve_eq7(points, K, config.vo_discrete, &inlier_index);
+      if (!refit) break;
+      m = *refit;
+    }
+    count_inliers(m, inlier_index);
+    if (static_cast<int>(inlier_index.size()) < config.vo_min_points) {
+      motion.message = fmt::format("{} inliers of {} points, need {}", inlier_index.size(), motion.points, config.vo_min_points);
+      return motion;
+    }
+    cv::Vec3d t(m[0], m[1], m[2]), r(m[3], m[4], m[5]);
+    if (config.vo_refine) {
+      // Exact rigid motion on the inliers: object points X_cur, their images in prev.
+      object.clear();
+      image.clear();
+      for (int i : inlier_index) {
+        const FlowPoint& p = points[static_cast<std::size_t>(i)];
+        const cv::Vec3d ray((p.cur.x - K(0, 2)) / K(0, 0), (p.cur.y - K(1, 2)) / K(1, 1), 1.0);
+        const cv::Vec3d X = ray * p.depth;
+        object.emplace_back(X[0], X[1], X[2]);
+        image.push_back(p.prev);
+      }
+      cv::Mat rvec(r), tvec(t);
+      cv::solvePnPRefineLM(object, image, cv::Mat(K), cv::noArray(), rvec, tvec);
+      r = cv::Vec3d(rvec), t = cv::Vec3d(tvec);
+      // Inliers again, under the exact model.
+      inlier_index.clear();
+      const cv::Matx33d R = rotation_matrix(r);
+      for (int i = 0; i < motion.points; ++i) {
+        if (rigid_residual(points[static_cast<std::size_t>(i)], R, t, K) < config.vo_threshold) inlier_index.push_back(i);
+      }
+    }
+    motion.R_prev_cur = rotation_matrix(r);
+    motion.t_prev_cur = t;
+    motion.V = t;
+    motion.W = r;
+    double ss = 0.0;
+    for (int i : inlier_index) {
+      const double e = rigid_residual(points[static_cast<std::size_t>(i)], motion.R_prev_cur, t, K);
+      ss += e * e;
+      inlier_mask[static_cast<std::size_t>(i)] = 1;
+    }
+    motion.inliers = static_cast<int>(inlier_index.size());
+    motion.rms = motion.inliers > 0 ? std::sqrt(ss / motion.inliers) : 0.0;
+    motion.ok = motion.inliers >= config.vo_min_points;
+    if (!motion.ok) motion.message = fmt::format("{} inliers after refinement, need {}", motion.inliers, config.vo_min_points);
+    if (!motion.ok) {
+      const auto message = motion.message;
+      const int corners_found = motion.corners, pts = motion.points, inl = motion.inliers;
+      motion = StereoMotion{};
+      motion.message = message, motion.corners = corners_found, motion.points = pts, motion.inliers = inl;
+    }
+    return motion;
+  }
+};
+
+StereoOdometry::StereoOdometry(const StereoConfig& config, const StereoCalib& calib)
+    : impl_(std::make_unique<Impl>(config, calib)) {}
+StereoOdometry::~StereoOdometry() = default;
+StereoOdometry::StereoOdometry(StereoOdometry&&) noexcept = default;
+StereoOdometry& StereoOdometry::operator=(StereoOdometry&&) noexcept = default;
+const StereoMotion& StereoOdometry::estimate(const cv::Mat& cur_gray, const cv::Mat& disparity_cur,
+                                             const cv::Mat& flow_cur_prev) {
+  return impl_->estimate(cur_gray, disparity_cur, flow_cur_prev);
+}
+const std::vector<FlowPoint>& StereoOdometry::points() const { return impl_->points; }
+const std::vector<std::uint8_t>& StereoOdometry::inliers() const { return impl_->inlier_mask; }
+
+}  // namespace egotrack
