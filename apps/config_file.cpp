@@ -479,9 +479,13 @@ Table build_table() {
   t.add(EGOTRACK_KEY(stereo.three_way, "SGBM MODE_SGBM_3WAY (else MODE_SGBM)."));
   t.add(EGOTRACK_KEY(stereo.min_disparity, "Disparities below this are invalid, pixels."));
   t.add(EGOTRACK_KEY(stereo.flow, "Mixed flow between consecutive left frames: DIS (preset) or Farneback."));
+  t.add(EGOTRACK_KEY(stereo.compensated_flow, "Dense flow against the previous frame warped by the ego flow (the residual directly), odometry on LK tracks; false: seed 002's mixed flow first."));
   t.add(EGOTRACK_KEY(stereo.vo_corners, "Harris corners detected for the visual odometry."));
   t.add(EGOTRACK_KEY(stereo.vo_quality, "goodFeaturesToTrack quality level of those corners."));
   t.add(EGOTRACK_KEY(stereo.vo_min_distance, "Minimum corner spacing, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_klt_window, "compensated_flow: Lucas-Kanade window side, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_klt_levels, "compensated_flow: Lucas-Kanade pyramid levels above the base."));
+  t.add(EGOTRACK_KEY(stereo.vo_max_fb_error, "compensated_flow: forward-backward Lucas-Kanade check, pixels."));
   t.add(EGOTRACK_KEY(stereo.vo_ground_only, "Use only corners on the ground plane (seed 002's height constraint, Eq. 8)."));
   t.add(EGOTRACK_KEY(stereo.camera_height, "Camera height above the ground, metres (vo_ground_only)."));
   t.add(EGOTRACK_KEY(stereo.camera_tilt_deg, "Downward tilt of the optical axis, degrees (vo_ground_only)."));
@@ -498,6 +502,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(stereo.residual_floor, "Evidence = clamp((r - residual_floor) / residual_scale, 0, 1)."));
   t.add(EGOTRACK_KEY(stereo.residual_scale, "See residual_floor (sigmas, or pixels without residual_normalize)."));
   t.add(EGOTRACK_KEY(stereo.margin, "Pixels this close to the border are invalid."));
+  t.add(EGOTRACK_KEY(stereo.min_texture, "Pixels whose 5x5 mean horizontal gradient (|Sobel x|, grey levels) is below this are invalid (seed 002 computes on edges only); 0 = off."));
   t.add(EGOTRACK_KEY(stereo.seg_min_threshold, "Seed 002 boxes: lower bound of the Otsu threshold on the residual."));
   t.add(EGOTRACK_KEY(stereo.seg_close, "Seed 002 boxes: closing before connected components (0 = off)."));
   t.add(EGOTRACK_KEY(stereo.seg_min_area, "Seed 002 boxes: components with fewer pixels are dropped."));

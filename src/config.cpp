@@ -274,6 +274,9 @@ void validate(const StereoConfig& c) {
   require(c.vo_corners >= 6, "stereo.vo_corners", c.vo_corners, "be at least 6");
   require(c.vo_quality > 0.0 && c.vo_quality < 1.0, "stereo.vo_quality", c.vo_quality, "lie in (0, 1)");
   require_non_negative("stereo.vo_min_distance", c.vo_min_distance);
+  require(c.vo_klt_window >= 3, "stereo.vo_klt_window", c.vo_klt_window, "be at least 3");
+  require(c.vo_klt_levels >= 0 && c.vo_klt_levels <= 8, "stereo.vo_klt_levels", c.vo_klt_levels, "lie in [0, 8]");
+  require_positive("stereo.vo_max_fb_error", c.vo_max_fb_error);
   require_positive("stereo.camera_height", c.camera_height);
   require(c.camera_tilt_deg > -80.0 && c.camera_tilt_deg < 80.0, "stereo.camera_tilt_deg", c.camera_tilt_deg,
           "lie in (-80, 80)");
@@ -286,6 +289,7 @@ void validate(const StereoConfig& c) {
   require_non_negative("stereo.residual_floor", c.residual_floor);
   require_positive("stereo.residual_scale", c.residual_scale);
   require(c.margin >= 0, "stereo.margin", c.margin, "not be negative");
+  require_non_negative("stereo.min_texture", c.min_texture);
   require_non_negative("stereo.seg_min_threshold", c.seg_min_threshold);
   require(c.seg_close == 0 || (c.seg_close >= 2 && c.seg_close <= 51), "stereo.seg_close", c.seg_close,
           "be 0 (off) or in [2, 51]");

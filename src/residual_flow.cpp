@@ -97,17 +97,80 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
 struct ResidualFlow::Impl {
   StereoConfig config;
   StereoCalib calib;
-  cv::Mat ego, ego_valid, residual;
+  cv::Mat ego, ego_valid, residual, map, warped;
+  cv::Mat sobel_x, grad, textured;  // texture mask (empty: not set)
+  EgoMotion ego_2d;
   MotionEvidence evidence;
 
   Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k) {}
+
+  void set_texture(const cv::Mat& gray) {
+    if (gray.type() != CV_8UC1) throw InputError("residual flow: the texture frame must be 8-bit grey");
+    if (!(config.min_texture > 0)) {
+      textured.release();
+      return;
+    }
+    // Only the gradient along x counts: the disparity is found along the rows, so a horizontal
+    // edge gives the matcher nothing (measured on the 3-D scenes: ground edges lit up).
+    cv::Sobel(gray, sobel_x, CV_16S, 1, 0, 3);
+    cv::convertScaleAbs(sobel_x, sobel_x);
+    sobel_x.convertTo(grad, CV_16U);
+    cv::blur(grad, grad, cv::Size(5, 5));
+    // Sobel's 3x3 kernel weighs a unit step 4x: compare in grey levels per pixel.
+    cv::compare(grad, 4.0 * config.min_texture, textured, cv::CMP_GE);
+  }
 
   const MotionEvidence& compute(int frame, const StereoMotion& motion, const cv::Mat& disparity, const cv::Mat& mixed) {
     if (mixed.type() != CV_32FC2 || disparity.type() != CV_32F || mixed.size() != disparity.size()) {
       throw InputError("residual flow: expected a CV_32FC2 flow and a CV_32F disparity of one size");
     }
     predict_ego_flow(motion, calib, disparity, ego, ego_valid);
+    return evidence_of(frame, motion, mixed, false);
+  }
+
+  const cv::Mat& warp_previous(const StereoMotion& motion, const cv::Mat& disparity, const cv::Mat& prev) {
+    if (prev.type() != CV_8UC1 || disparity.type() != CV_32F || prev.size() != disparity.size()) {
+      throw InputError("residual flow: expected an 8-bit grey frame and a CV_32F disparity of one size");
+    }
+    predict_ego_flow(motion, calib, disparity, ego, ego_valid);
+    ego_2d = ego_motion_from_flow(motion, ego, ego_valid);
+    const EgoMotion& fallback = ego_2d;
+    // Pixels without depth take the flow of the fitted homography, so the dense flow sees a
+    // coherent image there (they stay invalid in the evidence).
+    const cv::Matx33d H_prev_cur = fallback.ok ? fallback.warp.H_cur_prev.inv() : cv::Matx33d::eye();
+    map.create(prev.size(), CV_32FC2);
+    cv::parallel_for_(cv::Range(0, prev.rows), [&](const cv::Range& rows) {
+      for (int y = rows.start; y < rows.end; ++y) {
+        cv::Vec2f* e = ego.ptr<cv::Vec2f>(y);
+        const uchar* v = ego_valid.ptr<uchar>(y);
+        cv::Vec2f* m = map.ptr<cv::Vec2f>(y);
+        for (int x = 0; x < prev.cols; ++x) {
+          if (!v[x]) {
+            const cv::Vec3d p = H_prev_cur * cv::Vec3d(x, y, 1.0);
+            e[x] = std::abs(p[2]) > 1e-12 ? cv::Vec2f(static_cast<float>(p[0] / p[2] - x), static_cast<float>(p[1] / p[2] - y))
+                                          : cv::Vec2f(0, 0);
+          }
+          m[x] = cv::Vec2f(static_cast<float>(x) + e[x][0], static_cast<float>(y) + e[x][1]);
+        }
+      }
+    });
+    cv::remap(prev, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    return warped;
+  }
+
+  const MotionEvidence& compute_compensated(int frame, const StereoMotion& motion, const cv::Mat& residual_flow) {
+    if (residual_flow.type() != CV_32FC2 || residual_flow.size() != ego.size()) {
+      throw InputError("residual flow: the compensated flow must be CV_32FC2 of the warped frame's size");
+    }
+    return evidence_of(frame, motion, residual_flow, true);
+  }
+
+  /// `flow` is the mixed flow (compensated = false) or the flow against the ego-warped previous
+  /// frame, i.e. the residual itself (compensated = true).
+  const MotionEvidence& evidence_of(int frame, const StereoMotion& motion, const cv::Mat& flow, bool compensated) {
+    const cv::Mat& mixed = flow;
     const cv::Size size = mixed.size();
+    const bool use_texture = !textured.empty() && textured.size() == size;
     residual.create(size, CV_32F);
     evidence.frame = frame;
     evidence.trusted = motion.ok;
@@ -130,21 +193,26 @@ struct ResidualFlow::Impl {
         const cv::Vec2f* mf = mixed.ptr<cv::Vec2f>(y);
         const cv::Vec2f* ef = ego.ptr<cv::Vec2f>(y);
         const uchar* ev = ego_valid.ptr<uchar>(y);
+        const uchar* tx = use_texture ? textured.ptr<uchar>(y) : nullptr;
         float* r = residual.ptr<float>(y);
         float* out = evidence.diff.ptr<float>(y);
         float* raw = evidence.raw_diff.ptr<float>(y);
         uchar* valid = evidence.valid.ptr<uchar>(y);
         const bool row_in = y >= m && y <= ymax;
         for (int x = 0; x < size.width; ++x) {
-          const double mx = mf[x][0], my = mf[x][1];
+          // Residual (rx, ry) and mixed flow (mx, my), whichever was measured.
+          const double rx = compensated ? mf[x][0] : mf[x][0] - ef[x][0];
+          const double ry = compensated ? mf[x][1] : mf[x][1] - ef[x][1];
+          const double mx = rx + ef[x][0], my = ry + ef[x][1];
           raw[x] = static_cast<float>(std::min(1.0, std::hypot(mx, my) * kRawScale));
           const double px = x + mx, py = y + my;
-          const bool ok = ev[x] && row_in && x >= m && x <= xmax && px >= m && py >= m && px <= xmax && py <= ymax;
+          const bool ok = ev[x] && (!tx || tx[x]) && row_in && x >= m && x <= xmax && px >= m && py >= m &&
+                          px <= xmax && py <= ymax;
           if (!ok) {
             r[x] = 0.0f, out[x] = 0.0f, valid[x] = 0;
             continue;
           }
-          double s = std::hypot(mx - ef[x][0], my - ef[x][1]);
+          double s = std::hypot(rx, ry);
           if (config.residual_normalize) {
             // d(ego flow)/d(disparity): the translation term (f t - x' tz) / Z with 1/Z = d / (f B).
             const double xc = x - cx, yc = y - cy;
@@ -171,7 +239,17 @@ const MotionEvidence& ResidualFlow::compute(int frame, const StereoMotion& motio
                                             const cv::Mat& mixed_flow) {
   return impl_->compute(frame, motion, disparity, mixed_flow);
 }
+const cv::Mat& ResidualFlow::warp_previous(const StereoMotion& motion, const cv::Mat& disparity, const cv::Mat& prev_gray) {
+  return impl_->warp_previous(motion, disparity, prev_gray);
+}
+const EgoMotion& ResidualFlow::ego_motion() const { return impl_->ego_2d; }
+const MotionEvidence& ResidualFlow::compute_compensated(int frame, const StereoMotion& motion,
+                                                        const cv::Mat& residual_flow) {
+  return impl_->compute_compensated(frame, motion, residual_flow);
+}
+void ResidualFlow::set_texture(const cv::Mat& cur_gray) { impl_->set_texture(cur_gray); }
 const cv::Mat& ResidualFlow::residual() const { return impl_->residual; }
+const cv::Mat& ResidualFlow::ego_valid() const { return impl_->ego_valid; }
 const cv::Mat& ResidualFlow::ego_flow() const { return impl_->ego; }
 
 // ---------------------------------------------------------------------------------------------

@@ -73,12 +73,14 @@ void write_stereo_calib(const StereoCalib& calib, const std::filesystem::path& p
 struct DisparityEstimator::Impl {
   StereoConfig config;
   cv::Ptr<cv::StereoSGBM> sgbm;
+  int levels = 16;
+  cv::Mat padded_left, padded_right;
   cv::Mat raw;        // CV_16S, disparity x 16
   cv::Mat disparity;  // CV_32F, pixels
 
   explicit Impl(const StereoConfig& c) : config((validate(c), c)) {
     const int b = config.block_size;
-    const int levels = (config.num_disparities + 15) / 16 * 16;
+    levels = (config.num_disparities + 15) / 16 * 16;
     sgbm = cv::StereoSGBM::create(0, levels, b, 8 * b * b, 32 * b * b, config.disp12_max_diff,
                                   0, config.uniqueness, config.speckle_window, config.speckle_range,
                                   config.three_way ? cv::StereoSGBM::MODE_SGBM_3WAY : cv::StereoSGBM::MODE_SGBM);
@@ -92,15 +94,22 @@ struct DisparityEstimator::Impl {
       throw InputError(fmt::format("disparity: left image {} and right image {} differ in size", size_text(left.size()),
                                    size_text(right.size())));
     }
-    sgbm->compute(left, right, raw);
+    // SGBM leaves the first num_disparities columns unmatched. Padding both images on the left
+    // (edge pixels repeated) lets those columns match wherever the true disparity is at most
+    // the column (the match then lies inside the right image); the rest stays unmatched or
+    // fails the uniqueness test.
+    cv::copyMakeBorder(left, padded_left, 0, 0, levels, 0, cv::BORDER_REPLICATE);
+    cv::copyMakeBorder(right, padded_right, 0, 0, levels, 0, cv::BORDER_REPLICATE);
+    sgbm->compute(padded_left, padded_right, raw);
     disparity.create(left.size(), CV_32F);
     const float min_d = static_cast<float>(config.min_disparity);
-    for (int y = 0; y < raw.rows; ++y) {
-      const short* s = raw.ptr<short>(y);
+    for (int y = 0; y < disparity.rows; ++y) {
+      const short* s = raw.ptr<short>(y) + levels;
       float* d = disparity.ptr<float>(y);
-      for (int x = 0; x < raw.cols; ++x) {
+      for (int x = 0; x < disparity.cols; ++x) {
         const float v = static_cast<float>(s[x]) * (1.0f / 16.0f);
-        d[x] = (v >= min_d && v > 0.0f) ? v : 0.0f;
+        // A match beyond the right image's left edge (x - d < 0) is a match with padding.
+        d[x] = (v >= min_d && v > 0.0f && v <= static_cast<float>(x)) ? v : 0.0f;
       }
     }
     return disparity;

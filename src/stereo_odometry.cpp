@@ -2,14 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <random>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "egotrack/error.hpp"
+#include "egotrack/imu.hpp"
 
 namespace egotrack {
 namespace {
@@ -75,6 +79,32 @@ StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur) {
   return m;
 }
 
+std::vector<CameraPose> read_camera_gt_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the camera poses", path.string()));
+  std::vector<CameraPose> poses;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || (number == 1 && line.rfind("frame", 0) == 0)) continue;
+    CameraPose p;
+    cv::Vec4d q;
+    char extra = 0;
+    if (std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf%c", &p.frame, &p.centre[0], &p.centre[1], &p.centre[2],
+                    &q[0], &q[1], &q[2], &q[3], &extra) != 8) {
+      throw InputError(fmt::format("{}:{}: expected frame,cx,cy,cz,qw,qx,qy,qz", path.string(), number));
+    }
+    if (std::abs(cv::norm(q) - 1.0) > 1e-3) {
+      throw InputError(fmt::format("{}:{}: the quaternion is not a unit quaternion", path.string(), number));
+    }
+    p.R_world_cam = quaternion_to_matrix(q);
+    poses.push_back(p);
+  }
+  if (poses.empty()) throw InputError(fmt::format("{}: no camera poses", path.string()));
+  return poses;
+}
+
 MotionError motion_error(const StereoMotion& estimate, const StereoMotion& truth) {
   MotionError e;
   const double dv = cv::norm(estimate.V - truth.V), nv = cv::norm(truth.V);
@@ -120,7 +150,9 @@ struct StereoOdometry::Impl {
   StereoConfig config;
   StereoCalib calib;
   std::mt19937 rng;
-  std::vector<cv::Point2f> corners;
+  std::vector<cv::Point2f> corners, tracked, back;
+  std::vector<uchar> status, status_back;
+  std::vector<float> err;
   cv::Mat mask;
   std::vector<FlowPoint> points;
   std::vector<std::uint8_t> inlier_mask;
@@ -151,17 +183,10 @@ struct StereoOdometry::Impl {
     return static_cast<int>(out.size());
   }
 
-  const StereoMotion& estimate(const cv::Mat& gray, const cv::Mat& disparity, const cv::Mat& flow) {
-    if (gray.type() != CV_8UC1 || disparity.type() != CV_32F || flow.type() != CV_32FC2) {
-      throw InputError("stereo odometry: expected an 8-bit grey frame, a CV_32F disparity and a CV_32FC2 flow");
-    }
-    if (gray.size() != disparity.size() || gray.size() != flow.size()) {
-      throw InputError("stereo odometry: frame, disparity and flow differ in size");
-    }
+  void detect(const cv::Mat& gray, const cv::Mat& disparity) {
     motion = StereoMotion{};
     points.clear();
     inlier_mask.clear();
-    const cv::Matx33d& K = calib.K;
     mask.create(gray.size(), CV_8U);
     for (int y = 0; y < gray.rows; ++y) {
       const float* d = disparity.ptr<float>(y);
@@ -170,19 +195,64 @@ struct StereoOdometry::Impl {
     }
     cv::goodFeaturesToTrack(gray, corners, config.vo_corners, config.vo_quality, config.vo_min_distance, mask, 3, true, 0.04);
     motion.corners = static_cast<int>(corners.size());
-    const float w = static_cast<float>(gray.cols - 1), h = static_cast<float>(gray.rows - 1);
-    for (const auto& c : corners) {
-      const int x = cvRound(c.x), y = cvRound(c.y);
-      const float d = disparity.at<float>(y, x);
-      if (!(d > 0)) continue;
-      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
-      const float px = static_cast<float>(x) + f[0], py = static_cast<float>(y) + f[1];
-      if (!(px >= 0 && py >= 0 && px <= w && py <= h)) continue;
-      // The flow and the disparity are sampled at the pixel; the point is the pixel centre.
-      FlowPoint p{cv::Point2d(x, y), cv::Point2d(px, py), calib.depth(d)};
-      if (config.vo_ground_only && !on_ground(p)) continue;
-      points.push_back(p);
+  }
+
+  void add_point(const cv::Point2f& cur, const cv::Point2f& prev, const cv::Mat& disparity) {
+    const float w = static_cast<float>(disparity.cols - 1), h = static_cast<float>(disparity.rows - 1);
+    if (!(prev.x >= 0 && prev.y >= 0 && prev.x <= w && prev.y <= h)) return;
+    const float d = disparity.at<float>(cvRound(cur.y), cvRound(cur.x));
+    if (!(d > 0)) return;
+    FlowPoint p{cv::Point2d(cur), cv::Point2d(prev), calib.depth(d)};
+    if (config.vo_ground_only && !on_ground(p)) return;
+    points.push_back(p);
+  }
+
+  const StereoMotion& estimate(const cv::Mat& gray, const cv::Mat& disparity, const cv::Mat& flow) {
+    if (gray.type() != CV_8UC1 || disparity.type() != CV_32F || flow.type() != CV_32FC2) {
+      throw InputError("stereo odometry: expected an 8-bit grey frame, a CV_32F disparity and a CV_32FC2 flow");
     }
+    if (gray.size() != disparity.size() || gray.size() != flow.size()) {
+      throw InputError("stereo odometry: frame, disparity and flow differ in size");
+    }
+    detect(gray, disparity);
+    for (const auto& c : corners) {
+      // The dense flow is sampled at the pixel; the point is the pixel centre.
+      const cv::Point2f at(static_cast<float>(cvRound(c.x)), static_cast<float>(cvRound(c.y)));
+      const cv::Vec2f f = flow.at<cv::Vec2f>(cvRound(c.y), cvRound(c.x));
+      add_point(at, at + cv::Point2f(f[0], f[1]), disparity);
+    }
+    return solve();
+  }
+
+  const StereoMotion& estimate_tracked(const cv::Mat& gray, const cv::Mat& disparity, const cv::Mat& prev) {
+    if (gray.type() != CV_8UC1 || disparity.type() != CV_32F || prev.type() != CV_8UC1) {
+      throw InputError("stereo odometry: expected 8-bit grey frames and a CV_32F disparity");
+    }
+    if (gray.size() != disparity.size() || gray.size() != prev.size()) {
+      throw InputError("stereo odometry: frames and disparity differ in size");
+    }
+    detect(gray, disparity);
+    if (!corners.empty()) {
+      const cv::Size win(config.vo_klt_window, config.vo_klt_window);
+      const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+      cv::calcOpticalFlowPyrLK(gray, prev, corners, tracked, status, err, win, config.vo_klt_levels, crit);
+      // Forward-backward check: keep the tracks that come back where they started.
+      back = corners;
+      cv::calcOpticalFlowPyrLK(prev, gray, tracked, back, status_back, err, win, config.vo_klt_levels, crit,
+                               cv::OPTFLOW_USE_INITIAL_FLOW);
+      const double max_fb2 = config.vo_max_fb_error * config.vo_max_fb_error;
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        if (!status[i] || !status_back[i]) continue;
+        const cv::Point2f e = back[i] - corners[i];
+        if (e.dot(e) > max_fb2) continue;
+        add_point(corners[i], tracked[i], disparity);
+      }
+    }
+    return solve();
+  }
+
+  const StereoMotion& solve() {
+    const cv::Matx33d& K = calib.K;
     motion.points = static_cast<int>(points.size());
     inlier_mask.assign(points.size(), 0);
     if (motion.points < config.vo_min_points) {
@@ -277,6 +347,10 @@ StereoOdometry& StereoOdometry::operator=(StereoOdometry&&) noexcept = default;
 const StereoMotion& StereoOdometry::estimate(const cv::Mat& cur_gray, const cv::Mat& disparity_cur,
                                              const cv::Mat& flow_cur_prev) {
   return impl_->estimate(cur_gray, disparity_cur, flow_cur_prev);
+}
+const StereoMotion& StereoOdometry::estimate_tracked(const cv::Mat& cur_gray, const cv::Mat& disparity_cur,
+                                                     const cv::Mat& prev_gray) {
+  return impl_->estimate_tracked(cur_gray, disparity_cur, prev_gray);
 }
 const std::vector<FlowPoint>& StereoOdometry::points() const { return impl_->points; }
 const std::vector<std::uint8_t>& StereoOdometry::inliers() const { return impl_->inlier_mask; }

@@ -358,10 +358,18 @@ struct StereoConfig {
   double min_disparity = 0.5;
   // -- Mixed flow between consecutive left frames (current -> previous).
   FlowMethod flow = FlowMethod::DisMedium;
+  /// Measure the dense flow between the current frame and the previous one warped by the
+  /// predicted ego flow (so the background barely moves and the flow is the residual itself),
+  /// with the odometry on Lucas-Kanade tracks of its corners. false: seed 002's order, the
+  /// dense mixed flow first, the odometry sampling it, residual = mixed - ego.
+  bool compensated_flow = true;
   // -- Visual odometry (seed 002 2.4): Harris corners with valid depth.
   int vo_corners = 400;            ///< Harris corners detected in the current left frame.
   double vo_quality = 0.005;       ///< goodFeaturesToTrack quality level (Harris, k = 0.04).
   double vo_min_distance = 8.0;    ///< Minimum corner spacing, pixels.
+  int vo_klt_window = 21;          ///< compensated_flow: Lucas-Kanade window side, pixels.
+  int vo_klt_levels = 3;           ///< compensated_flow: pyramid levels above the base.
+  double vo_max_fb_error = 1.0;    ///< compensated_flow: forward-backward LK check, pixels.
   /// Use only corners on the ground plane (seed 002's height constraint, Eq. 8): camera
   /// coordinate Y within ground_tolerance of the ground height at that depth.
   bool vo_ground_only = false;
@@ -388,6 +396,10 @@ struct StereoConfig {
   double residual_floor = 2.0;
   double residual_scale = 6.0;
   int margin = 4;                  ///< Pixels this close to the border are invalid.
+  /// Seed 002 computes on edges only: pixels whose mean horizontal gradient (|Sobel x| of the
+  /// current frame over 5x5, grey levels per pixel) is below this are invalid, since the
+  /// disparity (found along rows) is not determined on surfaces without texture along x. 0 = off.
+  double min_texture = 4.0;
   // -- Seed 002's own segmentation of the residual flow into boxes (2.5).
   double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
   int seg_close = 5;               ///< Side of the closing before connected components (0 = off).

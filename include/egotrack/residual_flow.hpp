@@ -66,16 +66,36 @@ class ResidualFlow {
   ResidualFlow(ResidualFlow&&) noexcept;
   ResidualFlow& operator=(ResidualFlow&&) noexcept;
 
+  /// Sets the current frame's texture mask (config.min_texture) for the next compute; without
+  /// a call (or with min_texture 0) texture does not limit the valid region.
+  /// Precondition: `cur_gray` CV_8UC1 (else InputError).
+  void set_texture(const cv::Mat& cur_gray);
+
   /// Computes the evidence of frame `frame` (Frame::index). `trusted` = motion.ok.
   /// Preconditions: `mixed_flow` CV_32FC2 and `disparity` CV_32F of one size (else InputError).
   /// The result (and residual()) stay valid until the next call; buffers are reused.
   const MotionEvidence& compute(int frame, const StereoMotion& motion, const cv::Mat& disparity, const cv::Mat& mixed_flow);
 
+  /// Compensated order, step 1: the ego flow of `motion` at every pixel and the previous frame
+  /// warped by it, warped(x) = prev(x + ego(x)) (bilinear), returned (valid until the next
+  /// call). Pixels without depth take the flow of the homography fitted to the ego flow
+  /// (ego_motion(); the identity when it is not ok), so the dense flow sees a coherent image
+  /// there; they stay invalid. Preconditions: `prev_gray` CV_8UC1 and `disparity` CV_32F of
+  /// one size (else InputError).
+  const cv::Mat& warp_previous(const StereoMotion& motion, const cv::Mat& disparity, const cv::Mat& prev_gray);
+  /// The homography fitted by the last warp_previous (ego_motion_from_flow).
+  [[nodiscard]] const EgoMotion& ego_motion() const;
+  /// Compensated order, step 2: the evidence from `residual_flow` (CV_32FC2), the flow measured
+  /// from the current frame to warp_previous()'s image, which is the residual itself (mixed =
+  /// ego + residual). Same scaling and validity as compute().
+  const MotionEvidence& compute_compensated(int frame, const StereoMotion& motion, const cv::Mat& residual_flow);
+
   /// The residual magnitude r of the last call (CV_32F, 0 outside the valid region), in the
   /// evidence's units: sigmas when residual_normalize, else pixels.
   [[nodiscard]] const cv::Mat& residual() const;
-  /// The ego-motion flow of the last call (CV_32FC2).
+  /// The ego-motion flow of the last call (CV_32FC2) and where it came from depth (CV_8U).
   [[nodiscard]] const cv::Mat& ego_flow() const;
+  [[nodiscard]] const cv::Mat& ego_valid() const;
 
  private:
   struct Impl;

@@ -44,7 +44,8 @@ void write_stereo_calib(const StereoCalib& calib, const std::filesystem::path& p
 /// Dense disparity of a rectified pair with cv::StereoSGBM (minDisparity 0,
 /// config.num_disparities rounded up to a multiple of 16 levels, P1 = 8 * block^2, P2 = 32 * block^2 as OpenCV recommends
 /// for grey images), converted to CV_32F pixels; matches below config.min_disparity, and
-/// SGBM's unmatched pixels (including the left border of num_disparities columns), are 0.
+/// SGBM's unmatched pixels, are 0. Both images are padded on the left by num_disparities
+/// columns first, so the left border is matched too where the match lies inside the right image.
 ///
 /// The output buffer is allocated once per image size and reused (no per-frame allocation).
 class DisparityEstimator {

@@ -14,6 +14,7 @@
 /// the signs of Eq. 1 (dP/dt = -(V + W x P) for a static point P in camera coordinates).
 /// Camera axes: x right, y down, z forward.
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -47,6 +48,11 @@ struct StereoMotion {
 /// The motion of a camera from pose `prev` to pose `cur` in this file's convention (for
 /// ground truth: scene3d's camera_gt.csv poses). ok = true.
 [[nodiscard]] StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur);
+
+/// Reads the camera poses scene3d's write_scene3d writes (camera_gt.csv: a header, then
+/// frame,cx,cy,cz,qw,qx,qy,qz per line: centre and the unit quaternion of R_world_cam).
+/// Throws InputError naming the file and line when it is missing or malformed.
+[[nodiscard]] std::vector<CameraPose> read_camera_gt_csv(const std::filesystem::path& path);
 
 /// How far an estimate is from the truth, seed 002's way (parameters against the INS): the
 /// translation error relative to the true translation, and the rotation error absolute and
@@ -94,6 +100,12 @@ class StereoOdometry {
   /// Preconditions: `cur_gray` CV_8UC1, `disparity_cur` CV_32F (0 = invalid) and `flow_cur_prev`
   /// CV_32FC2 of one size (else InputError). A failure (too few points) is ok = false.
   const StereoMotion& estimate(const cv::Mat& cur_gray, const cv::Mat& disparity_cur, const cv::Mat& flow_cur_prev);
+
+  /// As estimate(), but the corners are tracked from `cur_gray` into `prev_gray` by pyramidal
+  /// Lucas-Kanade (config.vo_klt_window, vo_klt_levels) with a forward-backward check
+  /// (vo_max_fb_error) instead of sampling a dense flow. Preconditions: both frames CV_8UC1
+  /// and `disparity_cur` CV_32F of one size (else InputError).
+  const StereoMotion& estimate_tracked(const cv::Mat& cur_gray, const cv::Mat& disparity_cur, const cv::Mat& prev_gray);
 
   /// The points of the last call and whether each was an inlier (diagnostics, drawing).
   [[nodiscard]] const std::vector<FlowPoint>& points() const;

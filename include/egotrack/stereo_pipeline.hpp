@@ -53,6 +53,10 @@ class StereoPipeline {
 
   /// Processes the next rectified pair.
   const StereoResult& process(const Frame& left, const Frame& right);
+  /// As process(), with the disparity of the current pair given (CV_32F pixels, 0 = invalid;
+  /// e.g. from another matcher, a depth camera, or the ground truth): no SGBM runs. It is
+  /// copied. Throws InputError when its size or type does not fit `left`.
+  const StereoResult& process(const Frame& left, const cv::Mat& disparity);
   /// Forgets the previous frame; the next one is treated as the first.
   void reset();
 
