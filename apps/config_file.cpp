@@ -487,9 +487,10 @@ Table build_table() {
   t.add(EGOTRACK_KEY(stereo.vo_klt_levels, "compensated_flow: Lucas-Kanade pyramid levels above the base."));
   t.add(EGOTRACK_KEY(stereo.vo_max_fb_error, "compensated_flow: forward-backward Lucas-Kanade check, pixels."));
   t.add(EGOTRACK_KEY(stereo.vo_ground_only, "Use only corners on the ground plane (seed 002's height constraint, Eq. 8)."));
-  t.add(EGOTRACK_KEY(stereo.camera_height, "Camera height above the ground, metres (vo_ground_only)."));
-  t.add(EGOTRACK_KEY(stereo.camera_tilt_deg, "Downward tilt of the optical axis, degrees (vo_ground_only)."));
-  t.add(EGOTRACK_KEY(stereo.ground_tolerance, "Height band of ground points, metres (vo_ground_only)."));
+  t.add(EGOTRACK_KEY(stereo.vo_ground_seed, "Draw the RANSAC samples from ground points only (when at least 6), inliers counted over all corners."));
+  t.add(EGOTRACK_KEY(stereo.camera_height, "Camera height above the ground, metres (ground points)."));
+  t.add(EGOTRACK_KEY(stereo.camera_tilt_deg, "Downward tilt of the optical axis, degrees (ground points)."));
+  t.add(EGOTRACK_KEY(stereo.ground_tolerance, "Height band of ground points, metres (ground points)."));
   t.add(EGOTRACK_KEY(stereo.vo_discrete, "Eq. 7 with the matched position in the depth-change terms (exact in translation); false: the literal instantaneous model."));
   t.add(EGOTRACK_KEY(stereo.vo_threshold, "RANSAC inlier threshold on the flow residual, pixels."));
   t.add(EGOTRACK_KEY(stereo.vo_iterations, "RANSAC iterations over 3-point samples."));

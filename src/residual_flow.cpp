@@ -35,6 +35,9 @@ struct MixedFlow::Impl {
       throw InputError("mixed flow: frames must be 8-bit grey images of one size");
     }
     flow.create(cur.size(), CV_32FC2);
+    // DIS takes a flow buffer of the right size and type as its initial flow: start from 0,
+    // not from last frame's field or uninitialised memory.
+    flow.setTo(cv::Scalar::all(0));
     if (dis) {
       dis->calc(cur, prev, flow);
     } else {

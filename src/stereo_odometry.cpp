@@ -156,7 +156,7 @@ struct StereoOdometry::Impl {
   cv::Mat mask;
   std::vector<FlowPoint> points;
   std::vector<std::uint8_t> inlier_mask;
-  std::vector<int> sample, inlier_index;
+  std::vector<int> sample, inlier_index, pool;
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   StereoMotion motion;
@@ -260,14 +260,26 @@ struct StereoOdometry::Impl {
       return motion;
     }
 
-    // RANSAC over minimal 3-point samples (6 equations, 6 unknowns).
-    std::uniform_int_distribution<int> pick(0, motion.points - 1);
+    // RANSAC over minimal 3-point samples (6 equations, 6 unknowns). With vo_ground_seed the
+    // samples come from the ground points (seed 002's static points), so a large textured
+    // moving object cannot propose the winning motion; the inliers are counted over all points.
+    pool.clear();
+    if (config.vo_ground_seed && !config.vo_ground_only) {
+      for (int i = 0; i < motion.points; ++i) {
+        if (on_ground(points[static_cast<std::size_t>(i)])) pool.push_back(i);
+      }
+    }
+    if (static_cast<int>(pool.size()) < 6) {
+      pool.resize(static_cast<std::size_t>(motion.points));
+      for (int i = 0; i < motion.points; ++i) pool[static_cast<std::size_t>(i)] = i;
+    }
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(pool.size()) - 1);
     std::optional<cv::Vec6d> best;
     int best_count = 0;
     for (int it = 0; it < config.vo_iterations; ++it) {
       sample.clear();
       while (sample.size() < 3) {
-        const int i = pick(rng);
+        const int i = pool[static_cast<std::size_t>(pick(rng))];
         if (std::find(sample.begin(), sample.end(), i) == sample.end()) sample.push_back(i);
       }
       const auto m = solve_eq7(points, K, config.vo_discrete, &sample);

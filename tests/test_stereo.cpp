@@ -1,6 +1,8 @@
 // Seed 002's stereo path: calibration files, SGBM disparity against ground truth, Eq. 7 and
 // the visual odometry against the camera poses, residual-flow evidence on object masks.
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <filesystem>
 #include <fstream>
 
@@ -150,6 +152,191 @@ TEST(Eq7, RecoversTheTrueMotionFromTrueFlowAndDepth) {
   const MotionError e = motion_error(est, truth);
   EXPECT_LT(e.translation, 0.01) << est.V << " vs " << truth.V;
   EXPECT_LT(e.rotation, 0.01) << est.W << " vs " << truth.W;
+}
+
+TEST(Eq7, InstantaneousModelIsBiasedUnderForwardMotion) {
+  // The literal Eq. 7 ignores the change of depth over the frame: with 0.4 m per frame at a few
+  // metres that is several per cent, which the discrete form removes (what vo_discrete is for).
+  const auto& seq = scene(CameraPath::Forward);
+  const StereoCalib calib = calib_of(seq);
+  const int frame = 3;
+  cv::Mat valid;
+  const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
+  const cv::Mat gt = stereo_disparity(seq, frame);
+  std::vector<FlowPoint> pts;
+  for (int y = 10; y < 230; y += 10) {
+    for (int x = 10; x < 310; x += 10) {
+      if (!valid.at<uchar>(y, x)) continue;
+      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
+      pts.push_back({cv::Point2d(x, y), cv::Point2d(x + f[0], y + f[1]), calib.depth(gt.at<float>(y, x))});
+    }
+  }
+  const StereoMotion truth = motion_between(seq.poses[frame - 2], seq.poses[frame - 1]);
+  auto error_of = [&](bool discrete) {
+    const auto m = solve_eq7(pts, calib.K, discrete);
+    EXPECT_TRUE(m);
+    StereoMotion est;
+    est.V = cv::Vec3d((*m)[0], (*m)[1], (*m)[2]);
+    est.W = cv::Vec3d((*m)[3], (*m)[4], (*m)[5]);
+    return motion_error(est, truth).translation;
+  };
+  const double discrete = error_of(true), instantaneous = error_of(false);
+  std::printf("Eq. 7 on true flow, forward: |dV|/|V| discrete %.4f, instantaneous %.4f\n", discrete, instantaneous);
+  EXPECT_LT(discrete, 0.005);
+  EXPECT_GT(instantaneous, 2 * discrete);
+}
+
+TEST(Eq7, TooFewOrDegeneratePointsGiveNothing) {
+  const cv::Matx33d K(300, 0, 160, 0, 300, 120, 0, 0, 1);
+  std::vector<FlowPoint> two{{{10, 10}, {11, 10}, 5.0}, {{100, 50}, {101, 50}, 5.0}};
+  EXPECT_FALSE(solve_eq7(two, K, true));
+  std::vector<FlowPoint> same(10, FlowPoint{{50, 50}, {51, 50}, 5.0});
+  EXPECT_FALSE(solve_eq7(same, K, true));
+}
+
+/// Runs the stereo stages over a scene; returns the per-frame results' summaries.
+struct PathScores {
+  std::vector<double> translation, ego_flow;
+  double evidence_objects = 0, evidence_background = 0;
+  int ok = 0, steps = 0;
+};
+
+PathScores run_path(CameraPath path) {
+  const auto& seq = scene(path);
+  const StereoCalib calib = calib_of(seq);
+  StereoPipeline pipeline(StereoConfig{}, calib);
+  PathScores out;
+  double so = 0, sb = 0;
+  long long no = 0, nb = 0;
+  cv::Mat gt_flow, gt_valid, est_flow, est_valid;
+  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
+    const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
+    if (r.first) continue;
+    ++out.steps;
+    if (!r.motion.ok) continue;
+    ++out.ok;
+    const StereoMotion truth = motion_between(seq.poses[i - 1], seq.poses[i]);
+    out.translation.push_back(motion_error(r.motion, truth).translation);
+    const cv::Mat gt = stereo_disparity(seq, static_cast<int>(i + 1));
+    predict_ego_flow(truth, calib, gt, gt_flow, gt_valid);
+    predict_ego_flow(r.motion, calib, gt, est_flow, est_valid);
+    double num = 0, den = 0;
+    for (int y = 0; y < gt.rows; ++y) {
+      for (int x = 0; x < gt.cols; ++x) {
+        if (!gt_valid.at<uchar>(y, x) || !est_valid.at<uchar>(y, x)) continue;
+        num += cv::norm(est_flow.at<cv::Vec2f>(y, x) - gt_flow.at<cv::Vec2f>(y, x));
+        den += cv::norm(gt_flow.at<cv::Vec2f>(y, x));
+      }
+    }
+    out.ego_flow.push_back(num / den);
+    const cv::Mat& mask = seq.masks[i];
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        if (!r.evidence->valid.at<uchar>(y, x)) continue;
+        const float e = r.evidence->diff.at<float>(y, x);
+        if (mask.at<uchar>(y, x)) {
+          so += e, ++no;
+        } else {
+          sb += e, ++nb;
+        }
+      }
+    }
+  }
+  out.evidence_objects = no ? so / static_cast<double>(no) : 0.0;
+  out.evidence_background = nb ? sb / static_cast<double>(nb) : 0.0;
+  return out;
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 1e9 : v[v.size() / 2];
+}
+
+TEST(StereoOdometry, ForwardSceneWithinFourPercentOfTheTruth) {
+  // Seed 002's figure: within 4 % of the INS; here of the renderer's camera poses, measured as
+  // |V - V_true| / |V_true| and as the ego flow's error relative to the true ego flow.
+  const PathScores s = run_path(CameraPath::Forward);
+  std::printf("forward: %d/%d ok, median |dV|/|V| %.4f, median ego-flow error %.4f\n", s.ok, s.steps,
+              median_of(s.translation), median_of(s.ego_flow));
+  EXPECT_EQ(s.ok, s.steps);
+  EXPECT_LT(median_of(s.translation), 0.04);
+  EXPECT_LT(median_of(s.ego_flow), 0.04);
+  // No frame locks onto a moving object (without ground-seeded RANSAC two frames of this
+  // scene did: errors above 100 %).
+  EXPECT_LT(*std::max_element(s.translation.begin(), s.translation.end()), 0.10);
+}
+
+TEST(StereoOdometry, TurningSceneWithinFourPercentOfTheTruth) {
+  const PathScores s = run_path(CameraPath::Turning);
+  std::printf("turning: %d/%d ok, median |dV|/|V| %.4f, median ego-flow error %.4f\n", s.ok, s.steps,
+              median_of(s.translation), median_of(s.ego_flow));
+  EXPECT_EQ(s.ok, s.steps);
+  EXPECT_LT(median_of(s.translation), 0.04);
+  EXPECT_LT(median_of(s.ego_flow), 0.04);
+}
+
+TEST(ResidualFlow, EvidenceIsHigherOnMovingObjectsThanOnTheBackground) {
+  const PathScores s = run_path(CameraPath::Forward);
+  std::printf("evidence: objects %.3f, background %.4f\n", s.evidence_objects, s.evidence_background);
+  EXPECT_GT(s.evidence_objects, 0.5);
+  EXPECT_GT(s.evidence_objects, 5 * s.evidence_background);
+}
+
+TEST(ResidualFlow, EvidenceInvariants) {
+  const auto& seq = scene(CameraPath::Lateral);
+  StereoPipeline pipeline(StereoConfig{}, calib_of(seq));
+  (void)pipeline.process(seq.frames[0], seq.right[0]);
+  const StereoResult& r = pipeline.process(seq.frames[1], seq.right[1]);
+  ASSERT_NE(r.evidence, nullptr);
+  const MotionEvidence& ev = *r.evidence;
+  EXPECT_EQ(ev.frame, seq.frames[1].index);
+  EXPECT_TRUE(ev.trusted);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(ev.diff, &lo, &hi);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+  EXPECT_EQ(cv::countNonZero((ev.diff > 0) & (ev.valid == 0)), 0) << "evidence outside the valid region";
+  EXPECT_EQ(cv::countNonZero((ev.valid > 0) & (r.disparity <= 0)), 0) << "valid without disparity";
+  ASSERT_EQ(ev.integral.size(), cv::Size(ev.diff.cols + 1, ev.diff.rows + 1));
+  EXPECT_NEAR(ev.window_mean(0, 0, ev.diff.cols, ev.diff.rows), cv::mean(ev.diff)[0], 1e-6);
+  EXPECT_TRUE(r.ego.ok);
+  EXPECT_EQ(r.ego.estimator, "stereo");
+}
+
+TEST(Segmentation, OtsuFindsABlobAndDropsSpeckle) {
+  cv::Mat residual(120, 160, CV_32F, cv::Scalar(0.5)), valid(120, 160, CV_8U, cv::Scalar(255));
+  residual(cv::Rect(40, 30, 25, 35)).setTo(9.0);
+  residual.at<float>(100, 140) = 20.0f;  // one hot pixel: below seg_min_area
+  StereoConfig c;
+  const auto boxes = segment_residual(residual, valid, c);
+  ASSERT_EQ(boxes.size(), 1u);
+  EXPECT_EQ(boxes[0], cv::Rect2d(40, 30, 25, 35));
+  // Nothing above the floor: no boxes.
+  EXPECT_TRUE(segment_residual(cv::Mat(120, 160, CV_32F, cv::Scalar(1.0)), valid, c).empty());
+}
+
+TEST(StereoPipeline, BadInputsAreInputErrors) {
+  const auto& seq = scene(CameraPath::Forward);
+  StereoCalib calib = calib_of(seq);
+  StereoPipeline pipeline(StereoConfig{}, calib);
+  Frame small = seq.right[0];
+  cv::resize(small.gray, small.gray, cv::Size(300, 200));
+  cv::resize(small.color, small.color, cv::Size(300, 200));
+  small.source = "right/frame_000001.png";
+  try {
+    (void)pipeline.process(seq.frames[0], small);
+    FAIL() << "no error for a right frame of another size";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("right/frame_000001.png"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)pipeline.process(seq.frames[0], cv::Mat(10, 10, CV_32F, cv::Scalar(0))), InputError);
+  EXPECT_THROW((void)pipeline.process(seq.frames[0], Frame{}), InputError);
+  calib.image_size = cv::Size(640, 480);
+  StereoPipeline wrong_calib(StereoConfig{}, calib);
+  EXPECT_THROW((void)wrong_calib.process(seq.frames[0], seq.right[0]), InputError);
+  StereoConfig bad;
+  bad.block_size = 4;
+  EXPECT_THROW(StereoPipeline(bad, calib_of(seq)), ConfigError);
 }
 
 }  // namespace

@@ -373,9 +373,13 @@ struct StereoConfig {
   /// Use only corners on the ground plane (seed 002's height constraint, Eq. 8): camera
   /// coordinate Y within ground_tolerance of the ground height at that depth.
   bool vo_ground_only = false;
-  double camera_height = 1.5;      ///< Camera height above the ground, metres (ground_only).
-  double camera_tilt_deg = 0.0;    ///< Downward tilt of the optical axis, degrees (ground_only).
-  double ground_tolerance = 0.25;  ///< Height band of ground points, metres (ground_only).
+  /// Draw the RANSAC samples from the ground points only (when at least 6), counting inliers
+  /// over all corners: seed 002's static-point choice for the hypothesis, every static corner
+  /// for the fit.
+  bool vo_ground_seed = true;
+  double camera_height = 1.5;      ///< Camera height above the ground, metres (ground points).
+  double camera_tilt_deg = 0.0;    ///< Downward tilt of the optical axis, degrees (ground points).
+  double ground_tolerance = 0.25;  ///< Height band of ground points, metres (ground points).
   /// Solve Eq. 7 with the matched position x' in the depth-change terms (first-order in
   /// rotation, exact in translation) instead of the literal instantaneous model (x' = x).
   bool vo_discrete = true;
