@@ -229,7 +229,10 @@ void run_stereo_eval(const StereoEvalOptions& o) {
                      {"epe_median", median(epe_median)}}},
            {"odometry", {{"ok", ok}, {"steps", steps}, {"translation_error", summary_of(e_t)},
                          {"rotation_error_deg", summary_of(e_r_deg)}, {"rotation_error", summary_of(e_r)},
-                         {"ego_flow_error", summary_of(e_flow)}, {"inlier_share", mean(inlier_share)}}},
+                         {"ego_flow_error", summary_of(e_flow)}, {"inlier_share", mean(inlier_share)},
+                         {"within_4pct", steps > 0 ? static_cast<double>(std::count_if(e_t.begin(), e_t.end(),
+                                                                   [](double e) { return e < 0.04; })) / steps
+                                                   : 0.0}}},
            {"evidence", {{"mean_objects", mean(ev_obj)}, {"mean_background", mean(ev_bg)},
                          {"lit_objects", mean(hit_obj)}, {"lit_background", mean(hit_bg)}}},
            {"ms", {{"disparity", ms(times.disparity, frames)}, {"flow", ms(times.flow, steps)},
@@ -251,6 +254,8 @@ void run_stereo_eval(const StereoEvalOptions& o) {
              100 * median(e_t), 100 * mean(e_t), 100 * maximum(e_t));
   fmt::print("                   |dW| median {:.4f} mean {:.4f} max {:.4f} deg/frame; |dW|/|W| median {:.2f}% (n {})\n",
              median(e_r_deg), mean(e_r_deg), maximum(e_r_deg), 100 * median(e_r), e_r.size());
+  fmt::print("                   frames ok and within 4 %: {:.1f}%\n",
+             steps > 0 ? 100.0 * static_cast<double>(std::count_if(e_t.begin(), e_t.end(), [](double e) { return e < 0.04; })) / steps : 0.0);
   fmt::print("                   ego-flow error median {:.2f}% mean {:.2f}% max {:.2f}%; inlier share {:.2f}\n",
              100 * median(e_flow), 100 * mean(e_flow), 100 * maximum(e_flow), mean(inlier_share));
   fmt::print("evidence           mean on objects {:.3f}, background {:.4f}; lit (> 0) objects {:.1f}%, background {:.2f}%\n",

@@ -496,6 +496,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(stereo.vo_iterations, "RANSAC iterations over 3-point samples."));
   t.add(EGOTRACK_KEY(stereo.vo_refine, "Refine the rigid motion on the inliers with cv::solvePnPRefineLM."));
   t.add(EGOTRACK_KEY(stereo.vo_min_points, "Fewer inlier corners: the motion is not ok."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_inlier_share, "A smaller share of the points as inliers: the motion is not ok."));
   t.add(EGOTRACK_KEY(stereo.vo_seed, "RANSAC random seed."));
   t.add(EGOTRACK_KEY(stereo.residual_normalize, "Divide the residual flow by its predicted std (flow and disparity noise); false: pixels."));
   t.add(EGOTRACK_KEY(stereo.flow_sigma, "Assumed std of the mixed flow, pixels (residual_normalize)."));
@@ -507,6 +508,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(stereo.seg_min_threshold, "Seed 002 boxes: lower bound of the Otsu threshold on the residual."));
   t.add(EGOTRACK_KEY(stereo.seg_close, "Seed 002 boxes: closing before connected components (0 = off)."));
   t.add(EGOTRACK_KEY(stereo.seg_min_area, "Seed 002 boxes: components with fewer pixels are dropped."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_side, "Seed 002 boxes: boxes narrower or lower than this are dropped, pixels."));
   t.add(EGOTRACK_KEY(stereo.seg_max_box_area, "Seed 002 boxes: larger boxes than this share of the frame are dropped."));
 
   for (std::size_t i = 0; i < t.entries.size(); ++i) {

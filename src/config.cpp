@@ -284,6 +284,7 @@ void validate(const StereoConfig& c) {
   require_positive("stereo.vo_threshold", c.vo_threshold);
   require(c.vo_iterations >= 1, "stereo.vo_iterations", c.vo_iterations, "be at least 1");
   require(c.vo_min_points >= 3, "stereo.vo_min_points", c.vo_min_points, "be at least 3");
+  require_share("stereo.vo_min_inlier_share", c.vo_min_inlier_share);
   require_positive("stereo.flow_sigma", c.flow_sigma);
   require_non_negative("stereo.disparity_sigma", c.disparity_sigma);
   require_non_negative("stereo.residual_floor", c.residual_floor);
@@ -294,6 +295,7 @@ void validate(const StereoConfig& c) {
   require(c.seg_close == 0 || (c.seg_close >= 2 && c.seg_close <= 51), "stereo.seg_close", c.seg_close,
           "be 0 (off) or in [2, 51]");
   require(c.seg_min_area >= 1, "stereo.seg_min_area", c.seg_min_area, "be at least 1");
+  require(c.seg_min_side >= 1, "stereo.seg_min_side", c.seg_min_side, "be at least 1");
   require(c.seg_max_box_area > 0.0 && c.seg_max_box_area <= 1.0, "stereo.seg_max_box_area", c.seg_max_box_area,
           "lie in (0, 1]");
 }

@@ -308,7 +308,7 @@ std::vector<cv::Rect2d> segment_residual(const cv::Mat& residual, const cv::Mat&
     const int* s = stats.ptr<int>(i);
     if (s[cv::CC_STAT_AREA] < config.seg_min_area) continue;
     const cv::Rect2d box(s[cv::CC_STAT_LEFT], s[cv::CC_STAT_TOP], s[cv::CC_STAT_WIDTH], s[cv::CC_STAT_HEIGHT]);
-    if (box.area() > max_area) continue;
+    if (box.area() > max_area || box.width < config.seg_min_side || box.height < config.seg_min_side) continue;
     boxes.push_back(box);
   }
   return boxes;

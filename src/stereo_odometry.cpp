@@ -339,8 +339,12 @@ struct StereoOdometry::Impl {
     }
     motion.inliers = static_cast<int>(inlier_index.size());
     motion.rms = motion.inliers > 0 ? std::sqrt(ss / motion.inliers) : 0.0;
-    motion.ok = motion.inliers >= config.vo_min_points;
-    if (!motion.ok) motion.message = fmt::format("{} inliers after refinement, need {}", motion.inliers, config.vo_min_points);
+    motion.ok = motion.inliers >= config.vo_min_points &&
+                motion.inliers >= config.vo_min_inlier_share * motion.points;
+    if (!motion.ok) {
+      motion.message = fmt::format("{} inliers of {} points after refinement, need {} and a share of {}", motion.inliers,
+                                   motion.points, config.vo_min_points, config.vo_min_inlier_share);
+    }
     if (!motion.ok) {
       const auto message = motion.message;
       const int corners_found = motion.corners, pts = motion.points, inl = motion.inliers;

@@ -388,6 +388,9 @@ struct StereoConfig {
   /// Refine the rigid motion on the inliers with cv::solvePnPRefineLM (exact rotation).
   bool vo_refine = true;
   int vo_min_points = 12;          ///< Fewer inlier corners: the motion is not ok.
+  /// A smaller share of the points as inliers: the motion is not ok (a large moving object
+  /// won the vote; measured on the 3-D scenes, such frames had 13-19 % inliers).
+  double vo_min_inlier_share = 0.25;
   unsigned vo_seed = 1;            ///< RANSAC random seed.
   // -- Residual flow -> MotionEvidence.
   /// Residual magnitudes are divided by their predicted standard deviation (flow noise plus
@@ -408,6 +411,7 @@ struct StereoConfig {
   double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
   int seg_close = 5;               ///< Side of the closing before connected components (0 = off).
   int seg_min_area = 80;           ///< Components with fewer pixels are dropped.
+  int seg_min_side = 8;            ///< Boxes narrower or lower than this are dropped, pixels.
   double seg_max_box_area = 0.5;   ///< Boxes larger than this share of the frame are dropped.
 };
 

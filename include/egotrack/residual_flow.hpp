@@ -105,7 +105,7 @@ class ResidualFlow {
 /// Seed 002's segmentation (2.5): an Otsu threshold t on the residual magnitudes inside
 /// `valid` (t at least config.seg_min_threshold), a closing of config.seg_close, connected
 /// components (8-connected) with at least config.seg_min_area pixels, and their bounding boxes
-/// (at most config.seg_max_box_area of the frame). Preconditions: `residual` CV_32F, `valid`
+/// (sides at least config.seg_min_side, at most config.seg_max_box_area of the frame). Preconditions: `residual` CV_32F, `valid`
 /// CV_8U of one size.
 [[nodiscard]] std::vector<cv::Rect2d> segment_residual(const cv::Mat& residual, const cv::Mat& valid,
                                                        const StereoConfig& config);
