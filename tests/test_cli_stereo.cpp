@@ -24,10 +24,12 @@ std::string q(const fs::path& p) {
   return fmt::format("'{}'", p.string());
 }
 
-/// A small stereo scene written once for the whole file.
+/// A small stereo scene written once per test process, into the running test's own folder:
+/// ctest runs the tests of this file as parallel processes, which must not share one.
 const fs::path& stereo_scene() {
   static const fs::path dir = [] {
-    const fs::path d = test::scratch("cli_stereo_scene") / "scene";
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    const fs::path d = test::scratch("cli_stereo_scene/" + test) / "scene";
     const int rc = test::run(test::cli().string() + " --quiet synth " + q(d) +
                              " --scene 3d --stereo --frames 6 --size 320x240 --baseline 0.3 --seed 3 > /dev/null");
     EXPECT_EQ(rc, 0);
