@@ -9,19 +9,18 @@
 /// the model's motion (Eq. 8); weight every particle by the model's likelihood (Eq. 9).
 /// Prediction and weighting run in parallel over fixed chunks of particles, each chunk with
 /// its own random stream seeded from (seed, generation, chunk index), so a given seed gives
-/// byte-identical particles on any number of threads.
+/// byte-identical particles on any number of threads. Resampling (walk, copies, KLD bin
+/// count) and injection run in parallel too, with only the running sums serial, and give
+/// exactly what a serial pass would.
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <span>
-#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -180,8 +179,14 @@ class AdaptiveParticleFilter {
     teeth_.reserve(n_max);
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
-    const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
-    bin_table_.assign(slots, BinSlot{});
+    // One region holds every key of a generation at load <= 1/2 (so probes stay short and
+    // always end); one region per hash partition of the parallel count (2-4, from the
+    // cores; the count does not depend on it).
+    region_slots_ = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
+    const auto cores = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+    const std::size_t parts = std::clamp<std::size_t>(std::bit_floor(cores), 2, 4);
+    bin_table_.assign(parts * region_slots_, BinSlot{});
+    drawn_keys_.reserve(n_max);
   }
 
   /// Advances the filter by one frame. `ego` maps the previous frame onto the current one;
@@ -221,6 +226,11 @@ class AdaptiveParticleFilter {
   [[nodiscard]] const ParticleFilterConfig& config() const { return config_; }
 
  private:
+  struct BinSlot {  // key and stamp side by side: one cache line per probe
+    std::uint64_t key = 0;
+    std::uint32_t stamp = 0;
+  };
+
   // Random streams of one generation: chunks use their own index; these never collide.
   static constexpr std::uint64_t kInjectStream = 0xffff'ffff'0000'0001ULL;
   static constexpr std::uint64_t kResampleStream = 0xffff'ffff'0000'0002ULL;
@@ -334,8 +344,7 @@ class AdaptiveParticleFilter {
         tooth += step;
       }
     }
-    ++stamp_;
-    if (stamp_ >= kStampLimit) {  // wrapped: clear stamps once every 2^31 passes
+    if (++stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
@@ -343,29 +352,59 @@ class AdaptiveParticleFilter {
     const double* teeth = teeth_.data();
     const State* from = states_.data();
     State* to = next_.data();
+    const std::uint64_t* keys = bin_keys_.data();
     const std::size_t last = count - 1;
     // A tooth draws the first source whose cumulative weight passes it (the last one when
-    // none does): what the serial walk "advance while cum + w_i <= tooth" finds.
-    auto copy_and_count = [&]<bool Concurrent>(const tbb::blocked_range<std::size_t>& r, int k) {
-      std::size_t i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[r.begin()]) - (cum + 1));
+    // none does): what the serial walk "advance while cum + w_i <= tooth" finds. `each(j, i)`
+    // sees tooth j draw source i.
+    auto walk = [&](std::size_t begin, std::size_t end, auto&& each) {
+      auto i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[begin]) - (cum + 1));
       i = std::min(i, last);
-      std::size_t drawn_from = count;
-      for (std::size_t j = r.begin(); j != r.end(); ++j) {
+      for (std::size_t j = begin; j != end; ++j) {
         while (i < last && cum[i + 1] <= teeth[j]) ++i;
         to[j] = from[i];
-        if (i == drawn_from) continue;  // a source drawn several times is one bin insertion
-        drawn_from = i;
-        k += insert_bin<Concurrent>(bin_keys_[i]) ? 1 : 0;
+        each(j, i);
       }
-      return k;
     };
-    if (single_threaded()) {  // no atomics needed
-      return copy_and_count.template operator()<false>(tbb::blocked_range<std::size_t>(0, n), 0);
+    if (single_threaded()) {
+      int k = 0;
+      std::size_t drawn_from = count;
+      walk(0, n, [&](std::size_t, std::size_t i) {
+        if (i == drawn_from) return;  // a source drawn several times is one insertion
+        drawn_from = i;
+        k += insert_bin(bin_table_.data(), keys[i]) ? 1 : 0;
+      });
+      return k;
     }
+    // In parallel: the walk and the copies over ranges of teeth, noting each tooth's bin key;
+    // then the keys counted per hash partition, each partition scanning all keys and
+    // inserting its own into its own region of the table. Why partitions and not one shared
+    // table: every insertion into a table both cores write pulls its cache line over from
+    // the other core, which made two threads slower than one.
+    drawn_keys_.resize(n);
+    std::uint64_t* drawn = drawn_keys_.data();
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          walk(r.begin(), r.end(), [&](std::size_t j, std::size_t i) { drawn[j] = keys[i]; });
+        },
+        tbb::simple_partitioner());
+    const std::size_t parts = bin_table_.size() / region_slots_;
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()), 0,
-        [&](const tbb::blocked_range<std::size_t>& r, int k) { return copy_and_count.template operator()<true>(r, k); },
-        std::plus<int>());
+        tbb::blocked_range<std::size_t>(0, parts, 1), 0,
+        [&](const tbb::blocked_range<std::size_t>& r, int k) {
+          for (std::size_t part = r.begin(); part != r.end(); ++part) {
+            BinSlot* table = bin_table_.data() + part * region_slots_;
+            for (std::size_t j = 0; j < n; ++j) {
+              const std::uint64_t key = drawn[j];
+              if (j > 0 && key == drawn[j - 1]) continue;  // the same bin again
+              if ((Rng::mix(key) >> 48) % parts != part) continue;
+              k += insert_bin(table, key) ? 1 : 0;
+            }
+          }
+          return k;
+        },
+        std::plus<int>(), tbb::static_partitioner());
   }
 
   // True when TBB will run everything on this thread (a global_control limit of 1, as the
@@ -375,41 +414,17 @@ class AdaptiveParticleFilter {
            tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
   }
 
-  // Inserts `key` into the bin table of the current pass (slots stamped per pass instead of
-  // cleared); true when it was not there yet. With Concurrent, several threads may insert at
-  // once: a slot is claimed by a CAS on its stamp (stamp_ * 2, "claimed"), its key written,
-  // then the stamp set to stamp_ * 2 + 1 ("ready"); a prober that meets a claimed slot waits
-  // the two stores out before comparing keys. Slots are never released within a pass, so
-  // every key has one slot and each distinct key returns true exactly once.
-  template <bool Concurrent>
-  bool insert_bin(std::uint64_t key) {
-    const std::size_t mask = bin_table_.size() - 1;
-    const std::uint32_t claimed = 2 * stamp_, ready = claimed + 1;
+  // Inserts `key` into the table region starting at `table` (region_slots_ slots, stamped
+  // per pass instead of cleared); true when it was not there yet in this pass.
+  bool insert_bin(BinSlot* table, std::uint64_t key) {
+    const std::size_t mask = region_slots_ - 1;
     for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
-      BinSlot& b = bin_table_[slot];
-      if constexpr (!Concurrent) {
-        if (b.stamp != ready) {
-          b = {key, ready};
-          return true;
-        }
-        if (b.key == key) return false;
-      } else {
-        std::atomic_ref<std::uint32_t> stamp(b.stamp);
-        std::uint32_t seen = stamp.load(std::memory_order_acquire);
-        if (seen != ready && seen != claimed) {
-          if (stamp.compare_exchange_strong(seen, claimed, std::memory_order_acq_rel)) {
-            std::atomic_ref<std::uint64_t>(b.key).store(key, std::memory_order_relaxed);
-            stamp.store(ready, std::memory_order_release);
-            return true;
-          }
-        }
-        // Claimed by another thread: wait for its key (two stores away), then compare; yield
-        // when the claimer seems descheduled (an oversubscribed machine).
-        for (int spins = 0; (seen = stamp.load(std::memory_order_acquire)) == claimed; ++spins) {
-          if (spins > 64) std::this_thread::yield();
-        }
-        if (std::atomic_ref<std::uint64_t>(b.key).load(std::memory_order_relaxed) == key) return false;
+      BinSlot& b = table[slot];
+      if (b.stamp != stamp_) {
+        b = {key, stamp_};
+        return true;
       }
+      if (b.key == key) return false;
     }
   }
 
@@ -570,13 +585,10 @@ class AdaptiveParticleFilter {
   std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_chunks
   std::vector<cv::Point2f> positions_;   // evidence draws of one injection
   std::vector<double> chunk_sums_;
-  struct BinSlot {  // key and stamp side by side: one cache line per probe
-    std::uint64_t key = 0;
-    std::uint32_t stamp = 0;
-  };
-  std::vector<BinSlot> bin_table_;
+  std::vector<BinSlot> bin_table_;       // regions of region_slots_ slots, one per partition
+  std::size_t region_slots_ = 0;
+  std::vector<std::uint64_t> drawn_keys_;  // bin key of each tooth (parallel resampling)
   std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
-  static constexpr std::uint32_t kStampLimit = 1U << 31;  // stamps are 2 stamp_ (+ 1)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;
