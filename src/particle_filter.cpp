@@ -119,10 +119,9 @@ cv::Point2f EvidenceSampler::sample(Rng& rng) const {
   return {std::min(x - 0.5f, xmax_), std::min(y - 0.5f, ymax_)};
 }
 
-void EvidenceSampler::draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) {
-  if (count == 0) return;
-  // The comb's teeth in the serial order and precision (a running sum), then the walk and
-  // the offsets in parallel: a tooth falls in the first cell whose cumulative mass passes it.
+void EvidenceSampler::comb(std::size_t count, Rng& rng) {
+  // The teeth in the serial order and precision (a running sum), so that any split of the
+  // walk finds the cells a serial walk would.
   const double step = total_ / static_cast<double>(count);
   teeth_.resize(count);
   double tooth = rng.uniform_double() * step;
@@ -130,25 +129,19 @@ void EvidenceSampler::draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>
     t = tooth;
     tooth += step;
   }
+}
+
+void EvidenceSampler::draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out) {
+  if (count == 0) return;
+  comb(count, rng);
   const std::size_t base = out.size();
   out.resize(base + count);
   cv::Point2f* dst = out.data() + base;
-  const std::size_t last = cdf_.size() - 1;
-  const auto cell = static_cast<float>(cell_);
-  const auto cols = static_cast<std::size_t>(grid_cols_);
   const Rng start = rng;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
     Rng local = start;
     local.discard(2 * r.begin());
-    auto idx = static_cast<std::size_t>(std::upper_bound(cdf_.begin(), cdf_.end(), teeth_[r.begin()]) - cdf_.begin());
-    idx = std::min(idx, last);
-    for (std::size_t j = r.begin(); j != r.end(); ++j) {
-      while (idx < last && cdf_[idx] <= teeth_[j]) ++idx;
-      const auto gx = static_cast<int>(idx % cols), gy = static_cast<int>(idx / cols);
-      const float x = static_cast<float>(gx * cell_) + local.uniform() * cell - 0.5f;
-      const float y = static_cast<float>(gy * cell_) + local.uniform() * cell - 0.5f;
-      dst[j] = {std::min(x, xmax_), std::min(y, ymax_)};
-    }
+    walk_comb(r.begin(), r.end(), local, [&](std::size_t j, cv::Point2f p) { dst[j] = p; });
   });
   rng.discard(2 * count);
 }

@@ -120,6 +120,27 @@ class EvidenceSampler {
   /// count (ranges of the comb are walked in parallel, each from a binary search and its own
   /// offset into the stream). Precondition: !empty().
   void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out);
+  /// The same draw in pieces, for callers that parallelise it with other work: comb() takes
+  /// the comb's offset from rng (one draw) and lays its `count` teeth; walk_comb() then gives
+  /// the positions of teeth [begin, end) as sink(j, position), taking two draws per tooth
+  /// from `rng`, which must be the stream after comb() moved on by 2 begin draws.
+  /// Preconditions: !empty(); begin < end <= count of the last comb().
+  void comb(std::size_t count, Rng& rng);
+  template <class Sink>
+  void walk_comb(std::size_t begin, std::size_t end, Rng& rng, Sink&& sink) const {
+    auto idx = static_cast<std::size_t>(std::upper_bound(cdf_.begin(), cdf_.end(), teeth_[begin]) - cdf_.begin());
+    const std::size_t last = cdf_.size() - 1;
+    idx = std::min(idx, last);
+    const auto cell = static_cast<float>(cell_);
+    const auto cols = static_cast<std::size_t>(grid_cols_);
+    for (std::size_t j = begin; j != end; ++j) {
+      while (idx < last && cdf_[idx] <= teeth_[j]) ++idx;  // the first cell whose mass passes the tooth
+      const auto gx = static_cast<int>(idx % cols), gy = static_cast<int>(idx / cols);
+      const float x = static_cast<float>(gx * cell_) + rng.uniform() * cell - 0.5f;
+      const float y = static_cast<float>(gy * cell_) + rng.uniform() * cell - 0.5f;
+      sink(j, cv::Point2f(std::min(x, xmax_), std::min(y, ymax_)));
+    }
+  }
   /// Frame size of the last build.
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
@@ -266,24 +287,33 @@ class AdaptiveParticleFilter {
     if (evidence_share > 0.0 && ev.trusted && share > 0.0 && sampler_.build(ev)) {
       n_ev = std::min(count, static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share)));
     }
-    positions_.clear();
-    if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
     const cv::Size size = ev.size();
     const auto width = static_cast<float>(size.width), height = static_cast<float>(size.height);
     if constexpr (requires { { Model::spawn_draws } -> std::convertible_to<int>; }) {
+      // One parallel pass: evidence positions and their spawn_at, then the uniform ones.
       constexpr std::uint64_t draws = Model::spawn_draws;
+      if (n_ev > 0) sampler_.comb(n_ev, rng);
+      const Rng positions = rng;  // tooth j: draws 2j, 2j + 1 of this
+      Rng spawns = rng;
+      spawns.discard(2 * n_ev);  // then spawn_at of evidence particle j: draws j D ..
       const std::size_t base = out.size();
       out.resize(base + count);
       State* dst = out.data() + base;
       const Model& model = model_;
-      const cv::Point2f* pos = positions_.data();
+      const EvidenceSampler& sampler = sampler_;
       tbb::parallel_for(
           tbb::blocked_range<std::size_t>(0, count, 4 * chunk_size()),
           [&](const tbb::blocked_range<std::size_t>& r) {
             std::size_t j = r.begin();
-            Rng local = rng;
+            Rng local = spawns;
             local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
-            for (; j < std::min(r.end(), n_ev); ++j) dst[j] = model.spawn_at(pos[j], local);
+            if (j < n_ev) {
+              const std::size_t end = std::min(r.end(), n_ev);
+              Rng at = positions;
+              at.discard(2 * j);
+              sampler.walk_comb(j, end, at, [&](std::size_t k, cv::Point2f p) { dst[k] = model.spawn_at(p, local); });
+              j = end;
+            }
             for (; j < r.end(); ++j) {
               const cv::Point2f p(local.uniform() * width - 0.5f, local.uniform() * height - 0.5f);
               dst[j] = model.spawn_at(p, local);
@@ -291,6 +321,8 @@ class AdaptiveParticleFilter {
           },
           tbb::simple_partitioner());
     } else {
+      positions_.clear();
+      if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
       for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
       for (std::size_t i = n_ev; i < count; ++i) {
         const cv::Point2f p(rng.uniform() * width - 0.5f, rng.uniform() * height - 0.5f);
@@ -569,12 +601,7 @@ class AdaptiveParticleFilter {
       return;
     }
     const auto inv = static_cast<float>(1.0 / total);
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n, 4 * cs),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          for (std::size_t i = r.begin(); i != r.end(); ++i) weights[i] *= inv;
-        },
-        tbb::simple_partitioner());
+    for (auto& w : weights_) w *= inv;  // a few us: cheaper serial than another parallel region
   }
 
   Model model_;
