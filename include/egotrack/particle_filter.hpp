@@ -404,13 +404,13 @@ class AdaptiveParticleFilter {
       walk(0, n, [&](std::size_t, std::size_t i) {
         if (i == drawn_from) return;  // a source drawn several times is one insertion
         drawn_from = i;
-        k += insert_bin(bin_table_.data(), keys[i]) ? 1 : 0;
+        k += insert_bin(bin_table_.data(), Rng::mix(keys[i])) ? 1 : 0;
       });
       return k;
     }
     // In parallel: the walk and the copies over ranges of teeth, noting each tooth's bin key;
-    // then the keys counted per hash partition, each partition scanning all keys and
-    // inserting its own into its own region of the table. Why partitions and not one shared
+    // then the keys counted per hash partition (top bits of the hash), each partition scanning
+    // all keys and inserting its own into its own region of the table. Why partitions and not one shared
     // table: every insertion into a table both cores write pulls its cache line over from
     // the other core, which made two threads slower than one.
     drawn_keys_.resize(n);
@@ -418,7 +418,7 @@ class AdaptiveParticleFilter {
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()),
         [&](const tbb::blocked_range<std::size_t>& r) {
-          walk(r.begin(), r.end(), [&](std::size_t j, std::size_t i) { drawn[j] = keys[i]; });
+          walk(r.begin(), r.end(), [&](std::size_t j, std::size_t i) { drawn[j] = Rng::mix(keys[i]); });
         },
         tbb::simple_partitioner());
     const std::size_t parts = bin_table_.size() / region_slots_;
@@ -428,15 +428,17 @@ class AdaptiveParticleFilter {
           for (std::size_t part = r.begin(); part != r.end(); ++part) {
             BinSlot* table = bin_table_.data() + part * region_slots_;
             for (std::size_t j = 0; j < n; ++j) {
-              const std::uint64_t key = drawn[j];
-              if (j > 0 && key == drawn[j - 1]) continue;  // the same bin again
-              if ((Rng::mix(key) >> 48) % parts != part) continue;
-              k += insert_bin(table, key) ? 1 : 0;
+              const std::uint64_t h = drawn[j];
+              if (j > 0 && h == drawn[j - 1]) continue;  // the same bin again
+              if ((h >> 62) % parts != part) continue;
+              k += insert_bin(table, h) ? 1 : 0;
             }
           }
           return k;
         },
-        std::plus<int>(), tbb::static_partitioner());
+        // Dynamic, not static: on a busy machine a descheduled worker must not hold up a
+        // partition that the calling thread could count itself.
+        std::plus<int>(), tbb::simple_partitioner());
   }
 
   // True when TBB will run everything on this thread (a global_control limit of 1, as the
@@ -446,11 +448,12 @@ class AdaptiveParticleFilter {
            tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
   }
 
-  // Inserts `key` into the table region starting at `table` (region_slots_ slots, stamped
-  // per pass instead of cleared); true when it was not there yet in this pass.
+  // Inserts a bin, as `key` = Rng::mix(bin key) (a bijection, so distinct bins stay distinct,
+  // and the hash is taken once), into the table region starting at `table` (region_slots_
+  // slots, stamped per pass instead of cleared); true when it was not there yet in this pass.
   bool insert_bin(BinSlot* table, std::uint64_t key) {
     const std::size_t mask = region_slots_ - 1;
-    for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
+    for (std::size_t slot = key & mask;; slot = (slot + 1) & mask) {
       BinSlot& b = table[slot];
       if (b.stamp != stamp_) {
         b = {key, stamp_};
