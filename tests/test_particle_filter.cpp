@@ -243,10 +243,10 @@ class SerialSpawnModel {
   PositionVelocityModel m_;
 };
 
-TEST(ParticleFilter, ParallelInjectionAndResamplingEqualTheSerialOnes) {
-  // Two threads with the default model (parallel injection, parallel resampling walk and bin
-  // count) against one thread with a model that forces serial injection: the same particles,
-  // bit for bit, and the same KLD counts, over frames where the count adapts.
+TEST(ParticleFilter, ParallelInjectionEqualsTheSerialOne) {
+  // Two threads with the default model (parallel injection and evidence grid) against one
+  // thread with a model that forces serial injection: the same particles, bit for bit, and
+  // the same KLD counts, over frames where the count adapts.
   ParticleFilterConfig cfg;
   cfg.n_min = 500;
   cfg.n_max = 8000;

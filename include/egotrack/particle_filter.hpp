@@ -9,9 +9,8 @@
 /// the model's motion (Eq. 8); weight every particle by the model's likelihood (Eq. 9).
 /// Prediction and weighting run in parallel over fixed chunks of particles, each chunk with
 /// its own random stream seeded from (seed, generation, chunk index), so a given seed gives
-/// byte-identical particles on any number of threads. Resampling (walk, copies, KLD bin
-/// count) and injection run in parallel too, with only the running sums serial, and give
-/// exactly what a serial pass would.
+/// byte-identical particles on any number of threads. Injection and the evidence grid run in
+/// parallel too, giving exactly what a serial pass would; resampling is serial.
 
 #include <algorithm>
 #include <bit>
@@ -19,7 +18,6 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <span>
 #include <type_traits>
 #include <vector>
@@ -27,10 +25,7 @@
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
-#include <tbb/task_arena.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/config.hpp"
@@ -200,14 +195,8 @@ class AdaptiveParticleFilter {
     teeth_.reserve(n_max);
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
-    // One region holds every key of a generation at load <= 1/2 (so probes stay short and
-    // always end); one region per hash partition of the parallel count (2-4, from the
-    // cores; the count does not depend on it).
-    region_slots_ = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
-    const auto cores = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
-    const std::size_t parts = std::clamp<std::size_t>(std::bit_floor(cores), 2, 4);
-    bin_table_.assign(parts * region_slots_, BinSlot{});
-    drawn_keys_.reserve(n_max);
+    const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
+    bin_table_.assign(slots, BinSlot{});
   }
 
   /// Advances the filter by one frame. `ego` maps the previous frame onto the current one;
@@ -342,15 +331,15 @@ class AdaptiveParticleFilter {
   }
 
   // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
-  // of the drawn sources. Returns the bin count.
+  // of the drawn sources (each source's key inserted once, into an open-addressing table
+  // whose slots are stamped per pass instead of cleared). Returns the bin count.
   //
-  // Why in two parts: one serial, branch-free pass forms the running sums of the weights
-  // (cum_[i + 1] = cum_[i] + w_i) and of the teeth (tooth += step) in the same order and
-  // precision as a serial walk would, so the sources drawn are bit-for-bit the serial ones.
-  // The walk itself (whose data-dependent branches cost more than the sums), the copies of
-  // the drawn states and the insertion of their bin keys (the cache misses of the bin table)
-  // then run in parallel over ranges of teeth, each starting from a binary search. The bin
-  // count is the size of a set, so it does not depend on how the teeth are split.
+  // Serial on purpose. The running sums of weights and teeth come first, in one branch-free
+  // pass (two independent chains), then the walk; that is ~4 % faster than one fused loop and
+  // gives the same sources. A parallel walk, copy and bin count (ranges of teeth from a binary
+  // search; bins counted per hash partition) gave the same particles but measured no faster
+  // on two idle cores (514 us against 481-528 us per 20k step) and 1.5x slower when another
+  // process held one core (the caller waits for a descheduled worker's task).
   int resample_counting(std::size_t n, double u0) {
     next_.resize(n);  // no construction in steady state: next_ holds the previous generation
     if (n == 0) return 0;
@@ -364,7 +353,7 @@ class AdaptiveParticleFilter {
       const double step = 1.0 / static_cast<double>(n);
       double c = 0.0, tooth = u0 * step;
       cum[0] = 0.0;
-      const std::size_t both = std::min(count, n);  // two independent chains in one loop
+      const std::size_t both = std::min(count, n);
       for (std::size_t k = 0; k < both; ++k) {
         cum[k + 1] = (c += w[k]);
         teeth[k] = tooth;
@@ -380,81 +369,31 @@ class AdaptiveParticleFilter {
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
+    // A tooth draws the first source whose cumulative weight passes it (the last one when
+    // none does), exactly what "advance while cum + w_i <= tooth" finds.
     const double* cum = cum_.data();
     const double* teeth = teeth_.data();
     const State* from = states_.data();
     State* to = next_.data();
     const std::uint64_t* keys = bin_keys_.data();
     const std::size_t last = count - 1;
-    // A tooth draws the first source whose cumulative weight passes it (the last one when
-    // none does): what the serial walk "advance while cum + w_i <= tooth" finds. `each(j, i)`
-    // sees tooth j draw source i.
-    auto walk = [&](std::size_t begin, std::size_t end, auto&& each) {
-      auto i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[begin]) - (cum + 1));
-      i = std::min(i, last);
-      for (std::size_t j = begin; j != end; ++j) {
-        while (i < last && cum[i + 1] <= teeth[j]) ++i;
-        to[j] = from[i];
-        each(j, i);
-      }
-    };
-    if (single_threaded()) {
-      int k = 0;
-      std::size_t drawn_from = count;
-      walk(0, n, [&](std::size_t, std::size_t i) {
-        if (i == drawn_from) return;  // a source drawn several times is one insertion
-        drawn_from = i;
-        k += insert_bin(bin_table_.data(), Rng::mix(keys[i])) ? 1 : 0;
-      });
-      return k;
+    int k = 0;
+    std::size_t i = 0, drawn_from = count;
+    for (std::size_t j = 0; j < n; ++j) {
+      while (i < last && cum[i + 1] <= teeth[j]) ++i;
+      to[j] = from[i];
+      if (i == drawn_from) continue;  // a source drawn several times is one insertion
+      drawn_from = i;
+      k += insert_bin(keys[i]) ? 1 : 0;
     }
-    // In parallel: the walk and the copies over ranges of teeth, noting each tooth's bin key;
-    // then the keys counted per hash partition (top bits of the hash), each partition scanning
-    // all keys and inserting its own into its own region of the table. Why partitions and not one shared
-    // table: every insertion into a table both cores write pulls its cache line over from
-    // the other core, which made two threads slower than one.
-    drawn_keys_.resize(n);
-    std::uint64_t* drawn = drawn_keys_.data();
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          walk(r.begin(), r.end(), [&](std::size_t j, std::size_t i) { drawn[j] = Rng::mix(keys[i]); });
-        },
-        tbb::simple_partitioner());
-    const std::size_t parts = bin_table_.size() / region_slots_;
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, parts, 1), 0,
-        [&](const tbb::blocked_range<std::size_t>& r, int k) {
-          for (std::size_t part = r.begin(); part != r.end(); ++part) {
-            BinSlot* table = bin_table_.data() + part * region_slots_;
-            for (std::size_t j = 0; j < n; ++j) {
-              const std::uint64_t h = drawn[j];
-              if (j > 0 && h == drawn[j - 1]) continue;  // the same bin again
-              if ((h >> 62) % parts != part) continue;
-              k += insert_bin(table, h) ? 1 : 0;
-            }
-          }
-          return k;
-        },
-        // Dynamic, not static: on a busy machine a descheduled worker must not hold up a
-        // partition that the calling thread could count itself.
-        std::plus<int>(), tbb::simple_partitioner());
+    return k;
   }
 
-  // True when TBB will run everything on this thread (a global_control limit of 1, as the
-  // tracker sets for --threads 1, or a one-thread arena).
-  static bool single_threaded() {
-    return tbb::this_task_arena::max_concurrency() <= 1 ||
-           tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
-  }
-
-  // Inserts a bin, as `key` = Rng::mix(bin key) (a bijection, so distinct bins stay distinct,
-  // and the hash is taken once), into the table region starting at `table` (region_slots_
-  // slots, stamped per pass instead of cleared); true when it was not there yet in this pass.
-  bool insert_bin(BinSlot* table, std::uint64_t key) {
-    const std::size_t mask = region_slots_ - 1;
-    for (std::size_t slot = key & mask;; slot = (slot + 1) & mask) {
-      BinSlot& b = table[slot];
+  // Inserts a bin key into the table of the current pass; true when it was not there yet.
+  bool insert_bin(std::uint64_t key) {
+    const std::size_t mask = bin_table_.size() - 1;
+    for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
+      BinSlot& b = bin_table_[slot];
       if (b.stamp != stamp_) {
         b = {key, stamp_};
         return true;
@@ -615,9 +554,7 @@ class AdaptiveParticleFilter {
   std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_chunks
   std::vector<cv::Point2f> positions_;   // evidence draws of one injection
   std::vector<double> chunk_sums_;
-  std::vector<BinSlot> bin_table_;       // regions of region_slots_ slots, one per partition
-  std::size_t region_slots_ = 0;
-  std::vector<std::uint64_t> drawn_keys_;  // bin key of each tooth (parallel resampling)
+  std::vector<BinSlot> bin_table_;
   std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
