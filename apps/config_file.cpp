@@ -239,6 +239,10 @@ template <>
 struct Codec<EdgeMaskSource> : EnumCodec<EdgeMaskSource, kEdgeMaskSources, parse_edge_mask_source> {};
 template <>
 struct Codec<ColorMapKind> : EnumCodec<ColorMapKind, kColorMaps, parse_color_map> {};
+constexpr std::array kFlowMethods{FlowMethod::DisUltrafast, FlowMethod::DisFast, FlowMethod::DisMedium,
+                                  FlowMethod::Farneback};
+template <>
+struct Codec<FlowMethod> : EnumCodec<FlowMethod, kFlowMethods, parse_flow_method> {};
 
 // ---------------------------------------------------------------------------------------------
 // The table.
@@ -366,6 +370,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.epipolar.threshold, "Epipolar distance above which a feature is foreground, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.prior_threshold, "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations."));
   t.add(EGOTRACK_KEY(ego.epipolar.iterations, "Split / eight-point refit rounds (seed 003: three suffice)."));
+  t.add(EGOTRACK_KEY(ego.epipolar.robust_refit, "Each refit drops the background's outliers by least median of squares before the eight-point fit (false = seed 003's plain fit)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_confidence, "RANSAC confidence for F (without IMU, and the final outlier removal)."));
   t.add(EGOTRACK_KEY(ego.epipolar.ransac_threshold, "Inlier threshold of RANSAC F without IMU and of the final outlier removal, pixels."));
   t.add(EGOTRACK_KEY(ego.epipolar.min_background, "Fewer background features: the ego-motion is not ok."));
@@ -421,12 +426,17 @@ Table build_table() {
   t.add(EGOTRACK_KEY(tracks.trail_length, "Centres kept for drawing the trail."));
   t.add(EGOTRACK_KEY(tracks.min_own_speed, "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off."));
 
+  t.add(EGOTRACK_KEY(exclude_tracked, "Take no ego-motion features inside the confirmed tracks of the previous frame."));
+  t.add(EGOTRACK_KEY(exclude_margin, "Grow each excluded track box by this share of its size on every side."));
   t.add(EGOTRACK_KEY(threads, "Worker threads; 0 = all cores. Results do not depend on it."));
 
   t.add(EGOTRACK_SECTION(detection, "Seed 000's threshold detection (3.II) over the compensated difference: threshold, edge mask, morphology, blobs."));
   t.add(EGOTRACK_KEY(detection.threshold, "Foreground is I_d > max(threshold, noise_factor * quantile of I_d over R)."));
   t.add(EGOTRACK_KEY(detection.quantile, "Quantile of I_d over R that sets the noise level (read from a histogram)."));
   t.add(EGOTRACK_KEY(detection.noise_factor, "Multiple of that quantile a foreground pixel must exceed."));
+  t.add(EGOTRACK_KEY(detection.shift_tolerance, "A pixel is unexplained when no shift of up to this many pixels (0-1) explains it, cur vs warped prev both ways; 0 = gate off."));
+  t.add(EGOTRACK_KEY(detection.gate_min_share, "Blobs with fewer unexplained pixels than this share of their pixels are dropped (misregistration residue)."));
+  t.add(EGOTRACK_KEY(detection.gate_blur, "Gaussian blur side applied to the current frame before that gate; must match compensation.blur (0 = none)."));
   t.add(EGOTRACK_KEY(detection.edge_mask, "Mask out straight edges (registration errors)."));
   t.add(EGOTRACK_KEY(detection.edge_source, "Where straight edges are found: Canny on the frame, or the thresholded difference (seed 000's literal variant)."));
   t.add(EGOTRACK_KEY(detection.canny_low, "Canny hysteresis low threshold, grey levels."));
@@ -464,6 +474,48 @@ Table build_table() {
   t.add(EGOTRACK_KEY(eval.omega_b, "Seed 000 true positive: overlap > omega_b of the detection's area..."));
   t.add(EGOTRACK_KEY(eval.omega_g, "... and > omega_g of the ground-truth box's area."));
   t.add(EGOTRACK_KEY(eval.classes, "Ground-truth classes scored (MOTChallenge column 8; 1 = pedestrian); others are ignore regions."));
+
+  t.add(EGOTRACK_SECTION(stereo, "Seed 002's stereo-motion fusion: SGBM disparity, mixed flow, visual odometry, residual flow (docs/stereo.md)."));
+  t.add(EGOTRACK_KEY(stereo.num_disparities, "SGBM disparity search range, pixels (rounded up to a multiple of 16)."));
+  t.add(EGOTRACK_KEY(stereo.block_size, "SGBM matching block side, pixels (odd)."));
+  t.add(EGOTRACK_KEY(stereo.uniqueness, "SGBM uniqueness ratio, percent."));
+  t.add(EGOTRACK_KEY(stereo.speckle_window, "SGBM speckle filter region size (0 = off)."));
+  t.add(EGOTRACK_KEY(stereo.speckle_range, "SGBM speckle filter disparity range."));
+  t.add(EGOTRACK_KEY(stereo.disp12_max_diff, "SGBM left-right check tolerance, pixels (-1 = off)."));
+  t.add(EGOTRACK_KEY(stereo.three_way, "SGBM MODE_SGBM_3WAY (else MODE_SGBM)."));
+  t.add(EGOTRACK_KEY(stereo.min_disparity, "Disparities below this are invalid, pixels."));
+  t.add(EGOTRACK_KEY(stereo.flow, "Mixed flow between consecutive left frames: DIS (preset) or Farneback."));
+  t.add(EGOTRACK_KEY(stereo.compensated_flow, "Dense flow against the previous frame warped by the ego flow (the residual directly), odometry on LK tracks; false: seed 002's mixed flow first."));
+  t.add(EGOTRACK_KEY(stereo.vo_corners, "Harris corners detected for the visual odometry."));
+  t.add(EGOTRACK_KEY(stereo.vo_quality, "goodFeaturesToTrack quality level of those corners."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_distance, "Minimum corner spacing, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_klt_window, "compensated_flow: Lucas-Kanade window side, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_klt_levels, "compensated_flow: Lucas-Kanade pyramid levels above the base."));
+  t.add(EGOTRACK_KEY(stereo.vo_max_fb_error, "compensated_flow: forward-backward Lucas-Kanade check, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_ground_only, "Use only corners on the ground plane (seed 002's height constraint, Eq. 8)."));
+  t.add(EGOTRACK_KEY(stereo.vo_ground_seed, "Draw the RANSAC samples from ground points only (when at least 6), inliers counted over all corners."));
+  t.add(EGOTRACK_KEY(stereo.camera_height, "Camera height above the ground, metres (ground points)."));
+  t.add(EGOTRACK_KEY(stereo.camera_tilt_deg, "Downward tilt of the optical axis, degrees (ground points)."));
+  t.add(EGOTRACK_KEY(stereo.ground_tolerance, "Height band of ground points, metres (ground points)."));
+  t.add(EGOTRACK_KEY(stereo.vo_discrete, "Eq. 7 with the matched position in the depth-change terms (exact in translation); false: the literal instantaneous model."));
+  t.add(EGOTRACK_KEY(stereo.vo_threshold, "RANSAC inlier threshold on the flow residual, pixels."));
+  t.add(EGOTRACK_KEY(stereo.vo_iterations, "RANSAC iterations over 3-point samples."));
+  t.add(EGOTRACK_KEY(stereo.vo_refine, "Refine the rigid motion on the inliers with cv::solvePnPRefineLM."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_points, "Fewer inlier corners: the motion is not ok."));
+  t.add(EGOTRACK_KEY(stereo.vo_min_inlier_share, "A smaller share of the points as inliers: the motion is not ok."));
+  t.add(EGOTRACK_KEY(stereo.vo_seed, "RANSAC random seed."));
+  t.add(EGOTRACK_KEY(stereo.residual_normalize, "Divide the residual flow by its predicted std (flow and disparity noise); false: pixels."));
+  t.add(EGOTRACK_KEY(stereo.flow_sigma, "Assumed std of the mixed flow, pixels (residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.disparity_sigma, "Assumed std of the disparity, pixels (residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.residual_floor, "Evidence = clamp((r - residual_floor) / residual_scale, 0, 1)."));
+  t.add(EGOTRACK_KEY(stereo.residual_scale, "See residual_floor (sigmas, or pixels without residual_normalize)."));
+  t.add(EGOTRACK_KEY(stereo.margin, "Pixels this close to the border are invalid."));
+  t.add(EGOTRACK_KEY(stereo.min_texture, "Pixels whose 5x5 mean horizontal gradient (|Sobel x|, grey levels) is below this are invalid (seed 002 computes on edges only); 0 = off."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_threshold, "Seed 002 boxes: lower bound of the Otsu threshold on the residual."));
+  t.add(EGOTRACK_KEY(stereo.seg_close, "Seed 002 boxes: closing before connected components (0 = off)."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_area, "Seed 002 boxes: components with fewer pixels are dropped."));
+  t.add(EGOTRACK_KEY(stereo.seg_min_side, "Seed 002 boxes: boxes narrower or lower than this are dropped, pixels."));
+  t.add(EGOTRACK_KEY(stereo.seg_max_box_area, "Seed 002 boxes: larger boxes than this share of the frame are dropped."));
 
   for (std::size_t i = 0; i < t.entries.size(); ++i) {
     if (!t.key_index.emplace(t.entries[i].info.key, i).second) {
@@ -656,6 +708,7 @@ void validate(const AppConfig& config) {
   egotrack::validate(config.detection);
   egotrack::validate(config.render);
   egotrack::validate(config.eval);
+  egotrack::validate(config.stereo);
 }
 
 const std::vector<ConfigKey>& config_keys() { return table().keys; }

@@ -133,6 +133,11 @@ struct EpipolarConfig {
   /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
   double prior_threshold = 3.0;
   int iterations = 3;             ///< Split / eight-point refit rounds (seed 003: three suffice).
+  /// Each refit first drops the split's background outliers by least median of squares
+  /// (cv::FM_LMEDS) and fits the eight-point F on the rest; false = seed 003's plain
+  /// eight-point fit on the whole background (followed movers near their epipolar lines when
+  /// objects cover half the image: docs/epipolar.md).
+  bool robust_refit = true;
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Inlier threshold of the initial RANSAC F when there is no IMU, px. Tighter than
   /// `threshold`: at 1 px a wrong F that also explains part of an object often has more
@@ -175,8 +180,10 @@ struct CompensationConfig {
   int blur = 3;               ///< Gaussian blur kernel side applied before differencing (0 = off).
   double noise_floor = 0.04;  ///< Differences below this (in [0,1]) are set to 0.
   /// Weigh the difference down where the warped frame has strong gradients (parallax and
-  /// sub-pixel misregistration along edges): d' = d * g0 / (g0 + |grad|). 0 = off.
-  double gradient_suppression = 0.0;
+  /// sub-pixel misregistration along edges): d' = d * g0 / (g0 + |grad|), g0 in grey levels
+  /// per pixel. 0 = off. 20 raised DAVIS recall and precision and most generated sequences'
+  /// F1 (docs/tracking.md, "Parallax residue").
+  double gradient_suppression = 20.0;
   bool keep_raw_diff = true;  ///< Also compute the uncompensated difference (for panels).
 };
 
@@ -187,10 +194,12 @@ struct ParticleFilterConfig {
   double kld_epsilon = 0.05;   ///< KLD error bound epsilon.
   double kld_delta = 0.01;     ///< KLD: bound holds with probability 1 - delta.
   double bin_size = 8.0;       ///< KLD histogram bin side, pixels (position).
-  double bin_velocity = 2.0;   ///< KLD histogram bin side, pixels/frame (velocity).
+  double bin_velocity = 4.0;   ///< KLD histogram bin side, pixels/frame (velocity).
   int window = 9;              ///< m, side of the likelihood window of Eq. 9, pixels (odd).
   double likelihood_floor = 1e-3;  ///< Added to every window mean, so no weight is 0.
-  double likelihood_power = 2.0;   ///< Weight = (mean + floor)^power; sharpens Eq. 9.
+  /// Weight = (mean + floor)^power. 1 is Eq. 9 as written; 2 sharpens it, which favours the
+  /// strongest object so much that weaker ones starve (docs/tracking.md, "Choosing defaults").
+  double likelihood_power = 1.0;
   double position_noise = 2.0;     ///< Std of the position noise of Eq. 8, pixels.
   double velocity_noise = 1.0;     ///< Std of the velocity random walk, pixels/frame.
   double velocity_damping = 0.9;   ///< v(t+1) = damping * v(t) + noise.
@@ -208,8 +217,10 @@ struct ParticleFilterConfig {
 /// Particle clustering.
 struct ClusterConfig {
   double cell = 6.0;            ///< Occupancy grid cell, pixels.
-  double min_mass = 0.02;       ///< Drop clusters lighter than this share of the weight.
-  int min_particles = 15;       ///< ... or with fewer particles.
+  /// Drop clusters lighter than this share of the weight. Low, because one particle set over
+  /// several objects gives a weak object a small share; confirmation (tracks) filters noise.
+  double min_mass = 0.005;
+  int min_particles = 8;        ///< ... or with fewer particles.
   /// A grid cell is occupied when its weight reaches this multiple of the mean particle
   /// weight (1/N), so stray low-weight particles neither form nor bridge clusters.
   double min_cell_weight = 0.5;
@@ -255,6 +266,18 @@ struct DetectionConfig {
   double threshold = 0.06;
   double quantile = 0.9;
   double noise_factor = 2.0;
+  /// Shift-tolerant gate against misregistration (not in seed 000), px in [0, 1]: a pixel is
+  /// "unexplained" when no shift of up to this much explains it, i.e. cur lies outside the
+  /// range the warped previous frame takes over such shifts (linear between a pixel and its
+  /// 8 neighbours) and that frame outside the same range of cur. Needs
+  /// MotionEvidence::warped_prev (else skipped); 0 = off.
+  double shift_tolerance = 1.0;
+  /// Blobs with fewer unexplained pixels than this share of their foreground are dropped:
+  /// residue of misregistered texture, not a moving object.
+  double gate_min_share = 0.1;
+  /// Gaussian blur side the gate applies to cur.gray first; must match the blur of
+  /// MotionEvidence::warped_prev (compensation.blur), 0 = none.
+  int gate_blur = 3;
   bool edge_mask = true;          ///< Mask out straight edges (registration errors).
   EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
   double canny_low = 40.0;        ///< Canny hysteresis thresholds (grey levels).
@@ -282,6 +305,13 @@ struct TrackerConfig {
   ParticleFilterConfig filter;
   ClusterConfig cluster;
   TrackManagerConfig tracks;
+  /// Take no ego-motion features inside the boxes of the confirmed tracks of the previous
+  /// frame (each grown by `exclude_margin` of its size on every side): a large moving object
+  /// then cannot pull the camera's warp onto itself (EgoMotionEstimator::set_excluded_regions).
+  /// Off by default: on DAVIS it helps where the track box is right (car-shadow) and hurts
+  /// where it is too big (scooter-black), docs/tracking.md.
+  bool exclude_tracked = false;
+  double exclude_margin = 0.1;
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
 };
 
@@ -330,6 +360,91 @@ struct RenderConfig {
   bool draw_clusters = true;      ///< Draw each cluster's 2-sigma covariance ellipse.
 };
 
+/// Mixed-flow method of the stereo path (residual_flow.hpp).
+enum class FlowMethod : std::uint8_t {
+  DisUltrafast,  ///< cv::DISOpticalFlow, PRESET_ULTRAFAST.
+  DisFast,       ///< cv::DISOpticalFlow, PRESET_FAST.
+  DisMedium,     ///< cv::DISOpticalFlow, PRESET_MEDIUM (default).
+  Farneback,     ///< cv::calcOpticalFlowFarneback (polynomial expansion).
+};
+[[nodiscard]] std::string_view to_string(FlowMethod method);
+/// "dis-ultrafast", "dis-fast", "dis-medium" or "farneback"; throws ConfigError naming the value otherwise.
+[[nodiscard]] FlowMethod parse_flow_method(std::string_view name);
+
+/// Seed 002's stereo-motion fusion (stereo.hpp, stereo_odometry.hpp, residual_flow.hpp):
+/// SGBM disparity, mixed flow between consecutive left frames, visual odometry (V, W) from
+/// Eq. 7 over Harris corners, the residual flow as motion evidence, and seed 002's boxes.
+struct StereoConfig {
+  // -- Disparity: cv::StereoSGBM on the rectified pair (minDisparity 0).
+  /// Disparity search range, pixels; rounded up to a multiple of 16 (SGBM's requirement).
+  int num_disparities = 64;
+  int block_size = 5;              ///< SGBM matching block side, pixels (odd).
+  int uniqueness = 10;             ///< SGBM uniqueness ratio, percent.
+  int speckle_window = 100;        ///< SGBM speckle filter region size (0 = off).
+  int speckle_range = 2;           ///< SGBM speckle filter disparity range (x16 internally).
+  int disp12_max_diff = 1;         ///< SGBM left-right check tolerance, pixels (-1 = off).
+  bool three_way = true;           ///< cv::StereoSGBM::MODE_SGBM_3WAY (else MODE_SGBM).
+  /// Disparities below this are invalid (depth too uncertain; also marks no-match), pixels.
+  double min_disparity = 0.5;
+  // -- Mixed flow between consecutive left frames (current -> previous).
+  FlowMethod flow = FlowMethod::DisMedium;
+  /// Measure the dense flow between the current frame and the previous one warped by the
+  /// predicted ego flow (so the background barely moves and the flow is the residual itself),
+  /// with the odometry on Lucas-Kanade tracks of its corners. false: seed 002's order, the
+  /// dense mixed flow first, the odometry sampling it, residual = mixed - ego.
+  bool compensated_flow = true;
+  // -- Visual odometry (seed 002 2.4): Harris corners with valid depth.
+  int vo_corners = 400;            ///< Harris corners detected in the current left frame.
+  double vo_quality = 0.005;       ///< goodFeaturesToTrack quality level (Harris, k = 0.04).
+  double vo_min_distance = 8.0;    ///< Minimum corner spacing, pixels.
+  int vo_klt_window = 21;          ///< compensated_flow: Lucas-Kanade window side, pixels.
+  int vo_klt_levels = 3;           ///< compensated_flow: pyramid levels above the base.
+  double vo_max_fb_error = 1.0;    ///< compensated_flow: forward-backward LK check, pixels.
+  /// Use only corners on the ground plane (seed 002's height constraint, Eq. 8): camera
+  /// coordinate Y within ground_tolerance of the ground height at that depth.
+  bool vo_ground_only = false;
+  /// Draw the RANSAC samples from the ground points only (when at least 6), counting inliers
+  /// over all corners: seed 002's static-point choice for the hypothesis, every static corner
+  /// for the fit.
+  bool vo_ground_seed = true;
+  double camera_height = 1.5;      ///< Camera height above the ground, metres (ground points).
+  double camera_tilt_deg = 0.0;    ///< Downward tilt of the optical axis, degrees (ground points).
+  double ground_tolerance = 0.25;  ///< Height band of ground points, metres (ground points).
+  /// Solve Eq. 7 with the matched position x' in the depth-change terms (first-order in
+  /// rotation, exact in translation) instead of the literal instantaneous model (x' = x).
+  bool vo_discrete = true;
+  double vo_threshold = 1.5;       ///< RANSAC inlier threshold on the flow residual, pixels.
+  int vo_iterations = 300;         ///< RANSAC iterations over 3-point (6-equation) samples.
+  /// Refine the rigid motion on the inliers with cv::solvePnPRefineLM (exact rotation).
+  bool vo_refine = true;
+  int vo_min_points = 12;          ///< Fewer inlier corners: the motion is not ok.
+  /// A smaller share of the points as inliers: the motion is not ok (a large moving object
+  /// won the vote; measured on the 3-D scenes, such frames had 13-19 % inliers).
+  double vo_min_inlier_share = 0.25;
+  unsigned vo_seed = 1;            ///< RANSAC random seed.
+  // -- Residual flow -> MotionEvidence.
+  /// Residual magnitudes are divided by their predicted standard deviation (flow noise plus
+  /// the disparity noise carried through the translation term) before scaling; false: raw px.
+  bool residual_normalize = true;
+  double flow_sigma = 0.5;         ///< Assumed std of the mixed flow, pixels (normalize).
+  double disparity_sigma = 0.25;   ///< Assumed std of the disparity, pixels (normalize).
+  /// Evidence = clamp((r - residual_floor) / residual_scale, 0, 1), r the residual magnitude
+  /// (in sigmas when residual_normalize, else pixels).
+  double residual_floor = 2.0;
+  double residual_scale = 6.0;
+  int margin = 4;                  ///< Pixels this close to the border are invalid.
+  /// Seed 002 computes on edges only: pixels whose mean horizontal gradient (|Sobel x| of the
+  /// current frame over 5x5, grey levels per pixel) is below this are invalid, since the
+  /// disparity (found along rows) is not determined on surfaces without texture along x. 0 = off.
+  double min_texture = 4.0;
+  // -- Seed 002's own segmentation of the residual flow into boxes (2.5).
+  double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
+  int seg_close = 5;               ///< Side of the closing before connected components (0 = off).
+  int seg_min_area = 80;           ///< Components with fewer pixels are dropped.
+  int seg_min_side = 8;            ///< Boxes narrower or lower than this are dropped, pixels.
+  double seg_max_box_area = 0.5;   ///< Boxes larger than this share of the frame are dropped.
+};
+
 /// Throws ConfigError naming the first bad key.
 void validate(const FeatureConfig& c);
 void validate(const EstimatorConfig& c);
@@ -341,5 +456,6 @@ void validate(const DetectionConfig& c);
 void validate(const TrackerConfig& c);
 void validate(const EvaluationConfig& c);
 void validate(const RenderConfig& c);
+void validate(const StereoConfig& c);
 
 }  // namespace egotrack
