@@ -9,29 +9,23 @@
 /// the model's motion (Eq. 8); weight every particle by the model's likelihood (Eq. 9).
 /// Prediction and weighting run in parallel over fixed chunks of particles, each chunk with
 /// its own random stream seeded from (seed, generation, chunk index), so a given seed gives
-/// byte-identical particles on any number of threads.
+/// byte-identical particles on any number of threads. Injection and the evidence grid run in
+/// parallel too, giving exactly what a serial pass would; resampling is serial.
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
-#include <limits>
 #include <span>
-#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
-#include <tbb/task_arena.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/config.hpp"
@@ -121,6 +115,27 @@ class EvidenceSampler {
   /// count (ranges of the comb are walked in parallel, each from a binary search and its own
   /// offset into the stream). Precondition: !empty().
   void draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>& out);
+  /// The same draw in pieces, for callers that parallelise it with other work: comb() takes
+  /// the comb's offset from rng (one draw) and lays its `count` teeth; walk_comb() then gives
+  /// the positions of teeth [begin, end) as sink(j, position), taking two draws per tooth
+  /// from `rng`, which must be the stream after comb() moved on by 2 begin draws.
+  /// Preconditions: !empty(); begin < end <= count of the last comb().
+  void comb(std::size_t count, Rng& rng);
+  template <class Sink>
+  void walk_comb(std::size_t begin, std::size_t end, Rng& rng, Sink&& sink) const {
+    auto idx = static_cast<std::size_t>(std::upper_bound(cdf_.begin(), cdf_.end(), teeth_[begin]) - cdf_.begin());
+    const std::size_t last = cdf_.size() - 1;
+    idx = std::min(idx, last);
+    const auto cell = static_cast<float>(cell_);
+    const auto cols = static_cast<std::size_t>(grid_cols_);
+    for (std::size_t j = begin; j != end; ++j) {
+      while (idx < last && cdf_[idx] <= teeth_[j]) ++idx;  // the first cell whose mass passes the tooth
+      const auto gx = static_cast<int>(idx % cols), gy = static_cast<int>(idx / cols);
+      const float x = static_cast<float>(gx * cell_) + rng.uniform() * cell - 0.5f;
+      const float y = static_cast<float>(gy * cell_) + rng.uniform() * cell - 0.5f;
+      sink(j, cv::Point2f(std::min(x, xmax_), std::min(y, ymax_)));
+    }
+  }
   /// Frame size of the last build.
   [[nodiscard]] cv::Size frame_size() const { return size_; }
 
@@ -221,6 +236,11 @@ class AdaptiveParticleFilter {
   [[nodiscard]] const ParticleFilterConfig& config() const { return config_; }
 
  private:
+  struct BinSlot {  // key and stamp side by side: one cache line per probe
+    std::uint64_t key = 0;
+    std::uint32_t stamp = 0;
+  };
+
   // Random streams of one generation: chunks use their own index; these never collide.
   static constexpr std::uint64_t kInjectStream = 0xffff'ffff'0000'0001ULL;
   static constexpr std::uint64_t kResampleStream = 0xffff'ffff'0000'0002ULL;
@@ -256,24 +276,33 @@ class AdaptiveParticleFilter {
     if (evidence_share > 0.0 && ev.trusted && share > 0.0 && sampler_.build(ev)) {
       n_ev = std::min(count, static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share)));
     }
-    positions_.clear();
-    if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
     const cv::Size size = ev.size();
     const auto width = static_cast<float>(size.width), height = static_cast<float>(size.height);
     if constexpr (requires { { Model::spawn_draws } -> std::convertible_to<int>; }) {
+      // One parallel pass: evidence positions and their spawn_at, then the uniform ones.
       constexpr std::uint64_t draws = Model::spawn_draws;
+      if (n_ev > 0) sampler_.comb(n_ev, rng);
+      const Rng positions = rng;  // tooth j: draws 2j, 2j + 1 of this
+      Rng spawns = rng;
+      spawns.discard(2 * n_ev);  // then spawn_at of evidence particle j: draws j D ..
       const std::size_t base = out.size();
       out.resize(base + count);
       State* dst = out.data() + base;
       const Model& model = model_;
-      const cv::Point2f* pos = positions_.data();
+      const EvidenceSampler& sampler = sampler_;
       tbb::parallel_for(
           tbb::blocked_range<std::size_t>(0, count, 4 * chunk_size()),
           [&](const tbb::blocked_range<std::size_t>& r) {
             std::size_t j = r.begin();
-            Rng local = rng;
+            Rng local = spawns;
             local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
-            for (; j < std::min(r.end(), n_ev); ++j) dst[j] = model.spawn_at(pos[j], local);
+            if (j < n_ev) {
+              const std::size_t end = std::min(r.end(), n_ev);
+              Rng at = positions;
+              at.discard(2 * j);
+              sampler.walk_comb(j, end, at, [&](std::size_t k, cv::Point2f p) { dst[k] = model.spawn_at(p, local); });
+              j = end;
+            }
             for (; j < r.end(); ++j) {
               const cv::Point2f p(local.uniform() * width - 0.5f, local.uniform() * height - 0.5f);
               dst[j] = model.spawn_at(p, local);
@@ -281,6 +310,8 @@ class AdaptiveParticleFilter {
           },
           tbb::simple_partitioner());
     } else {
+      positions_.clear();
+      if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
       for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
       for (std::size_t i = n_ev; i < count; ++i) {
         const cv::Point2f p(rng.uniform() * width - 0.5f, rng.uniform() * height - 0.5f);
@@ -300,15 +331,15 @@ class AdaptiveParticleFilter {
   }
 
   // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
-  // of the drawn sources. Returns the bin count.
+  // of the drawn sources (each source's key inserted once, into an open-addressing table
+  // whose slots are stamped per pass instead of cleared). Returns the bin count.
   //
-  // Why in two parts: one serial, branch-free pass forms the running sums of the weights
-  // (cum_[i + 1] = cum_[i] + w_i) and of the teeth (tooth += step) in the same order and
-  // precision as a serial walk would, so the sources drawn are bit-for-bit the serial ones.
-  // The walk itself (whose data-dependent branches cost more than the sums), the copies of
-  // the drawn states and the insertion of their bin keys (the cache misses of the bin table)
-  // then run in parallel over ranges of teeth, each starting from a binary search. The bin
-  // count is the size of a set, so it does not depend on how the teeth are split.
+  // Serial on purpose. The running sums of weights and teeth come first, in one branch-free
+  // pass (two independent chains), then the walk; that is ~4 % faster than one fused loop and
+  // gives the same sources. A parallel walk, copy and bin count (ranges of teeth from a binary
+  // search; bins counted per hash partition) gave the same particles but measured no faster
+  // on two idle cores (514 us against 481-528 us per 20k step) and 1.5x slower when another
+  // process held one core (the caller waits for a descheduled worker's task).
   int resample_counting(std::size_t n, double u0) {
     next_.resize(n);  // no construction in steady state: next_ holds the previous generation
     if (n == 0) return 0;
@@ -322,7 +353,7 @@ class AdaptiveParticleFilter {
       const double step = 1.0 / static_cast<double>(n);
       double c = 0.0, tooth = u0 * step;
       cum[0] = 0.0;
-      const std::size_t both = std::min(count, n);  // two independent chains in one loop
+      const std::size_t both = std::min(count, n);
       for (std::size_t k = 0; k < both; ++k) {
         cum[k + 1] = (c += w[k]);
         teeth[k] = tooth;
@@ -334,82 +365,40 @@ class AdaptiveParticleFilter {
         tooth += step;
       }
     }
-    ++stamp_;
-    if (stamp_ >= kStampLimit) {  // wrapped: clear stamps once every 2^31 passes
+    if (++stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
+    // A tooth draws the first source whose cumulative weight passes it (the last one when
+    // none does), exactly what "advance while cum + w_i <= tooth" finds.
     const double* cum = cum_.data();
     const double* teeth = teeth_.data();
     const State* from = states_.data();
     State* to = next_.data();
+    const std::uint64_t* keys = bin_keys_.data();
     const std::size_t last = count - 1;
-    // A tooth draws the first source whose cumulative weight passes it (the last one when
-    // none does): what the serial walk "advance while cum + w_i <= tooth" finds.
-    auto copy_and_count = [&]<bool Concurrent>(const tbb::blocked_range<std::size_t>& r, int k) {
-      std::size_t i = static_cast<std::size_t>(std::upper_bound(cum + 1, cum + count + 1, teeth[r.begin()]) - (cum + 1));
-      i = std::min(i, last);
-      std::size_t drawn_from = count;
-      for (std::size_t j = r.begin(); j != r.end(); ++j) {
-        while (i < last && cum[i + 1] <= teeth[j]) ++i;
-        to[j] = from[i];
-        if (i == drawn_from) continue;  // a source drawn several times is one bin insertion
-        drawn_from = i;
-        k += insert_bin<Concurrent>(bin_keys_[i]) ? 1 : 0;
-      }
-      return k;
-    };
-    if (single_threaded()) {  // no atomics needed
-      return copy_and_count.template operator()<false>(tbb::blocked_range<std::size_t>(0, n), 0);
+    int k = 0;
+    std::size_t i = 0, drawn_from = count;
+    for (std::size_t j = 0; j < n; ++j) {
+      while (i < last && cum[i + 1] <= teeth[j]) ++i;
+      to[j] = from[i];
+      if (i == drawn_from) continue;  // a source drawn several times is one insertion
+      drawn_from = i;
+      k += insert_bin(keys[i]) ? 1 : 0;
     }
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, n, 4 * chunk_size()), 0,
-        [&](const tbb::blocked_range<std::size_t>& r, int k) { return copy_and_count.template operator()<true>(r, k); },
-        std::plus<int>());
+    return k;
   }
 
-  // True when TBB will run everything on this thread (a global_control limit of 1, as the
-  // tracker sets for --threads 1, or a one-thread arena).
-  static bool single_threaded() {
-    return tbb::this_task_arena::max_concurrency() <= 1 ||
-           tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) <= 1;
-  }
-
-  // Inserts `key` into the bin table of the current pass (slots stamped per pass instead of
-  // cleared); true when it was not there yet. With Concurrent, several threads may insert at
-  // once: a slot is claimed by a CAS on its stamp (stamp_ * 2, "claimed"), its key written,
-  // then the stamp set to stamp_ * 2 + 1 ("ready"); a prober that meets a claimed slot waits
-  // the two stores out before comparing keys. Slots are never released within a pass, so
-  // every key has one slot and each distinct key returns true exactly once.
-  template <bool Concurrent>
+  // Inserts a bin key into the table of the current pass; true when it was not there yet.
   bool insert_bin(std::uint64_t key) {
     const std::size_t mask = bin_table_.size() - 1;
-    const std::uint32_t claimed = 2 * stamp_, ready = claimed + 1;
     for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
       BinSlot& b = bin_table_[slot];
-      if constexpr (!Concurrent) {
-        if (b.stamp != ready) {
-          b = {key, ready};
-          return true;
-        }
-        if (b.key == key) return false;
-      } else {
-        std::atomic_ref<std::uint32_t> stamp(b.stamp);
-        std::uint32_t seen = stamp.load(std::memory_order_acquire);
-        if (seen != ready && seen != claimed) {
-          if (stamp.compare_exchange_strong(seen, claimed, std::memory_order_acq_rel)) {
-            std::atomic_ref<std::uint64_t>(b.key).store(key, std::memory_order_relaxed);
-            stamp.store(ready, std::memory_order_release);
-            return true;
-          }
-        }
-        // Claimed by another thread: wait for its key (two stores away), then compare; yield
-        // when the claimer seems descheduled (an oversubscribed machine).
-        for (int spins = 0; (seen = stamp.load(std::memory_order_acquire)) == claimed; ++spins) {
-          if (spins > 64) std::this_thread::yield();
-        }
-        if (std::atomic_ref<std::uint64_t>(b.key).load(std::memory_order_relaxed) == key) return false;
+      if (b.stamp != stamp_) {
+        b = {key, stamp_};
+        return true;
       }
+      if (b.key == key) return false;
     }
   }
 
@@ -554,12 +543,7 @@ class AdaptiveParticleFilter {
       return;
     }
     const auto inv = static_cast<float>(1.0 / total);
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n, 4 * cs),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          for (std::size_t i = r.begin(); i != r.end(); ++i) weights[i] *= inv;
-        },
-        tbb::simple_partitioner());
+    for (auto& w : weights_) w *= inv;  // a few us: cheaper serial than another parallel region
   }
 
   Model model_;
@@ -570,13 +554,8 @@ class AdaptiveParticleFilter {
   std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_chunks
   std::vector<cv::Point2f> positions_;   // evidence draws of one injection
   std::vector<double> chunk_sums_;
-  struct BinSlot {  // key and stamp side by side: one cache line per probe
-    std::uint64_t key = 0;
-    std::uint32_t stamp = 0;
-  };
   std::vector<BinSlot> bin_table_;
   std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
-  static constexpr std::uint32_t kStampLimit = 1U << 31;  // stamps are 2 stamp_ (+ 1)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
   std::uint32_t stamp_ = 0;
