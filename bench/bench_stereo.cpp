@@ -31,13 +31,6 @@ const Scene3dSequence& scene(int width) {
   return it->second;
 }
 
-StereoCalib calib_of(const Scene3dSequence& seq) {
-  StereoCalib c;
-  c.K = seq.K;
-  c.baseline = seq.stereo_baseline;
-  c.image_size = seq.frames.front().size();
-  return c;
-}
 
 void rate(benchmark::State& s) {
   s.counters["frames/s"] = benchmark::Counter(static_cast<double>(s.iterations()), benchmark::Counter::kIsRate);
@@ -73,7 +66,7 @@ BENCHMARK(BM_MixedFlow)
 // args: width; the odometry on Lucas-Kanade tracks (the default, compensated order).
 void BM_Odometry(benchmark::State& s) {
   const auto& seq = scene(static_cast<int>(s.range(0)));
-  const StereoCalib calib = calib_of(seq);
+  const StereoCalib calib = stereo_calib(seq);
   DisparityEstimator sgbm;
   const cv::Mat disparity = sgbm.compute(seq.frames[2].gray, seq.right[2].gray).clone();
   StereoOdometry vo(StereoConfig{}, calib);
@@ -85,7 +78,7 @@ BENCHMARK(BM_Odometry)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 // args: width; texture mask + ego-warp of the previous frame + evidence (without the flow).
 void BM_ResidualEvidence(benchmark::State& s) {
   const auto& seq = scene(static_cast<int>(s.range(0)));
-  const StereoCalib calib = calib_of(seq);
+  const StereoCalib calib = stereo_calib(seq);
   DisparityEstimator sgbm;
   const cv::Mat disparity = sgbm.compute(seq.frames[2].gray, seq.right[2].gray).clone();
   StereoOdometry vo(StereoConfig{}, calib);
@@ -106,7 +99,7 @@ void BM_StereoPipeline(benchmark::State& s) {
   const auto& seq = scene(static_cast<int>(s.range(0)));
   StereoConfig c;
   c.compensated_flow = s.range(1) != 0;
-  StereoPipeline pipeline(c, calib_of(seq));
+  StereoPipeline pipeline(c, stereo_calib(seq));
   (void)pipeline.process(seq.frames[0], seq.right[0]);  // the first frame has no flow: not timed
   std::size_t i = 1;
   for (auto _ : s) {

@@ -584,6 +584,14 @@ void write_text(const std::filesystem::path& path, Fn&& body) {
 
 }  // namespace
 
+StereoCalib stereo_calib(const Scene3dSequence& seq) {
+  StereoCalib calib;
+  calib.K = seq.K;
+  calib.baseline = seq.stereo_baseline;
+  calib.image_size = seq.frames.empty() ? cv::Size() : seq.frames.front().size();
+  return calib;
+}
+
 cv::Mat stereo_disparity(const Scene3dSequence& seq, int frame) {
   const auto i = static_cast<std::size_t>(frame - 1);
   if (frame < 1 || seq.right.empty() || !(seq.stereo_baseline > 0) || i >= seq.depth.size()) return {};
@@ -615,11 +623,7 @@ void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outd
     }
   }
   if (stereo) {
-    StereoCalib calib;
-    calib.K = seq.K;
-    calib.baseline = seq.stereo_baseline;
-    calib.image_size = seq.frames.empty() ? cv::Size() : seq.frames.front().size();
-    write_stereo_calib(calib, outdir / "calib.yaml");
+    write_stereo_calib(stereo_calib(seq), outdir / "calib.yaml");
   }
   write_ground_truth(outdir / "gt.txt", seq.ground_truth);
   write_text(outdir / "camera_gt.csv", [&](std::ostream& out) {

@@ -41,13 +41,6 @@ const Scene3dSequence& scene(CameraPath path) {
   return it->second;
 }
 
-StereoCalib calib_of(const Scene3dSequence& seq) {
-  StereoCalib c;
-  c.K = seq.K;
-  c.baseline = seq.stereo_baseline;
-  c.image_size = seq.frames.front().size();
-  return c;
-}
 
 /// The true flow current -> previous of the static scene (from the true depth and poses).
 cv::Mat true_backward_flow(const Scene3dSequence& seq, int frame, const StereoCalib& calib, cv::Mat& valid) {
@@ -129,7 +122,7 @@ TEST(Disparity, MismatchedPairIsAnInputError) {
 
 TEST(Eq7, RecoversTheTrueMotionFromTrueFlowAndDepth) {
   const auto& seq = scene(CameraPath::Turning);
-  const StereoCalib calib = calib_of(seq);
+  const StereoCalib calib = stereo_calib(seq);
   const int frame = 3;
   cv::Mat valid;
   const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
@@ -158,7 +151,7 @@ TEST(Eq7, InstantaneousModelIsBiasedUnderForwardMotion) {
   // The literal Eq. 7 ignores the change of depth over the frame: with 0.4 m per frame at a few
   // metres that is several per cent, which the discrete form removes (what vo_discrete is for).
   const auto& seq = scene(CameraPath::Forward);
-  const StereoCalib calib = calib_of(seq);
+  const StereoCalib calib = stereo_calib(seq);
   const int frame = 3;
   cv::Mat valid;
   const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
@@ -203,7 +196,7 @@ struct PathScores {
 
 PathScores run_path(CameraPath path) {
   const auto& seq = scene(path);
-  const StereoCalib calib = calib_of(seq);
+  const StereoCalib calib = stereo_calib(seq);
   StereoPipeline pipeline(StereoConfig{}, calib);
   PathScores out;
   double so = 0, sb = 0;
@@ -284,7 +277,7 @@ TEST(ResidualFlow, EvidenceIsHigherOnMovingObjectsThanOnTheBackground) {
 
 TEST(ResidualFlow, EvidenceInvariants) {
   const auto& seq = scene(CameraPath::Lateral);
-  StereoPipeline pipeline(StereoConfig{}, calib_of(seq));
+  StereoPipeline pipeline(StereoConfig{}, stereo_calib(seq));
   (void)pipeline.process(seq.frames[0], seq.right[0]);
   const StereoResult& r = pipeline.process(seq.frames[1], seq.right[1]);
   ASSERT_NE(r.evidence, nullptr);
@@ -317,7 +310,7 @@ TEST(Segmentation, OtsuFindsABlobAndDropsSpeckle) {
 
 TEST(StereoPipeline, BadInputsAreInputErrors) {
   const auto& seq = scene(CameraPath::Forward);
-  StereoCalib calib = calib_of(seq);
+  StereoCalib calib = stereo_calib(seq);
   StereoPipeline pipeline(StereoConfig{}, calib);
   Frame small = seq.right[0];
   cv::resize(small.gray, small.gray, cv::Size(300, 200));
@@ -336,7 +329,7 @@ TEST(StereoPipeline, BadInputsAreInputErrors) {
   EXPECT_THROW((void)wrong_calib.process(seq.frames[0], seq.right[0]), InputError);
   StereoConfig bad;
   bad.block_size = 4;
-  EXPECT_THROW(StereoPipeline(bad, calib_of(seq)), ConfigError);
+  EXPECT_THROW(StereoPipeline(bad, stereo_calib(seq)), ConfigError);
 }
 
 }  // namespace

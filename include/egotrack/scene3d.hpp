@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "egotrack/stereo.hpp"
 #include "egotrack/imu.hpp"
 #include "egotrack/types.hpp"
 
@@ -114,6 +115,8 @@ struct Scene3dSequence {
 /// from the left camera's depth map, CV_32F pixels, 0 where nothing was drawn. Empty when the
 /// sequence is not stereo or keeps no depth.
 [[nodiscard]] cv::Mat stereo_disparity(const Scene3dSequence& seq, int frame);
+/// The rig of a stereo sequence (K, baseline, image size), as calib.yaml holds it.
+[[nodiscard]] StereoCalib stereo_calib(const Scene3dSequence& seq);
 
 /// Writes a sequence to `outdir` (created): frames as frame_000001.png..., gt.txt (MOT ground
 /// truth rows frame,id,left,top,width,height,1,1,1), masks/frame_000001.png..., camera_gt.csv
