@@ -66,40 +66,34 @@ bool EvidenceSampler::build(const MotionEvidence& evidence) {
   const bool square = power_ == 2.0, linear = power_ == 1.0;
   const int full_cols = size_.width / cell_;  // cells not cut by the right border
   const double area_full = static_cast<double>(cell_) * cell_;
-  // Each band of cells on its own (in parallel: the pass over the integral image is most of
-  // the build), then the cumulative sum in one serial pass over the cells, in the same order
-  // as ever, so the distribution does not depend on the thread count.
-  tbb::parallel_for(tbb::blocked_range<int>(0, grid_rows_, 8), [&](const tbb::blocked_range<int>& r) {
-    for (int gy = r.begin(); gy != r.end(); ++gy) {
-      const int y0 = gy * cell_, y1 = std::min(size_.height, y0 + cell_);
-      const double* top = evidence.integral.ptr<double>(y0);
-      const double* bottom = evidence.integral.ptr<double>(y1);
-      const int h = y1 - y0;
-      double* row = cdf_.data() + static_cast<std::size_t>(gy) * grid_cols_;
-      // Pass 1, branch-free: each cell's mean (the band's cumulative difference at its edges).
-      const double inv = 1.0 / (cell_ * h);
-      for (int gx = 0; gx < full_cols; ++gx) {
-        const int x0 = gx * cell_, x1 = x0 + cell_;
-        row[gx] = ((bottom[x1] - top[x1]) - (bottom[x0] - top[x0])) * inv;
-      }
-      if (full_cols < grid_cols_) {
-        const int x0 = full_cols * cell_, x1 = size_.width;
-        row[full_cols] = ((bottom[x1] - top[x1]) - (bottom[x0] - top[x0])) / ((x1 - x0) * h);
-      }
-      // Pass 2: shape like the likelihood, weigh by the cell's share of a full cell (only
-      // border cells differ).
-      for (int gx = 0; gx < grid_cols_; ++gx) {
-        const double mean = std::max(0.0, row[gx]);
-        double m = linear ? mean : square ? mean * mean : std::pow(mean, power_);
-        if (h != cell_ || gx >= full_cols) m *= (std::min(size_.width, (gx + 1) * cell_) - gx * cell_) * h / area_full;
-        row[gx] = m;
-      }
-    }
-  });
+  // Serial on purpose: the grid has ~4800 cells at any frame size (15 us); the parallel
+  // version measured 31-66 us on two threads, most of it waking the worker between the
+  // resampling and the filter's parallel pass.
   double cum = 0.0;
-  for (double& c : cdf_) {
-    cum += c;
-    c = cum;
+  for (int gy = 0; gy < grid_rows_; ++gy) {
+    const int y0 = gy * cell_, y1 = std::min(size_.height, y0 + cell_);
+    const double* top = evidence.integral.ptr<double>(y0);
+    const double* bottom = evidence.integral.ptr<double>(y1);
+    const int h = y1 - y0;
+    double* row = cdf_.data() + static_cast<std::size_t>(gy) * grid_cols_;
+    // Pass 1, branch-free: each cell's mean (the band's cumulative difference at its edges).
+    const double inv = 1.0 / (cell_ * h);
+    for (int gx = 0; gx < full_cols; ++gx) {
+      const int x0 = gx * cell_, x1 = x0 + cell_;
+      row[gx] = ((bottom[x1] - top[x1]) - (bottom[x0] - top[x0])) * inv;
+    }
+    if (full_cols < grid_cols_) {
+      const int x0 = full_cols * cell_, x1 = size_.width;
+      row[full_cols] = ((bottom[x1] - top[x1]) - (bottom[x0] - top[x0])) / ((x1 - x0) * h);
+    }
+    // Pass 2: shape like the likelihood, weigh by the cell's share of a full cell (only
+    // border cells differ), and accumulate in row-major order.
+    for (int gx = 0; gx < grid_cols_; ++gx) {
+      const double mean = std::max(0.0, row[gx]);
+      double m = linear ? mean : square ? mean * mean : std::pow(mean, power_);
+      if (h != cell_ || gx >= full_cols) m *= (std::min(size_.width, (gx + 1) * cell_) - gx * cell_) * h / area_full;
+      row[gx] = (cum += m);
+    }
   }
   xmax_ = std::nextafter(static_cast<float>(size_.width) - 0.5f, 0.0f);
   ymax_ = std::nextafter(static_cast<float>(size_.height) - 0.5f, 0.0f);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -218,6 +219,61 @@ TEST(ParticleFilter, SameSeedSameParticlesOnOneAndTwoThreads) {
   const auto other = run(2);
   EXPECT_NE(0, std::memcmp(one.first.data(), other.first.data(),
                            std::min(one.first.size(), other.first.size()) * sizeof(PositionVelocity)));
+}
+
+// A model that makes resampling visible: particles never move, a particle's weight and KLD
+// bin are functions of its (distinct, uniformly drawn) position, so after one resampling
+// every particle is a copy of one source, recognisable by its position.
+class StillModel {
+ public:
+  using State = PositionVelocity;
+  void predict(State&, const EgoMotion&, Rng&) const {}
+  [[nodiscard]] static float weight(const State& s) {
+    const auto ix = static_cast<int>(s.x), iy = static_cast<int>(s.y);
+    return ix % 7 == 0 ? 0.0f : 1.0f + static_cast<float>(iy % 5) + (ix % 3 == 0 ? 20.0f : 0.0f);
+  }
+  [[nodiscard]] float likelihood(const State& s, const MotionEvidence&) const { return weight(s); }
+  [[nodiscard]] std::uint64_t bin(const State& s) const { return static_cast<std::uint64_t>(s.x) / 16; }
+  [[nodiscard]] State spawn_at(cv::Point2f p, Rng&) const { return {p.x, p.y, 0.0f, 0.0f}; }
+};
+
+TEST(ParticleFilter, SystematicResamplingGivesEachSourceItsShareWithinOne) {
+  // Systematic resampling with n teeth gives source i floor(n w_i) or ceil(n w_i) copies, in
+  // source order, none to a weight of 0, and the KLD count is the number of distinct bins of
+  // the sources drawn. Counts that are not multiples of the chunk cross chunk boundaries.
+  for (const int n : {997, 1500}) {
+    ParticleFilterConfig cfg;
+    cfg.n_min = cfg.n_max = n;
+    cfg.chunk = 64;
+    cfg.inject_evidence = cfg.inject_uniform = 0.0;
+    AdaptiveParticleFilter<StillModel> f(StillModel{}, cfg);
+    const auto ev = make_evidence(blob_image(kSize, {100, 100, 20, 20}), 1);
+    f.step(EgoMotion{}, ev);
+    const std::vector<PositionVelocity> sources(f.states().begin(), f.states().end());
+    const std::vector<float> w(f.weights().begin(), f.weights().end());
+    f.step(EgoMotion{}, make_evidence(blob_image(kSize, {100, 100, 20, 20}), 2));
+    ASSERT_EQ(f.size(), static_cast<std::size_t>(n));
+    std::vector<int> copies(sources.size(), 0);
+    std::size_t i = 0;  // copies come in source order
+    for (const auto& s : f.states()) {
+      while (i < sources.size() && (sources[i].x != s.x || sources[i].y != s.y)) ++i;
+      ASSERT_LT(i, sources.size()) << "a particle that is no source, or out of source order";
+      ++copies[i];
+    }
+    std::vector<std::uint64_t> drawn_bins;
+    for (std::size_t k = 0; k < sources.size(); ++k) {
+      const double share = static_cast<double>(n) * w[k];
+      EXPECT_GE(copies[k], std::floor(share - 1e-3)) << "source " << k;
+      EXPECT_LE(copies[k], std::ceil(share + 1e-3)) << "source " << k;
+      if (w[k] == 0.0f) {
+        EXPECT_EQ(copies[k], 0);
+      }
+      if (copies[k] > 0) drawn_bins.push_back(StillModel{}.bin(sources[k]));
+    }
+    std::sort(drawn_bins.begin(), drawn_bins.end());
+    const auto distinct = std::unique(drawn_bins.begin(), drawn_bins.end()) - drawn_bins.begin();
+    EXPECT_EQ(f.occupied_bins(), distinct);
+  }
 }
 
 TEST(ParticleFilter, SpawnDrawsIsWhatSpawnAtTakes) {

@@ -7,10 +7,11 @@
 /// count chosen by the KLD bound; inject a share of fresh particles drawn from the
 /// difference image and uniformly; carry the resampled particles through the ego-motion and
 /// the model's motion (Eq. 8); weight every particle by the model's likelihood (Eq. 9).
-/// Prediction and weighting run in parallel over fixed chunks of particles, each chunk with
-/// its own random stream seeded from (seed, generation, chunk index), so a given seed gives
-/// byte-identical particles on any number of threads. Injection and the evidence grid run in
-/// parallel too, giving exactly what a serial pass would; resampling is serial.
+/// Resampling is planned serially (which source each new particle copies, and the KLD count);
+/// then one parallel pass over fixed chunks of particles copies, predicts, injects and
+/// weights them, each chunk with its own random stream seeded from (seed, generation, chunk
+/// index), and the injection on exactly the numbers a serial pass would draw, so a given seed
+/// gives byte-identical particles on any number of threads.
 
 #include <algorithm>
 #include <bit>
@@ -20,12 +21,14 @@
 #include <cstdint>
 #include <span>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/config.hpp"
@@ -187,16 +190,18 @@ class AdaptiveParticleFilter {
   AdaptiveParticleFilter(Model model, const ParticleFilterConfig& config)
       : model_(std::move(model)), config_((validate(config), config)) {
     const auto n_max = static_cast<std::size_t>(config_.n_max);
-    states_.reserve(n_max);
-    next_.reserve(n_max);
+    for (auto* v : {&states_, &next_, &spawned_}) v->reserve(n_max);
     weights_.reserve(n_max);
     bin_keys_.reserve(n_max);
-    cum_.reserve(n_max + 1);
-    teeth_.reserve(n_max);
+    drawn_keys_.reserve(n_max);
+    cum_.reserve(n_max);
+    mark_.reserve(n_max + 1);
     const auto chunks = (n_max + chunk_size() - 1) / chunk_size();
     chunk_sums_.assign(chunks, 0.0);
+    chunk_source_.reserve(chunks);
     const std::size_t slots = std::bit_ceil(std::max<std::size_t>(2 * n_max, 64));
     bin_table_.assign(slots, BinSlot{});
+    bin_shift_ = 64 - std::countr_zero(slots);
   }
 
   /// Advances the filter by one frame. `ego` maps the previous frame onto the current one;
@@ -208,10 +213,10 @@ class AdaptiveParticleFilter {
     if (states_.empty()) {
       initialise(evidence);
     } else if (!evidence.trusted) {
-      run_chunks(ego, evidence, states_.size(), /*weigh=*/false);
+      run_generation(ego, evidence, Source::in_place, states_.size(), states_.size(), /*weigh=*/false);
     } else {
-      const std::size_t n_resampled = resample(evidence);
-      run_chunks(ego, evidence, n_resampled, /*weigh=*/true);
+      const auto [n, n_resampled] = resample(evidence);
+      run_generation(ego, evidence, Source::resampled, n, n_resampled, /*weigh=*/true);
     }
     ++generation_;
   }
@@ -240,6 +245,11 @@ class AdaptiveParticleFilter {
     std::uint64_t key = 0;
     std::uint32_t stamp = 0;
   };
+  // Where the first particles of a new generation come from: resampled from states_ (through
+  // mark_ and chunk_source_), states_ themselves predicted in place, or nowhere (every
+  // particle injected).
+  enum class Source { resampled, in_place, none };
+  static constexpr bool kParallelSpawn = requires { { Model::spawn_draws } -> std::convertible_to<int>; };
 
   // Random streams of one generation: chunks use their own index; these never collide.
   static constexpr std::uint64_t kInjectStream = 0xffff'ffff'0000'0001ULL;
@@ -262,137 +272,144 @@ class AdaptiveParticleFilter {
     return static_cast<std::size_t>(std::clamp(std::ceil(n), lo, hi));
   }
 
-  // Appends `count` fresh particles to `out`: the evidence share of them at positions drawn
-  // from I_d (systematically, see EvidenceSampler::draw), the rest at uniform positions. All
-  // from one stream, in this order: the evidence positions, one spawn_at per evidence
-  // position, then (two uniforms, spawn_at) per uniform particle. With the model's
-  // spawn_draws the spawn_at calls run in parallel, each range of particles on a copy of the
-  // stream moved to its offset, so the particles equal the serial ones.
-  void spawn(std::vector<State>& out, std::size_t count, double evidence_share, double uniform_share,
-             const MotionEvidence& ev) {
+  // Plans the injection of `count` fresh particles: the evidence share of them at positions
+  // drawn from I_d (systematically, see EvidenceSampler::comb; `evidence_built` says
+  // sampler_.build(ev) found mass), the rest at uniform positions.
+  // All from one stream, in this order: the evidence positions, one spawn_at per evidence
+  // position, then (two uniforms, spawn_at) per uniform particle. spawn_range() then makes any
+  // range of them; with the model's spawn_draws on a copy of the stream moved to the range's
+  // offset (so ranges can be made in parallel and equal the serial particles), without it
+  // from the particles made here, serially.
+  void plan_spawn(std::size_t count, double evidence_share, double uniform_share, const MotionEvidence& ev,
+                  bool evidence_built) {
     Rng rng = Rng::stream(config_.seed, generation_, kInjectStream);
     const double share = evidence_share + uniform_share;
-    std::size_t n_ev = 0;
-    if (evidence_share > 0.0 && ev.trusted && share > 0.0 && sampler_.build(ev)) {
-      n_ev = std::min(count, static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share)));
+    spawn_evidence_ = 0;
+    if (count > 0 && evidence_share > 0.0 && share > 0.0 && evidence_built) {
+      spawn_evidence_ =
+          std::min(count, static_cast<std::size_t>(std::lround(static_cast<double>(count) * evidence_share / share)));
     }
     const cv::Size size = ev.size();
-    const auto width = static_cast<float>(size.width), height = static_cast<float>(size.height);
-    if constexpr (requires { { Model::spawn_draws } -> std::convertible_to<int>; }) {
-      // One parallel pass: evidence positions and their spawn_at, then the uniform ones.
-      constexpr std::uint64_t draws = Model::spawn_draws;
-      if (n_ev > 0) sampler_.comb(n_ev, rng);
-      const Rng positions = rng;  // tooth j: draws 2j, 2j + 1 of this
-      Rng spawns = rng;
-      spawns.discard(2 * n_ev);  // then spawn_at of evidence particle j: draws j D ..
-      const std::size_t base = out.size();
-      out.resize(base + count);
-      State* dst = out.data() + base;
-      const Model& model = model_;
-      const EvidenceSampler& sampler = sampler_;
-      tbb::parallel_for(
-          tbb::blocked_range<std::size_t>(0, count, 4 * chunk_size()),
-          [&](const tbb::blocked_range<std::size_t>& r) {
-            std::size_t j = r.begin();
-            Rng local = spawns;
-            local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
-            if (j < n_ev) {
-              const std::size_t end = std::min(r.end(), n_ev);
-              Rng at = positions;
-              at.discard(2 * j);
-              sampler.walk_comb(j, end, at, [&](std::size_t k, cv::Point2f p) { dst[k] = model.spawn_at(p, local); });
-              j = end;
-            }
-            for (; j < r.end(); ++j) {
-              const cv::Point2f p(local.uniform() * width - 0.5f, local.uniform() * height - 0.5f);
-              dst[j] = model.spawn_at(p, local);
-            }
-          },
-          tbb::simple_partitioner());
+    spawn_width_ = static_cast<float>(size.width);
+    spawn_height_ = static_cast<float>(size.height);
+    if constexpr (kParallelSpawn) {
+      if (spawn_evidence_ > 0) sampler_.comb(spawn_evidence_, rng);
+      spawn_positions_ = rng;  // tooth j: draws 2j, 2j + 1 of this
+      spawn_rng_ = rng;
+      spawn_rng_.discard(2 * spawn_evidence_);  // then spawn_at of evidence particle j: draws j D ..
     } else {
       positions_.clear();
-      if (n_ev > 0) sampler_.draw(n_ev, rng, positions_);
-      for (const auto& p : positions_) out.push_back(model_.spawn_at(p, rng));
-      for (std::size_t i = n_ev; i < count; ++i) {
-        const cv::Point2f p(rng.uniform() * width - 0.5f, rng.uniform() * height - 0.5f);
-        out.push_back(model_.spawn_at(p, rng));
+      spawned_.clear();
+      if (spawn_evidence_ > 0) sampler_.draw(spawn_evidence_, rng, positions_);
+      for (const auto& p : positions_) spawned_.push_back(model_.spawn_at(p, rng));
+      for (std::size_t i = spawn_evidence_; i < count; ++i) {
+        const cv::Point2f p(rng.uniform() * spawn_width_ - 0.5f, rng.uniform() * spawn_height_ - 0.5f);
+        spawned_.push_back(model_.spawn_at(p, rng));
       }
+    }
+  }
+
+  // Injected particles [begin, end) of the last plan_spawn(), into dst[0, end - begin).
+  void spawn_range(std::size_t begin, std::size_t end, State* dst) const {
+    if constexpr (kParallelSpawn) {
+      constexpr std::uint64_t draws = Model::spawn_draws;
+      const std::size_t n_ev = spawn_evidence_;
+      std::size_t j = begin;
+      Rng local = spawn_rng_;
+      local.discard(std::min(j, n_ev) * draws + (j > n_ev ? (j - n_ev) * (2 + draws) : 0));
+      if (j < n_ev) {
+        const std::size_t stop = std::min(end, n_ev);
+        Rng at = spawn_positions_;
+        at.discard(2 * j);
+        sampler_.walk_comb(j, stop, at, [&](std::size_t k, cv::Point2f p) { dst[k - begin] = model_.spawn_at(p, local); });
+        j = stop;
+      }
+      for (; j < end; ++j) {
+        const cv::Point2f p(local.uniform() * spawn_width_ - 0.5f, local.uniform() * spawn_height_ - 0.5f);
+        dst[j - begin] = model_.spawn_at(p, local);
+      }
+    } else {
+      std::copy(spawned_.begin() + static_cast<std::ptrdiff_t>(begin),
+                spawned_.begin() + static_cast<std::ptrdiff_t>(end), dst);
     }
   }
 
   void initialise(const MotionEvidence& ev) {
-    const auto n = static_cast<std::size_t>(config_.n_max);
-    states_.clear();
     // The first set is uniform (seed 001), plus the evidence share drawn from I_d so a
     // first frame that already shows motion is covered.
-    spawn(states_, n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev);
-    weights_.assign(n, 1.0f / static_cast<float>(n));
-    run_chunks(EgoMotion{}, ev, 0, /*weigh=*/ev.trusted);
+    const auto n = static_cast<std::size_t>(config_.n_max);
+    const bool built = config_.inject_evidence > 0.0 && ev.trusted && sampler_.build(ev);
+    plan_spawn(n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev, built);
+    if (!ev.trusted) weights_.assign(n, 1.0f / static_cast<float>(n));
+    run_generation(EgoMotion{}, ev, Source::none, n, 0, /*weigh=*/ev.trusted);
   }
 
-  // Systematic (low-variance) resampling of n teeth into next_, counting the distinct KLD bins
-  // of the drawn sources (each source's key inserted once, into an open-addressing table
-  // whose slots are stamped per pass instead of cleared). Returns the bin count.
+  // The systematic (low-variance) resampling of n teeth: plans which source each tooth draws
+  // (read off in run_generation), and counts the distinct KLD bins of the drawn sources
+  // (each drawn source's key inserted once, into an open-addressing table whose slots are
+  // stamped per pass instead of cleared). Returns the bin count.
   //
-  // Serial on purpose. The running sums of weights and teeth come first, in one branch-free
-  // pass (two independent chains), then the walk; that is ~4 % faster than one fused loop and
-  // gives the same sources. A parallel walk, copy and bin count (ranges of teeth from a binary
-  // search; bins counted per hash partition) gave the same particles but measured no faster
-  // on two idle cores (514 us against 481-528 us per 20k step) and 1.5x slower when another
-  // process held one core (the caller waits for a descheduled worker's task).
+  // Tooth j sits at (u0 + j) / n and draws the first source whose cumulative weight passes
+  // it, so source i draws the teeth [T(cum_i), T(cum_i+1)) with T(x) = ceil(x n - u0). One
+  // branch-free pass over the sources marks where each range starts (mark_[T] = i + 1) and
+  // notes the source of each chunk's first tooth; the running maximum of the marks over a
+  // chunk's teeth then gives their sources, in the parallel pass. Why: the merge walk this
+  // replaces (advance the source while its cumulative weight is below the tooth)
+  // mispredicted about once per tooth and took 130 us of a 20k-particle step, all serial.
+  // The bin count stays serial: a parallel one (shared CAS table; per-partition tables) was
+  // no faster on two idle cores and 1.5x slower when another process held one core.
   int resample_counting(std::size_t n, double u0) {
-    next_.resize(n);  // no construction in steady state: next_ holds the previous generation
+    n_resampled_ = n;
     if (n == 0) return 0;
-    const std::size_t count = states_.size();
-    cum_.resize(count + 1);
-    teeth_.resize(n);
-    {
-      const float* w = weights_.data();
-      double* cum = cum_.data();
-      double* teeth = teeth_.data();
-      const double step = 1.0 / static_cast<double>(n);
-      double c = 0.0, tooth = u0 * step;
-      cum[0] = 0.0;
-      const std::size_t both = std::min(count, n);
-      for (std::size_t k = 0; k < both; ++k) {
-        cum[k + 1] = (c += w[k]);
-        teeth[k] = tooth;
-        tooth += step;
+    const std::size_t count = states_.size(), cs = chunk_size();
+    mark_.assign(n + 1, 0);
+    drawn_keys_.resize(count);
+    std::uint32_t* mark = mark_.data();
+    std::uint64_t* drawn = drawn_keys_.data();
+    chunk_source_.resize((n + cs - 1) / cs);
+    std::uint32_t* first = chunk_source_.data();
+    std::size_t boundary = 0, chunk = 0;  // the next chunk's first tooth
+    const std::uint64_t* keys = bin_keys_.data();
+    const double* cum = cum_.data();
+    const double scale = weight_scale_ * static_cast<double>(n);  // cumulative weight in teeth
+    const auto teeth = static_cast<std::int64_t>(n);
+    std::int64_t lo = 0;  // T of the source's lower edge
+    std::size_t m = 0;
+    double base = 0.0;    // weight of the chunks before this one
+    for (std::size_t c = 0, begin = 0; begin < count; ++c, begin += cs) {
+      const std::size_t end = std::min(count, begin + cs);
+      for (std::size_t i = begin; i < end; ++i) {
+        // Monotone in i (weights are non-negative, and base + cum is the same running sum),
+        // so no clamp against the previous T: that chain cost a third of this loop.
+        const double v = (base + cum[i]) * scale - u0;  // > -1
+        auto t = static_cast<std::int64_t>(v);
+        t += static_cast<std::int64_t>(static_cast<double>(t) < v);  // ceil, no libm call
+        t = std::min(t, teeth);
+        mark[t] = static_cast<std::uint32_t>(i + 1);  // source i + 1 starts at tooth t (last write wins)
+        drawn[m] = keys[i];
+        m += static_cast<std::size_t>(t > lo);  // kept when source i draws a tooth
+        lo = t;
+        for (; static_cast<std::int64_t>(boundary) < t; boundary += cs) first[chunk++] = static_cast<std::uint32_t>(i);
       }
-      for (std::size_t k = both; k < count; ++k) cum[k + 1] = (c += w[k]);
-      for (std::size_t k = both; k < n; ++k) {
-        teeth[k] = tooth;
-        tooth += step;
-      }
+      base += chunk_sums_[c];
     }
+    // Teeth past the last cumulative weight (rounding) draw the last source.
+    for (; chunk < chunk_source_.size(); ++chunk) first[chunk] = static_cast<std::uint32_t>(count - 1);
     if (++stamp_ == 0) {  // wrapped: clear stamps once every 2^32 passes
       for (auto& slot : bin_table_) slot.stamp = 0;
       stamp_ = 1;
     }
-    // A tooth draws the first source whose cumulative weight passes it (the last one when
-    // none does), exactly what "advance while cum + w_i <= tooth" finds.
-    const double* cum = cum_.data();
-    const double* teeth = teeth_.data();
-    const State* from = states_.data();
-    State* to = next_.data();
-    const std::uint64_t* keys = bin_keys_.data();
-    const std::size_t last = count - 1;
     int k = 0;
-    std::size_t i = 0, drawn_from = count;
-    for (std::size_t j = 0; j < n; ++j) {
-      while (i < last && cum[i + 1] <= teeth[j]) ++i;
-      to[j] = from[i];
-      if (i == drawn_from) continue;  // a source drawn several times is one insertion
-      drawn_from = i;
-      k += insert_bin(keys[i]) ? 1 : 0;
-    }
+    for (std::size_t d = 0; d < m; ++d) k += insert_bin(drawn[d]) ? 1 : 0;
     return k;
   }
 
   // Inserts a bin key into the table of the current pass; true when it was not there yet.
   bool insert_bin(std::uint64_t key) {
     const std::size_t mask = bin_table_.size() - 1;
-    for (std::size_t slot = Rng::mix(key) & mask;; slot = (slot + 1) & mask) {
+    // Fibonacci hashing: one multiply (the keys are packed small integers); measured 10 us
+    // less per 20k-particle step than the SplitMix finaliser.
+    for (std::size_t slot = (key * 0x9e3779b97f4a7c15ULL) >> bin_shift_;; slot = (slot + 1) & mask) {
       BinSlot& b = bin_table_[slot];
       if (b.stamp != stamp_) {
         b = {key, stamp_};
@@ -407,6 +424,19 @@ class AdaptiveParticleFilter {
     const auto n_ev = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_evidence));
     const auto n_un = static_cast<std::size_t>(std::lround(static_cast<double>(n) * config_.inject_uniform));
     return std::min(n, n_ev + n_un);
+  }
+
+  // cum_ and chunk_sums_ from weights_ as they are (after the weights changed outside
+  // run_generation): per chunk, the running sum of its weights, and each chunk's total.
+  void cumulate_weights() {
+    const std::size_t n = weights_.size(), cs = chunk_size();
+    cum_.resize(n);
+    for (std::size_t c = 0, begin = 0; begin < n; ++c, begin += cs) {
+      double sum = 0.0;
+      for (std::size_t i = begin; i < std::min(n, begin + cs); ++i) cum_[i] = (sum += weights_[i]);
+      chunk_sums_[c] = sum;
+    }
+    weight_scale_ = 1.0;
   }
 
   // Mode balance: components of an occupancy grid (cells of bin_size, occupied at half the
@@ -471,48 +501,72 @@ class AdaptiveParticleFilter {
     for (auto& w : weights_) w *= scale;
   }
 
-  // KLD-sampling with systematic resampling, plus injection. Leaves the new generation in
-  // states_ (resampled first, injected after) and returns how many were resampled.
-  std::size_t resample(const MotionEvidence& ev) {
+
+  // KLD-sampling with systematic resampling: plans the resampling and the injection. Returns the
+  // new generation's size and how many of it are resampled (the first ones).
+  std::pair<std::size_t, std::size_t> resample(const MotionEvidence& ev) {
     Rng rng = Rng::stream(config_.seed, generation_, kResampleStream);
     const double u0 = rng.uniform_double();
     if constexpr (requires(const State& st) { { model_.position(st) } -> std::convertible_to<cv::Point2f>; }) {
-      if (config_.mode_balance < 1.0) balance_modes(ev.size());
+      if (config_.mode_balance < 1.0) {
+        balance_modes(ev.size());
+        cumulate_weights();
+      }
     }
     // KLD: the generation's count n must reach the bound of the bins its resampled draws
     // occupy. A systematic comb is ordered by source and cannot be cut short, so iterate from
     // the last count: draw, count bins, and redraw with the bound while it asks for more (or
     // for at least 10 % fewer: the hysteresis saves a redraw on most frames).
     std::size_t n = clamp_count(static_cast<double>(states_.size()));
-    for (int iter = 0;; ++iter) {
-      occupied_bins_ = resample_counting(n - injected(n), u0);
-      const std::size_t bound = clamp_count(kld_bound(occupied_bins_, config_.kld_epsilon, config_.kld_delta));
-      const bool grow = bound > n, shrink = 10 * bound < 9 * n;
-      if ((!grow && !shrink) || iter == 8) break;
-      n = bound;
-      if (shrink) {  // a smaller comb hits a subset of the bins: its bound is met too
+    auto count = [&] {
+      for (int iter = 0;; ++iter) {
         occupied_bins_ = resample_counting(n - injected(n), u0);
-        break;
+        const std::size_t bound = clamp_count(kld_bound(occupied_bins_, config_.kld_epsilon, config_.kld_delta));
+        const bool grow = bound > n, shrink = 10 * bound < 9 * n;
+        if ((!grow && !shrink) || iter == 8) return;
+        n = bound;
+        if (shrink) {  // a smaller comb hits a subset of the bins: its bound is met too
+          occupied_bins_ = resample_counting(n - injected(n), u0);
+          return;
+        }
       }
+    };
+    // The evidence grid of the injection does not depend on the count: it is built on the
+    // other thread meanwhile. Why: besides its ~17 us, the worker is then awake when the
+    // parallel pass starts (measured 366 -> 325 us per 20k-particle step on two threads).
+    bool built = false;
+    if (config_.inject_evidence > 0.0) {
+      tbb::parallel_invoke(count, [&] { built = sampler_.build(ev); });
+    } else {
+      count();
     }
-    const std::size_t n_res = next_.size();
-    spawn(next_, n - n_res, config_.inject_evidence, config_.inject_uniform, ev);
-    states_.swap(next_);
-    weights_.resize(states_.size());
-    bin_keys_.resize(states_.size());
-    return n_res;
+    const std::size_t n_res = n_resampled_;
+    plan_spawn(n - n_res, config_.inject_evidence, config_.inject_uniform, ev, built);
+    return {n, n_res};
   }
 
-  // Predicts particles [0, n_predict) and, when weigh, weights all particles; chunk by chunk
-  // in parallel, each chunk with its own stream.
-  void run_chunks(const EgoMotion& ego, const MotionEvidence& ev, std::size_t n_predict, bool weigh) {
-    const std::size_t n = states_.size();
+  // Makes a generation of n particles in one parallel pass over fixed chunks, each with its
+  // own stream: particles [0, n_from) come from `source` and are predicted (Eq. 8), the rest
+  // are the planned injection; then every particle's KLD bin and, when weigh, its weight
+  // (Eq. 9), the per-chunk running sums of the weights for the next resampling, and the
+  // normalisation. One region per step: each extra one cost ~20 us of waking the worker.
+  void run_generation(const EgoMotion& ego, const MotionEvidence& ev, Source source, std::size_t n,
+                      std::size_t n_from, bool weigh) {
     const std::size_t cs = chunk_size();
     const std::size_t chunks = (n + cs - 1) / cs;
-    State* states = states_.data();
-    float* weights = weights_.data();
-    double* sums = chunk_sums_.data();
+    std::vector<State>& out = source == Source::resampled ? next_ : states_;
+    out.resize(n);  // no construction in steady state: the buffers hold earlier generations
+    weights_.resize(n);
     bin_keys_.resize(n);
+    cum_.resize(n);
+    State* dst = out.data();
+    const State* from = states_.data();
+    const std::uint32_t* mark = mark_.data();
+    const std::uint32_t* first = chunk_source_.data();
+    const auto last = static_cast<std::uint32_t>(states_.size() - 1);
+    float* weights = weights_.data();
+    double* cum = cum_.data();
+    double* sums = chunk_sums_.data();
     std::uint64_t* keys = bin_keys_.data();
     const Model& model = model_;
     const std::uint64_t seed = config_.seed, gen = generation_;
@@ -521,28 +575,45 @@ class AdaptiveParticleFilter {
         [&](const tbb::blocked_range<std::size_t>& r) {
           for (std::size_t c = r.begin(); c != r.end(); ++c) {
             const std::size_t begin = c * cs, end = std::min(n, begin + cs);
-            Rng rng = Rng::stream(seed, gen, c);
-            for (std::size_t i = begin; i < std::min(end, n_predict); ++i) model.predict(states[i], ego, rng);
-            for (std::size_t i = begin; i < end; ++i) keys[i] = model.bin(states[i]);  // for the next resampling
+            const std::size_t mid = std::clamp(n_from, begin, end);
+            if (source != Source::none) {
+              Rng rng = Rng::stream(seed, gen, c);
+              if (source == Source::resampled && begin < mid) {
+                std::uint32_t s = first[c];  // the source of tooth i: the running maximum of the marks
+                for (std::size_t i = begin; i < mid; ++i) {
+                  s = std::max(s, mark[i]);
+                  dst[i] = from[std::min(s, last)];
+                }
+              }
+              for (std::size_t i = begin; i < mid; ++i) model.predict(dst[i], ego, rng);
+            }
+            if (mid < end) spawn_range(mid - n_from, end - n_from, dst + mid);
+            for (std::size_t i = begin; i < end; ++i) keys[i] = model.bin(dst[i]);  // for the next resampling
             if (!weigh) continue;
             double sum = 0.0;
             for (std::size_t i = begin; i < end; ++i) {
-              const float w = static_cast<float>(model.likelihood(states[i], ev));
+              const float w = static_cast<float>(model.likelihood(dst[i], ev));
               weights[i] = std::isfinite(w) && w > 0.0f ? w : 0.0f;
-              sum += weights[i];
+              cum[i] = (sum += weights[i]);
             }
             sums[c] = sum;
           }
         },
         tbb::simple_partitioner());
-    if (!weigh) return;
+    if (source == Source::resampled) states_.swap(next_);
+    if (!weigh) {
+      if (source == Source::none) cumulate_weights();
+      return;
+    }
     double total = 0.0;
     for (std::size_t c = 0; c < chunks; ++c) total += sums[c];  // fixed order: deterministic
     if (!(total > 0.0) || !std::isfinite(total)) {
       std::fill(weights_.begin(), weights_.end(), 1.0f / static_cast<float>(n));
+      cumulate_weights();
       return;
     }
-    const auto inv = static_cast<float>(1.0 / total);
+    weight_scale_ = 1.0 / total;
+    const auto inv = static_cast<float>(weight_scale_);
     for (auto& w : weights_) w *= inv;  // a few us: cheaper serial than another parallel region
   }
 
@@ -550,15 +621,25 @@ class AdaptiveParticleFilter {
   ParticleFilterConfig config_;
   EvidenceSampler sampler_{4, config_.likelihood_power};  // proposal shaped like Eq. 9's weight
   std::vector<State> states_, next_;
+  std::vector<State> spawned_;           // injection of a model without spawn_draws
   std::vector<float> weights_;
-  std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_chunks
-  std::vector<cv::Point2f> positions_;   // evidence draws of one injection
-  std::vector<double> chunk_sums_;
+  std::vector<std::uint64_t> bin_keys_;  // KLD bins of states_, filled by run_generation
+  std::vector<std::uint64_t> drawn_keys_;  // bins of the sources one resampling drew
+  std::vector<cv::Point2f> positions_;   // evidence draws of one serial injection
+  std::vector<double> cum_;              // per particle: running sum of its chunk's weights
+  std::vector<double> chunk_sums_;       // per chunk: its weights' sum (cum_'s scale)
+  double weight_scale_ = 1.0;            // cum_ times this: normalised cumulative weight
+  std::vector<std::uint32_t> mark_;      // resampling plan: where each source's teeth start,
+  std::vector<std::uint32_t> chunk_source_;  // and the source of each chunk's first tooth
+  std::size_t n_resampled_ = 0;          // teeth of the plan
   std::vector<BinSlot> bin_table_;
-  std::vector<double> cum_, teeth_;  // running sums of weights and teeth (resample_counting)
   std::vector<double> mode_weight_, mode_mass_;
   std::vector<int> mode_label_, mode_cell_, mode_stack_;
+  std::size_t spawn_evidence_ = 0;       // the planned injection: how many from the evidence
+  Rng spawn_positions_{0}, spawn_rng_{0};
+  float spawn_width_ = 0, spawn_height_ = 0;
   std::uint32_t stamp_ = 0;
+  int bin_shift_ = 0;  // 64 - log2(bin_table_.size())
   int occupied_bins_ = 0;
   std::uint64_t generation_ = 0;
 };
