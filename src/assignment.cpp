@@ -6,8 +6,16 @@
 namespace egotrack {
 
 std::vector<int> solve_assignment(const CostMatrix& m, double forbidden) {
-  std::vector<int> row_to_col(static_cast<std::size_t>(m.rows), -1);
-  if (m.rows == 0 || m.cols == 0) return row_to_col;
+  std::vector<int> row_to_col;
+  AssignmentWorkspace workspace;
+  solve_assignment(m, forbidden, row_to_col, workspace);
+  return row_to_col;
+}
+
+void solve_assignment(const CostMatrix& m, double forbidden, std::vector<int>& row_to_col,
+                      AssignmentWorkspace& workspace) {
+  row_to_col.assign(static_cast<std::size_t>(m.rows), -1);
+  if (m.rows == 0 || m.cols == 0) return;
 
   // The potential-based Hungarian method needs rows <= cols: transpose when not.
   const bool transposed = m.rows > m.cols;
@@ -28,10 +36,13 @@ std::vector<int> solve_assignment(const CostMatrix& m, double forbidden) {
   };
 
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> u(n + 1, 0.0), v(k + 1, 0.0);
-  std::vector<int> p(k + 1, 0), way(k + 1, 0);
-  std::vector<double> minv(k + 1);
-  std::vector<char> used(k + 1);
+  auto& [u, v, minv, p, way, used] = workspace;
+  u.assign(static_cast<std::size_t>(n) + 1, 0.0);
+  v.assign(static_cast<std::size_t>(k) + 1, 0.0);
+  p.assign(static_cast<std::size_t>(k) + 1, 0);
+  way.assign(static_cast<std::size_t>(k) + 1, 0);
+  minv.resize(static_cast<std::size_t>(k) + 1);
+  used.resize(static_cast<std::size_t>(k) + 1);
   for (int i = 1; i <= n; ++i) {
     p[0] = i;
     int j0 = 0;
@@ -77,7 +88,6 @@ std::vector<int> solve_assignment(const CostMatrix& m, double forbidden) {
     const int c = transposed ? p[j] - 1 : j - 1;
     if (m.at(r, c) < forbidden) row_to_col[static_cast<std::size_t>(r)] = c;
   }
-  return row_to_col;
 }
 
 }  // namespace egotrack

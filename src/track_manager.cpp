@@ -82,8 +82,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
       if (in_gate) cost_.cost[static_cast<std::size_t>(r) * n_clusters + c] = dist;
     }
   }
-  const std::vector<int> match =
-      n_tracks > 0 && n_clusters > 0 ? solve_assignment(cost_, kForbidden) : std::vector<int>(entries_.size(), -1);
+  solve_assignment(cost_, kForbidden, match_, assignment_);  // all -1 when either side is empty
+  const std::vector<int>& match = match_;
 
   // 3. Update matched, coast unmatched.
   const double s = config_.box_smoothing;

@@ -59,6 +59,8 @@ class TrackManager {
   std::vector<Entry> entries_;
   std::vector<Track> out_;
   CostMatrix cost_;
+  AssignmentWorkspace assignment_;
+  std::vector<int> match_;
   std::vector<char> cluster_used_;
   int next_id_ = 1;
 };
