@@ -1,6 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Sanitizer build: leaks inside third-party libraries are suppressed (tests/lsan.supp).
+set(EGOTRACK_TEST_ENV "EGOTRACK_TEST=1")  # a harmless value: an empty one would unpair PROPERTIES
+if(EGOTRACK_SANITIZE)
+  set(EGOTRACK_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
+
 # Every tests/test_<stage>.cpp becomes its own executable, so stages can be worked on
 # and run separately (ctest -R <stage>).
 file(GLOB EGOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -20,7 +26,7 @@ foreach(src ${EGOTRACK_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE egotrack_appcore)
   endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT 240)
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT 240 ENVIRONMENT "${EGOTRACK_TEST_ENV}")
 endforeach()
 
 # The installed tree must be usable by a consumer project through find_package.
@@ -31,5 +37,6 @@ add_test(NAME install_consumer
     -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-check
     -DCONFIG=$<CONFIG>
     -DSAMPLE_DIR=${PROJECT_SOURCE_DIR}/data/sample
+    -DSANITIZE=${EGOTRACK_SANITIZE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 300 ENVIRONMENT "${EGOTRACK_TEST_ENV}")

@@ -51,6 +51,31 @@ cv::Mat true_backward_flow(const Scene3dSequence& seq, int frame, const StereoCa
   return flow;
 }
 
+/// Eq. 7's input from the true flow and depth of the static scene, on a grid of `step` px.
+std::vector<FlowPoint> true_flow_points(const Scene3dSequence& seq, int frame, const StereoCalib& calib, int step) {
+  cv::Mat valid;
+  const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
+  const cv::Mat gt = stereo_disparity(seq, frame);
+  std::vector<FlowPoint> pts;
+  for (int y = 10; y < flow.rows - 10; y += step) {
+    for (int x = 10; x < flow.cols - 10; x += step) {
+      if (!valid.at<uchar>(y, x)) continue;
+      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
+      pts.push_back({cv::Point2d(x, y), cv::Point2d(x + f[0], y + f[1]), calib.depth(gt.at<float>(y, x))});
+    }
+  }
+  return pts;
+}
+
+/// The (V, W) of a solve_eq7 result.
+template <class Params>
+StereoMotion motion_of(const Params& m) {
+  StereoMotion est;
+  est.V = cv::Vec3d(m[0], m[1], m[2]);
+  est.W = cv::Vec3d(m[3], m[4], m[5]);
+  return est;
+}
+
 TEST(StereoCalib, RoundTripsThroughTheFile) {
   const auto dir = test::scratch("stereo_calib");
   StereoCalib c;
@@ -124,24 +149,12 @@ TEST(Eq7, RecoversTheTrueMotionFromTrueFlowAndDepth) {
   const auto& seq = scene(CameraPath::Turning);
   const StereoCalib calib = stereo_calib(seq);
   const int frame = 3;
-  cv::Mat valid;
-  const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
-  const cv::Mat gt = stereo_disparity(seq, frame);
-  std::vector<FlowPoint> pts;
-  for (int y = 10; y < 230; y += 20) {
-    for (int x = 10; x < 310; x += 20) {
-      if (!valid.at<uchar>(y, x)) continue;
-      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
-      pts.push_back({cv::Point2d(x, y), cv::Point2d(x + f[0], y + f[1]), calib.depth(gt.at<float>(y, x))});
-    }
-  }
+  const std::vector<FlowPoint> pts = true_flow_points(seq, frame, calib, 20);
   ASSERT_GT(pts.size(), 50u);
   const StereoMotion truth = motion_between(seq.poses[frame - 2], seq.poses[frame - 1]);
   const auto m = solve_eq7(pts, calib.K, true);
   ASSERT_TRUE(m);
-  StereoMotion est;
-  est.V = cv::Vec3d((*m)[0], (*m)[1], (*m)[2]);
-  est.W = cv::Vec3d((*m)[3], (*m)[4], (*m)[5]);
+  const StereoMotion est = motion_of(*m);
   const MotionError e = motion_error(est, truth);
   EXPECT_LT(e.translation, 0.01) << est.V << " vs " << truth.V;
   EXPECT_LT(e.rotation, 0.01) << est.W << " vs " << truth.W;
@@ -153,25 +166,12 @@ TEST(Eq7, InstantaneousModelIsBiasedUnderForwardMotion) {
   const auto& seq = scene(CameraPath::Forward);
   const StereoCalib calib = stereo_calib(seq);
   const int frame = 3;
-  cv::Mat valid;
-  const cv::Mat flow = true_backward_flow(seq, frame, calib, valid);
-  const cv::Mat gt = stereo_disparity(seq, frame);
-  std::vector<FlowPoint> pts;
-  for (int y = 10; y < 230; y += 10) {
-    for (int x = 10; x < 310; x += 10) {
-      if (!valid.at<uchar>(y, x)) continue;
-      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
-      pts.push_back({cv::Point2d(x, y), cv::Point2d(x + f[0], y + f[1]), calib.depth(gt.at<float>(y, x))});
-    }
-  }
+  const std::vector<FlowPoint> pts = true_flow_points(seq, frame, calib, 10);
   const StereoMotion truth = motion_between(seq.poses[frame - 2], seq.poses[frame - 1]);
   auto error_of = [&](bool discrete) {
     const auto m = solve_eq7(pts, calib.K, discrete);
     EXPECT_TRUE(m);
-    StereoMotion est;
-    est.V = cv::Vec3d((*m)[0], (*m)[1], (*m)[2]);
-    est.W = cv::Vec3d((*m)[3], (*m)[4], (*m)[5]);
-    return motion_error(est, truth).translation;
+    return motion_error(motion_of(*m), truth).translation;
   };
   const double discrete = error_of(true), instantaneous = error_of(false);
   std::printf("Eq. 7 on true flow, forward: |dV|/|V| discrete %.4f, instantaneous %.4f\n", discrete, instantaneous);
