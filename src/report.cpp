@@ -278,9 +278,15 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
 
   if (!truth.empty()) {
     const auto truth_s = truth_over_frames(truth, processed);
+    // The truth is in the input's pixels: under --resize, so are the estimates scored.
+    const cv::Point2d to_input = frames.to_input_scale();
+    const bool resized = to_input != cv::Point2d(1.0, 1.0);
+    const cv::Size input = resized ? frames.input_size() : size;
     std::vector<WarpSample> est;
-    for (const auto& row : r.ego) est.push_back({row.frame, row.warp, row.ok});
-    r.registration = registration_error(truth_s, est, size, options.grid_step);
+    for (const auto& row : r.ego) {
+      est.push_back({row.frame, resized ? rescale_warp(row.warp, to_input, input) : row.warp, row.ok});
+    }
+    r.registration = registration_error(truth_s, est, input, options.grid_step);
     std::map<int, double> err;
     for (const auto& e : r.registration->per_frame) err[e.frame] = e.mean;
     for (auto& f : r.frames) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -231,6 +232,37 @@ Warp make_warp(WarpModelKind model, std::span<const double> params, cv::Size fra
     w.H_cur_prev = detail::homography_over(w, cv::Rect2d(0, 0, s.width - 1, s.height - 1));
   }
   return w;
+}
+
+Warp rescale_warp(const Warp& w, cv::Point2d scale, cv::Size frame) {
+  if (!(scale.x > 0.0 && scale.y > 0.0)) throw std::invalid_argument("rescale_warp: the scale must be positive");
+  // Substitute p = S^-1 p' into each model and multiply by S: every coefficient scales by
+  // sx^(1 - i) sy^(-j) (x output) or sx^(-i) sy^(1 - j) (y output) for its term x^i y^j.
+  const double sx = scale.x, sy = scale.y, rx = sx / sy, ry = sy / sx;
+  auto a = w.params;
+  WarpModelKind model = w.model;
+  if (model == WarpModelKind::Similarity && sx != sy) {
+    a = {a[0], -a[1], a[2], a[1], a[0], a[3], 0, 0, 0, 0};
+    model = WarpModelKind::Affine;
+  }
+  switch (model) {
+    case WarpModelKind::Similarity:  // sx == sy: only the translation scales
+      a[2] *= sx, a[3] *= sy;
+      break;
+    case WarpModelKind::Affine:
+      a[1] *= rx, a[2] *= sx, a[3] *= ry, a[5] *= sy;
+      break;
+    case WarpModelKind::Bilinear:  // x' = a0 x + a1 y + a2 + a3 xy, y' = a4 x + a5 y + a6 + a7 xy
+      a[1] *= rx, a[2] *= sx, a[3] /= sy, a[4] *= ry, a[6] *= sy, a[7] /= sx;
+      break;
+    case WarpModelKind::PseudoPerspective:  // ... + a3 x^2 + a4 xy, ... + a8 xy + a9 y^2
+      a[1] *= rx, a[2] *= sx, a[3] /= sx, a[4] /= sy, a[5] *= ry, a[7] *= sy, a[8] /= sx, a[9] /= sy;
+      break;
+    case WarpModelKind::Homography:  // S H S^-1, still 1 at (2, 2)
+      a[1] *= rx, a[2] *= sx, a[3] *= ry, a[5] *= sy, a[6] /= sx, a[7] /= sy;
+      break;
+  }
+  return make_warp(model, std::span<const double>(a.data(), static_cast<std::size_t>(num_params(model))), frame);
 }
 
 std::optional<Warp> fit_warp(WarpModelKind model, std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,

@@ -259,6 +259,31 @@ TEST(ReportCommand, TableRowsPlotsAndNumbersAgreeWithEval) {
   }
 }
 
+TEST(ReportCommand, ResizedRunsScoreTheirWarpsInTheInputsPixels) {
+  // ego_gt.csv is in the input's pixels; under --resize the estimated warps are carried there
+  // (rescale_warp) before they are compared. Measured: 0.010 px native, 0.031 px at half size;
+  // comparing the half-size warps as they are gave 0.41 px.
+  const auto dir = test::scratch("report/resize");
+  SynthConfig c;
+  c.frames = 20;
+  c.size = {320, 240};
+  c.seed = 5;
+  write_synthetic(generate_synthetic(c), dir / "seq");
+  const std::string cli = test::cli().string();
+  double reg[2] = {0, 0};
+  for (int resized = 0; resized < 2; ++resized) {
+    const auto out = dir / (resized ? "half" : "native");
+    const auto run = capture(cli + " -q report " + (dir / "seq").string() + " --methods two-pass --threads 1 -o " +
+                             out.string() + (resized ? " --resize 160x120" : ""));
+    ASSERT_EQ(run.status, 0) << run.text;
+    const auto rows = table_rows(read_text(out / "report.md"));
+    ASSERT_EQ(rows.size(), 1u);
+    reg[resized] = cell(rows.begin()->second, RegMean);
+  }
+  EXPECT_LT(reg[0], 0.05);
+  EXPECT_LT(reg[1], 0.1) << "half-size warps scored in full-size pixels";
+}
+
 TEST(ReportCommand, MethodsStrideAndBadInputs) {
   const auto dir = test::scratch("report/options");
   const auto seq = make_sequence(dir / "pan", CameraMotion::Pan, 21);

@@ -181,6 +181,40 @@ TYPED_TEST(LinearModel, WarpImagerWarpsPrevOntoCur) {
   }
 }
 
+TEST(Warp, RescaledWarpMapsScaledPointsToScaledImages) {
+  // Every model, isotropic and anisotropic scales: rescale_warp(w, S).map(S p) == S w.map(p),
+  // and H_cur_prev agrees for the models where it is exact.
+  const std::vector<std::pair<WarpModelKind, std::vector<double>>> warps = {
+      {WarpModelKind::Similarity, {0.98, 0.03, 4.5, -2.25}},
+      {WarpModelKind::Affine, {1.02, 0.04, -3.0, -0.05, 0.97, 2.5}},
+      {WarpModelKind::Bilinear, {1.01, 0.02, 1.5, 1e-4, -0.03, 0.99, -2.0, -2e-4}},
+      {WarpModelKind::PseudoPerspective, {1.01, 0.02, 1.5, 1e-4, -2e-4, -0.03, 0.99, -2.0, 3e-4, -1e-4}},
+      {WarpModelKind::Homography, {1.01, 0.02, 1.5, -0.03, 0.99, -2.0, 2e-5, -3e-5}},
+  };
+  for (const cv::Point2d scale : {cv::Point2d(2.0, 2.0), cv::Point2d(2.0, 1.5), cv::Point2d(0.5, 0.75)}) {
+    const cv::Size big(static_cast<int>(kFrame.width * scale.x), static_cast<int>(kFrame.height * scale.y));
+    for (const auto& [kind, params] : warps) {
+      const Warp w = make_warp(kind, params, kFrame);
+      const Warp r = rescale_warp(w, scale, big);
+      const bool exact_h = r.model != WarpModelKind::Bilinear && r.model != WarpModelKind::PseudoPerspective;
+      for (int y = 0; y < kFrame.height; y += 20) {
+        for (int x = 0; x < kFrame.width; x += 20) {
+          const cv::Point2d q = w.map({double(x), double(y)});
+          const cv::Point2d want(q.x * scale.x, q.y * scale.y);
+          const cv::Point2d p(x * scale.x, y * scale.y);
+          ASSERT_LT(cv::norm(r.map(p) - want), 1e-9) << to_string(kind) << " at " << p << ", scale " << scale;
+          if (!exact_h) continue;
+          const cv::Vec3d h = r.H_cur_prev * cv::Vec3d(p.x, p.y, 1.0);
+          ASSERT_LT(cv::norm(cv::Point2d(h[0] / h[2], h[1] / h[2]) - want), 1e-9) << to_string(kind);
+        }
+      }
+      const bool widened = kind == WarpModelKind::Similarity && scale.x != scale.y;
+      EXPECT_EQ(r.model, widened ? WarpModelKind::Affine : kind);
+    }
+  }
+  EXPECT_THROW((void)rescale_warp(Warp{}, {0.0, 1.0}, kFrame), std::invalid_argument);
+}
+
 TEST(Warp, HomographyFitAndMakeWarpAreExact) {
   const cv::Matx33d H(1.02, 0.01, 4.0, -0.015, 0.99, -2.5, 1e-5, -2e-5, 1.0);
   const Warp truth = make_warp(WarpModelKind::Homography, std::array<double, 8>{1.02, 0.01, 4.0, -0.015, 0.99, -2.5, 1e-5, -2e-5}, kFrame);

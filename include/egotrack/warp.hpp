@@ -255,6 +255,14 @@ template <LinearWarpModel M>
 /// set to 0.
 [[nodiscard]] Warp make_warp(WarpModelKind model, std::span<const double> params, cv::Size frame);
 
+/// The same warp in pixels scaled by `scale`: with S = diag(scale.x, scale.y), the result
+/// maps S p to S w.map(p) (what a warp estimated on resized frames is in the input's pixels,
+/// scale = FrameSequence::to_input_scale()). Exact for every model; a similarity becomes an
+/// affine warp when scale.x != scale.y (the family does not close). `frame` is the grid of
+/// the bilinear and pseudo-perspective H_cur_prev, in the scaled pixels (see make_warp).
+/// Precondition: scale.x > 0 and scale.y > 0 (std::invalid_argument otherwise).
+[[nodiscard]] Warp rescale_warp(const Warp& w, cv::Point2d scale, cv::Size frame);
+
 /// Maps a point of the current frame back to the previous one: the inverse of w.map.
 /// Exact for similarity, affine and homography; Newton iteration from the H_cur_prev
 /// inverse guess for bilinear and pseudo-perspective (nullopt when it does not converge).
