@@ -115,22 +115,13 @@ MotionError motion_error(const StereoMotion& estimate, const StereoMotion& truth
   return e;
 }
 
-std::optional<cv::Vec6d> solve_eq7(const std::vector<FlowPoint>& points, const cv::Matx33d& K, bool discrete,
-                                   const std::vector<int>* subset) {
-  const int n = subset ? static_cast<int>(subset->size()) : static_cast<int>(points.size());
-  if (n < 3) return std::nullopt;
-  const double fx = K(0, 0), fy = K(1, 1), cx = K(0, 2), cy = K(1, 2);
-  // Columns are scaled to comparable size (translation ~ f/Z, rotation ~ f) before the QR, so
-  // the rank decision does not depend on the units.
-  // Row-major, so each point's two rows are written in place through their data pointers.
-  Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor> A(2 * n, 6);
-  Eigen::VectorXd b(2 * n);
-  for (int i = 0; i < n; ++i) {
-    const FlowPoint& p = points[static_cast<std::size_t>(subset ? (*subset)[static_cast<std::size_t>(i)] : i)];
-    double b0 = 0, b1 = 0;
-    eq7_rows(p, fx, fy, cx, cy, discrete, A.row(2 * i).data(), A.row(2 * i + 1).data(), b0, b1);
-    b[2 * i] = b0, b[2 * i + 1] = b1;
-  }
+namespace {
+
+// Scales the columns of [A | b] to comparable size (translation ~ f/Z, rotation ~ f) so the
+// rank decision does not depend on the units, then solves by column-pivoting QR.
+template <int Rows>
+std::optional<cv::Vec6d> solve_scaled(Eigen::Matrix<double, Rows, 6, Eigen::RowMajor>& A,
+                                      const Eigen::Matrix<double, Rows, 1>& b) {
   Eigen::Matrix<double, 6, 1> scale;
   for (int k = 0; k < 6; ++k) {
     const double s = A.col(k).norm();
@@ -138,12 +129,40 @@ std::optional<cv::Vec6d> solve_eq7(const std::vector<FlowPoint>& points, const c
     scale[k] = 1.0 / s;
     A.col(k) *= scale[k];
   }
-  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 6>> qr(A);  // (column-major copy)
+  Eigen::ColPivHouseholderQR<Eigen::Matrix<double, Rows, 6>> qr(A);  // (column-major copy)
   qr.setThreshold(1e-9);
   if (qr.rank() < 6) return std::nullopt;
   const Eigen::Matrix<double, 6, 1> x = qr.solve(b).cwiseProduct(scale);
   if (!x.allFinite()) return std::nullopt;
   return cv::Vec6d(x[0], x[1], x[2], x[3], x[4], x[5]);
+}
+
+template <int Rows>
+std::optional<cv::Vec6d> solve_eq7_rows(const std::vector<FlowPoint>& points, const cv::Matx33d& K, bool discrete,
+                                        const std::vector<int>* subset, int n) {
+  const double fx = K(0, 0), fy = K(1, 1), cx = K(0, 2), cy = K(1, 2);
+  // Row-major, so each point's two rows are written in place through their data pointers.
+  Eigen::Matrix<double, Rows, 6, Eigen::RowMajor> A(2 * n, 6);
+  Eigen::Matrix<double, Rows, 1> b(2 * n);
+  for (int i = 0; i < n; ++i) {
+    const FlowPoint& p = points[static_cast<std::size_t>(subset ? (*subset)[static_cast<std::size_t>(i)] : i)];
+    double b0 = 0, b1 = 0;
+    eq7_rows(p, fx, fy, cx, cy, discrete, A.row(2 * i).data(), A.row(2 * i + 1).data(), b0, b1);
+    b[2 * i] = b0, b[2 * i + 1] = b1;
+  }
+  return solve_scaled<Rows>(A, b);
+}
+
+}  // namespace
+
+std::optional<cv::Vec6d> solve_eq7(const std::vector<FlowPoint>& points, const cv::Matx33d& K, bool discrete,
+                                   const std::vector<int>* subset) {
+  const int n = subset ? static_cast<int>(subset->size()) : static_cast<int>(points.size());
+  if (n < 3) return std::nullopt;
+  // The RANSAC's minimal samples (3 points, a 6x6 system) in fixed-size matrices: no heap
+  // allocation per sample.
+  if (n == 3) return solve_eq7_rows<6>(points, K, discrete, subset, n);
+  return solve_eq7_rows<Eigen::Dynamic>(points, K, discrete, subset, n);
 }
 
 struct StereoOdometry::Impl {
