@@ -1,5 +1,8 @@
 // FrameSequence: natural sort, extensions, stride/first/last numbering, and every bad input.
 #include <gtest/gtest.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include <fstream>
 #include <string>
@@ -226,6 +229,11 @@ TEST(Frames, ChangingSizeNamesTheFileAndBothSizes) {
 }
 
 TEST(Frames, VideoThatCannotBeOpened) {
+#if defined(__SANITIZE_ADDRESS__)
+  // OpenCV probes its capture backends here; the USB probe leaks libusb's context from a
+  // module it unloads again, so LeakSanitizer cannot match a suppression by name.
+  __lsan::ScopedDisabler not_our_leak;
+#endif
   const auto dir = test::scratch("frames_badvideo");
   write_bytes(dir / "broken.avi", "RIFF....AVI definitely not a video");
   const std::string e = error_of([&] { FrameSequence s(dir / "broken.avi"); });
