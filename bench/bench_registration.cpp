@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 #include <opencv2/core/utility.hpp>
 
+#include "egotrack/compensation.hpp"
 #include "egotrack/ego_motion.hpp"
 #include "egotrack/features.hpp"
 #include "egotrack/ransac_estimator.hpp"
@@ -130,6 +131,26 @@ void warp_image(benchmark::State& state, WarpModelKind model, cv::Size size) {
   }
 }
 
+// The compensation stage (blur, warp, mask, difference, optional gradient suppression,
+// integral image) on one frame pair with its fitted warp, buffers reused as in a stream.
+void compensate_pair(benchmark::State& state, cv::Size size, double gradient_suppression) {
+  const SynthSequence& seq = sequence(size, CameraMotion::Mixed);
+  EstimatorConfig ec;
+  auto estimator = make_estimator(ec);
+  const EgoMotion ego = estimator->estimate(seq.frames[0], seq.frames[1]);
+  CompensationConfig cc;
+  cc.gradient_suppression = gradient_suppression;
+  Compensator compensator(cc);
+  // Alternate the pair's order so the blurred-frame reuse between calls does not apply
+  // (each call blurs both frames, the worst case; in a stream one blur is reused).
+  int k = 0;
+  for (auto _ : state) {
+    const auto& ev = (k++ % 2) ? compensator.compute(seq.frames[0], seq.frames[1], ego)
+                               : compensator.compute(seq.frames[2], seq.frames[1], ego);
+    benchmark::DoNotOptimize(ev.integral.data);
+  }
+}
+
 std::string size_name(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
 
 }  // namespace
@@ -167,6 +188,11 @@ int main(int argc, char** argv) {
       benchmark::RegisterBenchmark(fmt::format("Correspondences/{}/{}", to_string(f), size_name(size)).c_str(),
                                    correspondences, fc, size)
           ->Unit(benchmark::kMillisecond);
+    }
+    for (double g0 : {0.0, 20.0}) {
+      benchmark::RegisterBenchmark(fmt::format("Compensate/{}/g0:{}", size_name(size), g0).c_str(), compensate_pair,
+                                   size, g0)
+          ->Unit(benchmark::kMicrosecond);
     }
     for (auto m : models) {
       for (bool r : {false, true}) {
