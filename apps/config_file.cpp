@@ -326,6 +326,7 @@ Table build_table() {
   t.add(EGOTRACK_KEY(ego.features.max_fb_error, "Forward-backward LK check: drop tracks that err more, pixels."));
   t.add(EGOTRACK_KEY(ego.features.detect_level, "Pyramid level goodFeaturesToTrack runs on (0 = full resolution, 1 = half); at most klt_levels."));
   t.add(EGOTRACK_KEY(ego.features.klt_iterations, "Lucas-Kanade iterations per pyramid level."));
+  t.add(EGOTRACK_KEY(ego.features.grid, "Spread KLT corners over a grid x grid partition (each cell takes at most max_features / grid^2 first); 0 = off."));
   t.add(EGOTRACK_KEY(ego.features.ratio, "Lowe ratio test for SIFT matching."));
   t.add(EGOTRACK_KEY(ego.features.min_correspondences, "Fewer correspondences than this: the ego-motion is not ok."));
 

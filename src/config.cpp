@@ -105,6 +105,7 @@ void validate(const FeatureConfig& c) {
   require(c.detect_level >= 0 && c.detect_level <= c.klt_levels, "features.detect_level", c.detect_level,
           fmt::format("lie in [0, features.klt_levels ({})]", c.klt_levels));
   require(c.klt_iterations >= 1, "features.klt_iterations", c.klt_iterations, "be at least 1");
+  require(c.grid >= 0 && c.grid <= 32, "features.grid", c.grid, "lie in [0, 32]");
   require(c.ratio > 0.0 && c.ratio <= 1.0, "features.ratio", c.ratio, "lie in (0, 1]");
   require(c.min_correspondences >= 3, "features.min_correspondences", c.min_correspondences, "be at least 3");
 }

@@ -106,8 +106,34 @@ void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
       detect_mask_(at_level & cv::Rect(0, 0, detect_mask_.cols, detect_mask_.rows)).setTo(0);
     }
   }
-  cv::goodFeaturesToTrack(detect_on, corners_, config_.max_features, config_.quality_level,
-                          config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());
+  if (config_.grid > 1) {
+    // Candidates in quality order, then a per-cell quota first and the strongest rest after.
+    cv::goodFeaturesToTrack(detect_on, candidates_, 4 * config_.max_features, config_.quality_level,
+                            config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());
+    const int g = config_.grid;
+    const int quota = std::max(1, config_.max_features / (g * g));
+    cell_count_.assign(static_cast<std::size_t>(g * g), 0);
+    corners_.clear();
+    leftover_.clear();
+    const double cw = static_cast<double>(detect_on.cols) / g, ch = static_cast<double>(detect_on.rows) / g;
+    for (const auto& p : candidates_) {
+      const int cx = std::min(g - 1, static_cast<int>(p.x / cw)), cy = std::min(g - 1, static_cast<int>(p.y / ch));
+      int& n = cell_count_[static_cast<std::size_t>(cy * g + cx)];
+      if (n < quota && static_cast<int>(corners_.size()) < config_.max_features) {
+        ++n;
+        corners_.push_back(p);
+      } else {
+        leftover_.push_back(p);
+      }
+    }
+    for (const auto& p : leftover_) {
+      if (static_cast<int>(corners_.size()) >= config_.max_features) break;
+      corners_.push_back(p);
+    }
+  } else {
+    cv::goodFeaturesToTrack(detect_on, corners_, config_.max_features, config_.quality_level,
+                            config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());
+  }
   if (L > 0) {
     // Level-L pixel centres map to (x + 0.5) 2^L - 0.5 at full resolution.
     for (auto& p : corners_) p = (p + cv::Point2f(0.5f, 0.5f)) * static_cast<float>(scale) - cv::Point2f(0.5f, 0.5f);

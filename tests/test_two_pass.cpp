@@ -5,6 +5,7 @@
 #include <random>
 
 #include "egotrack/error.hpp"
+#include "egotrack/features.hpp"
 #include "egotrack/two_pass.hpp"
 #include "egotrack/warp.hpp"
 #include "registration_images.hpp"
@@ -191,6 +192,37 @@ TEST(TwoPass, ExcludedRegionsKeepAMajorityObjectOutOfTheFit) {
       EXPECT_GT(mean_grid_error(excluding->estimate(prev, cur).warp, background, kFrame), 2.0) << what;
     }
   }
+}
+
+TEST(Correspondences, CornerGridGivesAFaintBackgroundItsShare) {
+  // A strongly textured object covers the left quarter of the frame, the background has a
+  // faint texture (contrast 0.4). The strongest corners anywhere crowd onto the object; over
+  // a 4x4 grid (the default) each cell's quota gives the background close to its share of
+  // the frame (75 %). Measured: 107 of 186 correspondences on the background without the grid
+  // (58 %), 131 of 186 with it (70 %).
+  cv::Mat faint = test::random_texture(kFrame + cv::Size(40, 40), 5, 600);
+  faint.convertTo(faint, CV_8U, 0.4, 77);
+  const cv::Mat strong = test::random_texture(kFrame + cv::Size(40, 40), 9, 600);
+  cv::Mat prev_gray = faint(cv::Rect(20, 20, 320, 240)).clone();
+  strong(cv::Rect(20, 20, 80, 240)).copyTo(prev_gray(cv::Rect(0, 0, 80, 240)));
+  cv::Mat cur_gray = faint(cv::Rect(17, 18, 320, 240)).clone();  // background (+3, +2)
+  strong(cv::Rect(11, 18, 89, 240)).copyTo(cur_gray(cv::Rect(0, 0, 89, 240)));  // object (+9, +2)
+  const Frame prev = test::make_frame(prev_gray, 1), cur = test::make_frame(cur_gray, 2);
+  double share[2] = {0, 0};
+  for (const int grid : {0, 4}) {
+    FeatureConfig fc;
+    fc.grid = grid;
+    CorrespondenceFinder finder(fc);
+    const Correspondences& c = finder.find(prev, cur);
+    ASSERT_GT(c.prev.size(), 150U) << "grid " << grid;
+    EXPECT_EQ(c.features, fc.max_features) << "grid " << grid;
+    int background = 0;
+    for (const auto& p : c.prev) background += p.x >= 90 ? 1 : 0;
+    share[grid > 0] = static_cast<double>(background) / static_cast<double>(c.prev.size());
+  }
+  EXPECT_LT(share[0], 0.62);
+  EXPECT_GT(share[1], 0.66);
+  EXPECT_GT(share[1], share[0] + 0.08);
 }
 
 TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {

@@ -41,6 +41,13 @@ struct FeatureConfig {
   /// At most klt_levels.
   int detect_level = 1;
   int klt_iterations = 30;        ///< Lucas-Kanade iterations per level (and epsilon 0.01 px).
+  /// Spread the KLT corners over a grid x grid partition of the frame: each cell takes at
+  /// most max_features / grid^2 of the strongest corners first, the rest of the budget goes
+  /// to the strongest left over. So a large textured object cannot take most of the corners
+  /// and with them the fit. 0 or 1 = off (the strongest corners anywhere). 4 raised DAVIS
+  /// recall at full size from 0.527 to 0.618 and FBMS bear02's from 0.579 to 0.789, the
+  /// generated sequences unchanged (docs/tracking.md, "Choosing the defaults").
+  int grid = 4;
   double ratio = 0.8;             ///< Lowe ratio test for SIFT.
   int min_correspondences = 12;   ///< Fewer than this: EgoMotion::ok = false.
 };

@@ -79,6 +79,8 @@ class CorrespondenceFinder {
   std::vector<cv::Mat> pyr_prev_, pyr_cur_;
   FrameKey pyr_cur_key_;
   std::vector<cv::Point2f> corners_, tracked_, back_;
+  std::vector<cv::Point2f> candidates_, leftover_;  // FeatureConfig::grid selection
+  std::vector<int> cell_count_;
   std::vector<std::uint8_t> status_fw_, status_bw_;
   std::vector<float> err_;
 
