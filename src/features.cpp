@@ -75,6 +75,30 @@ bool CorrespondenceFinder::excluded(cv::Point2f p) const {
   return false;
 }
 
+void CorrespondenceFinder::spread_over_grid(cv::Size image) {
+  // candidates_ are in quality order: each cell's quota first, then the strongest rest.
+  const int g = config_.grid;
+  const int quota = std::max(1, config_.max_features / (g * g));
+  cell_count_.assign(static_cast<std::size_t>(g * g), 0);
+  corners_.clear();
+  leftover_.clear();
+  const double cw = static_cast<double>(image.width) / g, ch = static_cast<double>(image.height) / g;
+  for (const auto& p : candidates_) {
+    const int cx = std::min(g - 1, static_cast<int>(p.x / cw)), cy = std::min(g - 1, static_cast<int>(p.y / ch));
+    int& n = cell_count_[static_cast<std::size_t>(cy * g + cx)];
+    if (n < quota && static_cast<int>(corners_.size()) < config_.max_features) {
+      ++n;
+      corners_.push_back(p);
+    } else {
+      leftover_.push_back(p);
+    }
+  }
+  for (const auto& p : leftover_) {
+    if (static_cast<int>(corners_.size()) >= config_.max_features) break;
+    corners_.push_back(p);
+  }
+}
+
 void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
   const cv::Size win(config_.klt_window, config_.klt_window);
   const FrameKey kp = key_of(prev);
@@ -107,29 +131,9 @@ void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
     }
   }
   if (config_.grid > 1) {
-    // Candidates in quality order, then a per-cell quota first and the strongest rest after.
     cv::goodFeaturesToTrack(detect_on, candidates_, 4 * config_.max_features, config_.quality_level,
                             config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());
-    const int g = config_.grid;
-    const int quota = std::max(1, config_.max_features / (g * g));
-    cell_count_.assign(static_cast<std::size_t>(g * g), 0);
-    corners_.clear();
-    leftover_.clear();
-    const double cw = static_cast<double>(detect_on.cols) / g, ch = static_cast<double>(detect_on.rows) / g;
-    for (const auto& p : candidates_) {
-      const int cx = std::min(g - 1, static_cast<int>(p.x / cw)), cy = std::min(g - 1, static_cast<int>(p.y / ch));
-      int& n = cell_count_[static_cast<std::size_t>(cy * g + cx)];
-      if (n < quota && static_cast<int>(corners_.size()) < config_.max_features) {
-        ++n;
-        corners_.push_back(p);
-      } else {
-        leftover_.push_back(p);
-      }
-    }
-    for (const auto& p : leftover_) {
-      if (static_cast<int>(corners_.size()) >= config_.max_features) break;
-      corners_.push_back(p);
-    }
+    spread_over_grid(detect_on.size());
   } else {
     cv::goodFeaturesToTrack(detect_on, corners_, config_.max_features, config_.quality_level,
                             config_.min_distance / scale, masking ? detect_mask_ : cv::noArray());

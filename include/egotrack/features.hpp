@@ -64,6 +64,8 @@ class CorrespondenceFinder {
   static FrameKey key_of(const Frame& f);
 
   void find_klt(const Frame& prev, const Frame& cur);
+  // FeatureConfig::grid: corners_ from candidates_ (quality order), each cell's quota first.
+  void spread_over_grid(cv::Size image);
   /// Whether the excluded regions apply to a frame of this size (not too much of it).
   [[nodiscard]] bool excluding(cv::Size frame) const;
   [[nodiscard]] bool excluded(cv::Point2f p_prev) const;
