@@ -303,10 +303,20 @@ class AdaptiveParticleFilter {
       if (spawn_evidence_ > 0) sampler_.draw(spawn_evidence_, rng, positions_);
       for (const auto& p : positions_) spawned_.push_back(model_.spawn_at(p, rng));
       for (std::size_t i = spawn_evidence_; i < count; ++i) {
-        const cv::Point2f p(rng.uniform() * spawn_width_ - 0.5f, rng.uniform() * spawn_height_ - 0.5f);
+        const cv::Point2f p = uniform_position(rng);
         spawned_.push_back(model_.spawn_at(p, rng));
       }
     }
+  }
+
+  // A uniform injection position over the frame of the last plan_spawn(): two draws in a
+  // sequenced order (the serial and the parallel injection must draw the same numbers). y
+  // first: the two copies this replaces drew inside one constructor call, whose argument
+  // order C++ leaves unspecified; g++ drew y first, so the particles stay as they were.
+  cv::Point2f uniform_position(Rng& rng) const {
+    const float y = rng.uniform() * spawn_height_ - 0.5f;
+    const float x = rng.uniform() * spawn_width_ - 0.5f;
+    return {x, y};
   }
 
   // Injected particles [begin, end) of the last plan_spawn(), into dst[0, end - begin).
@@ -325,7 +335,7 @@ class AdaptiveParticleFilter {
         j = stop;
       }
       for (; j < end; ++j) {
-        const cv::Point2f p(local.uniform() * spawn_width_ - 0.5f, local.uniform() * spawn_height_ - 0.5f);
+        const cv::Point2f p = uniform_position(local);
         dst[j - begin] = model_.spawn_at(p, local);
       }
     } else {
