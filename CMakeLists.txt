@@ -31,7 +31,7 @@ if(EGOTRACK_SANITIZE)
   target_link_options(egotrack_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-file(GLOB EGOTRACK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE EGOTRACK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(egotrack ${EGOTRACK_SOURCES})
 add_library(egotrack::egotrack ALIAS egotrack)
 target_include_directories(egotrack PUBLIC

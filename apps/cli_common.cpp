@@ -6,7 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config_file.hpp"
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
 

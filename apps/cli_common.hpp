@@ -11,7 +11,7 @@
 
 #include "egotrack/config.hpp"
 #include "config_file.hpp"
-#include "egotrack/frame.hpp"
+#include "egotrack/io/frame_sequence.hpp"
 
 namespace egotrack::cli {
 

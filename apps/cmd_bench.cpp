@@ -13,15 +13,15 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/evaluation.hpp"
-#include "egotrack/features.hpp"
-#include "egotrack/frame.hpp"
-#include "egotrack/ransac_estimator.hpp"
-#include "egotrack/synth.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/registration/features.hpp"
+#include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/registration/ransac.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/tracker.hpp"
-#include "egotrack/two_pass.hpp"
-#include "egotrack/warp.hpp"
+#include "egotrack/registration/two_pass.hpp"
+#include "egotrack/core/warp.hpp"
 
 namespace egotrack::cli {
 namespace {

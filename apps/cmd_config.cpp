@@ -6,7 +6,7 @@
 
 #include "cli.hpp"
 #include "config_file.hpp"
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace {
 

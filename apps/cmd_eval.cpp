@@ -15,9 +15,9 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "config_file.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/evaluation.hpp"
-#include "egotrack/io.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/io/files.hpp"
 
 namespace egotrack {
 namespace {

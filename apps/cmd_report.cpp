@@ -12,8 +12,8 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/report.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/report.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
 

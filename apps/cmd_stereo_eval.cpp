@@ -19,12 +19,12 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "config_file.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/frame.hpp"
-#include "egotrack/residual_flow.hpp"
-#include "egotrack/stereo.hpp"
-#include "egotrack/stereo_odometry.hpp"
-#include "egotrack/stereo_pipeline.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/stereo/residual_flow.hpp"
+#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/stereo/odometry.hpp"
+#include "egotrack/stereo/pipeline.hpp"
 
 namespace egotrack::cli {
 namespace {

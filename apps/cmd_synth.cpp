@@ -7,9 +7,9 @@
 #include <fmt/format.h>
 
 #include "cli.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/scene3d.hpp"
-#include "egotrack/synth.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/synthetic/scene3d.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 
 namespace {
 

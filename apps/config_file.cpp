@@ -18,7 +18,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
 namespace {

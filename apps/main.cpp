@@ -8,7 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli.hpp"
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
 namespace {

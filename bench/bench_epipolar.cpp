@@ -6,8 +6,8 @@
 
 #include <opencv2/calib3d.hpp>
 
-#include "egotrack/epipolar.hpp"
-#include "egotrack/scene3d.hpp"
+#include "egotrack/registration/epipolar.hpp"
+#include "egotrack/synthetic/scene3d.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "egotrack/evaluation.hpp"
+#include "egotrack/evaluation/metrics.hpp"
 
 namespace {
 

@@ -8,9 +8,9 @@
 #include <opencv2/imgproc.hpp>
 #include <tbb/global_control.h>
 
-#include "egotrack/clustering.hpp"
-#include "egotrack/particle_model.hpp"
-#include "egotrack/track_manager.hpp"
+#include "egotrack/tracking/clustering.hpp"
+#include "egotrack/tracking/particle_model.hpp"
+#include "egotrack/tracking/track_manager.hpp"
 
 using namespace egotrack;
 

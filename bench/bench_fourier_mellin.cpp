@@ -5,10 +5,10 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "egotrack/compensation.hpp"
-#include "egotrack/detection.hpp"
-#include "egotrack/fourier_mellin.hpp"
-#include "egotrack/synth.hpp"
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/threshold_detector.hpp"
+#include "egotrack/registration/fourier_mellin.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 
 namespace {
 

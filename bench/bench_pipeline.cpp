@@ -16,7 +16,7 @@
 
 #include <fmt/format.h>
 
-#include "egotrack/synth.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/tracker.hpp"
 
 using namespace egotrack;

@@ -22,13 +22,13 @@
 #include <fmt/format.h>
 #include <opencv2/core/utility.hpp>
 
-#include "egotrack/compensation.hpp"
-#include "egotrack/ego_motion.hpp"
-#include "egotrack/features.hpp"
-#include "egotrack/ransac_estimator.hpp"
-#include "egotrack/synth.hpp"
-#include "egotrack/two_pass.hpp"
-#include "egotrack/warp.hpp"
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/features.hpp"
+#include "egotrack/registration/ransac.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
+#include "egotrack/registration/two_pass.hpp"
+#include "egotrack/core/warp.hpp"
 
 using namespace egotrack;
 

@@ -6,9 +6,9 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "../tests/render_fixture.hpp"
-#include "egotrack/render.hpp"
-#include "egotrack/video_writer.hpp"
+#include "../tests/support/render_fixture.hpp"
+#include "egotrack/video/render.hpp"
+#include "egotrack/video/video_writer.hpp"
 
 using namespace egotrack;
 

@@ -6,11 +6,11 @@
 
 #include <map>
 
-#include "egotrack/residual_flow.hpp"
-#include "egotrack/scene3d.hpp"
-#include "egotrack/stereo.hpp"
-#include "egotrack/stereo_odometry.hpp"
-#include "egotrack/stereo_pipeline.hpp"
+#include "egotrack/stereo/residual_flow.hpp"
+#include "egotrack/synthetic/scene3d.hpp"
+#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/stereo/odometry.hpp"
+#include "egotrack/stereo/pipeline.hpp"
 
 using namespace egotrack;
 

@@ -1,7 +1,7 @@
 // Synthetic generator speed (tests generate many sequences).
 #include <benchmark/benchmark.h>
 
-#include "egotrack/synth.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 
 namespace {
 

@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace egotrack {
 namespace {

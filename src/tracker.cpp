@@ -6,13 +6,13 @@
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
-#include "egotrack/clustering.hpp"
-#include "egotrack/compensation.hpp"
-#include "egotrack/ego_motion.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/particle_filter.hpp"
-#include "egotrack/particle_model.hpp"
-#include "egotrack/track_manager.hpp"
+#include "egotrack/tracking/clustering.hpp"
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/tracking/particle_filter.hpp"
+#include "egotrack/tracking/particle_model.hpp"
+#include "egotrack/tracking/track_manager.hpp"
 
 namespace egotrack {
 namespace {

@@ -7,12 +7,13 @@ if(EGOTRACK_SANITIZE)
   set(EGOTRACK_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endif()
 
-# Every tests/test_<stage>.cpp becomes its own executable, so stages can be worked on
-# and run separately (ctest -R <stage>).
-file(GLOB EGOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# Every tests/<stage>/test_<part>.cpp becomes its own executable, so stages can be worked on
+# and run separately (ctest -R <part>). Shared fixtures are in tests/support/.
+file(GLOB_RECURSE EGOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${EGOTRACK_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.hpp)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_link_libraries(${name} PRIVATE egotrack::egotrack GTest::gtest_main egotrack_warnings)
   target_compile_definitions(${name} PRIVATE
     EGOTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "egotrack/config.hpp"
-#include "egotrack/ego_motion.hpp"
-#include "egotrack/types.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/core/types.hpp"
 
 namespace egotrack {
 

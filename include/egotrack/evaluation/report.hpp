@@ -1,0 +1,168 @@
+#pragma once
+/// @file report.hpp
+/// The method comparison behind `egotrack report`: run several ego-motion + detection
+/// pipelines over sequences with ground truth, collect per-frame numbers (registration
+/// error, particle count, wall time), score them with evaluation.hpp, and draw the plots
+/// (plain OpenCV drawing, no contrib plot module) and the Markdown page.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "egotrack/config.hpp"
+#include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/io/files.hpp"
+#include "egotrack/core/types.hpp"
+
+namespace egotrack {
+
+/// The pipelines the report compares.
+enum class ReportMethod : std::uint8_t {
+  TwoPassFilter,          ///< Jung-Sukhatme two-pass LSQ + adaptive particle filter ("two-pass").
+  ThreeBestFilter,        ///< Three best matches + particle filter ("three-best").
+  FourierMellinFilter,    ///< Fourier-Mellin + particle filter ("fourier-mellin").
+  FourierMellinThreshold, ///< Seed 000's pipeline: Fourier-Mellin + threshold detection ("fm-threshold").
+  RansacFilter,           ///< OpenCV RANSAC + particle filter ("ransac").
+};
+
+/// Command-line name: "two-pass", "three-best", "fourier-mellin", "fm-threshold", "ransac".
+[[nodiscard]] std::string_view to_string(ReportMethod method);
+/// Human label for tables and legends, e.g. "two-pass + PF".
+[[nodiscard]] std::string_view label(ReportMethod method);
+/// Inverse of to_string; throws ConfigError naming the value and listing the valid names.
+[[nodiscard]] ReportMethod parse_report_method(std::string_view name);
+/// Parses "a,b,c" (empty items ignored, duplicates dropped, order kept); ConfigError when
+/// a name is unknown or the list is empty.
+[[nodiscard]] std::vector<ReportMethod> parse_report_methods(std::string_view list);
+/// All five methods in the order above.
+[[nodiscard]] std::vector<ReportMethod> all_report_methods();
+/// Whether the method runs the particle filter and track manager (tracks with ids), as
+/// opposed to untracked threshold detections.
+[[nodiscard]] bool uses_particle_filter(ReportMethod method);
+
+/// Where one sequence's frames and ground truth are.
+struct ReportSequence {
+  std::string name;                 ///< Folder name (made unique by the caller if needed).
+  std::filesystem::path frames;     ///< Folder of frames.
+  std::filesystem::path gt;         ///< MOTChallenge ground truth.
+  std::filesystem::path ego_gt;     ///< True ego-motion CSV; empty when there is none.
+};
+
+/// Finds the frames and ground truth of `folder`: frames in the folder itself, else in its
+/// img1/ or JPEGImages/ subfolder (MOTChallenge, DAVIS); gt.txt beside the frames, in the
+/// folder, or in gt/gt.txt; ego_gt.csv beside gt.txt. nullopt when there is no ground truth.
+/// Throws InputError naming the folder when it does not exist or holds no frames.
+[[nodiscard]] std::optional<ReportSequence> locate_sequence(const std::filesystem::path& folder);
+
+/// What the report runs and how.
+struct ReportOptions {
+  TrackerConfig tracker;           ///< Base config; ego.kind is set per method.
+  DetectionConfig detection;       ///< For fm-threshold.
+  EvaluationConfig evaluation;     ///< IoU 0.5, omega_b/omega_g 0.5 by default.
+  FrameSequenceOptions frames;     ///< Stride etc.
+  int grid_step = 8;               ///< Registration error grid spacing, pixels.
+};
+
+/// One processed frame of one method.
+struct ReportFrame {
+  int frame = 0;               ///< Frame::index.
+  bool ego_ok = false;         ///< The estimator's ok flag (false on the first frame).
+  double registration = -1.0;  ///< Mean grid error against the truth, px; -1 without truth / first frame.
+  int particles = 0;           ///< Particle count after this frame (0 for fm-threshold).
+  int boxes = 0;               ///< Boxes reported (confirmed tracks or detections).
+  double ms = 0.0;             ///< Wall time of the pipeline for this frame (no I/O, no rendering).
+};
+
+/// Everything one method produced and scored on one sequence.
+struct MethodResult {
+  ReportMethod method = ReportMethod::TwoPassFilter;
+  std::vector<ReportFrame> frames;      ///< Every processed frame, in order.
+  std::vector<BoxRecord> boxes;         ///< Confirmed tracks (ids >= 0) or detections (id -1).
+  std::vector<EgoCsvRow> ego;           ///< Estimated ego-motion of every frame but the first.
+  EvaluationReport scores;              ///< evaluate() over the processed ground-truth frames.
+  std::vector<int> scored_frames;       ///< The frames evaluate() was given (FrameSelection::List).
+  std::optional<RegistrationScores> registration;  ///< When the sequence has ego_gt.csv.
+  double seconds = 0.0;                 ///< Sum of ReportFrame::ms, seconds.
+  double fps = 0.0;                     ///< Processed frames / seconds.
+  int ego_failures = 0;                 ///< Frames whose estimate was not ok.
+};
+
+/// Called after each processed frame with (frames done, frames total).
+using ReportProgress = std::function<void(int, int)>;
+
+/// Runs `method` over `sequence` and scores it. Throws InputError for unreadable input
+/// (naming the file) and ConfigError for bad options.
+[[nodiscard]] MethodResult run_method(const ReportSequence& sequence, ReportMethod method,
+                                      const ReportOptions& options, const ReportProgress& progress = {});
+
+/// The true warps of a sequence, composed over the stride: entry for frame f maps the
+/// previous processed frame to f (H products; model Homography unless stride is 1).
+/// `frames` are the processed frame indices in order.
+[[nodiscard]] std::vector<WarpSample> truth_over_frames(const std::vector<WarpSample>& truth,
+                                                        const std::vector<int>& frames);
+
+// --- Plotting: a small helper of our own (axes, ticks, legend, labels) --------------------
+
+/// One line of a line plot. Points with a non-finite y are gaps.
+struct PlotSeries {
+  std::string label;
+  cv::Scalar color;                 ///< BGR.
+  std::vector<cv::Point2d> points;  ///< (x, y), x increasing.
+};
+
+/// Axes and canvas of a plot.
+struct PlotStyle {
+  std::string title, x_label, y_label;
+  cv::Size size{640, 360};  ///< Canvas, pixels.
+  bool log_y = false;       ///< Logarithmic y axis (values <= 0 are clamped to the lowest decade).
+};
+
+/// "Nice" tick values (1, 2, 5 x 10^k steps) covering [lo, hi], about `target` of them.
+[[nodiscard]] std::vector<double> nice_ticks(double lo, double hi, int target = 6);
+
+/// Draws a line plot: white canvas, axes with ticks and numbers, axis labels, a title and a
+/// legend. Empty series are listed in the legend but draw nothing.
+[[nodiscard]] cv::Mat plot_lines(const std::vector<PlotSeries>& series, const PlotStyle& style);
+
+/// Draws grouped bars: one group per entry of `groups` (x axis), one bar per entry of
+/// `bars` in each group (legend, colours `colors`), heights values[group][bar]. y from 0.
+[[nodiscard]] cv::Mat plot_bars(const std::vector<std::string>& groups, const std::vector<std::string>& bars,
+                                const std::vector<cv::Scalar>& colors, const std::vector<std::vector<double>>& values,
+                                const PlotStyle& style);
+
+/// A fixed, distinguishable colour per method (BGR), the same in every plot.
+[[nodiscard]] cv::Scalar method_color(ReportMethod method);
+
+// --- The whole report ---------------------------------------------------------------------
+
+/// One sequence's results, in method order.
+struct SequenceReport {
+  ReportSequence sequence;
+  cv::Size frame_size;
+  std::vector<MethodResult> methods;
+};
+
+/// Writes one method's outputs into `dir` (created): `tracks.txt` (MOTChallenge results;
+/// for fm-threshold `boxes.txt`, ids -1) and `ego.csv`, so `egotrack eval` can rescore them.
+void write_method_outputs(const MethodResult& result, const std::filesystem::path& dir);
+
+/// Writes, into `outdir` (created): per sequence `<name>_registration.png` (one line per
+/// estimator: the two Fourier-Mellin methods share theirs; only with a true
+/// ego-motion), `<name>_particles.png`, `<name>_precision_recall.png`, and `report.md` with
+/// the table (one row per sequence x method) and the plots. `command` is quoted on the page;
+/// `skipped` lists inputs left out (with the reason). Throws InputError naming a file that
+/// cannot be written.
+void write_report(const std::vector<SequenceReport>& sequences, const std::filesystem::path& outdir,
+                  const std::string& command, const std::vector<std::string>& skipped = {});
+
+/// The Markdown table row of one method on one sequence (as in report.md).
+[[nodiscard]] std::string table_row(const SequenceReport& sequence, const MethodResult& method);
+
+}  // namespace egotrack

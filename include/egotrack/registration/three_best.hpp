@@ -1,0 +1,51 @@
+#pragma once
+/// @file three_best.hpp
+/// Seed 001's single-step affine (3.1.4): the three best-ranked descriptor matches that
+/// span a large enough triangle determine the six affine parameters exactly.
+
+#include <array>
+#include <optional>
+#include <string_view>
+
+#include "egotrack/config.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/features.hpp"
+#include "egotrack/core/types.hpp"
+
+namespace egotrack {
+
+/// The affine warp that maps prev[k] exactly onto cur[k], k = 0..2 (the 6x6 system of Eq. 1
+/// solved with Eigen). nullopt when either triangle's area is below `min_area_px` (square
+/// pixels; near-collinear points make the system ill-conditioned) or the solve fails.
+[[nodiscard]] std::optional<Warp> affine_from_three(const std::array<cv::Point2f, 3>& prev,
+                                                    const std::array<cv::Point2f, 3>& cur, double min_area_px);
+
+/// The affine from the best well-spread triple of ranked matches.
+///
+/// Scans the first `config.candidates` matches (best first) for the triple whose worst rank
+/// is smallest (then the next-worst, then the best) and whose triangles in prev and cur both
+/// have an area of at least min_triangle_area * frame area. ok = false when no triple
+/// qualifies. inliers = 3; rms and confidence are the residual RMS and share of all matches
+/// within `agree_px` of the fit (a diagnostic: the fit itself ignores them).
+[[nodiscard]] EgoMotion fit_three_best(const Correspondences& ranked, const ThreeBestConfig& config, cv::Size frame,
+                                       double agree_px = 2.0);
+
+/// Three-best estimator on ORB (default; FeatureKind::Klt is read as ORB, because KLT tracks
+/// have no similarity rank) or SIFT matches. The model must be affine.
+class ThreeBestEstimator : public EgoMotionEstimator {
+ public:
+  /// Throws ConfigError for a bad config.
+  explicit ThreeBestEstimator(const EstimatorConfig& config);
+  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
+  [[nodiscard]] std::string_view name() const override { return "three-best"; }
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
+    finder_.set_excluded_regions(regions_prev);
+  }
+
+ private:
+  static FeatureConfig descriptor_features(FeatureConfig f);
+  EstimatorConfig config_;
+  CorrespondenceFinder finder_;
+};
+
+}  // namespace egotrack

@@ -1,0 +1,63 @@
+#pragma once
+/// @file two_pass.hpp
+/// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3, Eq. 4-5): fit T0 on
+/// all correspondences, keep those with residual below epsilon, refit on them, and repeat
+/// until the inlier set stops changing.
+
+#include <string_view>
+#include <vector>
+
+#include "egotrack/config.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/features.hpp"
+#include "egotrack/core/types.hpp"
+#include "egotrack/core/warp.hpp"
+
+namespace egotrack {
+
+/// Reusable buffers of fit_two_pass (so a stream fits without heap churn).
+struct TwoPassScratch {
+  std::vector<std::uint8_t> use, next;
+  std::vector<double> residual, sorted;
+  NormalisedCorrespondences points;  ///< The correspondences, normalised once per fit.
+};
+
+/// The iterated least-squares fit of `model` on given correspondences.
+///
+/// T0 is fitted on all N; then up to trim_passes concentration steps refit on the share
+/// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
+/// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
+/// robust_epsilon eps = clamp(median(r) + mad_factor * 1.4826 * MAD(r), epsilon_min,
+/// epsilon) (median and MAD over all N, robust while outliers are fewer than half),
+/// inliers = {r_i < eps}, refit on them; until the inlier set repeats or max_passes fits.
+/// Returns ok = false with a message when there are fewer correspondences or inliers than
+/// the model needs, or the fit is degenerate. `frame` sizes the H_cur_prev of bilinear and
+/// pseudo-perspective warps. features/estimator are left for the caller.
+[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
+                                     cv::Size frame);
+/// The same, with caller-owned buffers.
+[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
+                                     cv::Size frame, TwoPassScratch& scratch);
+
+/// Two-pass least squares on KLT (default), ORB or SIFT correspondences.
+class TwoPassEstimator : public EgoMotionEstimator {
+ public:
+  /// Throws ConfigError for a bad config.
+  explicit TwoPassEstimator(const EstimatorConfig& config);
+  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
+  [[nodiscard]] std::string_view name() const override { return "two-pass"; }
+  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
+    finder_.set_excluded_regions(regions_prev);
+  }
+  /// The correspondences of the last estimate (for diagnostics and drawing).
+  [[nodiscard]] const Correspondences& last_correspondences() const { return *last_; }
+
+ private:
+  EstimatorConfig config_;
+  CorrespondenceFinder finder_;
+  TwoPassScratch scratch_;
+  Correspondences empty_;
+  const Correspondences* last_ = &empty_;
+};
+
+}  // namespace egotrack

@@ -1,0 +1,83 @@
+#pragma once
+/// @file clustering.hpp
+/// Groups weighted particles into clusters: connected components of an occupancy grid
+/// (amcl's pf_kdtree_cluster idea on a flat grid), with amcl-style statistics, and a box
+/// grown over the connected support of the difference image so it matches the object.
+
+#include <span>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "egotrack/config.hpp"
+#include "egotrack/core/types.hpp"
+
+namespace egotrack {
+
+/// Reusable clusterer: buffers are allocated for the first frame size and reused.
+///
+/// Per call: particles inside the frame are binned into `cell` x `cell` grid cells; a cell is
+/// occupied when its weight reaches `min_cell_weight / N` of the total; 8-connected occupied
+/// cells form a cluster (its particles give mass, weighted mean, covariance and velocity).
+/// Clusters lighter than `min_mass` (share of the total weight) or with fewer than
+/// `min_particles` particles are dropped. The core box is mean +- sqrt(3) sigma per axis (the
+/// exact extent of a uniform spread); with `grow_box` it is replaced by the bounding box of
+/// the pixels with I_d above the cluster's support threshold (support_threshold, lowered for
+/// faint objects by support_relative) connected (across gaps of one pixel) to support
+/// inside the core box, border rows and columns holding under 15 % of the fullest one's
+/// support trimmed off (thin residue lines),
+/// searched within the core box enlarged by twice its size (at least 32 px) on each side;
+/// where that support reaches the band along the frame border that the previous frame did
+/// not see (`valid` is 0 there), the box is carried on to the frame edge. Clusters whose
+/// support is the same blob are merged. Boxes larger than `max_box_area` of the frame are
+/// dropped. Boxes follow types.hpp's convention (pixel centres at integers): the box of
+/// pixels x0..x1 is (x0 - 0.5, ., x1 - x0 + 1, .). Output is sorted by mass, heaviest first.
+class ParticleClusterer {
+ public:
+  /// Validates `config` (throws ConfigError naming the key).
+  explicit ParticleClusterer(const ClusterConfig& config);
+
+  /// Clusters of `particles` (weights need not be normalised) in the frame of `evidence`
+  /// (its diff is used for the frame size and for growing boxes; integral for `evidence`
+  /// means). Throws InputError when evidence.diff is not a non-empty CV_32F image.
+  [[nodiscard]] std::vector<Cluster> cluster(std::span<const Particle> particles, const MotionEvidence& evidence);
+
+  /// As above, writing into `out` (its capacity is reused).
+  void cluster(std::span<const Particle> particles, const MotionEvidence& evidence, std::vector<Cluster>& out);
+
+  [[nodiscard]] const ClusterConfig& config() const { return config_; }
+
+ private:
+  struct Accum {
+    double w = 0, wx = 0, wy = 0, wxx = 0, wxy = 0, wyy = 0, wvx = 0, wvy = 0;
+    int n = 0;
+    int root = -1;  // cluster this one was merged into (itself when not merged)
+    cv::Rect support;  // bounding box of the grown support, empty when none
+  };
+  void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
+  /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
+  [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
+  int find_root(int i);
+  cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
+
+  ClusterConfig config_;
+  cv::Size frame_;
+  int grid_cols_ = 0, grid_rows_ = 0;
+  std::vector<double> cell_weight_;
+  std::vector<int> cell_count_;
+  std::vector<int> cell_label_;
+  std::vector<int> particle_cell_;
+  std::vector<int> stack_;
+  std::vector<cv::Point> pixels_;  // support pixels of the cluster being grown
+  std::vector<int> projection_;
+  std::vector<Accum> accum_;
+  std::vector<int> survivors_;
+  std::vector<int> owner_;  // per pixel: stamp_ + cluster index once grown in this call
+  int stamp_ = 0;
+};
+
+/// One-shot helper: a fresh ParticleClusterer(config).cluster(particles, evidence).
+[[nodiscard]] std::vector<Cluster> cluster_particles(std::span<const Particle> particles,
+                                                     const MotionEvidence& evidence, const ClusterConfig& config);
+
+}  // namespace egotrack

@@ -1,0 +1,68 @@
+#pragma once
+/// @file track_manager.hpp
+/// Turns per-frame clusters into tracks with stable ids: carry the tracks through the
+/// frame's ego-motion, associate by gated Hungarian assignment, confirm, coast, end.
+
+#include <span>
+#include <vector>
+
+#include "egotrack/core/assignment.hpp"
+#include "egotrack/config.hpp"
+#include "egotrack/core/types.hpp"
+
+namespace egotrack {
+
+/// Track bookkeeping (one instance per sequence).
+///
+/// Per update: every live track's box, centre, trail and birth point are mapped through
+/// `ego.warp` (when ego.ok; centre by the full model, size by the warp's local scale
+/// sqrt|det J|), then moved by the track's own velocity. Tracks and clusters are associated
+/// by minimum total centre distance, pairs farther than `gate` forbidden (unless their IoU
+/// exceeds `min_iou_gate` > 0). A matched track: box = s * predicted + (1 - s) * measured
+/// (s = box_smoothing), velocity likewise from the measured own displacement, hits + 1,
+/// misses = 0. An unmatched track coasts on its prediction; after max(1, max_misses)
+/// consecutive misses it ends. An unmatched cluster starts a tentative track with a new id
+/// (ids start at 1 and are never reused). A tentative track is confirmed once hits >=
+/// confirm_hits and its own speed (displacement from its warped birth point / age) reaches
+/// min_own_speed. Confidence is an exponential average of hit (1) / miss (0), rate 0.3.
+/// Ended confirmed tracks are reported once with state Ended, then dropped; tentative tracks
+/// that end are dropped silently (they were never reported as objects).
+class TrackManager {
+ public:
+  /// Validates `config` (throws ConfigError naming the key).
+  explicit TrackManager(const TrackManagerConfig& config);
+
+  /// Advances to frame `frame` (Frame::index) with this frame's clusters and the ego-motion
+  /// from the previous processed frame. Returns all tracks of this frame: tentative,
+  /// confirmed and those that ended now. Valid until the next update.
+  const std::vector<Track>& update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame);
+
+  /// The confirmed live tracks after the last update.
+  [[nodiscard]] std::vector<Track> confirmed() const;
+  /// The tracks the last update returned.
+  [[nodiscard]] const std::vector<Track>& tracks() const { return out_; }
+  /// Forgets every track (ids continue, they are never reused).
+  void reset();
+  [[nodiscard]] const TrackManagerConfig& config() const { return config_; }
+
+ private:
+  struct Entry {
+    Track track;
+    cv::Point2d birth;      // birth centre, carried into the current frame
+    int birth_frame = 0;
+    bool live = true;
+  };
+  void move_through(Entry& e, const EgoMotion& ego) const;
+  [[nodiscard]] double own_speed(const Entry& e) const;
+
+  TrackManagerConfig config_;
+  std::vector<Entry> entries_;
+  std::vector<Track> out_;
+  CostMatrix cost_;
+  AssignmentWorkspace assignment_;
+  std::vector<int> match_;
+  std::vector<char> cluster_used_;
+  int next_id_ = 1;
+};
+
+}  // namespace egotrack

@@ -1,0 +1,704 @@
+#include "egotrack/evaluation/report.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/threshold_detector.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/tracker.hpp"
+#include "egotrack/core/warp.hpp"
+
+namespace egotrack {
+
+namespace fs = std::filesystem;
+
+// --- Methods ------------------------------------------------------------------------------
+
+namespace {
+
+struct MethodInfo {
+  ReportMethod method;
+  std::string_view name, label;
+};
+
+constexpr MethodInfo kMethods[] = {
+    {ReportMethod::TwoPassFilter, "two-pass", "two-pass + PF"},
+    {ReportMethod::ThreeBestFilter, "three-best", "three-best + PF"},
+    {ReportMethod::FourierMellinFilter, "fourier-mellin", "Fourier-Mellin + PF"},
+    {ReportMethod::FourierMellinThreshold, "fm-threshold", "Fourier-Mellin + threshold"},
+    {ReportMethod::RansacFilter, "ransac", "RANSAC + PF"},
+};
+
+const MethodInfo& info(ReportMethod m) {
+  for (const auto& i : kMethods) {
+    if (i.method == m) return i;
+  }
+  return kMethods[0];
+}
+
+EstimatorKind estimator_of(ReportMethod m) {
+  switch (m) {
+    case ReportMethod::TwoPassFilter: return EstimatorKind::TwoPass;
+    case ReportMethod::ThreeBestFilter: return EstimatorKind::ThreeBest;
+    case ReportMethod::FourierMellinFilter:
+    case ReportMethod::FourierMellinThreshold: return EstimatorKind::FourierMellin;
+    case ReportMethod::RansacFilter: return EstimatorKind::Ransac;
+  }
+  return EstimatorKind::TwoPass;
+}
+
+std::string_view estimator_label(EstimatorKind kind) {
+  switch (kind) {
+    case EstimatorKind::TwoPass: return "two-pass";
+    case EstimatorKind::ThreeBest: return "three-best";
+    case EstimatorKind::FourierMellin: return "Fourier-Mellin";
+    case EstimatorKind::Ransac: return "RANSAC";
+    case EstimatorKind::Epipolar: return "epipolar";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string_view to_string(ReportMethod method) { return info(method).name; }
+std::string_view label(ReportMethod method) { return info(method).label; }
+
+ReportMethod parse_report_method(std::string_view name) {
+  for (const auto& i : kMethods) {
+    if (i.name == name) return i.method;
+  }
+  std::string valid;
+  for (const auto& i : kMethods) valid += (valid.empty() ? "" : ", ") + std::string(i.name);
+  throw ConfigError(fmt::format("--methods: unknown method '{}' (valid: {})", name, valid));
+}
+
+std::vector<ReportMethod> parse_report_methods(std::string_view list) {
+  std::vector<ReportMethod> out;
+  std::size_t pos = 0;
+  while (pos <= list.size()) {
+    const auto comma = std::min(list.find(',', pos), list.size());
+    auto item = list.substr(pos, comma - pos);
+    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+    while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
+    if (!item.empty()) {
+      const auto m = parse_report_method(item);
+      if (std::find(out.begin(), out.end(), m) == out.end()) out.push_back(m);
+    }
+    pos = comma + 1;
+  }
+  if (out.empty()) throw ConfigError(fmt::format("--methods ('{}') names no method", list));
+  return out;
+}
+
+std::vector<ReportMethod> all_report_methods() {
+  std::vector<ReportMethod> out;
+  for (const auto& i : kMethods) out.push_back(i.method);
+  return out;
+}
+
+bool uses_particle_filter(ReportMethod method) { return method != ReportMethod::FourierMellinThreshold; }
+
+cv::Scalar method_color(ReportMethod method) {
+  // Tableau-like palette, BGR.
+  switch (method) {
+    case ReportMethod::TwoPassFilter: return {180, 119, 31};         // blue
+    case ReportMethod::ThreeBestFilter: return {14, 127, 255};       // orange
+    case ReportMethod::FourierMellinFilter: return {44, 160, 44};    // green
+    case ReportMethod::FourierMellinThreshold: return {40, 39, 214}; // red
+    case ReportMethod::RansacFilter: return {189, 103, 148};         // purple
+  }
+  return {0, 0, 0};
+}
+
+// --- Sequences ----------------------------------------------------------------------------
+
+std::optional<ReportSequence> locate_sequence(const fs::path& folder) {
+  if (!fs::is_directory(folder)) throw InputError(fmt::format("{}: no such folder", folder.string()));
+  ReportSequence s;
+  fs::path base = folder;
+  if (base.filename().empty()) base = base.parent_path();
+  s.name = fs::weakly_canonical(base).filename().string();
+  if (!FrameSequence::list_images(base).empty()) {
+    s.frames = base;
+  } else {
+    for (const char* sub : {"img1", "JPEGImages"}) {
+      if (fs::is_directory(base / sub) && !FrameSequence::list_images(base / sub).empty()) {
+        s.frames = base / sub;
+        break;
+      }
+    }
+  }
+  if (s.frames.empty()) throw InputError(fmt::format("{}: no frames (images) in the folder", base.string()));
+  for (const fs::path& candidate : {s.frames / "gt.txt", base / "gt.txt", base / "gt" / "gt.txt"}) {
+    if (fs::is_regular_file(candidate)) {
+      s.gt = candidate;
+      break;
+    }
+  }
+  if (s.gt.empty()) return std::nullopt;
+  for (const fs::path& candidate : {s.gt.parent_path() / "ego_gt.csv", s.frames / "ego_gt.csv", base / "ego_gt.csv"}) {
+    if (fs::is_regular_file(candidate)) {
+      s.ego_gt = candidate;
+      break;
+    }
+  }
+  return s;
+}
+
+std::vector<WarpSample> truth_over_frames(const std::vector<WarpSample>& truth, const std::vector<int>& frames) {
+  std::map<int, const WarpSample*> by_frame;
+  for (const auto& t : truth) by_frame[t.frame] = &t;
+  std::vector<WarpSample> out;
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    const int a = frames[i - 1], b = frames[i];
+    if (b == a + 1) {
+      if (auto it = by_frame.find(b); it != by_frame.end()) out.push_back({b, it->second->warp, true});
+      continue;
+    }
+    cv::Matx33d H_b_a = cv::Matx33d::eye();
+    bool complete = true;
+    for (int f = a + 1; f <= b && complete; ++f) {
+      auto it = by_frame.find(f);
+      if (it == by_frame.end()) {
+        complete = false;
+      } else {
+        H_b_a = it->second->warp.H_cur_prev * H_b_a;
+      }
+    }
+    if (!complete || std::abs(H_b_a(2, 2)) < 1e-12) continue;
+    std::array<double, 8> h{};
+    for (int k = 0; k < 8; ++k) h[k] = H_b_a(k / 3, k % 3) / H_b_a(2, 2);
+    out.push_back({b, make_warp(WarpModelKind::Homography, h, {}), true});
+  }
+  return out;
+}
+
+// --- Running one method -------------------------------------------------------------------
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+}  // namespace
+
+MethodResult run_method(const ReportSequence& sequence, ReportMethod method, const ReportOptions& options,
+                        const ReportProgress& progress) {
+  validate(options.evaluation);
+  if (options.grid_step < 1) throw ConfigError(fmt::format("--grid-step ({}) must be at least 1", options.grid_step));
+  const auto gt = read_mot(sequence.gt);
+  std::vector<WarpSample> truth;
+  if (!sequence.ego_gt.empty()) {
+    for (const auto& row : read_ego_csv(sequence.ego_gt)) truth.push_back({row.frame, row.warp, true});
+  }
+
+  FrameSequence frames(sequence.frames, options.frames);
+  const int total = frames.size();
+  MethodResult r;
+  r.method = method;
+
+  // Exactly one of the two pipelines is built.
+  std::optional<Tracker> tracker;
+  std::unique_ptr<EgoMotionEstimator> estimator;
+  std::optional<Compensator> compensator;
+  std::optional<ThresholdDetector> detector;
+  if (uses_particle_filter(method)) {
+    TrackerConfig c = options.tracker;
+    c.ego.kind = estimator_of(method);
+    tracker.emplace(c);
+  } else {
+    EstimatorConfig e = options.tracker.ego;
+    e.kind = estimator_of(method);
+    estimator = make_estimator(e);
+    compensator.emplace(options.tracker.compensation);
+    detector.emplace(options.detection);
+  }
+
+  cv::Size size;
+  Frame prev;
+  while (auto frame = frames.next()) {
+    if (size.empty()) size = frame->size();
+    ReportFrame f;
+    f.frame = frame->index;
+    const auto t0 = Clock::now();
+    if (tracker) {
+      const TrackerResult& tr = tracker->process(*frame);
+      f.ms = ms_since(t0);
+      f.particles = static_cast<int>(tr.particles.size());
+      if (!tr.first) {
+        f.ego_ok = tr.ego.ok;
+        r.ego.push_back(to_ego_csv_row(tr.frame, tr.ego));
+      }
+      for (const Track& t : tr.tracks) {
+        if (t.state != TrackState::Confirmed) continue;
+        r.boxes.push_back(BoxRecord{tr.frame, t.id, scale_box(t.box, frames.to_input_scale()), t.confidence, -1});
+        ++f.boxes;
+      }
+    } else {
+      std::vector<cv::Rect2d> boxes;
+      EgoMotion ego;
+      const bool first = prev.empty();
+      if (!first) {
+        ego = estimator->estimate(prev, *frame);
+        const MotionEvidence& evidence = compensator->compute(prev, *frame, ego);
+        boxes = detector->detect(evidence, *frame);
+      }
+      f.ms = ms_since(t0);
+      if (!first) {
+        f.ego_ok = ego.ok;
+        r.ego.push_back(to_ego_csv_row(frame->index, ego));
+      }
+      for (const auto& b : boxes) r.boxes.push_back(BoxRecord{frame->index, -1, scale_box(b, frames.to_input_scale()), 1.0, -1});
+      f.boxes = static_cast<int>(boxes.size());
+      prev = std::move(*frame);
+    }
+    if (r.frames.size() > 0 && !f.ego_ok) ++r.ego_failures;
+    r.seconds += f.ms / 1000.0;
+    r.frames.push_back(f);
+    if (progress) progress(static_cast<int>(r.frames.size()), total);
+  }
+  if (r.frames.size() < 2) {
+    throw InputError(fmt::format("{}: needs at least two frames, found {}", sequence.frames.string(), r.frames.size()));
+  }
+  r.fps = r.seconds > 0 ? static_cast<double>(r.frames.size()) / r.seconds : 0.0;
+
+  std::vector<int> processed;
+  for (const auto& f : r.frames) processed.push_back(f.frame);
+
+  if (!truth.empty()) {
+    const auto truth_s = truth_over_frames(truth, processed);
+    // The truth is in the input's pixels: under --resize, so are the estimates scored.
+    const cv::Point2d to_input = frames.to_input_scale();
+    const bool resized = to_input != cv::Point2d(1.0, 1.0);
+    const cv::Size input = resized ? frames.input_size() : size;
+    std::vector<WarpSample> est;
+    for (const auto& row : r.ego) {
+      est.push_back({row.frame, resized ? rescale_warp(row.warp, to_input, input) : row.warp, row.ok});
+    }
+    r.registration = registration_error(truth_s, est, input, options.grid_step);
+    std::map<int, double> err;
+    for (const auto& e : r.registration->per_frame) err[e.frame] = e.mean;
+    for (auto& f : r.frames) {
+      if (auto it = err.find(f.frame); it != err.end()) f.registration = it->second;
+    }
+  }
+
+  // Score only the ground-truth frames that were processed (a stride skips the others).
+  std::set<int> gt_frames;
+  for (const auto& g : gt) gt_frames.insert(g.frame);
+  for (int f : processed) {
+    if (gt_frames.count(f)) r.scored_frames.push_back(f);
+  }
+  EvaluationOptions eo;
+  static_cast<EvaluationConfig&>(eo) = options.evaluation;
+  eo.frames = FrameSelection::List;
+  eo.frame_list = r.scored_frames;
+  r.scores = evaluate(gt, r.boxes, eo);
+  return r;
+}
+
+void write_method_outputs(const MethodResult& result, const fs::path& dir) {
+  fs::create_directories(dir);
+  write_mot(dir / (uses_particle_filter(result.method) ? "tracks.txt" : "boxes.txt"), result.boxes);
+  EgoCsvWriter ego(dir / "ego.csv");
+  for (const auto& row : result.ego) ego.write(row);
+  ego.close();
+}
+
+// --- Plotting -----------------------------------------------------------------------------
+// A small helper of our own (the brief asks not to depend on the contrib plot module).
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return {};
+  if (hi < lo) std::swap(lo, hi);
+  if (hi - lo < 1e-12) {
+    lo -= 0.5;
+    hi += 0.5;
+  }
+  const double raw = (hi - lo) / std::max(1, target);
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = mag;
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    step = m * mag;
+    if (step >= raw) break;
+  }
+  std::vector<double> out;
+  const double first = std::ceil(lo / step - 1e-9) * step;
+  for (double v = first; v <= hi + step * 1e-9; v += step) out.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+  return out;
+}
+
+namespace {
+
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr double kFontScale = 0.42;
+const cv::Scalar kInk{40, 40, 40};
+const cv::Scalar kGrid{225, 225, 225};
+
+cv::Size text_size(const std::string& text, double scale = kFontScale) {
+  int baseline = 0;
+  return cv::getTextSize(text, kFont, scale, 1, &baseline);
+}
+
+void put(cv::Mat& img, const std::string& text, cv::Point org, double scale = kFontScale,
+         const cv::Scalar& color = kInk) {
+  cv::putText(img, text, org, kFont, scale, color, 1, cv::LINE_AA);
+}
+
+std::string tick_label(double v, double step) {
+  const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
+  return fmt::format("{:.{}f}", v, std::max(0, decimals));
+}
+
+/// The drawing area and the data-to-pixel transform of one plot.
+struct Frame2D {
+  cv::Rect area;
+  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  bool log_y = false;
+  [[nodiscard]] double ty(double y) const { return log_y ? std::log10(y) : y; }
+  [[nodiscard]] cv::Point2d px(double x, double y) const {
+    const double u = (x - x0) / (x1 - x0), v = (ty(y) - y0) / (y1 - y0);
+    return {area.x + u * area.width, area.y + area.height - v * area.height};
+  }
+};
+
+/// Canvas, title, y label (rotated) and x label; returns the canvas.
+cv::Mat canvas(const PlotStyle& style) {
+  cv::Mat img(style.size, CV_8UC3, cv::Scalar(255, 255, 255));
+  const auto ts = text_size(style.title, 0.5);
+  put(img, style.title, {(style.size.width - ts.width) / 2, 20}, 0.5);
+  return img;
+}
+
+void draw_y_label(cv::Mat& img, const std::string& label, const cv::Rect& area) {
+  // Rotated text: draw into a strip and rotate it by 90 degrees.
+  const auto ts = text_size(label);
+  cv::Mat strip(ts.height + 8, ts.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+  put(strip, label, {2, ts.height + 2});
+  cv::Mat rotated;
+  cv::rotate(strip, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const int x = 4, y = area.y + (area.height - rotated.rows) / 2;
+  if (y >= 0 && y + rotated.rows <= img.rows && x + rotated.cols <= img.cols) {
+    rotated.copyTo(img(cv::Rect(x, y, rotated.cols, rotated.rows)));
+  }
+}
+
+void draw_axes(cv::Mat& img, const Frame2D& f, const std::vector<double>& xticks, const std::vector<double>& yticks,
+               double xstep, double ystep, const PlotStyle& style) {
+  for (double y : yticks) {
+    const auto p = f.px(f.x0, y);
+    cv::line(img, {f.area.x, static_cast<int>(std::lround(p.y))}, {f.area.x + f.area.width, static_cast<int>(std::lround(p.y))},
+             kGrid, 1);
+    const std::string t = f.log_y ? tick_label(y, y) : tick_label(y, ystep);
+    const auto ts = text_size(t);
+    put(img, t, {f.area.x - 6 - ts.width, static_cast<int>(std::lround(p.y)) + ts.height / 2});
+  }
+  for (double x : xticks) {
+    const auto p = f.px(x, f.log_y ? std::pow(10.0, f.y0) : f.y0);
+    const int xi = static_cast<int>(std::lround(p.x));
+    cv::line(img, {xi, f.area.y + f.area.height}, {xi, f.area.y + f.area.height + 4}, kInk, 1);
+    const std::string t = tick_label(x, xstep);
+    const auto ts = text_size(t);
+    put(img, t, {xi - ts.width / 2, f.area.y + f.area.height + 8 + ts.height});
+  }
+  cv::rectangle(img, f.area, kInk, 1);
+  const auto xs = text_size(style.x_label);
+  put(img, style.x_label, {f.area.x + (f.area.width - xs.width) / 2, img.rows - 8});
+  draw_y_label(img, style.y_label, f.area);
+}
+
+/// Legend box in the right margin: colour swatch + label per entry.
+void draw_legend(cv::Mat& img, const std::vector<std::pair<std::string, cv::Scalar>>& entries, int x, int y) {
+  int row = 0;
+  for (const auto& [text, color] : entries) {
+    const int yy = y + row * 18;
+    cv::rectangle(img, {x, yy - 9}, {x + 16, yy + 1}, color, cv::FILLED);
+    put(img, text, {x + 22, yy});
+    ++row;
+  }
+}
+
+int legend_width(const std::vector<std::string>& labels) {
+  int w = 0;
+  for (const auto& l : labels) w = std::max(w, text_size(l).width);
+  return w + 22 + 12;
+}
+
+}  // namespace
+
+cv::Mat plot_lines(const std::vector<PlotSeries>& series, const PlotStyle& style) {
+  cv::Mat img = canvas(style);
+  std::vector<std::string> labels;
+  for (const auto& s : series) labels.push_back(s.label);
+  const int lw = legend_width(labels);
+  Frame2D f;
+  f.log_y = style.log_y;
+  f.area = cv::Rect(62, 32, std::max(50, style.size.width - 62 - lw - 10), std::max(50, style.size.height - 32 - 46));
+
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
+  for (const auto& s : series) {
+    for (const auto& p : s.points) {
+      if (!std::isfinite(p.y) || !std::isfinite(p.x)) continue;
+      xmin = std::min(xmin, p.x);
+      xmax = std::max(xmax, p.x);
+      if (style.log_y && p.y <= 0) continue;
+      ymin = std::min(ymin, p.y);
+      ymax = std::max(ymax, p.y);
+    }
+  }
+  if (!std::isfinite(xmin)) xmin = 0, xmax = 1;
+  if (!std::isfinite(ymin)) ymin = style.log_y ? 0.1 : 0.0, ymax = style.log_y ? 1.0 : 1.0;
+
+  std::vector<double> xticks = nice_ticks(xmin, xmax, 8), yticks;
+  const double xstep = xticks.size() > 1 ? xticks[1] - xticks[0] : 1.0;
+  double ystep = 1.0;
+  f.x0 = xmin;
+  f.x1 = xmax > xmin ? xmax : xmin + 1;
+  if (style.log_y) {
+    // Whole decades, at least one, the lowest no smaller than 1e-3.
+    const double lo = std::max(-3.0, std::floor(std::log10(ymin))), hi = std::max(lo + 1, std::ceil(std::log10(ymax)));
+    f.y0 = lo;
+    f.y1 = hi;
+    for (double d = lo; d <= hi + 1e-9; d += 1) yticks.push_back(std::pow(10.0, d));
+  } else {
+    ymin = std::min(0.0, ymin);
+    yticks = nice_ticks(ymin, ymax, 6);
+    ystep = yticks.size() > 1 ? yticks[1] - yticks[0] : 1.0;
+    f.y0 = std::floor(ymin / ystep + 1e-9) * ystep;
+    f.y1 = std::max(f.y0 + ystep, std::ceil(ymax / ystep - 1e-9) * ystep);
+    if (yticks.empty() || yticks.back() < f.y1 - 1e-9 * ystep) yticks.push_back(f.y1);
+  }
+  draw_axes(img, f, xticks, yticks, xstep, ystep, style);
+
+  const double ylow = style.log_y ? std::pow(10.0, f.y0) : f.y0;
+  std::vector<std::pair<std::string, cv::Scalar>> legend;
+  for (const auto& s : series) {
+    legend.emplace_back(s.label, s.color);
+    std::vector<cv::Point> run;
+    auto flush = [&] {
+      // Aliased lines: the PNGs stay about a third smaller, and at 2 px they read as well.
+      if (run.size() >= 2) cv::polylines(img, run, false, s.color, 2, cv::LINE_8);
+      if (run.size() == 1) cv::circle(img, run[0], 2, s.color, cv::FILLED, cv::LINE_8);
+      run.clear();
+    };
+    for (const auto& p : s.points) {
+      if (!std::isfinite(p.y)) {
+        flush();
+        continue;
+      }
+      const double y = std::clamp(style.log_y && p.y <= 0 ? ylow : p.y, ylow, style.log_y ? std::pow(10.0, f.y1) : f.y1);
+      const auto q = f.px(p.x, y);
+      run.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+    }
+    flush();
+  }
+  draw_legend(img, legend, f.area.x + f.area.width + 10, f.area.y + 12);
+  return img;
+}
+
+cv::Mat plot_bars(const std::vector<std::string>& groups, const std::vector<std::string>& bars,
+                  const std::vector<cv::Scalar>& colors, const std::vector<std::vector<double>>& values,
+                  const PlotStyle& style) {
+  cv::Mat img = canvas(style);
+  const int lw = legend_width(bars);
+  Frame2D f;
+  f.area = cv::Rect(62, 32, std::max(50, style.size.width - 62 - lw - 10), std::max(50, style.size.height - 32 - 56));
+  double ymax = 0;
+  for (const auto& g : values) {
+    for (double v : g) {
+      if (std::isfinite(v)) ymax = std::max(ymax, v);
+    }
+  }
+  auto yticks = nice_ticks(0.0, ymax > 0 ? ymax : 1.0, 5);
+  const double ystep = yticks.size() > 1 ? yticks[1] - yticks[0] : 1.0;
+  f.x0 = 0;
+  f.x1 = std::max<double>(1, static_cast<double>(groups.size()));
+  f.y0 = 0;
+  f.y1 = std::max(ystep, std::ceil((ymax > 0 ? ymax : 1.0) / ystep - 1e-9) * ystep);
+  if (yticks.empty() || yticks.back() < f.y1 - 1e-9 * ystep) yticks.push_back(f.y1);
+  // Group labels replace x ticks: draw the axes without x ticks, then the labels.
+  PlotStyle axes_style = style;
+  draw_axes(img, f, {}, yticks, 1.0, ystep, axes_style);
+  const double group_w = static_cast<double>(f.area.width) / f.x1;
+  const int nb = std::max<int>(1, static_cast<int>(bars.size()));
+  const double bar_w = group_w * 0.8 / nb;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const double gx = f.area.x + g * group_w + group_w * 0.1;
+    for (int b = 0; b < nb && g < values.size() && b < static_cast<int>(values[g].size()); ++b) {
+      const double v = values[g][b];
+      if (!std::isfinite(v)) continue;
+      const int x0 = static_cast<int>(std::lround(gx + b * bar_w)), x1 = static_cast<int>(std::lround(gx + (b + 1) * bar_w)) - 2;
+      const int y = static_cast<int>(std::lround(f.px(0, std::clamp(v, 0.0, f.y1)).y));
+      cv::rectangle(img, {x0, y}, {x1, f.area.y + f.area.height - 1},
+                    b < static_cast<int>(colors.size()) ? colors[b] : kInk, cv::FILLED);
+      const std::string t = fmt::format("{:.2f}", v);
+      const auto ts = text_size(t, 0.32);
+      if (ts.width <= x1 - x0 + 8) put(img, t, {(x0 + x1 - ts.width) / 2, y - 3}, 0.32);
+    }
+    // Label in up to two lines, split at " + " so long method names fit under their group.
+    const std::string& name = groups[g];
+    const auto plus = name.find(" + ");
+    const std::string l1 = plus == std::string::npos ? name : name.substr(0, plus);
+    const std::string l2 = plus == std::string::npos ? "" : name.substr(plus + 1);
+    const int cx = static_cast<int>(std::lround(f.area.x + (g + 0.5) * group_w));
+    const int ybase = f.area.y + f.area.height + 16;
+    // Shrink the label until it fits its group, so neighbouring labels never overlap.
+    double scale = kFontScale;
+    while (scale > 0.25 && std::max(text_size(l1, scale).width, text_size(l2, scale).width) > group_w - 4) scale -= 0.02;
+    put(img, l1, {cx - text_size(l1, scale).width / 2, ybase}, scale);
+    if (!l2.empty()) put(img, l2, {cx - text_size(l2, scale).width / 2, ybase + 15}, scale);
+  }
+  std::vector<std::pair<std::string, cv::Scalar>> legend;
+  for (std::size_t b = 0; b < bars.size(); ++b) legend.emplace_back(bars[b], b < colors.size() ? colors[b] : kInk);
+  draw_legend(img, legend, f.area.x + f.area.width + 10, f.area.y + 12);
+  return img;
+}
+
+// --- The page -----------------------------------------------------------------------------
+
+namespace {
+
+std::string num(double v, int decimals) { return fmt::format("{:.{}f}", v, decimals); }
+
+std::string safe_name(const std::string& name) {
+  std::string out;
+  for (char c : name) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return out.empty() ? "sequence" : out;
+}
+
+void write_png(const fs::path& path, const cv::Mat& img) {
+  if (!cv::imwrite(path.string(), img, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+    throw InputError(fmt::format("{}: cannot write the plot", path.string()));
+  }
+}
+
+}  // namespace
+
+std::string table_row(const SequenceReport& sequence, const MethodResult& m) {
+  const auto& d = m.scores.detection;
+  const auto& o = m.scores.objects;
+  const auto& mot = m.scores.mot;
+  const std::string reg_mean = m.registration ? num(m.registration->mean, 3) : "–";
+  const std::string reg_median = m.registration ? num(m.registration->median, 3) : "–";
+  const std::string mota = mot.computed ? num(mot.mota, 3) : "–";
+  const std::string idf1 = mot.computed ? num(mot.idf1, 3) : "–";
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                     sequence.sequence.name, label(m.method), m.frames.size(), m.ego_failures, reg_mean, reg_median,
+                     num(d.precision, 3), num(d.recall, 3), num(d.f1, 3), num(o.tpr, 3), num(o.fnr, 3), num(o.fdr, 3),
+                     mota, idf1, num(m.fps, 1));
+}
+
+void write_report(const std::vector<SequenceReport>& sequences, const fs::path& outdir, const std::string& command,
+                  const std::vector<std::string>& skipped) {
+  fs::create_directories(outdir);
+  std::string md;
+  md += "# egotrack method comparison\n\n";
+  md += fmt::format("Generated by\n\n    {}\n\n", command);
+  md += "Registration error: mean over a grid (every 8 px) of |W_est(p) - W_true(p)| per frame, then mean / median "
+        "over frames (\"–\": no ego_gt.csv). Detection scores at IoU >= 0.5 (precision, recall, F1); seed 000's "
+        "object scores TPR / FNR / FDR; MOTA and IDF1 only for the particle-filter methods (threshold detections "
+        "carry no identities). Scored frames: the ground-truth frames that were processed. frames/s: wall time of "
+        "the pipeline only (no decoding, no rendering, no file output). Definitions: docs/evaluation.md.\n\n";
+  md += "| sequence | method | frames | ego not ok | reg. err. mean (px) | reg. err. median (px) | precision | recall | "
+        "F1 | TPR | FNR | FDR | MOTA | IDF1 | frames/s |\n";
+  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& s : sequences) {
+    for (const auto& m : s.methods) md += table_row(s, m) + "\n";
+  }
+  if (!skipped.empty()) {
+    md += "\nSkipped inputs:\n\n";
+    for (const auto& s : skipped) md += "- " + s + "\n";
+  }
+
+  for (const auto& s : sequences) {
+    const std::string base = safe_name(s.sequence.name);
+    md += fmt::format("\n## {}\n\n", s.sequence.name);
+    md += fmt::format("Frames `{}` ({}x{}), ground truth `{}`{}.\n\n", s.sequence.frames.string(), s.frame_size.width,
+                      s.frame_size.height, s.sequence.gt.string(),
+                      s.sequence.ego_gt.empty() ? ", no true ego-motion"
+                                                : fmt::format(", true ego-motion `{}`", s.sequence.ego_gt.string()));
+    md += "| method | scored frames | gt boxes | boxes | TP | FP | FN | ID switches | mean IoU | mean particles | ms/frame |\n";
+    md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const auto& m : s.methods) {
+      const auto& d = m.scores.detection;
+      double particles = 0;
+      for (const auto& f : m.frames) particles += f.particles;
+      particles /= std::max<std::size_t>(1, m.frames.size());
+      md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", label(m.method),
+                        m.scored_frames.size(), d.gt, d.detections, d.tp, d.fp, d.fn,
+                        m.scores.mot.computed ? std::to_string(m.scores.mot.id_switches) : "–", num(d.mean_iou, 3),
+                        uses_particle_filter(m.method) ? num(particles, 0) : "–",
+                        num(m.frames.empty() ? 0.0 : 1000.0 * m.seconds / m.frames.size(), 1));
+    }
+    md += "\n";
+
+    const bool has_truth = std::any_of(s.methods.begin(), s.methods.end(), [](const MethodResult& m) { return m.registration.has_value(); });
+    if (has_truth) {
+      // One line per estimator: both Fourier-Mellin methods run the same estimator on the
+      // same frames, so their errors are identical and one line would hide the other.
+      std::vector<PlotSeries> series;
+      std::vector<EstimatorKind> drawn;
+      for (const auto& m : s.methods) {
+        if (!m.registration) continue;
+        const EstimatorKind kind = estimator_of(m.method);
+        if (std::find(drawn.begin(), drawn.end(), kind) != drawn.end()) continue;
+        drawn.push_back(kind);
+        PlotSeries ps{std::string(estimator_label(kind)), method_color(m.method), {}};
+        for (const auto& f : m.frames) {
+          if (f.registration >= 0) ps.points.emplace_back(f.frame, f.registration);
+        }
+        series.push_back(std::move(ps));
+      }
+      const std::string file = base + "_registration.png";
+      write_png(outdir / file, plot_lines(series, {fmt::format("{}: registration error per frame", s.sequence.name),
+                                                   "frame", "mean grid error (px, log)", {600, 300}, true}));
+      md += fmt::format("![registration error per frame]({})\n\n", file);
+    }
+    {
+      std::vector<PlotSeries> series;
+      for (const auto& m : s.methods) {
+        if (!uses_particle_filter(m.method)) continue;
+        PlotSeries ps{std::string(label(m.method)), method_color(m.method), {}};
+        // The first frame has no particles yet (the filter starts on the first difference).
+        for (std::size_t i = 1; i < m.frames.size(); ++i) ps.points.emplace_back(m.frames[i].frame, m.frames[i].particles);
+        series.push_back(std::move(ps));
+      }
+      if (!series.empty()) {
+        const std::string file = base + "_particles.png";
+        write_png(outdir / file, plot_lines(series, {fmt::format("{}: particle count (KLD-sampling)", s.sequence.name),
+                                                     "frame", "particles", {600, 300}, false}));
+        md += fmt::format("![particle count per frame]({})\n\n", file);
+      }
+    }
+    {
+      std::vector<std::string> groups;
+      std::vector<std::vector<double>> values;
+      for (const auto& m : s.methods) {
+        groups.emplace_back(label(m.method));
+        values.push_back({m.scores.detection.precision, m.scores.detection.recall, m.scores.detection.f1});
+      }
+      const std::string file = base + "_precision_recall.png";
+      write_png(outdir / file, plot_bars(groups, {"precision", "recall", "F1"},
+                                         {{180, 119, 31}, {14, 127, 255}, {120, 120, 120}}, values,
+                                         {fmt::format("{}: detection at IoU 0.5", s.sequence.name), "", "score",
+                                          {600, 300}, false}));
+      md += fmt::format("![precision and recall per method]({})\n", file);
+    }
+  }
+  AtomicFile out(outdir / "report.md");
+  out.stream() << md;
+  out.commit();
+}
+
+}  // namespace egotrack

@@ -1,0 +1,111 @@
+#include "egotrack/registration/three_best.hpp"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "egotrack/core/error.hpp"
+#include "egotrack/core/warp.hpp"
+
+namespace egotrack {
+namespace {
+
+double triangle_area(const cv::Point2f& a, const cv::Point2f& b, const cv::Point2f& c) {
+  return 0.5 * std::abs(double(b.x - a.x) * double(c.y - a.y) - double(c.x - a.x) * double(b.y - a.y));
+}
+
+EgoMotion failed(std::string message, int matches) {
+  EgoMotion e;
+  e.warp = Warp::identity(WarpModelKind::Affine);
+  e.matches = matches;
+  e.message = std::move(message);
+  return e;
+}
+
+}  // namespace
+
+std::optional<Warp> affine_from_three(const std::array<cv::Point2f, 3>& prev, const std::array<cv::Point2f, 3>& cur,
+                                      double min_area_px) {
+  if (!(triangle_area(prev[0], prev[1], prev[2]) >= min_area_px) ||
+      !(triangle_area(cur[0], cur[1], cur[2]) >= min_area_px)) {
+    return std::nullopt;
+  }
+  // Centre on the first point so the 6x6 system is well scaled in pixel units.
+  const double ox = prev[0].x, oy = prev[0].y;
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b;
+  for (int k = 0; k < 3; ++k) {
+    const double x = prev[k].x - ox, y = prev[k].y - oy;
+    A(2 * k, 0) = x, A(2 * k, 1) = y, A(2 * k, 2) = 1;
+    A(2 * k + 1, 3) = x, A(2 * k + 1, 4) = y, A(2 * k + 1, 5) = 1;
+    b(2 * k) = cur[k].x, b(2 * k + 1) = cur[k].y;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(A);
+  if (!lu.isInvertible()) return std::nullopt;
+  const Eigen::Matrix<double, 6, 1> s = lu.solve(b);
+  if (!s.allFinite()) return std::nullopt;
+  // Undo the centring: x' = a0 (x - ox) + a1 (y - oy) + a2.
+  const std::array<double, 6> a{s(0), s(1), s(2) - s(0) * ox - s(1) * oy,
+                                s(3), s(4), s(5) - s(3) * ox - s(4) * oy};
+  return detail::warp_from_params(WarpModelKind::Affine, a);
+}
+
+EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, cv::Size frame, double agree_px) {
+  const int n = static_cast<int>(c.size());
+  if (n < 3) return failed(fmt::format("{} matches, need 3", n), n);
+  const int m = std::min(n, cfg.candidates);
+  const double min_area = cfg.min_triangle_area * frame.area();
+  // Lexicographic in (worst rank, middle, best): the first triple found is the best three.
+  for (int k = 2; k < m; ++k) {
+    for (int j = 1; j < k; ++j) {
+      for (int i = 0; i < j; ++i) {
+        auto w = affine_from_three({c.prev[i], c.prev[j], c.prev[k]}, {c.cur[i], c.cur[j], c.cur[k]}, min_area);
+        if (!w) continue;
+        EgoMotion e;
+        e.warp = *w;
+        e.ok = true;
+        e.matches = n;
+        e.inliers = 3;
+        double ss = 0;
+        int agree = 0;
+        for (int t = 0; t < n; ++t) {
+          const cv::Point2d d = w->map(c.prev[t]) - cv::Point2d(c.cur[t]);
+          const double r2 = d.x * d.x + d.y * d.y;
+          if (r2 < agree_px * agree_px) ss += r2, ++agree;
+        }
+        e.rms = agree ? std::sqrt(ss / agree) : 0.0;
+        e.confidence = static_cast<double>(agree) / n;
+        return e;
+      }
+    }
+  }
+  return failed(fmt::format("no well-spread triple among the best {} of {} matches", m, n), n);
+}
+
+FeatureConfig ThreeBestEstimator::descriptor_features(FeatureConfig f) {
+  if (f.kind == FeatureKind::Klt) f.kind = FeatureKind::Orb;
+  return f;
+}
+
+ThreeBestEstimator::ThreeBestEstimator(const EstimatorConfig& config)
+    : config_((validate(config), config)), finder_(descriptor_features(config.features)) {
+  if (config_.model != WarpModelKind::Affine) {
+    throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(config_.model)));
+  }
+}
+
+EgoMotion ThreeBestEstimator::estimate(const Frame& prev, const Frame& cur) {
+  EgoMotion e;
+  if (prev.empty() || cur.empty() || prev.size() != cur.size()) {
+    e = failed("frames empty or of different size", 0);
+  } else {
+    const Correspondences& c = finder_.find(prev, cur);
+    e = fit_three_best(c, config_.three_best, cur.size());
+    e.features = c.features;
+  }
+  e.estimator = std::string(name());
+  return e;
+}
+
+}  // namespace egotrack

@@ -1,0 +1,187 @@
+#include "egotrack/registration/two_pass.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "egotrack/core/warp.hpp"
+
+namespace egotrack {
+namespace {
+
+double median_of(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+EgoMotion failed(WarpModelKind model, std::string message, int matches) {
+  EgoMotion e;
+  e.warp = Warp::identity(model);
+  e.ok = false;
+  e.matches = matches;
+  e.message = std::move(message);
+  return e;
+}
+
+// The passes, common to all models. `refit()` fits on s.use and fills s.residual (pixels),
+// returning false for a degenerate fit. Returns the failure message, or nullopt with the
+// last fit's inlier set in s.use and its residuals in s.residual.
+template <class Refit>
+std::optional<std::string> iterate(int n, WarpModelKind model, const TwoPassConfig& cfg, TwoPassScratch& s,
+                                   Refit&& refit) {
+  const int need = min_correspondences(model);
+  s.use.assign(static_cast<std::size_t>(n), 1);
+  s.next.resize(static_cast<std::size_t>(n));
+  s.residual.resize(static_cast<std::size_t>(n));
+  if (!refit()) return fmt::format("degenerate {} fit on all correspondences", to_string(model));
+  // Concentration passes (as in FAST-LTS): refit on the share `trim` with the smallest
+  // residuals until that subset repeats. T0 on all points is pulled towards slowly moving
+  // objects; thresholding its residuals directly can lock onto that compromise (measured on
+  // forward motion: 1 px error where the trimmed start gives 0.02 px, docs/registration.md).
+  const int keep = std::max(need, static_cast<int>(std::ceil(cfg.trim * n)));
+  for (int c = 0; c < cfg.trim_passes && keep < n; ++c) {
+    s.sorted = s.residual;
+    std::nth_element(s.sorted.begin(), s.sorted.begin() + (keep - 1), s.sorted.end());
+    const double cut = s.sorted[static_cast<std::size_t>(keep - 1)];
+    for (int i = 0; i < n; ++i) s.next[i] = s.residual[i] <= cut ? 1 : 0;
+    if (s.next == s.use) break;
+    std::swap(s.use, s.next);
+    if (!refit()) return fmt::format("degenerate {} fit on the trimmed set", to_string(model));
+  }
+  // Jung-Sukhatme's passes: threshold the residuals at epsilon, refit on the inliers, until
+  // the inlier set stops changing.
+  for (int pass = 1; pass < cfg.max_passes; ++pass) {
+    double eps = cfg.epsilon;
+    if (cfg.robust_epsilon) {
+      s.sorted = s.residual;
+      const double med = median_of(s.sorted);
+      for (auto& r : s.sorted) r = std::abs(r - med);
+      const double mad = median_of(s.sorted);
+      eps = std::clamp(med + cfg.mad_factor * 1.4826 * mad, cfg.epsilon_min, cfg.epsilon);
+    }
+    int count = 0;
+    for (int i = 0; i < n; ++i) count += (s.next[i] = s.residual[i] < eps ? 1 : 0);
+    if (count < need) {
+      return fmt::format("{} of {} correspondences within epsilon {:.2f} px, the {} model needs {}", count, n, eps,
+                         to_string(model), need);
+    }
+    if (s.next == s.use) break;
+    std::swap(s.use, s.next);
+    if (!refit()) return fmt::format("degenerate {} fit on pass {}", to_string(model), pass + 1);
+  }
+  return std::nullopt;
+}
+
+EgoMotion succeeded(const Warp& w, int n, const TwoPassScratch& s) {
+  EgoMotion e;
+  e.warp = w;
+  e.ok = true;
+  e.matches = n;
+  double ss = 0;
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!s.use[i]) continue;
+    ss += s.residual[i] * s.residual[i];
+    ++m;
+  }
+  e.inliers = m;
+  e.rms = m ? std::sqrt(ss / m) : 0.0;
+  e.confidence = n ? static_cast<double>(m) / n : 0.0;
+  return e;
+}
+
+// The linear models: every pass runs on the correspondences normalised once, in fixed-size
+// types, and only the final params go back to pixels. Why: renormalising, converting back
+// and mapping through Warp::map per pass (with std::hypot for the residuals) was 60 % of
+// the fit (perf on bench_registration Fit/two-pass/affine); the least-squares solution
+// does not depend on the normalisation, so the result is the same up to rounding.
+template <LinearWarpModel M>
+EgoMotion fit_linear(const Correspondences& corr, const TwoPassConfig& cfg, cv::Size frame, TwoPassScratch& s) {
+  const int n = static_cast<int>(corr.size());
+  const bool normalised = s.points.set(corr.prev, corr.cur);
+  std::array<double, M::num_params> an{};
+  auto refit = [&] {
+    if (!normalised) return false;
+    const auto a = s.points.template fit<M>(s.use);
+    if (!a) return false;
+    an = *a;
+    s.points.template residuals<M>(an, s.residual);
+    return true;
+  };
+  if (auto error = iterate(n, M::kind, cfg, s, refit)) return failed(M::kind, std::move(*error), n);
+  const auto a = s.points.template to_pixels<M>(an);
+  if (!a) return failed(M::kind, fmt::format("degenerate {} fit", to_string(M::kind)), n);
+  // H_cur_prev of bilinear / pseudo-perspective warps only once, at the end.
+  constexpr bool approximate_h = M::kind == WarpModelKind::Bilinear || M::kind == WarpModelKind::PseudoPerspective;
+  return succeeded(approximate_h && !frame.empty() ? make_warp(M::kind, *a, frame) : detail::warp_from_params(M::kind, *a),
+                   n, s);
+}
+
+EgoMotion fit_homography(const Correspondences& corr, const TwoPassConfig& cfg, TwoPassScratch& s) {
+  const int n = static_cast<int>(corr.size());
+  std::optional<Warp> w;
+  auto refit = [&] {
+    w = fit_warp(WarpModelKind::Homography, corr.prev, corr.cur, s.use);
+    if (!w) return false;
+    for (int i = 0; i < n; ++i) {
+      const cv::Point2d d = w->map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
+      s.residual[i] = std::sqrt(d.x * d.x + d.y * d.y);
+    }
+    return true;
+  };
+  if (auto error = iterate(n, WarpModelKind::Homography, cfg, s, refit)) {
+    return failed(WarpModelKind::Homography, std::move(*error), n);
+  }
+  return succeeded(*w, n, s);
+}
+
+}  // namespace
+
+EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {
+  TwoPassScratch scratch;
+  return fit_two_pass(corr, model, cfg, frame, scratch);
+}
+
+EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame,
+                       TwoPassScratch& s) {
+  const int n = static_cast<int>(corr.size());
+  const int need = min_correspondences(model);
+  if (n < need) {
+    return failed(model, fmt::format("{} correspondences, the {} model needs {}", n, to_string(model), need), n);
+  }
+  switch (model) {
+    case WarpModelKind::Similarity: return fit_linear<SimilarityModel>(corr, cfg, frame, s);
+    case WarpModelKind::Affine: return fit_linear<AffineModel>(corr, cfg, frame, s);
+    case WarpModelKind::Bilinear: return fit_linear<BilinearModel>(corr, cfg, frame, s);
+    case WarpModelKind::PseudoPerspective: return fit_linear<PseudoPerspectiveModel>(corr, cfg, frame, s);
+    case WarpModelKind::Homography: return fit_homography(corr, cfg, s);
+  }
+  return failed(model, "unknown model", n);
+}
+
+TwoPassEstimator::TwoPassEstimator(const EstimatorConfig& config)
+    : config_((validate(config), config)), finder_(config.features) {}
+
+EgoMotion TwoPassEstimator::estimate(const Frame& prev, const Frame& cur) {
+  EgoMotion e;
+  if (prev.empty() || cur.empty() || prev.size() != cur.size()) {
+    e = failed(config_.model, "frames empty or of different size", 0);
+  } else {
+    const Correspondences& c = finder_.find(prev, cur);
+    last_ = &c;
+    const int need = std::max(config_.features.min_correspondences, min_correspondences(config_.model));
+    if (static_cast<int>(c.size()) < need) {
+      e = failed(config_.model, fmt::format("{} correspondences ({} features), need {}", c.size(), c.features, need),
+                 static_cast<int>(c.size()));
+    } else {
+      e = fit_two_pass(c, config_.model, config_.two_pass, cur.size(), scratch_);
+    }
+    e.features = c.features;
+  }
+  e.estimator = std::string(name());
+  return e;
+}
+
+}  // namespace egotrack

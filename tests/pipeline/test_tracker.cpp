@@ -1,0 +1,170 @@
+// End-to-end: the Tracker facade on generated sequences, scored with the evaluation module.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include <tbb/global_control.h>
+
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
+#include "egotrack/tracker.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+struct RunResult {
+  std::vector<BoxRecord> tracks;
+  EvaluationReport report;
+};
+
+RunResult run_tracker(const SynthSequence& seq, const TrackerConfig& config = {}) {
+  Tracker tracker(config);
+  RunResult out;
+  for (const Frame& f : seq.frames) {
+    const auto& r = tracker.process(f);
+    for (const Track& t : r.tracks) {
+      if (t.state == TrackState::Confirmed) out.tracks.push_back({r.frame, t.id, t.box, t.confidence, -1});
+    }
+  }
+  out.report = evaluate(seq.ground_truth, out.tracks, EvaluationOptions{});
+  return out;
+}
+
+SynthConfig synth(CameraMotion camera, cv::Size size, int objects, unsigned seed) {
+  SynthConfig c;
+  c.camera = camera;
+  c.size = size;
+  c.objects = objects;
+  c.seed = seed;
+  c.frames = 60;
+  return c;
+}
+
+}  // namespace
+
+TEST(Tracker, FirstFrameHasNoEvidence) {
+  auto seq = generate_synthetic(synth(CameraMotion::Pan, {160, 120}, 1, 3));
+  Tracker tracker;
+  const auto& r = tracker.process(seq.frames[0]);
+  EXPECT_TRUE(r.first);
+  EXPECT_EQ(r.evidence, nullptr);
+  EXPECT_TRUE(r.particles.empty());
+  const auto& r2 = tracker.process(seq.frames[1]);
+  EXPECT_FALSE(r2.first);
+  ASSERT_NE(r2.evidence, nullptr);
+  EXPECT_TRUE(r2.ego.ok);
+  EXPECT_FALSE(r2.particles.empty());
+}
+
+TEST(Tracker, RejectsChangingFrameSize) {
+  auto a = generate_synthetic(synth(CameraMotion::Pan, {160, 120}, 1, 3));
+  auto b = generate_synthetic(synth(CameraMotion::Pan, {200, 120}, 1, 3));
+  Tracker tracker;
+  (void)tracker.process(a.frames[0]);
+  EXPECT_THROW((void)tracker.process(b.frames[1]), InputError);
+}
+
+TEST(Tracker, RejectsBadConfigNamingTheKey) {
+  TrackerConfig c;
+  c.filter.n_min = 10;
+  c.filter.n_max = 5;
+  try {
+    Tracker t(c);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("filter.n_min"), std::string::npos);
+  }
+}
+
+// Issue 3: particles concentrate on a moving object within 5 frames of its appearance, on
+// generated sequences through the whole pipeline (estimated ego-motion). An object appears
+// when its box first lies wholly inside the frame; 5 frames later the particles must have
+// found it: at least 5 % of the weight inside its box (grown by 4 px), at a density at least
+// 10x that over the background (the frame outside every object's box: where seed 001's
+// particles stayed, on compensation errors). Objects the evidence cannot show are left out:
+// one that moves along its own stripes leaves the compensated difference near 0 (mean under
+// 0.02 in its box; the noise floor is 0.04), and no difference-image filter can see it.
+TEST(Tracker, ParticlesGatherOnAnEnteringObjectWithinFiveFrames) {
+  int checked = 0;
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+    const SynthConfig c = synth(CameraMotion::Mixed, {320, 240}, 3, seed);
+    const auto seq = generate_synthetic(c);
+    const cv::Rect2d frame(0, 0, c.size.width, c.size.height);
+    std::map<int, int> appears;  // gt id -> first frame wholly in view
+    for (const auto& g : seq.ground_truth) {
+      const bool inside = g.box.x >= 1 && g.box.y >= 1 && g.box.x + g.box.width <= frame.width - 1 &&
+                          g.box.y + g.box.height <= frame.height - 1;
+      if (g.confidence == 0.0 || !inside) continue;
+      if (!appears.count(g.id) || g.frame < appears[g.id]) appears[g.id] = g.frame;
+    }
+    std::map<int, int> check_at;  // frame -> gt id
+    for (const auto& [id, f0] : appears) {
+      if (f0 > 1 && f0 + 5 <= c.frames) check_at[f0 + 5] = id;
+    }
+    Tracker tracker;
+    for (const Frame& f : seq.frames) {
+      const auto& r = tracker.process(f);
+      const auto it = check_at.find(r.frame);
+      if (it == check_at.end()) continue;
+      std::vector<cv::Rect2d> all;  // every object's box this frame, grown alike
+      cv::Rect2d box;
+      for (const auto& g : seq.ground_truth) {
+        if (g.frame != r.frame) continue;
+        const cv::Rect2d grown = cv::Rect2d(g.box.x - 4, g.box.y - 4, g.box.width + 8, g.box.height + 8) & frame;
+        all.push_back(grown);
+        if (g.id == it->second) box = grown;
+      }
+      ASSERT_GT(box.area(), 0.0);
+      const cv::Rect px(cv::Point(int(box.x), int(box.y)), cv::Point(int(box.x + box.width), int(box.y + box.height)));
+      const double evidence = r.evidence->window_mean(px.x, px.y, px.x + px.width, px.y + px.height);
+      const double inside = weight_inside(r.particles, {box});
+      cv::Mat covered(c.size, CV_8U, cv::Scalar(0));
+      for (const auto& b : all) covered(cv::Rect(b)) = 255;
+      const double object_share = cv::countNonZero(covered) / frame.area();
+      const double background_density = (1.0 - weight_inside(r.particles, all)) / (1.0 - object_share);
+      const double density = inside / (box.area() / frame.area());
+      std::printf("seed %u object %d in view from frame %d: evidence %.3f, weight inside %.3f, density %.1fx the "
+                  "background's\n",
+                  seed, it->second, appears[it->second], evidence, inside, density / std::max(background_density, 1e-9));
+      if (evidence < 0.02) continue;
+      EXPECT_GE(inside, 0.05) << "seed " << seed << " object " << it->second;
+      EXPECT_GE(density, 10.0 * background_density) << "seed " << seed << " object " << it->second;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 4) << "the generated sequences must have visible objects that enter";
+}
+
+// Issue 3: F1 >= 0.75 at IoU 0.5 and IDF1 >= 0.6 on generated sequences (320x240 and
+// 640x480, 60 frames, 3-4 objects, mixed and shaking cameras).
+struct ScoreCase {
+  CameraMotion camera;
+  cv::Size size;
+  int objects;
+  unsigned seed;
+};
+
+class TrackerScores : public ::testing::TestWithParam<ScoreCase> {};
+
+TEST_P(TrackerScores, MeetsF1AndIdf1) {
+  const auto p = GetParam();
+  const auto seq = generate_synthetic(synth(p.camera, p.size, p.objects, p.seed));
+  const auto r = run_tracker(seq);
+  const auto& d = r.report.detection;
+  std::printf("%s %dx%d objects %d seed %u: P %.3f R %.3f F1 %.3f IDF1 %.3f MOTA %.3f IDSW %d\n",
+              std::string(to_string(p.camera)).c_str(), p.size.width, p.size.height, p.objects, p.seed, d.precision,
+              d.recall, d.f1, r.report.mot.idf1, r.report.mot.mota, r.report.mot.id_switches);
+  EXPECT_GE(d.f1, 0.75);
+  EXPECT_GE(r.report.mot.idf1, 0.6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Synthetic, TrackerScores,
+                         ::testing::Values(ScoreCase{CameraMotion::Mixed, {320, 240}, 3, 11},
+                                           ScoreCase{CameraMotion::Shake, {640, 480}, 4, 14},
+                                           ScoreCase{CameraMotion::Shake, {320, 240}, 3, 12},
+                                           ScoreCase{CameraMotion::Mixed, {640, 480}, 4, 13}));

@@ -1,0 +1,189 @@
+// Registration accuracy of the estimators on generated sequences with exact ego-motion
+// (synth.hpp): 320x240, 60 frames, 3 moving objects.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/features.hpp"
+#include "egotrack/registration/two_pass.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
+#include "egotrack/core/warp.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+struct Accuracy {
+  double mean = 0, median = 0, worst = 0;
+  int ok = 0, pairs = 0;
+};
+
+// Grid error of every consecutive pair; a pair the estimator refuses counts with the error
+// of the identity (what the pipeline would then assume), so refusing cannot look accurate.
+Accuracy run(EgoMotionEstimator& est, const SynthSequence& seq) {
+  std::vector<double> err;
+  Accuracy a;
+  for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+    const EgoMotion e = est.estimate(seq.frames[i], seq.frames[i + 1]);
+    a.ok += e.ok ? 1 : 0;
+    err.push_back(mean_grid_error(e.ok ? e.warp : Warp::identity(), seq.ego_truth[i], seq.frames[i].size()));
+  }
+  a.pairs = static_cast<int>(err.size());
+  a.mean = std::accumulate(err.begin(), err.end(), 0.0) / err.size();
+  a.worst = *std::max_element(err.begin(), err.end());
+  std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+  a.median = err[err.size() / 2];
+  return a;
+}
+
+// Generated once per (motion, seed) and shared by the tests of this file.
+const SynthSequence& sequence(CameraMotion m, unsigned seed = 1) {
+  static std::map<std::pair<CameraMotion, unsigned>, SynthSequence> cache;
+  auto it = cache.find({m, seed});
+  if (it != cache.end()) return it->second;
+  SynthConfig c;
+  c.frames = 60;
+  c.objects = 3;
+  c.camera = m;
+  c.size = {320, 240};
+  c.seed = seed;
+  return cache.emplace(std::pair{m, seed}, generate_synthetic(c)).first->second;
+}
+
+EstimatorConfig config(EstimatorKind k, WarpModelKind m) {
+  EstimatorConfig c;
+  c.kind = k;
+  c.model = m;
+  return c;
+}
+
+const std::array<CameraMotion, 5> kSimilarityMotions{CameraMotion::Pan, CameraMotion::Zoom, CameraMotion::Rotate,
+                                                     CameraMotion::Shake, CameraMotion::Mixed};
+
+}  // namespace
+
+TEST(RegistrationSynth, TwoPassAffineMeanErrorAtMostATenthOfAPixel) {
+  for (auto m : kSimilarityMotions) {
+    const SynthSequence& seq = sequence(m);
+    auto est = make_estimator(config(EstimatorKind::TwoPass, WarpModelKind::Affine));
+    const Accuracy a = run(*est, seq);
+    std::printf("two-pass affine  %-7s mean %.3f median %.3f worst %.3f px, ok %d/%d\n",
+                std::string(to_string(m)).c_str(), a.mean, a.median, a.worst, a.ok, a.pairs);
+    EXPECT_EQ(a.ok, a.pairs) << to_string(m);
+    EXPECT_LE(a.mean, 0.1) << to_string(m);
+  }
+}
+
+TEST(RegistrationSynth, ThreeBestMedianErrorAtMostOnePixel) {
+  for (auto m : kSimilarityMotions) {
+    const SynthSequence& seq = sequence(m);
+    auto est = make_estimator(config(EstimatorKind::ThreeBest, WarpModelKind::Affine));
+    const Accuracy a = run(*est, seq);
+    std::printf("three-best       %-7s mean %.3f median %.3f worst %.3f px, ok %d/%d\n",
+                std::string(to_string(m)).c_str(), a.mean, a.median, a.worst, a.ok, a.pairs);
+    EXPECT_LE(a.median, 1.0) << to_string(m);
+  }
+}
+
+TEST(RegistrationSynth, PseudoPerspectiveAtLeastHalvesTheAffineErrorOnForwardMotion) {
+  const SynthSequence& seq = sequence(CameraMotion::Forward);
+  auto affine = make_estimator(config(EstimatorKind::TwoPass, WarpModelKind::Affine));
+  auto pseudo = make_estimator(config(EstimatorKind::TwoPass, WarpModelKind::PseudoPerspective));
+  const Accuracy a = run(*affine, seq);
+  const Accuracy p = run(*pseudo, seq);
+  std::printf("forward: affine mean %.3f median %.3f, pseudo-perspective mean %.3f median %.3f px\n", a.mean,
+              a.median, p.mean, p.median);
+  EXPECT_EQ(p.ok, p.pairs);
+  EXPECT_LE(p.mean, 0.5 * a.mean);
+}
+
+TEST(RegistrationSynth, RansacBaselineIsAccurateToo) {
+  // The baseline the others are compared with must itself be sound on these sequences.
+  const SynthSequence& seq = sequence(CameraMotion::Mixed, 2);
+  auto est = make_estimator(config(EstimatorKind::Ransac, WarpModelKind::Affine));
+  const Accuracy a = run(*est, seq);
+  std::printf("ransac affine    mixed   mean %.3f median %.3f worst %.3f px, ok %d/%d\n", a.mean, a.median, a.worst,
+              a.ok, a.pairs);
+  EXPECT_EQ(a.ok, a.pairs);
+  EXPECT_LE(a.mean, 0.1);
+}
+
+// The sweep behind TwoPassConfig's defaults (docs/registration.md). Not a check: run with
+//   build/bin/test_registration_synth --gtest_also_run_disabled_tests --gtest_filter='*Sweep*'
+TEST(RegistrationSynth, DISABLED_EpsilonSweep) {
+  struct Case {
+    const char* name;
+    SynthConfig cfg;
+    WarpModelKind model;
+  };
+  std::vector<Case> cases;
+  for (auto m : {CameraMotion::Pan, CameraMotion::Zoom, CameraMotion::Rotate, CameraMotion::Shake, CameraMotion::Mixed,
+                 CameraMotion::Forward}) {
+    for (int hard = 0; hard < 2; ++hard) {
+      SynthConfig c;
+      c.camera = m;
+      c.frames = 40;
+      c.seed = 3 + hard;
+      if (hard) c.objects = 6, c.object_size_max = 0.3, c.object_speed_min = 0.5;
+      cases.push_back({hard ? "hard" : "default", c,
+                       m == CameraMotion::Forward ? WarpModelKind::PseudoPerspective : WarpModelKind::Affine});
+    }
+  }
+  // Correspondences once per pair; the sweep re-fits only.
+  struct Pair {
+    Correspondences c;
+    Warp truth;
+    WarpModelKind model;
+    bool hard;
+  };
+  std::vector<Pair> pairs;
+  for (const auto& k : cases) {
+    const SynthSequence seq = generate_synthetic(k.cfg);
+    CorrespondenceFinder f(FeatureConfig{});
+    for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+      pairs.push_back({f.find(seq.frames[i], seq.frames[i + 1]), seq.ego_truth[i], k.model, k.cfg.objects > 3});
+    }
+  }
+  auto score = [&](const TwoPassConfig& tp) {
+    std::array<std::vector<double>, 2> err;
+    for (const auto& p : pairs) {
+      const EgoMotion e = fit_two_pass(p.c, p.model, tp, {320, 240});
+      err[p.hard].push_back(mean_grid_error(e.ok ? e.warp : Warp::identity(), p.truth, {320, 240}));
+    }
+    std::string out;
+    for (auto& v : err) {
+      const double mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+      std::sort(v.begin(), v.end());
+      out += fmt::format(" | {:6.3f} {:6.3f} {:6.3f}", mean, v[v.size() / 2], v.back());
+    }
+    return out;
+  };
+  std::printf("%zu pairs; columns: mean median worst px (default objects | 6 larger, slower objects)\n", pairs.size());
+  // trim share 1.0 = no concentration passes (plain Jung-Sukhatme thresholding).
+  for (double trim : {1.0, 0.5, 0.3}) {
+    const int tpasses = trim < 1.0 ? 3 : 0;
+    for (double cap : {1.0, 2.0, 4.0}) {
+      for (double k : {1.0, 3.0, 5.0}) {
+        for (double lo : {0.25, 0.5, 1.0}) {
+          TwoPassConfig tp;
+          tp.trim = trim, tp.trim_passes = tpasses, tp.epsilon = cap, tp.mad_factor = k, tp.epsilon_min = lo;
+          std::printf("trim %.1f robust cap %.1f k %.0f min %.2f%s\n", trim, cap, k, lo, score(tp).c_str());
+        }
+      }
+    }
+    for (double eps : {0.5, 1.0, 2.0, 4.0}) {
+      TwoPassConfig tp;
+      tp.trim = trim, tp.trim_passes = tpasses, tp.robust_epsilon = false, tp.epsilon = eps;
+      tp.epsilon_min = std::min(eps, 0.5);
+      std::printf("trim %.1f fixed  eps %.1f               %s\n", trim, eps, score(tp).c_str());
+    }
+    TwoPassConfig tp;
+    tp.trim = trim, tp.trim_passes = tpasses, tp.max_passes = 2;
+    std::printf("trim %.1f default but max_passes 2     %s\n", trim, score(tp).c_str());
+  }
+}

@@ -1,0 +1,127 @@
+// Three-best-match closed-form affine (seed 001, 3.1.4).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "egotrack/core/error.hpp"
+#include "egotrack/registration/three_best.hpp"
+#include "egotrack/core/warp.hpp"
+#include "registration_images.hpp"
+
+using namespace egotrack;
+
+namespace {
+const cv::Size kFrame(320, 240);
+
+EstimatorConfig three_best(FeatureKind f = FeatureKind::Orb) {
+  EstimatorConfig c;
+  c.kind = EstimatorKind::ThreeBest;
+  c.features.kind = f;
+  return c;
+}
+}  // namespace
+
+TEST(ThreeBest, RecoversAnExactAffineFromThreeExactMatches) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> s(-0.05, 0.05), t(-10, 10);
+  std::uniform_real_distribution<float> ux(0, 319), uy(0, 239);
+  int tried = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Warp truth = make_warp(WarpModelKind::Affine,
+                                 std::array<double, 6>{1 + s(rng), s(rng), t(rng), s(rng), 1 + s(rng), t(rng)}, kFrame);
+    std::array<cv::Point2f, 3> p, q;
+    for (int k = 0; k < 3; ++k) {
+      p[k] = {ux(rng), uy(rng)};
+      q[k] = cv::Point2f(truth.map(p[k]));
+    }
+    const auto w = affine_from_three(p, q, 500.0);
+    const double area = 0.5 * std::abs((p[1] - p[0]).cross(p[2] - p[0]));
+    if (area < 600) continue;  // the triangle in cur may be a little smaller
+    ++tried;
+    ASSERT_TRUE(w.has_value()) << "area " << area;
+    for (int k = 0; k < 3; ++k) EXPECT_LT(cv::norm(w->map(p[k]) - cv::Point2d(q[k])), 1e-9);
+    // Float inputs carry ~1e-5 px rounding; the solve must not amplify it much.
+    EXPECT_LT(mean_grid_error(*w, truth, kFrame), 1e-3) << "area " << area;
+  }
+  EXPECT_GT(tried, 30);
+}
+
+TEST(ThreeBest, RefusesCollinearAndSmallTriangles) {
+  const std::array<cv::Point2f, 3> line{cv::Point2f(10, 10), cv::Point2f(100, 55), cv::Point2f(200, 105)};
+  EXPECT_FALSE(affine_from_three(line, line, 1.0).has_value());
+  const std::array<cv::Point2f, 3> thin{cv::Point2f(10, 10), cv::Point2f(200, 10), cv::Point2f(100, 12)};
+  EXPECT_FALSE(affine_from_three(thin, thin, 500.0).has_value());  // area 190 < 500
+  EXPECT_TRUE(affine_from_three(thin, thin, 100.0).has_value());
+  // fit_three_best skips near-collinear top matches and takes the next well-spread triple.
+  Correspondences c;
+  const Warp truth = make_warp(WarpModelKind::Affine, std::array<double, 6>{1.01, 0.02, 3, -0.02, 0.99, -2}, kFrame);
+  for (auto p : {cv::Point2f(10, 10), cv::Point2f(100, 55), cv::Point2f(200, 105), cv::Point2f(300, 155),
+                 cv::Point2f(50, 200)}) {
+    c.prev.push_back(p);
+    c.cur.emplace_back(truth.map(p));
+    c.distance.push_back(float(c.distance.size()));
+  }
+  const EgoMotion e = fit_three_best(c, {}, kFrame);
+  ASSERT_TRUE(e.ok) << e.message;
+  EXPECT_LT(mean_grid_error(e.warp, truth, kFrame), 1e-3);
+  EXPECT_EQ(e.inliers, 3);
+  EXPECT_DOUBLE_EQ(e.confidence, 1.0);
+  c.prev.pop_back(), c.cur.pop_back(), c.distance.pop_back();  // all collinear now
+  const EgoMotion f = fit_three_best(c, {}, kFrame);
+  EXPECT_FALSE(f.ok);
+  EXPECT_FALSE(f.message.empty());
+}
+
+TEST(ThreeBest, RanksByDescriptorDistance) {
+  // The best three (by distance) agree on one warp; worse-ranked matches on another.
+  const Warp good = make_warp(WarpModelKind::Affine, std::array<double, 6>{1, 0, 4, 0, 1, 2}, kFrame);
+  const Warp bad = make_warp(WarpModelKind::Affine, std::array<double, 6>{1, 0, -9, 0, 1, 7}, kFrame);
+  Correspondences c;
+  const std::array<cv::Point2f, 6> pts{cv::Point2f(20, 20), cv::Point2f(300, 30), cv::Point2f(150, 220),
+                                       cv::Point2f(40, 200), cv::Point2f(280, 210), cv::Point2f(160, 40)};
+  for (int i = 0; i < 6; ++i) {
+    c.prev.push_back(pts[i]);
+    c.cur.emplace_back((i < 3 ? good : bad).map(pts[i]));
+    c.distance.push_back(float(i));
+  }
+  const EgoMotion e = fit_three_best(c, {}, kFrame);
+  ASSERT_TRUE(e.ok);
+  EXPECT_LT(mean_grid_error(e.warp, good, kFrame), 1e-3);
+  EXPECT_DOUBLE_EQ(e.confidence, 0.5);
+}
+
+TEST(ThreeBest, WarpDirectionOnAKnownShift) {
+  const auto [prev, cur] = test::shifted_pair(kFrame, 5, 3);
+  for (auto f : {FeatureKind::Orb, FeatureKind::Sift, FeatureKind::Klt /* read as ORB */}) {
+    auto est = make_estimator(three_best(f));
+    EXPECT_EQ(est->name(), "three-best");
+    const EgoMotion e = est->estimate(prev, cur);
+    ASSERT_TRUE(e.ok) << to_string(f) << ": " << e.message;
+    EXPECT_EQ(e.estimator, "three-best");
+    const auto& H = e.warp.H_cur_prev;
+    // Three keypoints, each within a fraction of a pixel: a loose bound that still tells
+    // (+5, +3) from (-5, -3).
+    EXPECT_NEAR(H(0, 2), 5.0, 1.0) << to_string(f);
+    EXPECT_NEAR(H(1, 2), 3.0, 1.0) << to_string(f);
+    const Warp shift = make_warp(WarpModelKind::Affine, std::array<double, 6>{1, 0, 5, 0, 1, 3}, kFrame);
+    EXPECT_LT(median_grid_error(e.warp, shift, kFrame), 1.0) << to_string(f);
+  }
+}
+
+TEST(ThreeBest, UniformFrameGivesNotOk) {
+  const Frame a = test::make_frame(cv::Mat(kFrame, CV_8UC1, cv::Scalar(200)), 1);
+  const Frame b = test::make_frame(cv::Mat(kFrame, CV_8UC1, cv::Scalar(200)), 2);
+  for (auto f : {FeatureKind::Orb, FeatureKind::Sift}) {
+    auto est = make_estimator(three_best(f));
+    EgoMotion e;
+    ASSERT_NO_THROW(e = est->estimate(a, b));
+    EXPECT_FALSE(e.ok);
+    EXPECT_FALSE(e.message.empty());
+  }
+}
+
+TEST(ThreeBest, OnlyAffine) {
+  EstimatorConfig c = three_best();
+  c.model = WarpModelKind::Homography;
+  EXPECT_THROW(ThreeBestEstimator{c}, ConfigError);
+}

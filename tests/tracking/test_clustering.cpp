@@ -1,0 +1,260 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/tracking/clustering.hpp"
+#include "egotrack/core/error.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+const cv::Size kSize{320, 240};
+
+MotionEvidence make_evidence(const cv::Mat& diff) {
+  MotionEvidence ev;
+  ev.frame = 1;
+  ev.trusted = true;
+  ev.diff = diff;
+  ev.valid = cv::Mat(diff.size(), CV_8U, cv::Scalar(255));
+  cv::integral(diff, ev.integral, CV_64F);
+  return ev;
+}
+
+MotionEvidence empty_evidence() { return make_evidence(cv::Mat(kSize, CV_32F, cv::Scalar(0))); }
+
+void add_group(std::vector<Particle>& out, cv::RNG& rng, int n, cv::Point2d centre, double sigma, cv::Point2f v,
+               float weight) {
+  for (int i = 0; i < n; ++i) {
+    out.push_back({static_cast<float>(centre.x + rng.gaussian(sigma)), static_cast<float>(centre.y + rng.gaussian(sigma)),
+                   v.x, v.y, weight});
+  }
+}
+
+struct Moments {
+  double mass = 0;
+  cv::Point2d mean;
+  cv::Matx22d cov;
+};
+
+Moments moments(std::span<const Particle> ps) {
+  Moments m;
+  for (const auto& p : ps) m.mass += p.weight, m.mean += cv::Point2d(p.x, p.y) * p.weight;
+  m.mean *= 1.0 / m.mass;
+  for (const auto& p : ps) {
+    const double dx = p.x - m.mean.x, dy = p.y - m.mean.y;
+    m.cov += cv::Matx22d(dx * dx, dx * dy, dx * dy, dy * dy) * (p.weight / m.mass);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(Clustering, TwoSeparatedGroupsGiveTwoClustersWithTheirStatistics) {
+  cv::RNG rng(3);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 300, {60, 50}, 3.0, {2.0f, 0.0f}, 1.0f / 500);
+  add_group(ps, rng, 200, {220, 160}, 5.0, {-1.0f, 0.5f}, 1.0f / 500);
+  const auto truth_a = moments(std::span(ps).first(300));
+  const auto truth_b = moments(std::span(ps).subspan(300));
+
+  ClusterConfig cfg;
+  cfg.grow_box = false;
+  const auto clusters = cluster_particles(ps, empty_evidence(), cfg);
+  ASSERT_EQ(clusters.size(), 2U);
+  const auto& a = clusters[0];  // heavier first
+  const auto& b = clusters[1];
+  EXPECT_EQ(a.num_particles, 300);
+  EXPECT_EQ(b.num_particles, 200);
+  EXPECT_NEAR(a.mass, 0.6, 1e-5);
+  EXPECT_NEAR(b.mass, 0.4, 1e-5);
+  EXPECT_NEAR(a.mean.x, truth_a.mean.x, 1e-3);
+  EXPECT_NEAR(a.mean.y, truth_a.mean.y, 1e-3);
+  EXPECT_NEAR(b.mean.x, truth_b.mean.x, 1e-3);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(a.covariance.val[i], truth_a.cov.val[i], 1e-3);
+    EXPECT_NEAR(b.covariance.val[i], truth_b.cov.val[i], 1e-3);
+  }
+  EXPECT_NEAR(a.covariance(0, 0), 9.0, 2.0);  // and it is the spread we drew
+  EXPECT_NEAR(a.velocity.x, 2.0, 1e-5);
+  EXPECT_NEAR(b.velocity.y, 0.5, 1e-5);
+  // Core box: mean +- sqrt(3) sigma.
+  EXPECT_NEAR(a.box.width, 2 * std::sqrt(3.0 * truth_a.cov(0, 0)), 1e-2);
+  EXPECT_TRUE(a.box.contains(a.mean));
+}
+
+TEST(Clustering, BoxGrowsToTheSupportBlob) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect object(100, 80, 40, 30);
+  d(object).setTo(0.5f);
+  d(cv::Rect(170, 80, 10, 10)).setTo(0.5f);  // a separate blob nearby must not be included
+  const auto ev = make_evidence(d);
+  cv::RNG rng(5);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+
+  ClusterConfig cfg;
+  auto grown = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(grown.size(), 1U);
+  EXPECT_DOUBLE_EQ(grown[0].box.x, object.x - 0.5);
+  EXPECT_DOUBLE_EQ(grown[0].box.y, object.y - 0.5);
+  EXPECT_DOUBLE_EQ(grown[0].box.width, object.width);
+  EXPECT_DOUBLE_EQ(grown[0].box.height, object.height);
+  EXPECT_NEAR(grown[0].evidence, 0.5, 1e-9);
+
+  cfg.grow_box = false;
+  auto core = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(core.size(), 1U);
+  EXPECT_LT(core[0].box.width, 15.0);
+}
+
+TEST(Clustering, TwoClustersOnOneBlobMerge) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  d(cv::Rect(60, 100, 120, 20)).setTo(1.0f);  // one long object
+  cv::RNG rng(9);
+  std::vector<Particle> ps;
+  // Two particle clouds 65 px apart (not one grid component) on the same support blob.
+  add_group(ps, rng, 100, {85, 110}, 2.0, {1, 0}, 1.0f / 200);
+  add_group(ps, rng, 100, {150, 110}, 2.0, {3, 0}, 1.0f / 200);
+  ClusterConfig separate;
+  separate.grow_box = false;
+  ASSERT_EQ(cluster_particles(ps, make_evidence(d), separate).size(), 2U);
+  const auto clusters = cluster_particles(ps, make_evidence(d), ClusterConfig{});
+  ASSERT_EQ(clusters.size(), 1U);
+  EXPECT_EQ(clusters[0].num_particles, 200);
+  EXPECT_NEAR(clusters[0].mass, 1.0, 1e-5);
+  EXPECT_NEAR(clusters[0].velocity.x, 2.0, 1e-5);
+  EXPECT_DOUBLE_EQ(clusters[0].box.width, 120.0);
+}
+
+TEST(Clustering, LightOrStrayParticlesNeitherFormNorBridgeClusters) {
+  cv::RNG rng(13);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {60, 120}, 2.0, {0, 0}, 0.45f / 200);
+  add_group(ps, rng, 200, {200, 120}, 2.0, {0, 0}, 0.45f / 200);
+  // A bridge of low-weight particles between them, and a light group elsewhere.
+  for (int x = 60; x <= 200; ++x) ps.push_back({static_cast<float>(x), 120.0f, 0, 0, 1e-7f});
+  add_group(ps, rng, 20, {160, 30}, 1.0, {0, 0}, 0.001f / 20);
+  ClusterConfig cfg;
+  cfg.grow_box = false;
+  const auto clusters = cluster_particles(ps, empty_evidence(), cfg);
+  ASSERT_EQ(clusters.size(), 2U);
+  // Bridge particles that fall into a group's occupied cells belong to it (a dozen at most).
+  for (const auto& c : clusters) {
+    EXPECT_GE(c.num_particles, 200);
+    EXPECT_LE(c.num_particles, 215);
+    EXPECT_NEAR(c.mass, 0.45, 1e-4);
+    EXPECT_LT(c.box.width, 20.0);
+  }
+}
+
+TEST(Clustering, DropsBoxesLargerThanMaxArea) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  d(cv::Rect(10, 10, 300, 220)).setTo(1.0f);  // residue over most of the frame
+  cv::RNG rng(17);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 500, {160, 120}, 40.0, {0, 0}, 1.0f / 500);
+  ClusterConfig cfg;
+  cfg.max_box_area = 0.5;
+  EXPECT_TRUE(cluster_particles(ps, make_evidence(d), cfg).empty());
+  cfg.max_box_area = 1.0;
+  EXPECT_EQ(cluster_particles(ps, make_evidence(d), cfg).size(), 1U);
+}
+
+TEST(Clustering, ReusedClustererGivesTheSameAnswer) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  d(cv::Rect(100, 80, 40, 30)).setTo(0.5f);
+  const auto ev = make_evidence(d);
+  cv::RNG rng(19);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+  ParticleClusterer clusterer{ClusterConfig{}};
+  const auto first = clusterer.cluster(ps, ev);
+  for (int i = 0; i < 3; ++i) {
+    const auto again = clusterer.cluster(ps, ev);
+    ASSERT_EQ(again.size(), first.size());
+    EXPECT_EQ(again[0].box, first[0].box);
+    EXPECT_EQ(again[0].num_particles, first[0].num_particles);
+  }
+}
+
+TEST(Clustering, BadConfigNamesTheKey) {
+  ClusterConfig c;
+  c.cell = 0;
+  try {
+    ParticleClusterer p(c);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("cluster.cell"), std::string::npos);
+  }
+  c = {};
+  c.min_cell_weight = -1;
+  EXPECT_THROW(ParticleClusterer{c}, ConfigError);
+}
+
+TEST(Clustering, FaintObjectsKeepTheirExtentThroughTheRelativeSupport) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect object(100, 80, 40, 30);
+  d(object).setTo(0.06f);  // fainter than support_threshold (0.08)
+  const auto ev = make_evidence(d);
+  cv::RNG rng(29);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+  ClusterConfig cfg;  // support_relative 0.5: threshold 0.03 here
+  const auto relative = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(relative.size(), 1U);
+  EXPECT_DOUBLE_EQ(relative[0].box.width, object.width);
+  EXPECT_DOUBLE_EQ(relative[0].box.height, object.height);
+  cfg.support_relative = 0.0;
+  const auto fixed = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(fixed.size(), 1U);
+  EXPECT_LT(fixed[0].box.width, 15.0) << "no support above 0.08: the core box";
+}
+
+TEST(Clustering, ThinLinesAttachedToAnObjectAreTrimmed) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect object(100, 80, 40, 30);
+  d(object).setTo(0.5f);
+  d(cv::Rect(139, 20, 1, 200)).setTo(0.5f);  // a one-pixel residue line through its edge
+  cv::RNG rng(31);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {120, 95}, 2.0, {0, 0}, 1.0f / 200);
+  const auto clusters = cluster_particles(ps, make_evidence(d), ClusterConfig{});
+  ASSERT_EQ(clusters.size(), 1U);
+  EXPECT_DOUBLE_EQ(clusters[0].box.y, object.y - 0.5);
+  EXPECT_DOUBLE_EQ(clusters[0].box.height, object.height);
+}
+
+// Beside the band along the border that the previous frame did not see (valid = 0), an
+// object's support is cut off; the box must go on to the frame edge there, and only there.
+TEST(Clustering, BoxesReachTheFrameEdgeAcrossTheUnseenBand) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  d(cv::Rect(8, 100, 20, 30)).setTo(0.5f);    // entering on the left: stops at the band
+  d(cv::Rect(150, 100, 20, 30)).setTo(0.5f);  // in the middle
+  MotionEvidence ev = make_evidence(d);
+  ev.valid(cv::Rect(0, 0, 8, kSize.height)).setTo(0);  // the unseen band, 8 px wide
+  std::vector<Particle> ps;
+  cv::RNG rng(3);
+  add_group(ps, rng, 300, {18, 115}, 4.0, {1, 0}, 1.0f / 600);
+  add_group(ps, rng, 300, {160, 115}, 4.0, {1, 0}, 1.0f / 600);
+  const auto clusters = cluster_particles(ps, ev, ClusterConfig{});
+  ASSERT_EQ(clusters.size(), 2u);
+  for (const auto& c : clusters) {
+    if (c.mean.x < 80) {
+      EXPECT_NEAR(c.box.x, -0.5, 1e-9) << "the entering object's box reaches the left edge";
+      EXPECT_NEAR(c.box.x + c.box.width, 27.5, 1e-9);
+    } else {
+      EXPECT_NEAR(c.box.x, 149.5, 1e-9) << "a box away from the band is left alone";
+      EXPECT_NEAR(c.box.width, 20.0, 1e-9);
+    }
+    EXPECT_NEAR(c.box.y, 99.5, 1e-9);
+    EXPECT_NEAR(c.box.height, 30.0, 1e-9);
+  }
+  // With the band seen (valid everywhere), the entering object's box stays its support.
+  ev.valid.setTo(255);
+  for (const auto& c : cluster_particles(ps, ev, ClusterConfig{})) {
+    if (c.mean.x < 80) {
+      EXPECT_NEAR(c.box.x, 7.5, 1e-9);
+    }
+  }
+}

@@ -1,0 +1,243 @@
+#include <gtest/gtest.h>
+
+#include "egotrack/core/error.hpp"
+#include "egotrack/tracking/track_manager.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+Cluster cluster_at(double cx, double cy, double w = 20, double h = 30, cv::Point2d v = {}) {
+  Cluster c;
+  c.num_particles = 100;
+  c.mass = 0.5;
+  c.mean = {cx, cy};
+  c.box = cv::Rect2d(cx - w / 2, cy - h / 2, w, h);
+  c.velocity = v;
+  c.evidence = 0.5;
+  return c;
+}
+
+EgoMotion still() {
+  EgoMotion e;
+  e.ok = true;
+  return e;
+}
+
+EgoMotion shift(double tx, double ty) {
+  EgoMotion e;
+  e.ok = true;
+  e.warp.params = {1, 0, tx, 0, 1, ty, 0, 0, 0, 0};
+  e.warp.H_cur_prev = cv::Matx33d(1, 0, tx, 0, 1, ty, 0, 0, 1);
+  return e;
+}
+
+const Track* find(const std::vector<Track>& ts, int id) {
+  for (const auto& t : ts) {
+    if (t.id == id) return &t;
+  }
+  return nullptr;
+}
+
+const Track* nearest(const std::vector<Track>& ts, cv::Point2d p) {
+  const Track* best = nullptr;
+  double bd = 1e18;
+  for (const auto& t : ts) {
+    const double d = cv::norm(t.centre - p);
+    if (d < bd) bd = d, best = &t;
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST(TrackManager, IdsStableThroughACrossingFreeSequence) {
+  TrackManager tm{TrackManagerConfig{}};
+  int id_a = -1, id_b = -1;
+  for (int f = 1; f <= 30; ++f) {
+    const cv::Point2d a(20 + 4.0 * f, 50), b(300 - 3.0 * f, 180);
+    const std::vector<Cluster> cs{cluster_at(a.x, a.y), cluster_at(b.x, b.y)};
+    const auto& ts = tm.update(cs, still(), f);
+    ASSERT_EQ(ts.size(), 2U) << "frame " << f;
+    const Track* ta = nearest(ts, a);
+    const Track* tb = nearest(ts, b);
+    ASSERT_NE(ta, tb);
+    if (f == 1) {
+      id_a = ta->id, id_b = tb->id;
+      EXPECT_NE(id_a, id_b);
+    }
+    EXPECT_EQ(ta->id, id_a) << "frame " << f;
+    EXPECT_EQ(tb->id, id_b) << "frame " << f;
+    EXPECT_LT(cv::norm(ta->centre - a), 3.0) << "frame " << f;
+  }
+  const Track* ta = find(tm.tracks(), id_a);
+  ASSERT_NE(ta, nullptr);
+  EXPECT_NEAR(ta->velocity.x, 4.0, 0.1);
+  EXPECT_NEAR(ta->velocity.y, 0.0, 0.1);
+  EXPECT_EQ(ta->age, 29);
+  EXPECT_EQ(ta->hits, 30);
+  EXPECT_EQ(static_cast<int>(ta->trail.size()), TrackManagerConfig{}.trail_length);
+  EXPECT_GT(ta->confidence, 0.95);
+  EXPECT_EQ(tm.confirmed().size(), 2U);
+}
+
+TEST(TrackManager, ConfirmsAfterNHitsAndEndsAfterMMisses) {
+  TrackManagerConfig cfg;
+  cfg.confirm_hits = 3;
+  cfg.max_misses = 4;
+  TrackManager tm{cfg};
+  int f = 0;
+  for (; f < 3; ++f) {
+    const auto& ts = tm.update(std::vector<Cluster>{cluster_at(100 + 2.0 * f, 100)}, still(), f + 1);
+    ASSERT_EQ(ts.size(), 1U);
+    EXPECT_EQ(ts[0].state, f < 2 ? TrackState::Tentative : TrackState::Confirmed) << "hit " << f + 1;
+  }
+  const int id = tm.tracks()[0].id;
+  for (int miss = 1; miss <= 4; ++miss) {
+    const auto& ts = tm.update({}, still(), ++f);
+    ASSERT_EQ(ts.size(), 1U);
+    EXPECT_EQ(ts[0].id, id);
+    EXPECT_EQ(ts[0].misses, miss);
+    EXPECT_EQ(ts[0].state, miss < 4 ? TrackState::Confirmed : TrackState::Ended) << "miss " << miss;
+  }
+  EXPECT_TRUE(tm.confirmed().empty());
+  EXPECT_TRUE(tm.update({}, still(), ++f).empty()) << "an ended track is reported once";
+  // A new object gets a new id: ids are never reused.
+  const auto& ts = tm.update(std::vector<Cluster>{cluster_at(100, 100)}, still(), ++f);
+  ASSERT_EQ(ts.size(), 1U);
+  EXPECT_GT(ts[0].id, id);
+}
+
+TEST(TrackManager, TentativeTracksThatEndAreDroppedSilently) {
+  TrackManagerConfig cfg;
+  cfg.max_misses = 1;
+  TrackManager tm{cfg};
+  tm.update(std::vector<Cluster>{cluster_at(100, 100)}, still(), 1);
+  EXPECT_TRUE(tm.update({}, still(), 2).empty());
+}
+
+TEST(TrackManager, EgoMotionWarpIsAppliedBeforeAssociation) {
+  // The camera pans 80 px a frame (beyond the 60 px gate) while the object walks 2 px a
+  // frame: only carrying the track through the warp keeps its id.
+  auto run = [](bool give_warp) {
+    TrackManager tm{TrackManagerConfig{}};
+    std::vector<int> ids;
+    for (int f = 1; f <= 6; ++f) {
+      const double x = 400 - 80.0 * f + 2.0 * f;
+      const auto& ts = tm.update(std::vector<Cluster>{cluster_at(x, 120)}, give_warp ? shift(-80, 0) : still(), f);
+      const Track* t = nearest(ts, {x, 120});
+      ids.push_back(t->id);
+    }
+    return ids;
+  };
+  const auto with = run(true);
+  for (int id : with) EXPECT_EQ(id, with.front());
+  const auto without = run(false);
+  EXPECT_NE(without.back(), without.front());
+}
+
+TEST(TrackManager, WarpMovesTheBoxAndRemovesEgoMotionFromVelocity) {
+  TrackManager tm{TrackManagerConfig{}};
+  for (int f = 1; f <= 10; ++f) {
+    const double x = 100 + 10.0 * f + 1.0 * f;  // camera adds 10 px/frame, object 1 px/frame
+    tm.update(std::vector<Cluster>{cluster_at(x, 120)}, shift(10, 0), f);
+  }
+  ASSERT_EQ(tm.tracks().size(), 1U);
+  const Track& t = tm.tracks()[0];
+  EXPECT_NEAR(t.velocity.x, 1.0, 0.1) << "own velocity, ego-motion removed";
+  EXPECT_NEAR(t.centre.x, 210.0, 1.0);
+  EXPECT_EQ(t.state, TrackState::Confirmed);
+  // The trail is in the current frame's coordinates: one object step apart, not eleven.
+  ASSERT_GE(t.trail.size(), 2U);
+  EXPECT_NEAR(t.trail.back().x - t.trail[t.trail.size() - 2].x, 1.0, 0.3);
+}
+
+TEST(TrackManager, ZoomScalesTheBox) {
+  TrackManagerConfig cfg;
+  cfg.box_smoothing = 0.9;  // mostly prediction
+  TrackManager tm{cfg};
+  tm.update(std::vector<Cluster>{cluster_at(160, 120, 20, 40)}, still(), 1);
+  EgoMotion zoom;
+  zoom.ok = true;
+  zoom.warp.params = {2, 0, -160, 0, 2, -120, 0, 0, 0, 0};  // x' = 2x - 160: zoom about (160, 120)
+  zoom.warp.H_cur_prev = cv::Matx33d(2, 0, -160, 0, 2, -120, 0, 0, 1);
+  const auto& ts = tm.update(std::vector<Cluster>{cluster_at(160, 120, 40, 80)}, zoom, 2);
+  ASSERT_EQ(ts.size(), 1U);
+  EXPECT_NEAR(ts[0].box.width, 40.0, 1e-9);
+  EXPECT_NEAR(ts[0].box.height, 80.0, 1e-9);
+}
+
+TEST(TrackManager, StaticResidueStaysTentativeMoversAreConfirmed) {
+  TrackManagerConfig cfg;  // min_own_speed 0.5 px/frame by default
+  TrackManager tm{cfg};
+  cv::RNG rng(23);
+  for (int f = 1; f <= 15; ++f) {
+    // Residue: stuck to the scene (moves exactly with the warp), jittering by a pixel.
+    const double rx = 50 + 5.0 * f + rng.uniform(-1.0, 1.0), ry = 60 + rng.uniform(-1.0, 1.0);
+    const double mx = 200 + 5.0 * f + 1.5 * f;  // a walker, 1.5 px/frame of its own
+    tm.update(std::vector<Cluster>{cluster_at(rx, ry), cluster_at(mx, 180)}, shift(5, 0), f);
+  }
+  const auto confirmed = tm.confirmed();
+  ASSERT_EQ(confirmed.size(), 1U);
+  EXPECT_GT(confirmed[0].centre.y, 150.0) << "the walker";
+  EXPECT_EQ(tm.tracks().size(), 2U) << "the residue is still tracked, but tentative";
+
+  cfg.min_own_speed = 0.0;  // the hook off: residue is confirmed too
+  TrackManager plain{cfg};
+  for (int f = 1; f <= 5; ++f) plain.update(std::vector<Cluster>{cluster_at(50, 60)}, still(), f);
+  EXPECT_EQ(plain.confirmed().size(), 1U);
+}
+
+TEST(TrackManager, GateForbidsFarAssociations) {
+  TrackManagerConfig cfg;
+  cfg.gate = 30;
+  TrackManager tm{cfg};
+  tm.update(std::vector<Cluster>{cluster_at(100, 100)}, still(), 1);
+  const int first = tm.tracks()[0].id;
+  const auto& ts = tm.update(std::vector<Cluster>{cluster_at(140, 100)}, still(), 2);
+  ASSERT_EQ(ts.size(), 2U);  // the old track coasting and a new one
+  EXPECT_NE(nearest(ts, {140, 100})->id, first);
+}
+
+TEST(TrackManager, BadConfigNamesTheKey) {
+  TrackManagerConfig c;
+  c.confirm_hits = 0;
+  try {
+    TrackManager tm(c);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("tracks.confirm_hits"), std::string::npos);
+  }
+  c = {};
+  c.min_own_speed = -1;
+  EXPECT_THROW(TrackManager{c}, ConfigError);
+}
+
+// ---- End to end on real footage (shared data; skipped when absent): two-pass ego-motion,
+// test-side compensation, filter, clusters, tracks at half resolution (427x240). Only one
+// object is annotated per DAVIS sequence, so precision can read low; particle precision and
+// recall are what a filter sitting on compensation errors would fail.
+#include <cstdio>
+
+#include "egotrack/io/files.hpp"
+#include "filter_fixture.hpp"
+#include "test_support.hpp"
+
+TEST(TrackingRealFootage, DavisParticlesAndTracksFollowTheObject) {
+  const auto root = egotrack::test::shared_data_dir();
+  if (root.empty()) GTEST_SKIP() << "no shared data";
+  struct Case {
+    const char* name;
+    double min_particle_precision, min_recall;
+  };
+  for (const Case c : {Case{"car-shadow", 0.8, 0.7}, Case{"dance-twirl", 0.8, 0.6}}) {
+    const auto dir = root / "davis" / c.name;
+    if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << dir;
+    const auto run = egotrack::test::run_folder(dir / "JPEGImages", read_mot(dir / "gt.txt"), 0.5, TrackerConfig{});
+    std::printf("%-12s particle precision %.3f  recall %.3f precision %.3f  MOTA %.3f IDF1 %.3f  ids %d\n", c.name,
+                run.particle_precision, run.report.detection.recall, run.report.detection.precision,
+                run.report.mot.mota, run.report.mot.idf1, run.report.mot.track_ids);
+    EXPECT_GT(run.particle_precision, c.min_particle_precision) << c.name;
+    EXPECT_GT(run.report.detection.recall, c.min_recall) << c.name;
+  }
+}
