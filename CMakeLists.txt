@@ -21,6 +21,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio feature
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 # Our own warnings, applied to our targets only: dependencies come in through imported
 # targets, so their headers are system headers and do not warn.
@@ -38,7 +39,9 @@ target_include_directories(egotrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(egotrack PUBLIC ${OpenCV_LIBS} Eigen3::Eigen TBB::tbb)
-target_link_libraries(egotrack PRIVATE fmt::fmt $<BUILD_INTERFACE:egotrack_warnings>)
+# Private headers (src/<stage>/*.hpp) are included as "<stage>/<name>.hpp".
+target_include_directories(egotrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(egotrack PRIVATE fmt::fmt yaml-cpp $<BUILD_INTERFACE:egotrack_warnings>)
 target_compile_features(egotrack PUBLIC cxx_std_20)
 set_target_properties(egotrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

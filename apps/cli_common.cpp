@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
-#include "config_file.hpp"
 #include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
@@ -43,21 +42,25 @@ void add_sequence_options(CLI::App& cmd, SequenceOptions& o) {
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
   cmd.add_option("--config", o.config_file, "YAML configuration (see 'egotrack config --dump')");
   cmd.add_option("--set", o.sets, "Override one configuration key, e.g. --set filter.n_max=8000 (repeatable)");
-  cmd.add_option("--estimator", o.estimator, "Ego-motion estimator: two-pass (default), three-best, ransac, fourier-mellin");
-  cmd.add_option("--model", o.model, "Warp model: affine (default), bilinear, pseudo-perspective, homography, similarity");
-  cmd.add_option("--features", o.features, "Correspondences: klt (default), orb, sift");
+  const TrackerConfig defaults;
+  cmd.add_option("--estimator", o.estimator,
+                 fmt::format("Ego-motion estimator: {} (default {})", enum_choices<EstimatorKind>(),
+                             to_string(defaults.ego.kind)));
+  cmd.add_option("--model", o.model,
+                 fmt::format("Warp model: {} (default {})", enum_choices<WarpModelKind>(), to_string(defaults.ego.model)));
+  cmd.add_option("--features", o.features,
+                 fmt::format("Correspondences: {} (default {})", enum_choices<FeatureKind>(),
+                             to_string(defaults.ego.features.kind)));
   cmd.add_option("--particles", o.particles, "Particle count bounds MIN:MAX for KLD-sampling (default 500:5000)");
   cmd.add_option("--seed", o.seed, "Random seed of the particle filter (default 1)");
   cmd.add_option("--threads", o.threads, "Worker threads (0 = all cores); results do not depend on it");
 }
 
-TrackerConfig TrackerOverrides::apply() const { return apply_app(); }
-
-AppConfig TrackerOverrides::apply_app() const {
-  AppConfig c = load_effective_config(config_file, sets);
-  if (!estimator.empty()) c.ego.kind = parse_estimator_kind(estimator);
-  if (!model.empty()) c.ego.model = parse_warp_model(model);
-  if (!features.empty()) c.ego.features.kind = parse_feature_kind(features);
+Config TrackerOverrides::apply() const {
+  Config c = load_effective_config(config_file, sets);
+  if (!estimator.empty()) c.ego.kind = parse_enum<EstimatorKind>(estimator);
+  if (!model.empty()) c.ego.model = parse_enum<WarpModelKind>(model);
+  if (!features.empty()) c.ego.features.kind = parse_enum<FeatureKind>(features);
   if (!particles.empty()) {
     int lo = 0, hi = 0;
     char colon = 0, extra = 0;
@@ -114,6 +117,6 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
 }
 }  // namespace
 
-nlohmann::json config_to_json(const TrackerConfig& config) { return yaml_to_json(YAML::Load(dump_config_yaml(config))); }
+nlohmann::json config_to_json(const Config& config) { return yaml_to_json(YAML::Load(dump_config_yaml(config))); }
 
 }  // namespace egotrack::cli

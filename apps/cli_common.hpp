@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 
 #include "egotrack/config.hpp"
-#include "config_file.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 
 namespace egotrack::cli {
@@ -34,9 +33,7 @@ struct TrackerOverrides {
   int threads = -1;
   /// The effective configuration: defaults, the config file over them, then the flags given.
   /// Throws ConfigError naming the option or key.
-  [[nodiscard]] TrackerConfig apply() const;
-  /// As apply(), with the sections the tracker does not own (render, detection, eval).
-  [[nodiscard]] AppConfig apply_app() const;
+  [[nodiscard]] Config apply() const;
 };
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o);
 
@@ -45,6 +42,6 @@ cv::Size parse_size(const std::string& text, const std::string& option);
 /// The name of a sequence for output folders: the folder name, or the video's stem.
 std::string sequence_name(const std::filesystem::path& input);
 /// The configuration as JSON (the same keys as the YAML config file).
-nlohmann::json config_to_json(const TrackerConfig& config);
+nlohmann::json config_to_json(const Config& config);
 
 }  // namespace egotrack::cli

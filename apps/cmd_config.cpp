@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "cli.hpp"
-#include "config_file.hpp"
+#include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 
 namespace {
@@ -39,16 +39,16 @@ void setup(CLI::App& app) {
       ->needs(dump);
   dump->excludes(check);
   cmd->callback([options] {
-    using namespace egotrack::cli;
+    using namespace egotrack;
     if (!options->dump && options->check.empty()) {
       throw egotrack::ConfigError("config: give --dump or --check FILE (see egotrack config --help)");
     }
     if (!options->check.empty()) {
-      (void)load_app_config(options->check);
-      if (!global_options().quiet) std::printf("%s: ok\n", options->check.c_str());
+      (void)load_config(options->check);
+      if (!egotrack::cli::global_options().quiet) std::printf("%s: ok\n", options->check.c_str());
       return;
     }
-    const AppConfig config = load_effective_config(options->config, options->overrides);
+    const Config config = load_effective_config(options->config, options->overrides);
     const std::string text = options->format == "markdown" ? dump_config_markdown(config) : dump_config_yaml(config);
     std::fwrite(text.data(), 1, text.size(), stdout);
   });

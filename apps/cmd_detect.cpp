@@ -12,7 +12,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "config_file.hpp"
+#include "egotrack/config.hpp"
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/evidence/threshold_detector.hpp"
 #include "egotrack/registration/estimator.hpp"
@@ -56,7 +56,7 @@ void run_detect(const DetectOptions& o) {
   DetectionConfig dc = load_effective_config(o.overrides.config_file, o.overrides.sets).detection;
   if (o.threshold >= 0) dc.threshold = o.threshold;
   if (o.min_pixels >= 0) dc.min_pixels = o.min_pixels;
-  if (!o.edge_source.empty()) dc.edge_source = parse_edge_mask_source(o.edge_source);
+  if (!o.edge_source.empty()) dc.edge_source = parse_enum<EdgeMaskSource>(o.edge_source);
   if (o.no_edge_mask) dc.edge_mask = false;
   validate(dc);
 

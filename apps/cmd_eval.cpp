@@ -14,7 +14,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "config_file.hpp"
+#include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/io/files.hpp"
@@ -187,7 +187,7 @@ void run(const EvalArgs& a) {
     if (a.gt.empty()) throw ConfigError("--gt is required with --tracks / --boxes");
     if (a.tracks.empty() == a.boxes.empty()) throw ConfigError("--gt needs exactly one of --tracks and --boxes");
     EvaluationOptions o;
-    static_cast<EvaluationConfig&>(o) = cli::load_effective_config(a.config_file, a.sets).eval;
+    static_cast<EvaluationConfig&>(o) = load_effective_config(a.config_file, a.sets).eval;
     if (a.has_iou) o.iou = a.iou;
     if (a.has_omega_b) o.omega_b = a.omega_b;
     if (a.has_omega_g) o.omega_g = a.omega_g;

@@ -18,7 +18,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "config_file.hpp"
+#include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
@@ -89,7 +89,7 @@ void run_stereo_eval(const StereoEvalOptions& o) {
   const fs::path right_dir = o.right.empty() ? dir / "right" : fs::path(o.right);
   const fs::path calib_path = o.calib.empty() ? dir / "calib.yaml" : fs::path(o.calib);
   const StereoCalib calib = read_stereo_calib(calib_path);
-  const AppConfig config = load_effective_config(o.config_file, o.sets);
+  const Config config = load_effective_config(o.config_file, o.sets);
   const std::vector<CameraPose> poses = read_camera_gt_csv(dir / "camera_gt.csv");
   auto pose_of = [&](int index) -> const CameraPose& {
     for (const auto& p : poses) {

@@ -14,7 +14,7 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "config_file.hpp"
+#include "egotrack/config.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/io/frame_sequence.hpp"
@@ -187,7 +187,7 @@ Tracker make_tracker(const TrackOptions& o, const TrackerConfig& config) {
 }
 
 /// Runs one sequence; returns its summary (also written to plan.summary).
-json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::path& input, const OutputPlan& plan,
+json run_sequence(const TrackOptions& o, const Config& app_config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
   const TrackerConfig& config = app_config;
   FrameSequence frames(input, o.sequence.frame_options(o.strict));
@@ -354,7 +354,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
                {"tracks", confirmed_ids.size()},
                {"interrupted", interrupted},
                {"outputs", outputs},
-               {"config", config_to_json(config)}};
+               {"config", config_to_json(app_config)}};
   if (!plan.summary.empty()) {
     AtomicFile out(plan.summary);
     out.stream() << summary.dump(2) << '\n';
@@ -365,7 +365,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
 
 void run_track(const TrackOptions& o) {
   StopRequest::install();
-  const AppConfig app_config = o.overrides.apply_app();
+  const Config app_config = o.overrides.apply();
   const bool with_stereo = stereo_requested(o);
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));

@@ -1,5 +1,7 @@
 #include "egotrack/tracker.hpp"
 
+#include "core/config_walk.hpp"
+
 #include <chrono>
 #include <optional>
 
@@ -24,6 +26,8 @@ double ms_since(Clock::time_point start) {
 }
 
 }  // namespace
+
+void validate(const TrackerConfig& c) { config_walk::check_keys(c); }
 
 std::vector<Track> TrackerResult::confirmed() const {
   std::vector<Track> out;

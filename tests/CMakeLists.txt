@@ -13,8 +13,9 @@ file(GLOB_RECURSE EGOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 foreach(src ${EGOTRACK_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_link_libraries(${name} PRIVATE egotrack::egotrack GTest::gtest_main egotrack_warnings)
+  # Tests may include the library's private headers (src/<stage>/*.hpp) to test its internals.
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE egotrack::egotrack GTest::gtest_main fmt::fmt yaml-cpp egotrack_warnings)
   target_compile_definitions(${name} PRIVATE
     EGOTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     EGOTRACK_BINARY_DIR="${PROJECT_BINARY_DIR}"

@@ -5,11 +5,55 @@
 #include <memory>
 #include <vector>
 
-#include "egotrack/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/core/config_keys.hpp"
 #include "egotrack/core/types.hpp"
+#include "egotrack/evidence/config.hpp"
+#include "egotrack/registration/config.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/stereo/config.hpp"
+#include "egotrack/tracking/config.hpp"
 
 namespace egotrack {
+
+/// Everything the pipeline runs on: each stage's settings, and how the stages are joined.
+struct TrackerConfig {
+  static constexpr std::string_view key_path = "";
+  EstimatorConfig ego;
+  CompensationConfig compensation;
+  ParticleFilterConfig filter;
+  ClusterConfig cluster;
+  TrackManagerConfig tracks;
+  /// Regions of the previous frame's confirmed tracks, so that a large moving object cannot
+  /// pull the camera's warp onto itself (EgoMotionEstimator::set_excluded_regions). Off by
+  /// default: on DAVIS it helps where the track box is right (car-shadow) and hurts where it
+  /// is too big (scooter-black), docs/tracking.md.
+  bool exclude_tracked = false;
+  double exclude_margin = 0.1;
+  int threads = 0;
+  DetectionConfig detection;  ///< Thoduka et al.'s threshold detector (the detect path).
+  StereoConfig stereo;        ///< Min & Huang's stereo residual flow (the stereo path).
+};
+
+template <class Keys>
+void describe(Keys& k, TrackerConfig& c) {
+  k.section(c.ego, "ego", "Ego-motion estimation: correspondences and the warp fitted to them.");
+  k.section(c.compensation, "compensation", "Ego-motion-compensated difference image (the motion evidence).");
+  k.section(c.filter, "filter", "Adaptive particle filter (Jung & Sukhatme's Eq. 7-9, KLD-sampling after Fox 2003).");
+  k.section(c.cluster, "cluster", "Clustering of particles into object boxes.");
+  k.section(c.tracks, "tracks", "Track management: association, confirmation, smoothing.");
+  k(c.exclude_tracked, "exclude_tracked", "Take no ego-motion features inside the confirmed tracks of the previous frame.");
+  k(c.exclude_margin, "exclude_margin", "Grow each excluded track box by this share of its size on every side.", share());
+  k(c.threads, "threads", "Worker threads; 0 = all cores. Results do not depend on it.", non_negative());
+  k.section(c.detection, "detection",
+            "Thoduka et al.'s threshold detection over the compensated difference: threshold, edge mask, morphology, "
+            "blobs.");
+  k.section(c.stereo, "stereo",
+            "Min & Huang's stereo-motion fusion: SGBM disparity, mixed flow, visual odometry, residual flow "
+            "(docs/stereo.md).");
+}
+
+/// Throws ConfigError naming the first bad key of any stage.
+void validate(const TrackerConfig& c);
 
 /// Wall time of each stage for one frame, milliseconds.
 struct StageTimes {

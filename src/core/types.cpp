@@ -17,26 +17,6 @@ int num_params(WarpModelKind model) {
   return 0;
 }
 
-std::string_view to_string(WarpModelKind model) {
-  switch (model) {
-    case WarpModelKind::Similarity: return "similarity";
-    case WarpModelKind::Affine: return "affine";
-    case WarpModelKind::Bilinear: return "bilinear";
-    case WarpModelKind::PseudoPerspective: return "pseudo-perspective";
-    case WarpModelKind::Homography: return "homography";
-  }
-  return "unknown";
-}
-
-WarpModelKind parse_warp_model(std::string_view name) {
-  for (auto m : {WarpModelKind::Similarity, WarpModelKind::Affine, WarpModelKind::Bilinear,
-                 WarpModelKind::PseudoPerspective, WarpModelKind::Homography}) {
-    if (name == to_string(m)) return m;
-  }
-  throw ConfigError("unknown warp model '" + std::string(name) +
-                    "' (expected affine, bilinear, pseudo-perspective, homography or similarity)");
-}
-
 Warp Warp::identity(WarpModelKind model) {
   Warp w;
   w.model = model;

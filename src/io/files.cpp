@@ -246,7 +246,7 @@ std::vector<EgoCsvRow> read_ego_csv(const std::filesystem::path& path) {
       EgoCsvRow row;
       row.frame = to_int(f[0], "frame");
       try {
-        row.model = parse_warp_model(f[1]);
+        row.model = parse_enum<WarpModelKind>(f[1]);
       } catch (const std::exception& e) {
         throw LineError{fmt::format("model: {}", e.what())};
       }

@@ -143,8 +143,8 @@ TEST(ThresholdDetector, UntrustedEvidenceGivesNoBoxesAndBadInputThrows) {
   bad = DetectionConfig{};
   bad.canny_high = 10;
   EXPECT_THROW(ThresholdDetector{bad}, ConfigError);
-  EXPECT_EQ(parse_edge_mask_source("threshold"), EdgeMaskSource::Threshold);
-  EXPECT_THROW((void)parse_edge_mask_source("canny"), ConfigError);
+  EXPECT_EQ(parse_enum<EdgeMaskSource>("threshold"), EdgeMaskSource::Threshold);
+  EXPECT_THROW((void)parse_enum<EdgeMaskSource>("canny"), ConfigError);
 }
 
 // ---------------------------------------------------------------------------------------

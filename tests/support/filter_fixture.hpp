@@ -12,7 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/tracking/clustering.hpp"
-#include "egotrack/config.hpp"
+#include "egotrack/tracker.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/tracking/particle_model.hpp"

@@ -386,8 +386,8 @@ TEST(Render, BadConfigNamesTheKey) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("render.particle_radius"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(parse_color_map("inferno"), ColorMapKind::Inferno);
-  EXPECT_THROW((void)parse_color_map("rainbow-ish"), ConfigError);
+  EXPECT_EQ(parse_enum<ColorMapKind>("inferno"), ColorMapKind::Inferno);
+  EXPECT_THROW((void)parse_enum<ColorMapKind>("rainbow-ish"), ConfigError);
 }
 
 TEST(Render, GreyOnlyFramesAndEvidenceOfTheWrongSize) {

@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace egotrack {
 
@@ -17,6 +18,14 @@ struct InputError : std::runtime_error {
 /// A configuration value out of range, or an unknown name. The message names the key.
 struct ConfigError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
+  /// With the full key the message is about ("ego.features.klt_window"), so that a file
+  /// reader can point at the line that set it.
+  ConfigError(const std::string& message, std::string key) : std::invalid_argument(message), key_(std::move(key)) {}
+  /// The full key, or empty when the error is not about one key.
+  [[nodiscard]] const std::string& key() const noexcept { return key_; }
+
+ private:
+  std::string key_;
 };
 
 }  // namespace egotrack

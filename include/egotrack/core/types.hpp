@@ -15,9 +15,12 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
+
+#include "egotrack/core/enum_names.hpp"
 
 namespace egotrack {
 
@@ -42,13 +45,19 @@ enum class WarpModelKind : std::uint8_t {
   Homography,         ///< 8 parameters: h11..h32 with h33 = 1.
 };
 
+template <>
+struct EnumNames<WarpModelKind> {
+  static constexpr std::string_view what = "warp model";
+  static constexpr std::array<std::pair<WarpModelKind, std::string_view>, 5> names{
+      {{WarpModelKind::Affine, "affine"},
+       {WarpModelKind::Bilinear, "bilinear"},
+       {WarpModelKind::PseudoPerspective, "pseudo-perspective"},
+       {WarpModelKind::Homography, "homography"},
+       {WarpModelKind::Similarity, "similarity"}}};
+};
+
 /// Number of parameters of a model.
 [[nodiscard]] int num_params(WarpModelKind model);
-/// Command-line name of a model: "affine", "bilinear", "pseudo-perspective", "homography",
-/// "similarity".
-[[nodiscard]] std::string_view to_string(WarpModelKind model);
-/// Inverse of to_string; throws ConfigError naming the value when it is not a model name.
-[[nodiscard]] WarpModelKind parse_warp_model(std::string_view name);
 
 /// A warp that maps a pixel of the previous frame to its place in the current frame.
 ///

@@ -20,7 +20,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/evaluation/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -15,7 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/tracker.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/files.hpp"

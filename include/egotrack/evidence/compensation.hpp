@@ -5,7 +5,7 @@
 
 #include <memory>
 
-#include "egotrack/config.hpp"
+#include "egotrack/evidence/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

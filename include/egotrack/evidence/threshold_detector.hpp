@@ -11,7 +11,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/evidence/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -15,7 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/io/imu.hpp"
 #include "egotrack/core/types.hpp"

@@ -10,7 +10,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/registration/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "egotrack/config.hpp"
+#include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"

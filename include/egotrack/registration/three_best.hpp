@@ -7,7 +7,7 @@
 #include <optional>
 #include <string_view>
 
-#include "egotrack/config.hpp"
+#include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"

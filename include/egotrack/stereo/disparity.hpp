@@ -14,7 +14,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/stereo/config.hpp"
 
 namespace egotrack {
 

@@ -22,7 +22,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/stereo/config.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
 #include "egotrack/stereo/disparity.hpp"
 

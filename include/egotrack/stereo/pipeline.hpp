@@ -10,7 +10,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/stereo/config.hpp"
 #include "egotrack/stereo/disparity.hpp"
 #include "egotrack/stereo/odometry.hpp"
 #include "egotrack/core/types.hpp"

@@ -9,7 +9,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/tracking/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -31,7 +31,7 @@
 #include <tbb/parallel_invoke.h>
 #include <tbb/partitioner.h>
 
-#include "egotrack/config.hpp"
+#include "egotrack/tracking/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/types.hpp"
 

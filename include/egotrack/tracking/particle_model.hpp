@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "egotrack/config.hpp"
+#include "egotrack/tracking/config.hpp"
 #include "egotrack/tracking/particle_filter.hpp"
 #include "egotrack/core/types.hpp"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "egotrack/core/assignment.hpp"
-#include "egotrack/config.hpp"
+#include "egotrack/tracking/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -43,7 +43,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
+#include "egotrack/video/config.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -2,12 +2,6 @@
 // the egotrack config command and docs/configuration.md.
 #include <gtest/gtest.h>
 
-// The pieces under test live in apps/ (egotrack_appcore); without the program there is
-// nothing to test.
-#if !__has_include("config_file.hpp")
-TEST(ConfigFile, NeedsTheProgram) { GTEST_SKIP() << "built with EGOTRACK_BUILD_APP=OFF"; }
-#else
-
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -22,13 +16,12 @@ TEST(ConfigFile, NeedsTheProgram) { GTEST_SKIP() << "built with EGOTRACK_BUILD_A
 #include <utility>
 #include <vector>
 
-#include "config_file.hpp"
+#include "core/config_codec.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "test_support.hpp"
 
 using namespace egotrack;
-using namespace egotrack::cli;
 
 namespace {
 
@@ -74,12 +67,12 @@ struct DerivedProbe : Probe {
 static_assert(members<DerivedProbe>() == 2);  // the base counts as one
 
 // Every config struct and where it sits in the file. A struct added to TrackerConfig or
-// AppConfig changes its member count and fails EveryFieldIsInTheTable until it is listed
+// Config changes its member count and fails EveryFieldIsInTheTable until it is listed
 // here and in the table.
 std::map<std::string, std::size_t> struct_members() {
   return {
-      // The root holds TrackerConfig's members and AppConfig's own (the base is one of them).
-      {"", members<TrackerConfig>() + members<AppConfig>() - 1},
+      // The root holds TrackerConfig's members and Config's own (the base is one of them).
+      {"", members<TrackerConfig>() + members<Config>() - 1},
       {"ego", members<EstimatorConfig>()},
       {"ego.features", members<FeatureConfig>()},
       {"ego.two_pass", members<TwoPassConfig>()},
@@ -152,13 +145,91 @@ void write_text(const std::filesystem::path& p, const std::string& text) { std::
 
 }  // namespace
 
+// A stage that exists only in this test: its keys are described beside its struct, as a
+// real stage's are, and nothing else knows them.
+namespace probe_stage {
+struct ProbeConfig {
+  static constexpr std::string_view key_path = "probe";
+  int answer = 42;
+  egotrack::FeatureKind kind = egotrack::FeatureKind::Orb;
+};
+template <class Keys>
+void describe(Keys& k, ProbeConfig& c) {
+  k(c.answer, "answer", "A key that exists only in its stage's description.", egotrack::in(1, 100));
+  k(c.kind, "kind", "An enum key of that stage.");
+}
+// The program's configuration with the probe stage added, as a new stage would be.
+struct ProbeRoot : egotrack::Config {
+  ProbeConfig probe;
+};
+template <class Keys>
+void describe(Keys& k, ProbeRoot& c) {
+  describe(k, static_cast<egotrack::Config&>(c));
+  k.section(c.probe, "probe", "A stage of the test.");
+}
+// A section whose struct says it lives elsewhere.
+struct MisplacedRoot {
+  ProbeConfig other;
+};
+template <class Keys>
+void describe(Keys& k, MisplacedRoot& c) {
+  k.section(c.other, "other", "key_path says probe");
+}
+}  // namespace probe_stage
+
+TEST(ConfigFile, AKeyOfAStageReachesEveryCodec) {
+  // The codec behind config.hpp (and so behind --config, --set, config --dump and the docs
+  // table), instantiated on a root with one more stage: the new key appears everywhere
+  // without a line of code outside its stage's describe().
+  using Codec = config_codec::Codec<probe_stage::ProbeRoot>;
+  const Codec& codec = Codec::instance();
+  const auto& keys = codec.keys();
+  const auto it = std::find_if(keys.begin(), keys.end(), [](const ConfigKey& k) { return k.key == "probe.answer"; });
+  ASSERT_NE(it, keys.end());
+  EXPECT_EQ(it->doc, "A key that exists only in its stage's description.");
+  EXPECT_EQ(it->kind, ValueKind::Integer);
+  EXPECT_EQ(keys.size(), config_keys().size() + 2);
+
+  // The docs table.
+  const std::string table = codec.dump_markdown({});
+  EXPECT_NE(table.find("| `probe.answer` | `42` | A key that exists only in its stage's description. Must lie in [1, 100]. |"),
+            std::string::npos)
+      << table;
+  EXPECT_NE(table.find("| `probe.kind` | `orb` | An enum key of that stage. One of: klt, orb, sift. |"), std::string::npos);
+
+  // The YAML round trip.
+  probe_stage::ProbeRoot changed;
+  changed.probe.answer = 7;
+  changed.probe.kind = FeatureKind::Sift;
+  const std::string yaml = codec.dump_yaml(changed);
+  EXPECT_NE(yaml.find("\nprobe:\n  # A key that exists only"), std::string::npos) << yaml;
+  const auto back = codec.parse_yaml(yaml, "probe.yaml", {});
+  EXPECT_EQ(back.probe.answer, 7);
+  EXPECT_EQ(back.probe.kind, FeatureKind::Sift);
+  EXPECT_EQ(codec.dump_yaml(back), yaml);
+  EXPECT_EQ(codec.parse_yaml("probe: {answer: 9}\n", "probe.yaml", {}).probe.answer, 9);
+
+  // --set, as the program applies it, and the key's bounds in validate()'s message.
+  EXPECT_EQ(codec.effective({}, {"probe.answer=11", "probe.kind=klt"}).probe.answer, 11);
+  EXPECT_EQ(codec.get(codec.effective({}, {"probe.kind=klt"}), "probe.kind"), "klt");
+  const std::string e = error_of([&] { (void)codec.effective({}, {"probe.answer=500"}); });
+  EXPECT_NE(e.find("probe.answer (500) must lie in [1, 100]"), std::string::npos) << e;
+  const std::string line = error_of([&] { (void)codec.parse_yaml("probe:\n  answer: 0\n", "p.yaml", {}); });
+  EXPECT_NE(line.find("p.yaml:2: probe.answer (0) must lie in [1, 100]"), std::string::npos) << line;
+  EXPECT_NE(error_of([&] { (void)codec.effective({}, {"probe.kind=surf"}); }).find("probe.kind must be one of klt, orb, sift"),
+            std::string::npos);
+
+  // A struct validated alone names its keys by key_path, so it must sit there.
+  EXPECT_THROW((void)config_codec::Codec<probe_stage::MisplacedRoot>::instance(), std::logic_error);
+}
+
 TEST(ConfigFile, DefaultsDumpAndReadBackToTheSameConfig) {
-  const std::string dumped = dump_config_yaml(AppConfig{});
-  const AppConfig loaded = parse_config_yaml(dumped, "defaults.yaml");
+  const std::string dumped = dump_config_yaml(Config{});
+  const Config loaded = parse_config_yaml(dumped, "defaults.yaml");
   EXPECT_EQ(dump_config_yaml(loaded), dumped);
   // Read over a base that differs everywhere: the dump must set every key, not rely on
   // the defaults of the base.
-  AppConfig base;
+  Config base;
   for (const ConfigKey& k : config_keys()) set_config_value(base, k.key, other_value(k, get_config_value(base, k.key)));
   ASSERT_NE(dump_config_yaml(base), dumped);
   EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "defaults.yaml", base)), dumped);
@@ -184,7 +255,7 @@ TEST(ConfigFile, ChangedFieldsSurviveTheRoundTrip) {
       "  diff_colormap: bone\n"
       "eval:\n"
       "  classes: [1, 2, 7]\n";
-  const AppConfig c = parse_config_yaml(text, "changed.yaml");
+  const Config c = parse_config_yaml(text, "changed.yaml");
   EXPECT_EQ(c.ego.kind, EstimatorKind::Ransac);
   EXPECT_EQ(c.ego.model, WarpModelKind::Homography);
   EXPECT_EQ(c.ego.features.kind, FeatureKind::Orb);
@@ -200,12 +271,12 @@ TEST(ConfigFile, ChangedFieldsSurviveTheRoundTrip) {
   EXPECT_EQ(c.render.diff_colormap, ColorMapKind::Bone);
   EXPECT_EQ(c.eval.classes, (std::vector<int>{1, 2, 7}));
   // Keys left out keep their defaults.
-  const AppConfig d;
+  const Config d;
   EXPECT_EQ(c.filter.n_min, d.filter.n_min);
   EXPECT_EQ(c.ego.features.klt_window, d.ego.features.klt_window);
   EXPECT_EQ(c.tracks.gate, d.tracks.gate);
 
-  const AppConfig again = parse_config_yaml(dump_config_yaml(c), "again.yaml");
+  const Config again = parse_config_yaml(dump_config_yaml(c), "again.yaml");
   EXPECT_EQ(dump_config_yaml(again), dump_config_yaml(c));
   EXPECT_EQ(again.ego.features.quality_level, 0.0123456789012345);
   EXPECT_EQ(again.filter.seed, 4000000000u);
@@ -216,15 +287,15 @@ TEST(ConfigFile, ChangedFieldsSurviveTheRoundTrip) {
 }
 
 TEST(ConfigFile, AbsentKeysKeepTheBase) {
-  AppConfig base;
+  Config base;
   base.filter.n_max = 9000;
   base.tracks.gate = 12.5;
-  const AppConfig c = parse_config_yaml("filter: {n_min: 600}\n", "part.yaml", base);
+  const Config c = parse_config_yaml("filter: {n_min: 600}\n", "part.yaml", base);
   EXPECT_EQ(c.filter.n_min, 600);
   EXPECT_EQ(c.filter.n_max, 9000);
   EXPECT_EQ(c.tracks.gate, 12.5);
   // Dotted keys may be written flat, and count as the same key as the nested form.
-  const AppConfig flat = parse_config_yaml("filter.n_max: 7000\nego: {features.kind: sift}\n", "flat.yaml");
+  const Config flat = parse_config_yaml("filter.n_max: 7000\nego: {features.kind: sift}\n", "flat.yaml");
   EXPECT_EQ(flat.filter.n_max, 7000);
   EXPECT_EQ(flat.ego.features.kind, FeatureKind::Sift);
   EXPECT_THROW((void)parse_config_yaml("filter.n_max: 7000\nfilter: {n_max: 6000}\n", "twice.yaml"), ConfigError);
@@ -240,9 +311,9 @@ TEST(ConfigFile, DoublesRoundTripExactly) {
   std::vector<double> values{0.0, 1.0, 0.1, 1.0 / 3.0, 5e-324, 1e300, 123456789.0, 1e16, 2.5e-5};
   for (int i = 0; i < 200; ++i) values.push_back(mantissa(rng) * std::pow(10.0, exponent(rng)));
   for (const double v : values) {
-    AppConfig c;
+    Config c;
     c.compensation.gradient_suppression = v;  // any non-negative double is valid here
-    const AppConfig back = parse_config_yaml(dump_config_yaml(c), "doubles.yaml");
+    const Config back = parse_config_yaml(dump_config_yaml(c), "doubles.yaml");
     ASSERT_EQ(back.compensation.gradient_suppression, v) << get_config_value(c, "compensation.gradient_suppression");
   }
 }
@@ -275,11 +346,11 @@ TEST(ConfigFile, EveryFieldIsInTheTable) {
 TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
   // Each key, changed alone, changes exactly one line of the dump, the one with its name, and
   // reads back: so no two keys share a field and dump and load agree on every field.
-  const AppConfig defaults;
+  const Config defaults;
   const std::vector<std::string> base_lines = lines_of(dump_config_yaml(defaults));
   for (const ConfigKey& k : config_keys()) {
     SCOPED_TRACE(k.key);
-    AppConfig c;
+    Config c;
     const std::string value = other_value(k, get_config_value(c, k.key));
     set_config_value(c, k.key, value);
     const std::string dumped = dump_config_yaml(c);
@@ -296,7 +367,7 @@ TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
     EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "one.yaml")), dumped);
   }
   // All changed together (validates: the choices were picked to be compatible).
-  AppConfig all;
+  Config all;
   for (const ConfigKey& k : config_keys()) set_config_value(all, k.key, other_value(k, get_config_value(all, k.key)));
   const std::string dumped = dump_config_yaml(all);
   EXPECT_EQ(dump_config_yaml(parse_config_yaml(dumped, "all.yaml")), dumped);
@@ -304,7 +375,7 @@ TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
 
 TEST(ConfigFile, DumpHasACommentLinePerKeyAndNestedMaps) {
   // Rebuild each key's dotted path from the indentation of the dump.
-  const std::vector<std::string> lines = lines_of(dump_config_yaml(AppConfig{}));
+  const std::vector<std::string> lines = lines_of(dump_config_yaml(Config{}));
   std::map<std::string, std::size_t> key_line;
   std::vector<std::string> path;
   for (std::size_t i = 0; i < lines.size(); ++i) {
@@ -354,7 +425,7 @@ TEST(ConfigFile, UnknownKeyNamesTheKeyAndTheFile) {
   const auto dir = test::scratch("config_file_unknown");
   const auto file = dir / "bad key.yaml";
   write_text(file, "tracks:\n  gate: 30\n  max_mises: 2\n");
-  e = error_of([&] { (void)load_config_yaml(file); });
+  e = error_of([&] { (void)load_config(file); });
   EXPECT_NE(e.find(file.string() + ":3: unknown key 'tracks.max_mises'"), std::string::npos) << e;
 }
 
@@ -422,8 +493,8 @@ TEST(ConfigFile, OutOfRangeFailsWithValidatesMessage) {
 }
 
 TEST(ConfigFile, BadFilesAreInputErrors) {
-  EXPECT_THROW((void)load_config_yaml("/nonexistent/egotrack.yaml"), InputError);
-  const std::string e = error_of([] { (void)load_config_yaml("/nonexistent/egotrack.yaml"); });
+  EXPECT_THROW((void)load_config("/nonexistent/egotrack.yaml"), InputError);
+  const std::string e = error_of([] { (void)load_config("/nonexistent/egotrack.yaml"); });
   EXPECT_NE(e.find("/nonexistent/egotrack.yaml"), std::string::npos) << e;
   EXPECT_THROW((void)parse_config_yaml("filter: [\n", "cfg.yaml"), InputError);
   EXPECT_THROW((void)parse_config_yaml("- 1\n- 2\n", "cfg.yaml"), InputError);
@@ -432,12 +503,12 @@ TEST(ConfigFile, BadFilesAreInputErrors) {
 TEST(ConfigFile, OverridesApplyAfterTheFile) {
   const auto dir = test::scratch("config_file_overrides");
   write_text(dir / "cfg.yaml", "filter: {n_min: 600, n_max: 7000}\nego: {kind: ransac}\n");
-  const AppConfig c = load_effective_config(dir / "cfg.yaml", {"filter.n_max=8000", "ego.features.kind=sift"});
+  const Config c = load_effective_config(dir / "cfg.yaml", {"filter.n_max=8000", "ego.features.kind=sift"});
   EXPECT_EQ(c.filter.n_min, 600);
   EXPECT_EQ(c.filter.n_max, 8000);
   EXPECT_EQ(c.ego.kind, EstimatorKind::Ransac);
   EXPECT_EQ(c.ego.features.kind, FeatureKind::Sift);
-  EXPECT_EQ(load_effective_config({}, {}).filter.n_max, AppConfig{}.filter.n_max);
+  EXPECT_EQ(load_effective_config({}, {}).filter.n_max, Config{}.filter.n_max);
   EXPECT_THROW((void)load_effective_config({}, {"filter.n_maxx=3"}), ConfigError);
   EXPECT_THROW((void)load_effective_config({}, {"filter.n_max"}), ConfigError);
   const std::string e = error_of([] { (void)load_effective_config({}, {"filter.n_max=100"}); });
@@ -448,7 +519,7 @@ TEST(ConfigFile, OverridesApplyAfterTheFile) {
 TEST(ConfigFile, DocsTableIsGeneratedFromTheTable) {
   const std::string doc = read_text(test::source_dir() / "docs" / "configuration.md");
   ASSERT_FALSE(doc.empty()) << "docs/configuration.md missing";
-  const std::string table = dump_config_markdown(AppConfig{});
+  const std::string table = dump_config_markdown(Config{});
   EXPECT_NE(doc.find(table), std::string::npos)
       << "docs/configuration.md is out of date: replace its key table with the output of\n"
          "  build/bin/egotrack config --dump --format markdown\n";
@@ -459,14 +530,14 @@ TEST(ConfigCommand, DumpCheckAndErrors) {
   const auto dir = test::scratch("config_command");
   const std::string cli = test::cli().string();
   ASSERT_EQ(test::run(cli + " config --dump > " + (dir / "dump.yaml").string()), 0);
-  EXPECT_EQ(read_text(dir / "dump.yaml"), dump_config_yaml(AppConfig{}));
+  EXPECT_EQ(read_text(dir / "dump.yaml"), dump_config_yaml(Config{}));
 
   write_text(dir / "mine.yaml", "filter:\n  n_max: 8000\n");
   ASSERT_EQ(test::run(cli + " config --dump --config " + (dir / "mine.yaml").string() + " > " +
                       (dir / "mine-dump.yaml").string()),
             0);
-  EXPECT_EQ(load_config_yaml(dir / "mine-dump.yaml").filter.n_max, 8000);
-  EXPECT_EQ(load_app_config(dir / "mine-dump.yaml").render.panels, AppConfig{}.render.panels);
+  EXPECT_EQ(load_config(dir / "mine-dump.yaml").filter.n_max, 8000);
+  EXPECT_EQ(load_config(dir / "mine-dump.yaml").render.panels, Config{}.render.panels);
   EXPECT_EQ(test::run(cli + " config --check " + (dir / "mine-dump.yaml").string() + " > /dev/null"), 0);
 
   write_text(dir / "bad.yaml", "filter:\n  n_maxx: 8000\n");
@@ -477,4 +548,3 @@ TEST(ConfigCommand, DumpCheckAndErrors) {
   EXPECT_NE(test::run(cli + " config > /dev/null 2>&1"), 0);
 }
 
-#endif  // __has_include("config_file.hpp")

@@ -1,0 +1,126 @@
+#pragma once
+/// @file evidence/config.hpp
+/// Settings of the motion evidence: the ego-compensated difference, and Thoduka et al.'s
+/// threshold detector over it, with the description of their keys (core/config_keys.hpp).
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <utility>
+
+#include "egotrack/core/config_keys.hpp"
+#include "egotrack/core/enum_names.hpp"
+
+namespace egotrack {
+
+/// The compensated difference (MotionEvidence).
+struct CompensationConfig {
+  static constexpr std::string_view key_path = "compensation";
+  int margin = 4;
+  int blur = 3;
+  double noise_floor = 0.04;
+  /// Parallax and sub-pixel misregistration light up strong gradients of the warped frame:
+  /// d' = d * g0 / (g0 + |grad|). 20 raised DAVIS recall and precision and most generated
+  /// sequences' F1 (docs/tracking.md, "Parallax residue").
+  double gradient_suppression = 20.0;
+  bool keep_raw_diff = true;
+};
+
+template <class Keys>
+void describe(Keys& k, CompensationConfig& c) {
+  k(c.margin, "margin", "Shrink the valid region R by this many pixels.", non_negative());
+  k(c.blur, "blur", "Gaussian blur kernel side applied before differencing (0 = off).", at_least(3).odd().or_zero());
+  k(c.noise_floor, "noise_floor", "Differences below this (in [0, 1]) are set to 0.", in_closed_open(0, 1));
+  k(c.gradient_suppression, "gradient_suppression",
+    "Damp differences at strong gradients of the warped frame: d * g0 / (g0 + |grad|) with g0 this value (0 = off).",
+    non_negative());
+  k(c.keep_raw_diff, "keep_raw_diff", "Also compute the uncompensated difference (for panels).");
+}
+
+/// Where the threshold detector's edge mask finds its straight edges.
+enum class EdgeMaskSource : std::uint8_t {
+  Frame,      ///< Canny on the current frame, kept where the warped previous frame has an edge
+              ///< too (within edge_band): scene edges that misregistration lights up.
+  Threshold,  ///< Thoduka et al.'s literal variant: the thresholded difference's own blobs.
+};
+template <>
+struct EnumNames<EdgeMaskSource> {
+  static constexpr std::string_view what = "detection.edge_source";
+  static constexpr std::array<std::pair<EdgeMaskSource, std::string_view>, 2> names{
+      {{EdgeMaskSource::Frame, "frame"}, {EdgeMaskSource::Threshold, "threshold"}}};
+};
+
+/// Thoduka et al.'s threshold detection (seed 000, 3.II) over the compensated difference:
+/// threshold, edge mask, morphology, clustering into blobs, boxes filtered by size and fill.
+struct DetectionConfig {
+  static constexpr std::string_view key_path = "detection";
+  /// The quantile is read from a histogram of I_d (no pixel sort).
+  double threshold = 0.06;
+  double quantile = 0.9;
+  double noise_factor = 2.0;
+  /// Not in Thoduka et al.: a shift-tolerant gate against misregistration. A pixel is
+  /// "unexplained" when cur lies outside the range the warped previous frame takes over
+  /// shifts of up to this much (linear between a pixel and its 8 neighbours) and that frame
+  /// outside the same range of cur. Needs MotionEvidence::warped_prev (else skipped).
+  double shift_tolerance = 1.0;
+  double gate_min_share = 0.1;
+  int gate_blur = 3;
+  bool edge_mask = true;
+  EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
+  double canny_low = 40.0;
+  double canny_high = 120.0;
+  double edge_aspect = 6.0;
+  int edge_min_length = 20;
+  int edge_band = 3;
+  int close_size = 5;
+  int open_size = 0;
+  int cluster_distance = 9;  ///< (Euclidean clustering by dilation and connected components.)
+  int min_pixels = 40;
+  int min_box_side = 6;
+  double min_fill = 0.15;
+  double max_box_area = 0.5;
+};
+
+template <class Keys>
+void describe(Keys& k, DetectionConfig& c) {
+  k(c.threshold, "threshold", "Foreground is I_d > max(threshold, noise_factor * quantile of I_d over R).",
+    in_open(0, 1));
+  k(c.quantile, "quantile", "Quantile of I_d over R that sets the noise level (read from a histogram).", share());
+  k(c.noise_factor, "noise_factor", "Multiple of that quantile a foreground pixel must exceed.", non_negative());
+  k(c.shift_tolerance, "shift_tolerance",
+    "A pixel is unexplained when no shift of up to this many pixels (0-1) explains it, cur vs warped prev both ways; 0 = "
+    "gate off.",
+    share());
+  k(c.gate_min_share, "gate_min_share",
+    "Blobs with fewer unexplained pixels than this share of their pixels are dropped (misregistration residue).",
+    share());
+  k(c.gate_blur, "gate_blur",
+    "Gaussian blur side applied to the current frame before that gate; must match compensation.blur (0 = none).",
+    in(3, 31).odd().or_zero());
+  k(c.edge_mask, "edge_mask", "Mask out straight edges (registration errors).");
+  k(c.edge_source, "edge_source",
+    "Where straight edges are found: Canny on the frame, or the thresholded difference (Thoduka et al.'s literal "
+    "variant).");
+  k(c.canny_low, "canny_low", "Canny hysteresis low threshold, grey levels.", non_negative());
+  k(c.canny_high, "canny_high", "Canny hysteresis high threshold, grey levels.");
+  k.rule(c.canny_high >= c.canny_low, "canny_high", "not be below {canny_low}");
+  k(c.edge_aspect, "edge_aspect", "A segment whose oriented rectangle has long / short side at least this is a straight edge.",
+    at_least(1));
+  k(c.edge_min_length, "edge_min_length", "Segments whose oriented rectangle is shorter than this are kept, pixels.",
+    at_least(2));
+  k(c.edge_band, "edge_band", "Half-width added around a straight edge's rectangle, pixels.", in(0, 50));
+  k(c.close_size, "close_size", "Side of the closing that joins broken lines (0 = off).", in(0, 31));
+  k(c.open_size, "open_size", "Side of the opening after it that drops speckle (0 = off).", in(0, 31));
+  k(c.cluster_distance, "cluster_distance", "Foreground pixels closer than this end up in one blob, pixels.",
+    in(1, 100));
+  k(c.min_pixels, "min_pixels", "Blobs with fewer foreground pixels are dropped.", at_least(1));
+  k(c.min_box_side, "min_box_side", "Boxes narrower or lower than this are dropped, pixels.", at_least(1));
+  k(c.min_fill, "min_fill", "Boxes whose foreground share is below this are dropped.", share());
+  k(c.max_box_area, "max_box_area", "Boxes larger than this share of the frame are dropped.", in_open_closed(0, 1));
+}
+
+/// Throw ConfigError naming the first bad key.
+void validate(const CompensationConfig& c);
+void validate(const DetectionConfig& c);
+
+}  // namespace egotrack

@@ -1,0 +1,310 @@
+#pragma once
+/// @file registration/config.hpp
+/// Settings of ego-motion estimation: where correspondences come from, which estimator
+/// fits the warp, and each estimator's own settings, with the description of their keys
+/// (core/config_keys.hpp) and validate().
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <utility>
+
+#include "egotrack/core/config_keys.hpp"
+#include "egotrack/core/enum_names.hpp"
+#include "egotrack/core/types.hpp"
+
+namespace egotrack {
+
+/// Where correspondences come from.
+enum class FeatureKind : std::uint8_t {
+  Klt,  ///< goodFeaturesToTrack + pyramidal Lucas-Kanade (Jung & Sukhatme's choice; default).
+  Orb,  ///< ORB descriptors, brute-force Hamming matching with a cross check.
+  Sift  ///< SIFT descriptors (features2d in OpenCV 4.6), L2 matching with a ratio test.
+};
+template <>
+struct EnumNames<FeatureKind> {
+  static constexpr std::string_view what = "features";
+  static constexpr std::array<std::pair<FeatureKind, std::string_view>, 3> names{
+      {{FeatureKind::Klt, "klt"}, {FeatureKind::Orb, "orb"}, {FeatureKind::Sift, "sift"}}};
+};
+
+/// Which estimator turns correspondences (or images) into an EgoMotion.
+enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMellin, Epipolar };
+template <>
+struct EnumNames<EstimatorKind> {
+  static constexpr std::string_view what = "estimator";
+  static constexpr std::array<std::pair<EstimatorKind, std::string_view>, 5> names{
+      {{EstimatorKind::TwoPass, "two-pass"},
+       {EstimatorKind::ThreeBest, "three-best"},
+       {EstimatorKind::Ransac, "ransac"},
+       {EstimatorKind::FourierMellin, "fourier-mellin"},
+       {EstimatorKind::Epipolar, "epipolar"}}};
+};
+
+/// Correspondence extraction (KLT tracking or descriptor matching).
+struct FeatureConfig {
+  static constexpr std::string_view key_path = "ego.features";
+  FeatureKind kind = FeatureKind::Klt;
+  /// KLT defaults (200 corners found at half resolution, window 11) cost ~1.5 ms per 320x240
+  /// pair at the accuracy of 300 / full resolution / 21 on generated sequences
+  /// (docs/registration.md).
+  int max_features = 200;
+  double quality_level = 0.01;
+  double min_distance = 8.0;
+  int klt_window = 11;
+  int klt_levels = 3;
+  double max_fb_error = 1.0;
+  /// goodFeaturesToTrack on pyramid level 1 is about 3x cheaper than on the full image;
+  /// corners are scaled back to full resolution, where LK tracks them.
+  int detect_level = 1;
+  int klt_iterations = 30;  ///< (LK's epsilon is 0.01 px.)
+  /// So a large textured object cannot take most of the corners and with them the fit. 4
+  /// raised DAVIS recall at full size from 0.527 to 0.618 and FBMS bear02's from 0.579 to
+  /// 0.789, the generated sequences unchanged (docs/tracking.md, "Choosing the defaults").
+  int grid = 4;
+  double ratio = 0.8;
+  int min_correspondences = 12;
+};
+
+template <class Keys>
+void describe(Keys& k, FeatureConfig& c) {
+  k(c.kind, "kind", "Where correspondences come from: KLT corners + pyramidal LK, ORB or SIFT matching.");
+  k(c.max_features, "max_features", "Corners (KLT) or keypoints (ORB/SIFT) per frame.", at_least(8));
+  k(c.quality_level, "quality_level", "goodFeaturesToTrack quality level, in (0, 1).", in_open(0, 1));
+  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", non_negative());
+  k(c.klt_window, "klt_window", "Lucas-Kanade window side, pixels (odd).", at_least(3).odd());
+  k(c.klt_levels, "klt_levels", "Pyramid levels above the base image.", in(0, 8));
+  k(c.max_fb_error, "max_fb_error", "Forward-backward LK check: drop tracks that err more, pixels.", positive());
+  k(c.detect_level, "detect_level",
+    "Pyramid level goodFeaturesToTrack runs on (0 = full resolution, 1 = half); at most klt_levels.", at_least(0));
+  k.rule(c.detect_level <= c.klt_levels, "detect_level", "not exceed {klt_levels}");
+  k(c.klt_iterations, "klt_iterations", "Lucas-Kanade iterations per pyramid level.", at_least(1));
+  k(c.grid, "grid",
+    "Spread KLT corners over a grid x grid partition (each cell takes at most max_features / grid^2 first); 0 = off.",
+    in(0, 32));
+  k(c.ratio, "ratio", "Lowe ratio test for SIFT matching.", in_open_closed(0, 1));
+  k(c.min_correspondences, "min_correspondences", "Fewer correspondences than this: the ego-motion is not ok.",
+    at_least(3));
+}
+
+/// Jung & Sukhatme's two-pass (iterated) least squares (seed 001, 3.1.3).
+struct TwoPassConfig {
+  static constexpr std::string_view key_path = "ego.two_pass";
+  /// With `robust_epsilon` the threshold of each pass is median(r) + mad_factor * 1.4826 *
+  /// MAD(r) over all residuals r, clamped to [epsilon_min, epsilon] (the sweep is in
+  /// docs/registration.md).
+  double epsilon = 2.0;
+  bool robust_epsilon = true;
+  double mad_factor = 3.0;
+  double epsilon_min = 0.5;
+  /// Two passes are Jung & Sukhatme's minimum; iterate until the inlier set stops changing.
+  int max_passes = 5;
+  /// Least-trimmed-squares concentration before thresholding, so that a T0 pulled off by
+  /// moving objects does not lock the inlier set (docs/registration.md).
+  double trim = 0.3;
+  int trim_passes = 3;
+};
+
+template <class Keys>
+void describe(Keys& k, TwoPassConfig& c) {
+  k(c.epsilon, "epsilon", "Inlier threshold |f(t+1) - T0(f(t))| < epsilon, pixels; the cap when robust_epsilon is on.",
+    positive());
+  k(c.robust_epsilon, "robust_epsilon",
+    "Per-pass threshold median(r) + mad_factor * 1.4826 * MAD(r) over the residuals, clamped to [epsilon_min, epsilon].");
+  k(c.mad_factor, "mad_factor", "Multiple of the robust residual spread used as the threshold.", positive());
+  k(c.epsilon_min, "epsilon_min", "Lower bound of the robust threshold, pixels.", positive());
+  k.rule(c.epsilon_min <= c.epsilon, "epsilon_min", "not exceed {epsilon}");
+  k(c.max_passes, "max_passes", "Iterate until the inlier set stops changing, at most this many passes (>= 2).",
+    at_least(2));
+  k(c.trim, "trim",
+    "Share of correspondences with the smallest residuals kept by each trimmed (LTS) refit before thresholding.",
+    in_open_closed(0, 1));
+  k(c.trim_passes, "trim_passes", "Trimmed refits before the Jung-Sukhatme passes (0 = plain two-pass).",
+    non_negative());
+}
+
+/// The closed-form affine from the three best matches (seed 001, 3.1.4).
+struct ThreeBestConfig {
+  static constexpr std::string_view key_path = "ego.three_best";
+  double min_triangle_area = 0.1;
+  /// The scan stops at the first qualifying triple, so this only bounds the cost when none
+  /// qualifies.
+  int candidates = 100;
+};
+
+template <class Keys>
+void describe(Keys& k, ThreeBestConfig& c) {
+  k(c.min_triangle_area, "min_triangle_area", "Reject triples whose triangle is smaller than this share of the frame area.",
+    in_open(0, 0.5));
+  k(c.candidates, "candidates", "Top-ranked matches searched for a well-spread triple.", at_least(3));
+}
+
+/// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
+struct RansacConfig {
+  static constexpr std::string_view key_path = "ego.ransac";
+  double threshold = 1.0;
+  int max_iters = 2000;
+  double confidence = 0.995;
+};
+
+template <class Keys>
+void describe(Keys& k, RansacConfig& c) {
+  k(c.threshold, "threshold", "Reprojection threshold, pixels.", positive());
+  k(c.max_iters, "max_iters", "Maximum RANSAC iterations.", at_least(1));
+  k(c.confidence, "confidence", "RANSAC confidence, in (0, 1).", in_open(0, 1));
+}
+
+/// Thoduka et al.'s Fourier-Mellin similarity registration (seed 000, 3.I).
+struct FourierMellinConfig {
+  static constexpr std::string_view key_path = "ego.fourier_mellin";
+  double min_peak = 0.05;
+  int log_polar_size = 256;
+  double high_pass = 1.0;
+  /// See fourier_mellin.cpp for why 0.5 (between phase and plain cross-correlation).
+  double polar_whitening = 0.5;
+  int max_work_width = 320;
+  /// The Fourier magnitude alone cannot tell theta from theta + 180 degrees.
+  bool resolve_180 = true;
+  /// So that a large moving object does not capture the estimate.
+  int candidates = 2;
+  int refine_passes = 1;
+  int refine_grid = 4;
+  double min_texture = 2.0;
+};
+
+template <class Keys>
+void describe(Keys& k, FourierMellinConfig& c) {
+  k(c.min_peak, "min_peak", "Phase-correlation response below this: the ego-motion is not ok.", share());
+  k(c.log_polar_size, "log_polar_size", "Side of the log-polar image, pixels.", at_least(32));
+  k(c.high_pass, "high_pass",
+    "Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier magnitudes; 0 = off.",
+    non_negative());
+  k(c.polar_whitening, "polar_whitening",
+    "Exponent w of the cross-power normalisation C / |C|^w in the log-polar correlation (1 = phase correlation, 0 = "
+    "cross-correlation).",
+    share());
+  k(c.max_work_width, "max_work_width",
+    "Wider frames are registered on a copy downscaled by an integer factor (0 = always full resolution).",
+    at_least(64).or_zero());
+  k(c.resolve_180, "resolve_180", "Also try rotation + 180 degrees and keep the stronger translation peak.");
+  k(c.candidates, "candidates", "Rotation-scale peaks tried; the candidate that aligns most of the frame wins.", in(1, 8));
+  k(c.refine_passes, "refine_passes",
+    "Refinement passes: patch-grid phase correlation, robust similarity fit to the shifts (0 = off).", in(0, 5));
+  k(c.refine_grid, "refine_grid", "Patches per side of the refinement grid.", in(2, 8));
+  k(c.min_texture, "min_texture", "Grey-level standard deviation below which a frame is too uniform to register.",
+    non_negative());
+}
+
+/// Jung et al.'s epipolar background split (seed 003, registration/epipolar.hpp): Harris
+/// corners with SIFT (or ORB) descriptors, F from the IMU prior (or RANSAC without one), split
+/// by epipolar distance, normalised eight-point refits, RANSAC, then the warp fitted on
+/// background points.
+struct EpipolarConfig {
+  static constexpr std::string_view key_path = "ego.epipolar";
+  FeatureKind descriptor = FeatureKind::Sift;
+  int max_corners = 1000;
+  double harris_quality = 0.001;
+  double harris_k = 0.04;
+  double min_distance = 6.0;
+  double ratio = 0.7;
+  /// OpenCV's SIFT describes a patch of radius about 5 x size; ORB needs 31.
+  double descriptor_size = 0.0;
+  double threshold = 1.0;
+  /// The IMU's error shifts the epipolar lines (more where the flow is large), and a 1 px
+  /// first split then refits on a skewed background. Measured on the 3-D scenes with IMU
+  /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
+  double prior_threshold = 3.0;
+  int iterations = 3;
+  /// The plain eight-point fit on the whole background followed movers near their epipolar
+  /// lines when objects cover half the image (docs/epipolar.md).
+  bool robust_refit = true;
+  double ransac_confidence = 0.999;
+  /// Tighter than `threshold`: at 1 px a wrong F that also explains part of an object often
+  /// has more inliers than the true one (measured on the 3-D scenes: 79% split accuracy at
+  /// 1 px, 94% at 0.3 px, forward path, 20% coverage).
+  double ransac_threshold = 0.3;
+  int min_background = 15;
+  double static_rotation_deg = 0.05;
+  double static_translation = 0.005;
+  double static_displacement = 1.5;
+  bool robust_warp = false;
+  /// Not in Jung et al.: independently detected corners are often a different nearby corner,
+  /// 1-5 px off, which the 1 px split then calls moving (docs/epipolar.md has the effect).
+  int refine_window = 11;
+  double refine_max_shift = 6.0;
+};
+
+template <class Keys>
+void describe(Keys& k, EpipolarConfig& c) {
+  k(c.descriptor, "descriptor", "Descriptor of the Harris corners (klt is not a descriptor).");
+  k.rule(c.descriptor != FeatureKind::Klt, "descriptor", "be sift or orb");
+  k(c.max_corners, "max_corners", "Harris corners per frame.", at_least(8));
+  k(c.harris_quality, "harris_quality", "Corner response threshold relative to the strongest.", in_open(0, 1));
+  k(c.harris_k, "harris_k", "Harris detector free parameter.", in_open(0, 0.25));
+  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", non_negative());
+  k(c.ratio, "ratio", "Lowe ratio test on the two nearest descriptors.", in_open_closed(0, 1));
+  k(c.descriptor_size, "descriptor_size",
+    "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31).", non_negative());
+  k(c.threshold, "threshold", "Epipolar distance above which a feature is foreground, pixels.", positive());
+  k(c.prior_threshold, "prior_threshold",
+    "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations.");
+  k.rule(c.prior_threshold >= c.threshold, "prior_threshold", "not be below {threshold}");
+  k(c.iterations, "iterations", "Split / eight-point refit rounds (Jung et al.: three suffice).", in(1, 20));
+  k(c.robust_refit, "robust_refit",
+    "Each refit drops the background's outliers by least median of squares before the eight-point fit (false = Jung "
+    "et al.'s plain fit).");
+  k(c.ransac_confidence, "ransac_confidence", "RANSAC confidence for F (without IMU, and the final outlier removal).",
+    in_open(0, 1));
+  k(c.ransac_threshold, "ransac_threshold",
+    "Inlier threshold of RANSAC F without IMU and of the final outlier removal, pixels.", positive());
+  k(c.min_background, "min_background", "Fewer background features: the ego-motion is not ok.", at_least(8));
+  k(c.static_rotation_deg, "static_rotation_deg",
+    "Static-camera branch when the IMU rotation is below this, degrees (and the translation below static_translation).",
+    non_negative());
+  k(c.static_translation, "static_translation", "Static-camera branch: IMU translation below this, metres.",
+    non_negative());
+  k(c.static_displacement, "static_displacement",
+    "Static camera: features that moved more than this are foreground, pixels.", positive());
+  k(c.robust_warp, "robust_warp",
+    "Fit the warp on the background features with RANSAC (ransac.threshold) instead of least squares.");
+  k(c.refine_window, "refine_window", "Sub-pixel Lucas-Kanade refinement of each match: window side, pixels (0 = off).",
+    at_least(5).odd().or_zero());
+  k(c.refine_max_shift, "refine_max_shift", "Drop a match that refinement moves farther than this, pixels.",
+    positive());
+}
+
+/// Ego-motion estimation: which estimator, which warp model, and every estimator's settings.
+struct EstimatorConfig {
+  static constexpr std::string_view key_path = "ego";
+  EstimatorKind kind = EstimatorKind::TwoPass;
+  WarpModelKind model = WarpModelKind::Affine;
+  FeatureConfig features;
+  TwoPassConfig two_pass;
+  ThreeBestConfig three_best;
+  RansacConfig ransac;
+  FourierMellinConfig fourier_mellin;
+  EpipolarConfig epipolar;
+};
+
+template <class Keys>
+void describe(Keys& k, EstimatorConfig& c) {
+  k(c.kind, "kind",
+    "Ego-motion estimator: Jung & Sukhatme's two-pass least squares, the three-best-match affine, OpenCV's RANSAC, "
+    "Thoduka et al.'s Fourier-Mellin or Jung et al.'s epipolar split (docs/methods.md).");
+  k(c.model, "model", "Warp model (affine, bilinear, pseudo-perspective: Jung & Sukhatme's Eq. 1-3).");
+  k.rule(c.kind != EstimatorKind::ThreeBest || c.model == WarpModelKind::Affine, "model",
+         "be affine for the three-best estimator");
+  k.section(c.features, "features", "Correspondence extraction (KLT tracking or descriptor matching).");
+  k.section(c.two_pass, "two_pass", "Jung & Sukhatme's two-pass (iterated) least squares.");
+  k.section(c.three_best, "three_best", "Closed-form affine from the three best matches.");
+  k.section(c.ransac, "ransac", "OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.");
+  k.section(c.fourier_mellin, "fourier_mellin", "Thoduka et al.'s Fourier-Mellin similarity registration.");
+  k.section(c.epipolar, "epipolar",
+            "Jung et al.'s epipolar background split: Harris corners + descriptors, F, split by epipolar distance.");
+}
+
+/// Throw ConfigError naming the first bad key (its full key, e.g. "ego.features.klt_window").
+void validate(const FeatureConfig& c);
+void validate(const EstimatorConfig& c);
+
+}  // namespace egotrack

@@ -1,0 +1,128 @@
+#pragma once
+/// @file tracking/config.hpp
+/// Settings of tracking: the adaptive particle filter, the clustering of its particles and
+/// the track manager, with the description of their keys (core/config_keys.hpp).
+
+#include <string_view>
+
+#include "egotrack/core/config_keys.hpp"
+
+namespace egotrack {
+
+/// Adaptive particle filter (seed 001 Eq. 7-9, KLD-sampling after Fox 2003).
+struct ParticleFilterConfig {
+  static constexpr std::string_view key_path = "filter";
+  int n_min = 500;
+  int n_max = 5000;
+  double kld_epsilon = 0.05;
+  double kld_delta = 0.01;
+  double bin_size = 8.0;
+  double bin_velocity = 4.0;
+  int window = 9;
+  double likelihood_floor = 1e-3;
+  /// 1 is Eq. 9 as written; 2 favours the strongest object so much that weaker ones starve
+  /// (docs/tracking.md, "Choosing defaults").
+  double likelihood_power = 1.0;
+  double position_noise = 2.0;
+  double velocity_noise = 1.0;
+  double velocity_damping = 0.9;
+  double inject_evidence = 0.10;
+  double inject_uniform = 0.02;
+  /// Modes are connected components of the particles' occupancy grid (cells of bin_size), so
+  /// one strong object does not starve the others. Needs a model with positions.
+  double mode_balance = 1.0;
+  unsigned seed = 1;
+  int chunk = 256;
+};
+
+template <class Keys>
+void describe(Keys& k, ParticleFilterConfig& c) {
+  k(c.n_min, "n_min", "KLD lower bound on the particle count.", at_least(1));
+  k(c.n_max, "n_max", "KLD upper bound on the particle count.", in(1, 10'000'000));
+  k.rule(c.n_min <= c.n_max, "n_min", "not exceed {n_max}");
+  k(c.kld_epsilon, "kld_epsilon", "KLD error bound epsilon.", in_open(0, 1));
+  k(c.kld_delta, "kld_delta", "KLD: the bound holds with probability 1 - delta.", in_open(0, 1));
+  k(c.bin_size, "bin_size", "KLD histogram bin side for position, pixels.", positive());
+  k(c.bin_velocity, "bin_velocity", "KLD histogram bin side for velocity, pixels/frame.", positive());
+  k(c.window, "window", "Side m of the likelihood window of Eq. 9, pixels (odd).", at_least(1));
+  k(c.likelihood_floor, "likelihood_floor", "Added to every window mean, so no weight is 0.", positive());
+  k(c.likelihood_power, "likelihood_power", "Weight = (mean + floor)^power; sharpens Eq. 9.", positive());
+  k(c.position_noise, "position_noise", "Std of the position noise of Eq. 8, pixels.", non_negative());
+  k(c.velocity_noise, "velocity_noise", "Std of the velocity random walk, pixels/frame.", non_negative());
+  k(c.velocity_damping, "velocity_damping", "v(t+1) = damping * v(t) + noise.", share());
+  k(c.inject_evidence, "inject_evidence", "Share of each generation drawn fresh from the difference image.", share());
+  k(c.inject_uniform, "inject_uniform", "Share of each generation drawn uniformly over the frame.", share());
+  k.rule(c.inject_evidence + c.inject_uniform <= 1.0, "inject_evidence", "not exceed 1 together with {inject_uniform}");
+  k(c.mode_balance, "mode_balance",
+    "Rescale each mode of mass M to M^mode_balance before resampling (1 = plain weights, 0 = equal modes).", share());
+  k(c.seed, "seed", "Random seed; the same seed gives the same particles.");
+  k(c.chunk, "chunk", "Particles per random stream (fixed, so results do not depend on threads).", at_least(1));
+}
+
+/// Clustering of particles into object boxes.
+struct ClusterConfig {
+  static constexpr std::string_view key_path = "cluster";
+  double cell = 6.0;
+  /// Low, because one particle set over several objects gives a weak object a small share;
+  /// confirmation (tracks) filters noise.
+  double min_mass = 0.005;
+  int min_particles = 8;
+  /// So that stray low-weight particles neither form nor bridge clusters.
+  double min_cell_weight = 0.5;
+  bool grow_box = true;
+  double support_threshold = 0.08;
+  /// Faint objects keep their extent, strong ones keep residue out.
+  double support_relative = 0.5;
+  double max_box_area = 0.5;
+};
+
+template <class Keys>
+void describe(Keys& k, ClusterConfig& c) {
+  k(c.cell, "cell", "Occupancy grid cell, pixels.", positive());
+  k(c.min_mass, "min_mass", "Drop clusters lighter than this share of the total weight.", share());
+  k(c.min_particles, "min_particles", "Drop clusters with fewer particles than this.", at_least(1));
+  k(c.min_cell_weight, "min_cell_weight",
+    "A grid cell is occupied when its weight reaches this multiple of the mean particle weight (1/N).", non_negative());
+  k(c.grow_box, "grow_box", "Grow the box over the connected support of the difference image near the cluster.");
+  k(c.support_threshold, "support_threshold", "Difference above this counts as support when growing the box.", share());
+  k(c.support_relative, "support_relative",
+    "Per cluster, support above min(support_threshold, max(this * mean difference in the core box, 0.02)); 0 = fixed.",
+    share());
+  k(c.max_box_area, "max_box_area", "Drop boxes larger than this share of the frame.", in_open_closed(0, 1));
+}
+
+/// Track management: association, confirmation, smoothing.
+struct TrackManagerConfig {
+  static constexpr std::string_view key_path = "tracks";
+  double gate = 60.0;
+  double min_iou_gate = 0.0;
+  int confirm_hits = 3;
+  int max_misses = 4;
+  double box_smoothing = 0.5;
+  int trail_length = 20;
+  /// The centre's displacement from its birth position (carried through every frame's
+  /// ego-motion), divided by its age. Parallax residue along depth edges stays (nearly) put
+  /// once the ego-motion is removed, so it stays tentative.
+  double min_own_speed = 0.5;
+};
+
+template <class Keys>
+void describe(Keys& k, TrackManagerConfig& c) {
+  k(c.gate, "gate", "Maximum centre distance for association, pixels.", positive());
+  k(c.min_iou_gate, "min_iou_gate", "Also accept an association when IoU exceeds this (0 = unused).", share());
+  k(c.confirm_hits, "confirm_hits", "Hits that turn a tentative track into a confirmed one.", at_least(1));
+  k(c.max_misses, "max_misses", "Misses that end a track.", non_negative());
+  k(c.box_smoothing, "box_smoothing", "Exponential smoothing of the box (0 = none, towards 1 = frozen).",
+    in_closed_open(0, 1));
+  k(c.trail_length, "trail_length", "Centres kept for drawing the trail.", non_negative());
+  k(c.min_own_speed, "min_own_speed",
+    "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off.",
+    non_negative());
+}
+
+/// Throw ConfigError naming the first bad key.
+void validate(const ParticleFilterConfig& c);
+void validate(const ClusterConfig& c);
+void validate(const TrackManagerConfig& c);
+
+}  // namespace egotrack
