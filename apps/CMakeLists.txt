@@ -14,7 +14,7 @@ list(FILTER EGOTRACK_APP_SOURCES INCLUDE REGEX "/(main|cmd_[^/]*)\\.cpp$")
 
 add_library(egotrack_appcore STATIC ${EGOTRACK_APPCORE_SOURCES})
 target_include_directories(egotrack_appcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(egotrack_appcore PUBLIC egotrack::egotrack fmt::fmt spdlog::spdlog
+target_link_libraries(egotrack_appcore PUBLIC egotrack::egotrack fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp egotrack_warnings)
 
 add_executable(egotrack-cli ${EGOTRACK_APP_SOURCES})

@@ -13,11 +13,8 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/config.hpp"
-#include "egotrack/evidence/compensation.hpp"
-#include "egotrack/evidence/threshold_detector.hpp"
-#include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
-#include "egotrack/registration/fourier_mellin.hpp"
+#include "egotrack/detector.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/files.hpp"
 #include "progress.hpp"
@@ -41,24 +38,17 @@ struct DetectOptions {
   bool no_edge_mask = false;
 };
 
-std::unique_ptr<EgoMotionEstimator> make_any_estimator(const EstimatorConfig& config) {
-  if (config.kind == EstimatorKind::FourierMellin) return make_fourier_mellin_estimator(config);
-  return make_estimator(config);
-}
-
 void run_detect(const DetectOptions& o) {
   StopRequest::install();
   TrackerOverrides overrides = o.overrides;
-  // Seed 000's pipeline registers with Fourier-Mellin unless told otherwise.
+  // Thoduka et al.'s pipeline registers with Fourier-Mellin unless told otherwise.
   if (overrides.estimator.empty() && overrides.config_file.empty()) overrides.estimator = "fourier-mellin";
-  const TrackerConfig config = overrides.apply();
+  Config config = overrides.apply();
   // detection.* from --config / --set, then the flags.
-  DetectionConfig dc = load_effective_config(o.overrides.config_file, o.overrides.sets).detection;
-  if (o.threshold >= 0) dc.threshold = o.threshold;
-  if (o.min_pixels >= 0) dc.min_pixels = o.min_pixels;
-  if (!o.edge_source.empty()) dc.edge_source = parse_enum<EdgeMaskSource>(o.edge_source);
-  if (o.no_edge_mask) dc.edge_mask = false;
-  validate(dc);
+  if (o.threshold >= 0) config.detection.threshold = o.threshold;
+  if (o.min_pixels >= 0) config.detection.min_pixels = o.min_pixels;
+  if (!o.edge_source.empty()) config.detection.edge_source = parse_enum<EdgeMaskSource>(o.edge_source);
+  if (o.no_edge_mask) config.detection.edge_mask = false;
 
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
@@ -68,9 +58,7 @@ void run_detect(const DetectOptions& o) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
   }
 
-  auto estimator = make_any_estimator(config.ego);
-  Compensator compensator(config.compensation);
-  ThresholdDetector detector(dc);
+  Detector detector(config);
   MotWriter boxes_out(o.boxes);
   std::optional<EgoCsvWriter> ego_out;
   if (!o.ego.empty()) ego_out.emplace(o.ego);
@@ -78,42 +66,33 @@ void run_detect(const DetectOptions& o) {
   const std::string name = sequence_name(input);
   Progress progress(name, frames.size(), !global_options().quiet);
   const auto start = std::chrono::steady_clock::now();
-  std::optional<Frame> prev;
-  int processed = 0, boxes_written = 0, ego_failures = 0;
-  double ms_ego = 0, ms_comp = 0, ms_detect = 0;
+  int processed = 0, boxes_written = 0, ego_failures = 0, last = 0;
+  DetectorTimes sum;
   while (auto frame = frames.next()) {
     ++processed;
-    if (prev) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const EgoMotion ego = estimator->estimate(*prev, *frame);
-      const auto t1 = std::chrono::steady_clock::now();
-      const MotionEvidence& evidence = compensator.compute(*prev, *frame, ego);
-      const auto t2 = std::chrono::steady_clock::now();
-      const auto found = detector.detect(evidence, *frame);
-      const auto t3 = std::chrono::steady_clock::now();
-      ms_ego += std::chrono::duration<double, std::milli>(t1 - t0).count();
-      ms_comp += std::chrono::duration<double, std::milli>(t2 - t1).count();
-      ms_detect += std::chrono::duration<double, std::milli>(t3 - t2).count();
-      if (!ego.ok) {
+    const DetectorResult& r = detector.process(*frame);
+    last = r.frame;
+    if (!r.first) {
+      sum.ego += r.times.ego;
+      sum.compensation += r.times.compensation;
+      sum.detection += r.times.detection;
+      if (!r.ego.ok) {
         ++ego_failures;
-        spdlog::debug("frame {}: ego-motion not ok ({}), no detections", frame->index, ego.message);
+        spdlog::debug("frame {}: ego-motion not ok ({}), no detections", r.frame, r.ego.message);
       }
-      for (const auto& b : found) {
-        // Confidence: the mean compensated difference inside the box.
-        const double conf = evidence.window_mean(static_cast<int>(b.x), static_cast<int>(b.y),
-                                                 static_cast<int>(b.x + b.width), static_cast<int>(b.y + b.height));
-        boxes_out.write(BoxRecord{frame->index, -1, scale_box(b, frames.to_input_scale()), conf, -1});
+      for (BoxRecord b : r.boxes) {
+        b.box = scale_box(b.box, frames.to_input_scale());
+        boxes_out.write(b);
         ++boxes_written;
       }
-      if (ego_out) ego_out->write(frame->index, ego);
+      if (ego_out) ego_out->write(r.frame, r.ego);
       // Flushed per frame, so an interrupted run keeps every frame it finished.
       boxes_out.flush();
       if (ego_out) ego_out->flush();
     }
-    prev = std::move(frame);
     progress.update(processed);
     if (StopRequest::requested()) {
-      spdlog::warn("{}: interrupted after frame {}; closing outputs", name, prev->index);
+      spdlog::warn("{}: interrupted after frame {}; closing outputs", name, last);
       break;
     }
   }
@@ -124,9 +103,9 @@ void run_detect(const DetectOptions& o) {
   const int pairs = std::max(1, processed - 1);
   fmt::print("{}: {} frames, {} boxes in {:.1f} s; per frame: ego-motion {:.2f} ms ({}), compensation {:.2f} ms, "
              "detection {:.2f} ms{} -> {}\n",
-             name, processed, boxes_written, seconds, ms_ego / pairs, estimator->name(), ms_comp / pairs,
-             ms_detect / pairs, ego_failures ? fmt::format(", {} frames without ego-motion", ego_failures) : "",
-             o.boxes);
+             name, processed, boxes_written, seconds, sum.ego / pairs, detector.estimator_name(),
+             sum.compensation / pairs, sum.detection / pairs,
+             ego_failures ? fmt::format(", {} frames without ego-motion", ego_failures) : "", o.boxes);
 }
 
 void setup(CLI::App& app) {

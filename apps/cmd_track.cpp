@@ -15,18 +15,15 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/config.hpp"
-#include "egotrack/registration/epipolar.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/io/files.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/imu.hpp"
-#include "egotrack/io/files.hpp"
-#include "egotrack/video/render.hpp"
 #include "egotrack/stereo/disparity.hpp"
-#include "egotrack/stereo/pipeline.hpp"
 #include "egotrack/tracker.hpp"
-#include "egotrack/video/video_writer.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
+#include "track_outputs.hpp"
 
 namespace egotrack::cli {
 namespace {
@@ -49,13 +46,6 @@ struct TrackOptions {
   SequenceOptions sequence;
   TrackerOverrides overrides;
   RenderConfig render;
-};
-
-/// Where one sequence's outputs go; empty paths are not written.
-struct OutputPlan {
-  fs::path dir;  // empty when only explicit files are written
-  fs::path ego, tracks, jsonl, video, frames_dir, summary;
-  fs::path stereo_boxes, stereo_motion;  // stereo path only
 };
 
 OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool dataset, const std::string& name) {
@@ -90,78 +80,6 @@ OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool datas
   return plan;
 }
 
-/// A track with its positions carried back to the input's pixels (--resize).
-Track to_input(Track t, cv::Point2d scale) {
-  t.box = scale_box(t.box, scale);
-  t.centre = {t.centre.x * scale.x, t.centre.y * scale.y};
-  t.velocity = {t.velocity.x * scale.x, t.velocity.y * scale.y};
-  return t;
-}
-
-json track_json(const Track& t) {
-  return {{"id", t.id},
-          {"state", t.state == TrackState::Confirmed ? "confirmed" : t.state == TrackState::Ended ? "ended" : "tentative"},
-          {"box", {t.box.x, t.box.y, t.box.width, t.box.height}},
-          {"centre", {t.centre.x, t.centre.y}},
-          {"velocity", {t.velocity.x, t.velocity.y}},
-          {"confidence", t.confidence},
-          {"age", t.age},
-          {"hits", t.hits}};
-}
-
-json cluster_json(const Cluster& c, cv::Point2d s) {
-  const cv::Rect2d box = scale_box(c.box, s);
-  return {{"particles", c.num_particles},
-          {"mass", c.mass},
-          {"mean", {c.mean.x * s.x, c.mean.y * s.y}},
-          {"covariance", {c.covariance(0, 0) * s.x * s.x, c.covariance(0, 1) * s.x * s.y, c.covariance(1, 1) * s.y * s.y}},
-          {"velocity", {c.velocity.x * s.x, c.velocity.y * s.y}},
-          {"box", {box.x, box.y, box.width, box.height}},
-          {"evidence", c.evidence}};
-}
-
-/// Running means of the per-stage times (and of the stereo stages, when they run).
-struct StageStats {
-  StageTimes sum;
-  StereoTimes stereo;
-  bool with_stereo = false;
-  int frames = 0;
-  void add(const StageTimes& t) {
-    sum.ego += t.ego;
-    sum.compensation += t.compensation;
-    sum.filter += t.filter;
-    sum.clusters += t.clusters;
-    sum.tracks += t.tracks;
-    ++frames;
-  }
-  void add(const StereoTimes& t) {
-    with_stereo = true;
-    stereo.disparity += t.disparity;
-    stereo.flow += t.flow;
-    stereo.odometry += t.odometry;
-    stereo.residual += t.residual;
-    stereo.segmentation += t.segmentation;
-  }
-  [[nodiscard]] json to_json() const {
-    auto stage = [&](double total_ms) {
-      const double ms = frames ? total_ms / frames : 0.0;
-      return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}};
-    };
-    json out{{"ego_motion", stage(sum.ego)},     {"compensation", stage(sum.compensation)},
-             {"particle_filter", stage(sum.filter)}, {"clusters", stage(sum.clusters)},
-             {"tracks", stage(sum.tracks)},      {"pipeline", stage(sum.total() + stereo.total())}};
-    if (with_stereo) {
-      // The stereo path replaces ego_motion and compensation (both 0 then).
-      out["stereo_disparity"] = stage(stereo.disparity);
-      out["stereo_flow"] = stage(stereo.flow);
-      out["stereo_odometry"] = stage(stereo.odometry);
-      out["stereo_residual"] = stage(stereo.residual);
-      out["stereo_segmentation"] = stage(stereo.segmentation);
-    }
-    return out;
-  }
-};
-
 /// Whether the residual-flow evidence runs, from --evidence and --right / --stereo-calib.
 bool stereo_requested(const TrackOptions& o) {
   if (!o.evidence.empty() && o.evidence != "residual-flow" && o.evidence != "difference") {
@@ -178,18 +96,22 @@ bool stereo_requested(const TrackOptions& o) {
   return true;
 }
 
-/// The tracker; with --imu / --intrinsics, around the epipolar estimator with that prior.
-Tracker make_tracker(const TrackOptions& o, const TrackerConfig& config) {
-  if (o.imu.empty() && o.intrinsics.empty()) return Tracker(config);
-  if (o.imu.empty() || o.intrinsics.empty()) throw ConfigError("--imu and --intrinsics go together");
-  if (config.ego.kind != EstimatorKind::Epipolar) throw ConfigError("--imu needs --estimator epipolar");
-  return Tracker(config, make_epipolar_estimator(config.ego, read_intrinsics(o.intrinsics), read_imu_csv(o.imu)));
+/// What the rig gives besides the left frames, read from --imu, --intrinsics, --stereo-calib.
+Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
+  Sensors sensors;
+  if (!o.imu.empty() || !o.intrinsics.empty()) {
+    if (o.imu.empty() || o.intrinsics.empty()) throw ConfigError("--imu and --intrinsics go together");
+    if (config.ego.kind != EstimatorKind::Epipolar) throw ConfigError("--imu needs --estimator epipolar");
+    sensors.intrinsics = read_intrinsics(o.intrinsics);
+    sensors.imu = read_imu_csv(o.imu);
+  }
+  if (!o.right.empty()) sensors.stereo = read_stereo_calib(o.stereo_calib);
+  return sensors;
 }
 
 /// Runs one sequence; returns its summary (also written to plan.summary).
-json run_sequence(const TrackOptions& o, const Config& app_config, const fs::path& input, const OutputPlan& plan,
+json run_sequence(const TrackOptions& o, const Config& config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
-  const TrackerConfig& config = app_config;
   FrameSequence frames(input, o.sequence.frame_options(o.strict));
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
@@ -197,14 +119,10 @@ json run_sequence(const TrackOptions& o, const Config& app_config, const fs::pat
   }
   if (!plan.dir.empty()) fs::create_directories(plan.dir);
 
-  Tracker tracker = make_tracker(o, config);
-  // Seed 002's stereo path: right frames read in step with the left ones.
-  std::optional<StereoPipeline> stereo;
+  Tracker tracker(config, read_sensors(o, config));
+  // The stereo path's right frames, read in step with the left ones.
   std::optional<FrameSequence> right_frames;
-  std::optional<MotWriter> boxes_out;
-  std::optional<AtomicFile> motion_out;
-  if (!o.right.empty()) {
-    const StereoCalib calib = read_stereo_calib(o.stereo_calib);
+  if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
     right_frames.emplace(right, o.sequence.frame_options(o.strict));
@@ -213,114 +131,35 @@ json run_sequence(const TrackOptions& o, const Config& app_config, const fs::pat
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
                                    input.string(), frames.size()));
     }
-    stereo.emplace(app_config.stereo, calib);
-    if (!plan.stereo_boxes.empty()) boxes_out.emplace(plan.stereo_boxes);
-    if (!plan.stereo_motion.empty()) {
-      motion_out.emplace(plan.stereo_motion);
-      motion_out->stream() << "frame,ok,vx,vy,vz,wx,wy,wz,corners,points,inliers,rms\n";
-    }
   }
-  std::optional<EgoCsvWriter> ego_out;
-  std::optional<MotWriter> tracks_out;
-  std::optional<AtomicFile> jsonl_out;
-  if (!plan.ego.empty()) ego_out.emplace(plan.ego);
-  if (!plan.tracks.empty()) tracks_out.emplace(plan.tracks);
-  if (!plan.jsonl.empty()) jsonl_out.emplace(plan.jsonl);
 
-  RenderConfig render_config = app_config.render;
+  RenderConfig render_config = config.render;
   render_config.panels = render_config.panels || o.panels;
-  const bool rendering = !plan.video.empty() || !plan.frames_dir.empty();
-  std::optional<Renderer> renderer;
-  std::unique_ptr<VideoSink> video;
-  std::unique_ptr<PngSink> pngs;
-  if (rendering) renderer.emplace(render_config);
+  TrackOutputs outputs(plan, render_config, frames.fps() > 0 ? frames.fps() : 10.0);
 
   Progress progress(name, frames.size(), !global_options().quiet);
   const auto start = std::chrono::steady_clock::now();
   StageStats stats;
   int processed = 0, ego_failures = 0;
-  std::vector<int> confirmed_ids;
   double fps_smoothed = 0.0;
   bool interrupted = false;
-
-  TrackerResult first_stereo;  // the stereo path's first frame: disparity only
   while (auto frame = frames.next()) {
     const auto t_frame = std::chrono::steady_clock::now();
     const TrackerResult* result = nullptr;
-    if (stereo) {
+    if (right_frames) {
       auto right_frame = right_frames->next();
       if (!right_frame) {
         throw InputError(fmt::format("{}: no right frame for left frame {} ({})", o.right, frame->index, frame->source));
       }
-      const StereoResult& s = stereo->process(*frame, *right_frame);
-      if (s.first) {
-        first_stereo.frame = frame->index;
-        result = &first_stereo;
-      } else {
-        result = &tracker.process(*frame, s.ego, *s.evidence);
-        stats.add(s.times);
-        if (boxes_out) {
-          for (const auto& b : s.boxes) boxes_out->write(BoxRecord{frame->index, -1, b, 1.0, -1});
-          boxes_out->flush();
-        }
-        if (motion_out) {
-          const auto& m = s.motion;
-          motion_out->stream() << fmt::format("{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{},{:.4f}\n",
-                                              frame->index, m.ok ? 1 : 0, m.V[0], m.V[1], m.V[2], m.W[0], m.W[1],
-                                              m.W[2], m.corners, m.points, m.inliers, m.rms);
-          motion_out->flush();
-        }
-      }
+      result = &tracker.process(*frame, *right_frame);
     } else {
       result = &tracker.process(*frame);
     }
     const TrackerResult& r = *result;
     ++processed;
-    if (!r.first) {
-      stats.add(r.times);
-      if (!r.ego.ok) ++ego_failures;
-      if (ego_out) ego_out->write(r.frame, r.ego);
-    }
-    json line{{"frame", r.frame}};
-    if (!r.first) {
-      line["ego"] = {{"ok", r.ego.ok}, {"model", to_string(r.ego.warp.model)}, {"inliers", r.ego.inliers},
-                     {"rms", r.ego.rms}};
-    }
-    line["particles"] = r.particles.size();
-    line["tracks"] = json::array();
-    // Tracks and clusters are written in the input's pixels, whatever --resize processed.
-    const cv::Point2d scale = frames.to_input_scale();
-    for (const Track& processed_track : r.tracks) {
-      if (processed_track.state != TrackState::Confirmed) continue;
-      const Track t = to_input(processed_track, scale);
-      if (tracks_out) tracks_out->write(BoxRecord{r.frame, t.id, t.box, t.confidence, -1});
-      line["tracks"].push_back(track_json(t));
-      if (std::find(confirmed_ids.begin(), confirmed_ids.end(), t.id) == confirmed_ids.end()) confirmed_ids.push_back(t.id);
-    }
-    line["clusters"] = json::array();
-    for (const Cluster& c : r.clusters) line["clusters"].push_back(cluster_json(c, scale));
-    if (jsonl_out) jsonl_out->stream() << line.dump() << '\n';
-    // Flushed per frame, so an interrupted run keeps every frame it finished.
-    if (tracks_out) tracks_out->flush();
-    if (jsonl_out) jsonl_out->flush();
-    if (ego_out) ego_out->flush();
-
-    if (renderer) {
-      RenderInput in{*frame};
-      in.evidence = r.evidence;
-      in.particles = r.particles;
-      in.clusters = r.clusters;
-      in.tracks = r.tracks;
-      in.fps = fps_smoothed;
-      in.ego = r.first ? nullptr : &r.ego;
-      const cv::Mat& image = renderer->render(in);
-      if (!plan.video.empty() && !video) {
-        video = std::make_unique<VideoSink>(plan.video, image.size(), frames.fps() > 0 ? frames.fps() : 10.0);
-      }
-      if (!plan.frames_dir.empty() && !pngs) pngs = std::make_unique<PngSink>(plan.frames_dir);
-      if (video) video->write(image);
-      if (pngs) pngs->write(image);
-    }
+    stats.add(r);
+    if (!r.first && !r.ego.ok) ++ego_failures;
+    outputs.write(*frame, r, frames.to_input_scale(), fps_smoothed);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_frame).count();
     const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
     fps_smoothed = fps_smoothed == 0.0 ? fps_now : 0.9 * fps_smoothed + 0.1 * fps_now;
@@ -334,27 +173,18 @@ json run_sequence(const TrackOptions& o, const Config& app_config, const fs::pat
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  json outputs = json::object();
-  if (ego_out) { ego_out->close(); outputs["ego"] = plan.ego.string(); }
-  if (tracks_out) { tracks_out->close(); outputs["tracks"] = plan.tracks.string(); }
-  if (jsonl_out) { jsonl_out->commit(); outputs["jsonl"] = plan.jsonl.string(); }
-  if (video) { video->close(); outputs["video"] = video->path().string(); }
-  if (pngs) { pngs->close(); outputs["frames_dir"] = plan.frames_dir.string(); }
-  if (boxes_out) { boxes_out->close(); outputs["stereo_boxes"] = plan.stereo_boxes.string(); }
-  if (motion_out) { motion_out->commit(); outputs["stereo_motion"] = plan.stereo_motion.string(); }
-
   json summary{{"sequence", name},
                {"input", input.string()},
                {"frames", processed},
                {"seconds", seconds},
                {"fps", seconds > 0 ? processed / seconds : 0.0},
                {"stages", stats.to_json()},
-               {"evidence", stereo ? "residual-flow" : "difference"},
+               {"evidence", tracker.stereo() ? "residual-flow" : "difference"},
                {"ego_failures", ego_failures},
-               {"tracks", confirmed_ids.size()},
+               {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted},
-               {"outputs", outputs},
-               {"config", config_to_json(app_config)}};
+               {"outputs", outputs.close()},
+               {"config", config_to_json(config)}};
   if (!plan.summary.empty()) {
     AtomicFile out(plan.summary);
     out.stream() << summary.dump(2) << '\n';

@@ -1,6 +1,7 @@
 #include "egotrack/tracker.hpp"
 
 #include "core/config_walk.hpp"
+#include "core/frame_checks.hpp"
 
 #include <chrono>
 #include <optional>
@@ -10,6 +11,7 @@
 
 #include "egotrack/tracking/clustering.hpp"
 #include "egotrack/evidence/compensation.hpp"
+#include "egotrack/registration/epipolar.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/tracking/particle_filter.hpp"
@@ -40,7 +42,9 @@ std::vector<Track> TrackerResult::confirmed() const {
 struct Tracker::Impl {
   TrackerConfig config;
   std::optional<tbb::global_control> thread_limit;
-  std::unique_ptr<EgoMotionEstimator> estimator;
+  Sensors sensors;
+  std::unique_ptr<EgoMotionEstimator> estimator;  // null on the stereo path
+  std::optional<StereoPipeline> stereo;
   Compensator compensator;
   std::optional<DefaultParticleFilter> filter;
   ParticleClusterer clusterer;
@@ -49,24 +53,54 @@ struct Tracker::Impl {
   TrackerResult result;
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
 
-  Impl(const TrackerConfig& c, std::unique_ptr<EgoMotionEstimator> external)
+  Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
-        estimator(external ? std::move(external) : make_estimator(config.ego)),
+        sensors(s),
         compensator(config.compensation),
         clusterer(config.cluster),
         track_manager(config.tracks) {
+    if (external) {
+      estimator = std::move(external);
+    } else if (sensors.stereo) {
+      stereo.emplace(config.stereo, *sensors.stereo);
+    } else {
+      estimator = make_mono_estimator();
+    }
     if (config.threads > 0) {
       thread_limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(config.threads));
     }
   }
 
-  const TrackerResult& process(const Frame& frame) {
-    if (frame.empty()) throw InputError("tracker: frame " + std::to_string(frame.index) + " is empty");
-    if (!prev.empty() && prev.size() != frame.size()) {
-      throw InputError(frame.source + ": frame size " + std::to_string(frame.size().width) + "x" +
-                       std::to_string(frame.size().height) + " differs from the first frame's " +
-                       std::to_string(prev.size().width) + "x" + std::to_string(prev.size().height));
+  // The estimator the configuration names; with an IMU log and intrinsics, the epipolar one
+  // with their prior.
+  std::unique_ptr<EgoMotionEstimator> make_mono_estimator() const {
+    if (sensors.imu.empty() && !sensors.intrinsics) return make_estimator(config.ego);
+    if (!sensors.intrinsics) throw ConfigError("Sensors: an IMU log needs the camera's intrinsics");
+    if (sensors.imu.empty()) throw ConfigError("Sensors: intrinsics without an IMU log are not used yet");
+    if (config.ego.kind != EstimatorKind::Epipolar) {
+      throw ConfigError(fmt::format("ego.kind ({}) must be epipolar to use an IMU log", to_string(config.ego.kind)));
     }
+    return make_epipolar_estimator(config.ego, sensors.intrinsics, sensors.imu);
+  }
+
+  const TrackerResult& process(const Frame& left, const Frame& right) {
+    if (!stereo) throw ConfigError("Tracker: process(left, right) needs a stereo calibration (Sensors::stereo)");
+    const StereoResult& s = stereo->process(left, right);
+    if (s.first) {
+      auto& r = result;
+      r = TrackerResult{};
+      r.frame = left.index;
+      r.stereo = &s;
+      return r;
+    }
+    const TrackerResult& r = process(left, s.ego, *s.evidence);
+    result.stereo = &s;
+    return r;
+  }
+
+  const TrackerResult& process(const Frame& frame) {
+    if (stereo) throw ConfigError("Tracker: built for stereo (Sensors::stereo): call process(left, right)");
+    check_next_frame(prev, frame, "tracker");
     auto& r = result;
     r.frame = frame.index;
     r.times = {};
@@ -119,6 +153,7 @@ struct Tracker::Impl {
     r.tracks.clear();
     r.first = false;
     r.ego = ego;
+    r.stereo = nullptr;
     filter_cluster_track(frame, evidence);
     return r;
   }
@@ -142,15 +177,17 @@ struct Tracker::Impl {
   }
 };
 
-Tracker::Tracker(const TrackerConfig& config) : impl_(std::make_unique<Impl>(config, nullptr)) {}
+Tracker::Tracker(const TrackerConfig& config, const Sensors& sensors)
+    : impl_(std::make_unique<Impl>(config, sensors, nullptr)) {}
 Tracker::Tracker(const TrackerConfig& config, std::unique_ptr<EgoMotionEstimator> estimator)
-    : impl_(estimator ? std::make_unique<Impl>(config, std::move(estimator))
+    : impl_(estimator ? std::make_unique<Impl>(config, Sensors{}, std::move(estimator))
                       : throw ConfigError("Tracker: the external estimator is null")) {}
 Tracker::~Tracker() = default;
 Tracker::Tracker(Tracker&&) noexcept = default;
 Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 
 const TrackerResult& Tracker::process(const Frame& frame) { return impl_->process(frame); }
+const TrackerResult& Tracker::process(const Frame& left, const Frame& right) { return impl_->process(left, right); }
 const TrackerResult& Tracker::process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence) {
   return impl_->process(frame, ego_cur_prev, evidence);
 }
@@ -158,9 +195,13 @@ const TrackerResult& Tracker::process(const Frame& frame, const EgoMotion& ego_c
 void Tracker::reset() {
   // Keep the estimator (it may have been built by the caller); renew every other stage.
   auto estimator = std::move(impl_->estimator);
-  impl_ = std::make_unique<Impl>(impl_->config, std::move(estimator));
+  impl_ = std::make_unique<Impl>(impl_->config, impl_->sensors, std::move(estimator));
 }
 
 const TrackerConfig& Tracker::config() const { return impl_->config; }
+bool Tracker::stereo() const { return impl_->stereo.has_value(); }
+std::string_view Tracker::estimator_name() const {
+  return impl_->estimator ? impl_->estimator->name() : std::string_view("stereo-odometry");
+}
 
 }  // namespace egotrack

@@ -3,14 +3,21 @@
 /// The facade: one of each stage, run per frame. Every stage is usable on its own too.
 
 #include <memory>
+#include <optional>
+#include <string_view>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "egotrack/core/config_keys.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/evidence/config.hpp"
 #include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
+#include "egotrack/io/imu.hpp"
 #include "egotrack/stereo/config.hpp"
+#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/stereo/pipeline.hpp"
 #include "egotrack/tracking/config.hpp"
 
 namespace egotrack {
@@ -61,6 +68,18 @@ struct StageTimes {
   [[nodiscard]] double total() const { return ego + compensation + filter + clusters + tracks; }
 };
 
+/// What a camera rig gives besides the frames; every part is optional.
+struct Sensors {
+  /// The camera's intrinsics K. With `imu`: Jung et al.'s epipolar estimator uses the IMU's
+  /// motion for its fundamental-matrix prior (ego.kind must be epipolar).
+  std::optional<cv::Matx33d> intrinsics;
+  /// Per-frame camera motion (io/imu.hpp's log), for the epipolar prior; needs `intrinsics`.
+  std::vector<ImuSample> imu;
+  /// A rectified right camera: Min & Huang's stereo residual flow becomes the motion evidence
+  /// (Tracker::process(left, right)).
+  std::optional<StereoCalib> stereo;
+};
+
 /// What one call of Tracker::process produced.
 struct TrackerResult {
   int frame = 0;                        ///< Frame::index of the processed frame.
@@ -70,44 +89,59 @@ struct TrackerResult {
   std::vector<Particle> particles;
   std::vector<Cluster> clusters;
   std::vector<Track> tracks;            ///< Live tracks (tentative and confirmed) and those ended now.
-  StageTimes times;
+  StageTimes times;                     ///< The stereo path's own stages are in `stereo->times`.
+  /// The stereo path's frame (disparity, odometry, Min & Huang's own boxes); null on the mono
+  /// path. Owned by the Tracker; valid until the next call.
+  const StereoResult* stereo = nullptr;
 
   /// The confirmed tracks of this frame.
   [[nodiscard]] std::vector<Track> confirmed() const;
 };
 
-/// Runs ego-motion estimation, compensation, the adaptive particle filter, clustering and
-/// track management on each frame in turn.
+/// Runs ego-motion estimation, the motion evidence, the adaptive particle filter, clustering
+/// and track management on each frame in turn. Which estimator and which evidence follow from
+/// the configuration and the sensors: the mono path (the compensated frame difference), or
+/// with a stereo calibration Min & Huang's stereo residual flow.
 ///
 /// Preconditions: frames come in order and keep one size. The result for a fixed seed does
 /// not depend on the number of threads.
 class Tracker {
  public:
-  /// Validates the config (ConfigError naming the key) and builds the stages.
-  explicit Tracker(const TrackerConfig& config = {});
-  /// As above, but with an estimator built by the caller (e.g. the epipolar estimator with an
-  /// IMU log and intrinsics, which the config cannot carry). Precondition: `estimator` is not
+  /// Validates the config (ConfigError naming the key) and the sensors (ConfigError: an IMU
+  /// log without intrinsics, or IMU / intrinsics with an estimator other than epipolar), and
+  /// builds the stages.
+  explicit Tracker(const TrackerConfig& config = {}, const Sensors& sensors = {});
+  /// As above, but with an estimator built by the caller. Precondition: `estimator` is not
   /// null; `config.ego` is then ignored.
   Tracker(const TrackerConfig& config, std::unique_ptr<EgoMotionEstimator> estimator);
   ~Tracker();
   Tracker(Tracker&&) noexcept;
   Tracker& operator=(Tracker&&) noexcept;
 
-  /// Processes the next frame. Throws InputError when its size differs from the first frame's.
+  /// Processes the next frame (the mono path). Throws InputError when its size differs from
+  /// the first frame's, ConfigError when the Tracker was built for stereo.
   const TrackerResult& process(const Frame& frame);
 
-  /// Runs the particle filter, clustering and track management on evidence made by the caller
-  /// (e.g. the stereo residual flow, stereo_pipeline.hpp), skipping the tracker's own
-  /// estimator and compensation. `ego_cur_prev` (maps the previous frame to `frame`) carries
-  /// particles and tracks along; the result's `evidence` points to `evidence`, so it must
-  /// outlive the use of the result. Every call is a filter step (result.first is false).
-  /// Throws InputError when the evidence's size differs from the frame's.
+  /// Processes the next rectified stereo pair (the stereo path: Sensors::stereo given).
+  /// Throws ConfigError without a stereo calibration, InputError when the sizes differ.
+  const TrackerResult& process(const Frame& left, const Frame& right);
+
+  /// Runs the particle filter, clustering and track management on evidence made by the caller,
+  /// skipping the tracker's own estimator and evidence. `ego_cur_prev` (maps the previous
+  /// frame to `frame`) carries particles and tracks along; the result's `evidence` points to
+  /// `evidence`, so it must outlive the use of the result. Every call is a filter step
+  /// (result.first is false). Throws InputError when the evidence's size differs from the
+  /// frame's.
   const TrackerResult& process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence);
 
   /// Forgets all state; the next frame is treated as the first.
   void reset();
 
   [[nodiscard]] const TrackerConfig& config() const;
+  /// Whether the Tracker runs the stereo path (process(left, right)).
+  [[nodiscard]] bool stereo() const;
+  /// The estimator's name ("two-pass", ...; "stereo-odometry" on the stereo path).
+  [[nodiscard]] std::string_view estimator_name() const;
 
  private:
   struct Impl;

@@ -11,10 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "egotrack/evidence/compensation.hpp"
-#include "egotrack/evidence/threshold_detector.hpp"
-#include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/detector.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/core/warp.hpp"
 
@@ -209,24 +207,17 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
   r.method = method;
 
   // Exactly one of the two pipelines is built.
+  TrackerConfig config = options.tracker;
+  config.ego.kind = estimator_of(method);
   std::optional<Tracker> tracker;
-  std::unique_ptr<EgoMotionEstimator> estimator;
-  std::optional<Compensator> compensator;
-  std::optional<ThresholdDetector> detector;
+  std::optional<Detector> detector;
   if (uses_particle_filter(method)) {
-    TrackerConfig c = options.tracker;
-    c.ego.kind = estimator_of(method);
-    tracker.emplace(c);
+    tracker.emplace(config);
   } else {
-    EstimatorConfig e = options.tracker.ego;
-    e.kind = estimator_of(method);
-    estimator = make_estimator(e);
-    compensator.emplace(options.tracker.compensation);
-    detector.emplace(options.detection);
+    detector.emplace(config);
   }
 
   cv::Size size;
-  Frame prev;
   while (auto frame = frames.next()) {
     if (size.empty()) size = frame->size();
     ReportFrame f;
@@ -246,22 +237,17 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
         ++f.boxes;
       }
     } else {
-      std::vector<cv::Rect2d> boxes;
-      EgoMotion ego;
-      const bool first = prev.empty();
-      if (!first) {
-        ego = estimator->estimate(prev, *frame);
-        const MotionEvidence& evidence = compensator->compute(prev, *frame, ego);
-        boxes = detector->detect(evidence, *frame);
-      }
+      const DetectorResult& dr = detector->process(*frame);
       f.ms = ms_since(t0);
-      if (!first) {
-        f.ego_ok = ego.ok;
-        r.ego.push_back(to_ego_csv_row(frame->index, ego));
+      if (!dr.first) {
+        f.ego_ok = dr.ego.ok;
+        r.ego.push_back(to_ego_csv_row(dr.frame, dr.ego));
       }
-      for (const auto& b : boxes) r.boxes.push_back(BoxRecord{frame->index, -1, scale_box(b, frames.to_input_scale()), 1.0, -1});
-      f.boxes = static_cast<int>(boxes.size());
-      prev = std::move(*frame);
+      for (BoxRecord b : dr.boxes) {
+        b.box = scale_box(b.box, frames.to_input_scale());
+        r.boxes.push_back(b);
+      }
+      f.boxes = static_cast<int>(dr.boxes.size());
     }
     if (r.frames.size() > 0 && !f.ego_ok) ++r.ego_failures;
     r.seconds += f.ms / 1000.0;

@@ -63,8 +63,7 @@ struct ReportSequence {
 
 /// What the report runs and how.
 struct ReportOptions {
-  TrackerConfig tracker;           ///< Base config; ego.kind is set per method.
-  DetectionConfig detection;       ///< For fm-threshold.
+  TrackerConfig tracker;           ///< Base config (detection.* for fm-threshold); ego.kind is set per method.
   EvaluationConfig evaluation;     ///< IoU 0.5, omega_b/omega_g 0.5 by default.
   FrameSequenceOptions frames;     ///< Stride etc.
   int grid_step = 8;               ///< Registration error grid spacing, pixels.

@@ -1,0 +1,71 @@
+#pragma once
+// What `egotrack track` writes for one sequence: the ego-motion CSV, the tracks (MOTChallenge
+// and JSON lines), the stereo path's own files, the overlay video or PNG frames, and the
+// per-stage timing for summary.json. The pipeline itself is the library's Tracker.
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "egotrack/io/files.hpp"
+#include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/tracker.hpp"
+#include "egotrack/video/render.hpp"
+#include "egotrack/video/video_writer.hpp"
+
+namespace egotrack::cli {
+
+/// Where one sequence's outputs go; empty paths are not written.
+struct OutputPlan {
+  std::filesystem::path dir;  ///< Empty when only explicit files are written.
+  std::filesystem::path ego, tracks, jsonl, video, frames_dir, summary;
+  std::filesystem::path stereo_boxes, stereo_motion;  ///< Stereo path only.
+};
+
+/// Running means of the per-stage times (and of the stereo stages, when they run).
+class StageStats {
+ public:
+  void add(const TrackerResult& r);
+  [[nodiscard]] nlohmann::json to_json() const;
+
+ private:
+  StageTimes sum_;
+  StereoTimes stereo_;
+  bool with_stereo_ = false;
+  int frames_ = 0;
+};
+
+/// Opens every output of `plan` and writes each processed frame to them, flushing per frame
+/// so that an interrupted run keeps every frame it finished.
+class TrackOutputs {
+ public:
+  /// `fps` is the video's frame rate. Throws InputError naming a file that cannot be created.
+  TrackOutputs(const OutputPlan& plan, const RenderConfig& render, double fps);
+  ~TrackOutputs();
+
+  /// Writes one processed frame (`r` is the tracker's result for `frame`). `to_input` carries
+  /// the processed frame's pixels to the input's (--resize); `fps_now` is shown in the video.
+  void write(const Frame& frame, const TrackerResult& r, cv::Point2d to_input, double fps_now);
+  /// Completes every file (renames it into place) and says which were written.
+  [[nodiscard]] nlohmann::json close();
+  /// The distinct ids of the confirmed tracks written so far.
+  [[nodiscard]] std::size_t confirmed_tracks() const { return confirmed_ids_.size(); }
+
+ private:
+  OutputPlan plan_;
+  double fps_;
+  std::optional<EgoCsvWriter> ego_;
+  std::optional<MotWriter> tracks_;
+  std::optional<AtomicFile> jsonl_;
+  std::optional<MotWriter> stereo_boxes_;
+  std::optional<AtomicFile> stereo_motion_;
+  std::optional<Renderer> renderer_;
+  std::unique_ptr<VideoSink> video_;
+  std::unique_ptr<PngSink> pngs_;
+  std::vector<int> confirmed_ids_;
+};
+
+}  // namespace egotrack::cli

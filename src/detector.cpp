@@ -1,0 +1,78 @@
+#include "egotrack/detector.hpp"
+
+#include <chrono>
+
+#include "core/frame_checks.hpp"
+
+#include "egotrack/core/error.hpp"
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/threshold_detector.hpp"
+#include "egotrack/registration/estimator.hpp"
+
+namespace egotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+struct Detector::Impl {
+  TrackerConfig config;
+  std::unique_ptr<EgoMotionEstimator> estimator;
+  Compensator compensator;
+  ThresholdDetector detector;
+  Frame prev;
+  DetectorResult result;
+
+  explicit Impl(const TrackerConfig& c)
+      : config((validate(c), c)),
+        estimator(make_estimator(config.ego)),
+        compensator(config.compensation),
+        detector(config.detection) {}
+
+  const DetectorResult& process(const Frame& frame) {
+    check_next_frame(prev, frame, "detector");
+    auto& r = result;
+    r.frame = frame.index;
+    r.times = {};
+    r.boxes.clear();
+    r.first = prev.empty();
+    if (r.first) {
+      r.ego = EgoMotion{};
+      r.evidence = nullptr;
+      prev = frame;
+      return r;
+    }
+    auto t0 = Clock::now();
+    r.ego = estimator->estimate(prev, frame);
+    r.times.ego = ms_since(t0);
+    t0 = Clock::now();
+    const MotionEvidence& evidence = compensator.compute(prev, frame, r.ego);
+    r.evidence = &evidence;
+    r.times.compensation = ms_since(t0);
+    t0 = Clock::now();
+    for (const cv::Rect2d& b : detector.detect(evidence, frame)) {
+      // Confidence: the mean compensated difference inside the box.
+      const double confidence = evidence.window_mean(static_cast<int>(b.x), static_cast<int>(b.y),
+                                                     static_cast<int>(b.x + b.width), static_cast<int>(b.y + b.height));
+      r.boxes.push_back(BoxRecord{frame.index, -1, b, confidence, -1});
+    }
+    r.times.detection = ms_since(t0);
+    prev = frame;
+    return r;
+  }
+};
+
+Detector::Detector(const TrackerConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+Detector::~Detector() = default;
+Detector::Detector(Detector&&) noexcept = default;
+Detector& Detector::operator=(Detector&&) noexcept = default;
+
+const DetectorResult& Detector::process(const Frame& frame) { return impl_->process(frame); }
+std::string_view Detector::estimator_name() const { return impl_->estimator->name(); }
+
+}  // namespace egotrack
