@@ -14,19 +14,15 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/core/error.hpp"
-#include "egotrack/evaluation/metrics.hpp"
-#include "egotrack/registration/features.hpp"
+#include "egotrack/evaluation/benchmark.hpp"
+#include "egotrack/evaluation/summary.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/registration/ransac.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/tracker.hpp"
-#include "egotrack/registration/two_pass.hpp"
-#include "egotrack/core/warp.hpp"
 
 namespace egotrack::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
 
 struct BenchOptions {
@@ -39,20 +35,10 @@ struct BenchOptions {
   TrackerOverrides overrides;
 };
 
-double ms_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 /// The frames to run over, all in memory so that reading is not timed. With no input, a
@@ -96,95 +82,35 @@ void run_bench(const BenchOptions& o) {
   const BenchFrames bench = load_frames(o);
   const cv::Size size = bench.frames.front().size();
 
-  // Whole pipeline. The first pass warms caches and buffers and is not counted.
-  Tracker tracker(config);
-  StageTimes sum;
-  double wall_ms = 0.0;
-  int timed = 0;
-  std::size_t particles = 0;
-  for (int pass = 0; pass < o.repeat; ++pass) {
-    tracker.reset();
-    for (const Frame& f : bench.frames) {
-      const auto t0 = Clock::now();
-      const TrackerResult& r = tracker.process(f);
-      const auto t1 = Clock::now();
-      if (pass == 0 || r.first) continue;
-      wall_ms += ms_between(t0, t1);
-      sum.ego += r.times.ego;
-      sum.compensation += r.times.compensation;
-      sum.filter += r.times.filter;
-      sum.clusters += r.times.clusters;
-      sum.tracks += r.times.tracks;
-      particles += r.particles.size();
-      ++timed;
-    }
-  }
+  const PipelineTiming timing = time_pipeline(bench.frames, config, o.repeat);
+  const FitComparison fits = compare_fits(bench.frames, config.ego, o.repeat, bench.ego_truth);
+  const double two_pass_ms = summarize(fits.two_pass_ms).median, ransac_ms = summarize(fits.ransac_ms).median;
+  const int timed = timing.frames_timed;
 
-  // Two-pass against the RANSAC baseline on the same correspondences: each fit with its
-  // reused scratch (as in a stream), both timed `repeat` times per frame pair with the order
-  // alternating (neither always gets the warmer cache); medians over all timings.
-  CorrespondenceFinder finder(config.ego.features);
-  TwoPassScratch two_pass_scratch;
-  RansacScratch ransac_scratch;
-  std::vector<double> two_pass_ms, ransac_ms, two_pass_err, ransac_err;
-  for (std::size_t i = 1; i < bench.frames.size(); ++i) {
-    const Correspondences corr = finder.find(bench.frames[i - 1], bench.frames[i]);
-    EgoMotion tp, rs;
-    for (int r = 0; r < o.repeat; ++r) {
-      auto time_two_pass = [&] {
-        const auto t0 = Clock::now();
-        tp = fit_two_pass(corr, config.ego.model, config.ego.two_pass, size, two_pass_scratch);
-        two_pass_ms.push_back(ms_between(t0, Clock::now()));
-      };
-      auto time_ransac = [&] {
-        const auto t0 = Clock::now();
-        rs = fit_ransac(corr, config.ego.model, config.ego.ransac, size, ransac_scratch);
-        ransac_ms.push_back(ms_between(t0, Clock::now()));
-      };
-      if (r % 2 == 0) {
-        time_two_pass(), time_ransac();
-      } else {
-        time_ransac(), time_two_pass();
-      }
-    }
-    if (!bench.ego_truth.empty()) {
-      if (tp.ok) two_pass_err.push_back(mean_grid_error(tp.warp, bench.ego_truth[i - 1], size));
-      if (rs.ok) ransac_err.push_back(mean_grid_error(rs.warp, bench.ego_truth[i - 1], size));
-    }
-  }
-  auto mean = [](const std::vector<double>& v) {
-    double s = 0;
-    for (double x : v) s += x;
-    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-  };
-
-  auto stage = [&](double total_ms) {
-    const double ms = timed ? total_ms / timed : 0.0;
-    return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}};
-  };
-  const double e2e_ms = timed ? wall_ms / timed : 0.0;
+  auto stage = [](double ms) { return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}}; };
+  const double e2e_ms = timing.end_to_end_ms;
   json result{{"source", bench.source},
               {"size", fmt::format("{}x{}", size.width, size.height)},
               {"frames_timed", timed},
               {"threads", config.threads},
               {"estimator", std::string(to_string(config.ego.kind))},
               {"model", std::string(to_string(config.ego.model))},
-              {"mean_particles", timed ? static_cast<double>(particles) / timed : 0.0},
+              {"mean_particles", timing.mean_particles},
               {"stages",
-               {{"ego_motion", stage(sum.ego)},
-                {"compensation", stage(sum.compensation)},
-                {"particle_filter", stage(sum.filter)},
-                {"clusters", stage(sum.clusters)},
-                {"tracks", stage(sum.tracks)}}},
+               {{"ego_motion", stage(timing.mean.ego)},
+                {"compensation", stage(timing.mean.compensation)},
+                {"particle_filter", stage(timing.mean.filter)},
+                {"clusters", stage(timing.mean.clusters)},
+                {"tracks", stage(timing.mean.tracks)}}},
               {"end_to_end_ms", e2e_ms},
               {"end_to_end_fps", e2e_ms > 0 ? 1000.0 / e2e_ms : 0.0},
-              {"two_pass_fit_ms", median(two_pass_ms)},
-              {"ransac_fit_ms", median(ransac_ms)},
-              {"two_pass_over_ransac", median(ransac_ms) > 0 ? median(two_pass_ms) / median(ransac_ms) : 0.0},
+              {"two_pass_fit_ms", two_pass_ms},
+              {"ransac_fit_ms", ransac_ms},
+              {"two_pass_over_ransac", ransac_ms > 0 ? two_pass_ms / ransac_ms : 0.0},
               {"peak_rss_mb", peak_rss_mb()}};
   if (!bench.ego_truth.empty()) {
-    result["two_pass_grid_error_px"] = mean(two_pass_err);
-    result["ransac_grid_error_px"] = mean(ransac_err);
+    result["two_pass_grid_error_px"] = summarize(fits.two_pass_error).mean;
+    result["ransac_grid_error_px"] = summarize(fits.ransac_error).mean;
   }
   if (o.json_out) {
     fmt::print("{}\n", result.dump(2));
