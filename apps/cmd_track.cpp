@@ -80,14 +80,22 @@ OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool datas
   return plan;
 }
 
-/// Whether the residual-flow evidence runs, from --evidence and --right / --stereo-calib.
-bool stereo_requested(const TrackOptions& o) {
-  if (!o.evidence.empty() && o.evidence != "residual-flow" && o.evidence != "difference") {
-    throw ConfigError(fmt::format("--evidence '{}' must be residual-flow or difference", o.evidence));
-  }
+constexpr std::string_view kStereoEvidence = "residual-flow";
+
+/// Whether the stereo path runs, from --evidence and --right / --stereo-calib; a mono
+/// --evidence sets evidence.kind.
+bool stereo_requested(const TrackOptions& o, Config& config) {
   const bool stereo_inputs = !o.right.empty() || !o.stereo_calib.empty();
-  if (o.evidence == "difference" && stereo_inputs) {
-    throw ConfigError("--right and --stereo-calib need --evidence residual-flow (difference is the mono path)");
+  if (!o.evidence.empty() && o.evidence != kStereoEvidence) {
+    const auto kind = enum_from_string<EvidenceKind>(o.evidence);
+    if (!kind) {
+      throw ConfigError(fmt::format("--evidence '{}' must be {} (mono) or {} (stereo)", o.evidence,
+                                    enum_choices<EvidenceKind>(), kStereoEvidence));
+    }
+    if (stereo_inputs) {
+      throw ConfigError(fmt::format("--right and --stereo-calib need --evidence residual-flow ({} is a mono model)", o.evidence));
+    }
+    config.evidence.kind = *kind;
   }
   if (!stereo_inputs && o.evidence != "residual-flow") return false;
   if (o.right.empty() || o.stereo_calib.empty()) {
@@ -179,7 +187,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
                {"seconds", seconds},
                {"fps", seconds > 0 ? processed / seconds : 0.0},
                {"stages", stats.to_json()},
-               {"evidence", tracker.stereo() ? "residual-flow" : "difference"},
+               {"evidence", tracker.stereo() ? kStereoEvidence : to_string(config.evidence.kind)},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted},
@@ -195,8 +203,8 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
 
 void run_track(const TrackOptions& o) {
   StopRequest::install();
-  const Config app_config = o.overrides.apply();
-  const bool with_stereo = stereo_requested(o);
+  Config app_config = o.overrides.apply();
+  const bool with_stereo = stereo_requested(o, app_config);
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
   if (with_stereo) {
@@ -271,7 +279,9 @@ void setup(CLI::App& app) {
   cmd->add_option("--right", o->right, "Right camera's frames (folder or video, rectified) for seed 002's stereo path");
   cmd->add_option("--stereo-calib", o->stereo_calib, "Stereo calibration (OpenCV YAML: K, baseline in metres)");
   cmd->add_option("--evidence", o->evidence,
-                  "Motion evidence: residual-flow (stereo, default with --right) or difference (mono, default)");
+                  fmt::format("Motion evidence: {} (mono; default evidence.kind), or residual-flow (stereo, the default "
+                              "with --right)",
+                              enum_choices<EvidenceKind>()));
   cmd->add_option("--stereo-boxes", o->stereo_boxes, "Write seed 002's residual-flow boxes (MOTChallenge, id -1) here");
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   add_sequence_options(*cmd, o->sequence);

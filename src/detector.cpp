@@ -5,7 +5,7 @@
 #include "core/frame_checks.hpp"
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/evidence_model.hpp"
 #include "egotrack/evidence/threshold_detector.hpp"
 #include "egotrack/registration/estimator.hpp"
 
@@ -23,7 +23,7 @@ double ms_since(Clock::time_point start) {
 struct Detector::Impl {
   TrackerConfig config;
   std::unique_ptr<EgoMotionEstimator> estimator;
-  Compensator compensator;
+  std::unique_ptr<EvidenceModel> evidence_model;
   ThresholdDetector detector;
   Frame prev;
   DetectorResult result;
@@ -31,7 +31,7 @@ struct Detector::Impl {
   explicit Impl(const TrackerConfig& c)
       : config((validate(c), c)),
         estimator(make_estimator(config.ego)),
-        compensator(config.compensation),
+        evidence_model(make_evidence_model(config.evidence, config.compensation)),
         detector(config.detection) {}
 
   const DetectorResult& process(const Frame& frame) {
@@ -51,7 +51,7 @@ struct Detector::Impl {
     r.ego = estimator->estimate(prev, frame);
     r.times.ego = ms_since(t0);
     t0 = Clock::now();
-    const MotionEvidence& evidence = compensator.compute(prev, frame, r.ego);
+    const MotionEvidence& evidence = evidence_model->compute(prev, frame, r.ego);
     r.evidence = &evidence;
     r.times.compensation = ms_since(t0);
     t0 = Clock::now();

@@ -45,7 +45,7 @@ struct Tracker::Impl {
   Sensors sensors;
   std::unique_ptr<EgoMotionEstimator> estimator;  // null on the stereo path
   std::optional<StereoPipeline> stereo;
-  Compensator compensator;
+  std::unique_ptr<EvidenceModel> evidence_model;
   std::optional<DefaultParticleFilter> filter;
   ParticleClusterer clusterer;
   TrackManager track_manager;
@@ -56,7 +56,7 @@ struct Tracker::Impl {
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
         sensors(s),
-        compensator(config.compensation),
+        evidence_model(make_evidence_model(config.evidence, config.compensation)),
         clusterer(config.cluster),
         track_manager(config.tracks) {
     if (external) {
@@ -132,7 +132,7 @@ struct Tracker::Impl {
     r.times.ego = ms_since(t0);
 
     t0 = Clock::now();
-    const MotionEvidence& evidence = compensator.compute(prev, frame, r.ego);
+    const MotionEvidence& evidence = evidence_model->compute(prev, frame, r.ego);
     r.times.compensation = ms_since(t0);
 
     filter_cluster_track(frame, evidence);

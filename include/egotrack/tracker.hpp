@@ -12,6 +12,7 @@
 #include "egotrack/core/config_keys.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/evidence/config.hpp"
+#include "egotrack/evidence/evidence_model.hpp"
 #include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/io/imu.hpp"
@@ -26,6 +27,7 @@ namespace egotrack {
 struct TrackerConfig {
   static constexpr std::string_view key_path = "";
   EstimatorConfig ego;
+  EvidenceConfig evidence;
   CompensationConfig compensation;
   ParticleFilterConfig filter;
   ClusterConfig cluster;
@@ -44,7 +46,8 @@ struct TrackerConfig {
 template <class Keys>
 void describe(Keys& k, TrackerConfig& c) {
   k.section(c.ego, "ego", "Ego-motion estimation: correspondences and the warp fitted to them.");
-  k.section(c.compensation, "compensation", "Ego-motion-compensated difference image (the motion evidence).");
+  k.section(c.evidence, "evidence", "Which measurement model the particle filter weighs its particles by.");
+  k.section(c.compensation, "compensation", "Ego-motion-compensated difference image (the difference evidence).");
   k.section(c.filter, "filter", "Adaptive particle filter (Jung & Sukhatme's Eq. 7-9, KLD-sampling after Fox 2003).");
   k.section(c.cluster, "cluster", "Clustering of particles into object boxes.");
   k.section(c.tracks, "tracks", "Track management: association, confirmation, smoothing.");

@@ -80,6 +80,7 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.ransac", members<RansacConfig>()},
       {"ego.fourier_mellin", members<FourierMellinConfig>()},
       {"ego.epipolar", members<EpipolarConfig>()},
+      {"evidence", members<EvidenceConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},
       {"cluster", members<ClusterConfig>()},
@@ -350,6 +351,7 @@ TEST(ConfigFile, EveryKeyChangesOnlyItsOwnLineOfTheDump) {
   const std::vector<std::string> base_lines = lines_of(dump_config_yaml(defaults));
   for (const ConfigKey& k : config_keys()) {
     SCOPED_TRACE(k.key);
+    if (k.kind == ValueKind::Choice && k.choices.size() < 2) continue;  // no other value to set
     Config c;
     const std::string value = other_value(k, get_config_value(c, k.key));
     set_config_value(c, k.key, value);

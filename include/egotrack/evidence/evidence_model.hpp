@@ -1,0 +1,67 @@
+#pragma once
+/// @file evidence/evidence_model.hpp
+/// The run-time choice of measurement model: every source of MotionEvidence for the particle
+/// filter (the compensated frame difference of compensation.hpp, and the models later issues
+/// add) implements EvidenceModel, and `evidence.kind` picks one.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string_view>
+#include <utility>
+
+#include "egotrack/core/config_keys.hpp"
+#include "egotrack/core/enum_names.hpp"
+#include "egotrack/core/types.hpp"
+#include "egotrack/evidence/config.hpp"
+
+namespace egotrack {
+
+/// Which measurement model turns a frame pair and its ego-motion into MotionEvidence.
+enum class EvidenceKind : std::uint8_t {
+  Difference,  ///< |cur - warp(prev)|, Jung & Sukhatme's Eq. 6 (compensation.hpp).
+};
+template <>
+struct EnumNames<EvidenceKind> {
+  static constexpr std::string_view what = "evidence";
+  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 1> names{
+      {{EvidenceKind::Difference, "difference"}}};
+};
+
+/// Which measurement model the pipeline runs (each model's own settings are its section).
+struct EvidenceConfig {
+  static constexpr std::string_view key_path = "evidence";
+  EvidenceKind kind = EvidenceKind::Difference;
+};
+
+template <class Keys>
+void describe(Keys& k, EvidenceConfig& c) {
+  k(c.kind, "kind", "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*).");
+}
+
+/// Throws ConfigError naming the first bad key.
+void validate(const EvidenceConfig& c);
+
+/// How much each pixel of the current frame looks like it moves on its own.
+///
+/// Precondition: prev and cur have grey images of one size, which stays the size of the
+/// first call. Models may keep state between calls (a background model); reset() forgets it.
+class EvidenceModel {
+ public:
+  virtual ~EvidenceModel() = default;
+  /// The evidence of `cur` given the previous processed frame and `ego` (maps prev to cur).
+  /// When `ego.ok` is false the evidence is marked untrusted. The reference stays valid until
+  /// the next call. Never throws for expected failures.
+  virtual const MotionEvidence& compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) = 0;
+  /// Forgets what earlier frames left behind; the next call starts afresh.
+  virtual void reset() {}
+  /// The configuration name ("difference", ...).
+  [[nodiscard]] virtual std::string_view name() const = 0;
+};
+
+/// Builds the model `evidence.kind` names, with its settings. Throws ConfigError for a bad
+/// config.
+[[nodiscard]] std::unique_ptr<EvidenceModel> make_evidence_model(const EvidenceConfig& evidence,
+                                                                 const CompensationConfig& compensation);
+
+}  // namespace egotrack
