@@ -37,6 +37,9 @@ add_library(egotrack::egotrack ALIAS egotrack)
 target_include_directories(egotrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# src/ holds the private headers (included as "<stage>/<name>.hpp"); only include/egotrack is
+# installed, so nothing public may include them.
+target_include_directories(egotrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(egotrack PUBLIC ${OpenCV_LIBS} Eigen3::Eigen TBB::tbb)
 target_link_libraries(egotrack PRIVATE fmt::fmt $<BUILD_INTERFACE:egotrack_warnings>)
 target_compile_features(egotrack PUBLIC cxx_std_20)

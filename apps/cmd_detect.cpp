@@ -19,7 +19,8 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/registration/fourier_mellin.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
 

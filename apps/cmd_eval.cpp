@@ -17,7 +17,8 @@
 #include "config_file.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 
 namespace egotrack {
 namespace {

@@ -23,6 +23,8 @@
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
 #include "egotrack/stereo/disparity.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/ground_truth.hpp"
 #include "egotrack/stereo/odometry.hpp"
 #include "egotrack/stereo/pipeline.hpp"
 

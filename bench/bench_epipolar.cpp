@@ -8,6 +8,7 @@
 
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
+#include "egotrack/registration/imu_prior.hpp"
 
 namespace {
 

@@ -17,6 +17,8 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/core/warp.hpp"
+#include "egotrack/io/atomic_file.hpp"
+#include "egotrack/io/mot.hpp"
 
 namespace egotrack {
 

@@ -12,6 +12,7 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/warp.hpp"
+#include "egotrack/registration/imu_prior.hpp"
 
 namespace egotrack {
 

@@ -5,7 +5,6 @@
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/core/error.hpp"
 
@@ -15,60 +14,6 @@ namespace {
 std::string size_text(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
 
 }  // namespace
-
-StereoCalib read_stereo_calib(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  if (!std::filesystem::is_regular_file(path)) throw InputError(fmt::format("{}: cannot open the stereo calibration", name));
-  StereoCalib calib;
-  try {
-    cv::FileStorage fs(name, cv::FileStorage::READ);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: the stereo calibration does not parse", name));
-    const cv::FileNode k = fs["K"];
-    if (k.empty()) throw InputError(fmt::format("{}: no key 'K' in the stereo calibration", name));
-    cv::Mat K;
-    k >> K;
-    if (K.rows != 3 || K.cols != 3) throw InputError(fmt::format("{}: 'K' must be a 3x3 matrix", name));
-    K.convertTo(K, CV_64F);
-    calib.K = cv::Matx33d(K);
-    const cv::FileNode b = fs["baseline"];
-    if (b.empty() || !(b.isReal() || b.isInt())) {
-      throw InputError(fmt::format("{}: no number 'baseline' (metres) in the stereo calibration", name));
-    }
-    calib.baseline = static_cast<double>(b);
-    int w = 0, h = 0;
-    if (!fs["width"].empty()) fs["width"] >> w;
-    if (!fs["height"].empty()) fs["height"] >> h;
-    calib.image_size = cv::Size(w, h);
-  } catch (const cv::Exception& e) {
-    throw InputError(fmt::format("{}: the stereo calibration does not parse (expected OpenCV YAML, XML or JSON): {}", name,
-                                 e.err.empty() ? e.what() : e.err));
-  }
-  if (!(calib.K(0, 0) > 0) || !(calib.K(1, 1) > 0)) {
-    throw InputError(fmt::format("{}: K must have positive focal lengths, got fx {} fy {}", name, calib.K(0, 0), calib.K(1, 1)));
-  }
-  if (!(calib.baseline > 0) || !std::isfinite(calib.baseline)) {
-    throw InputError(fmt::format("{}: baseline must be positive (metres), got {}", name, calib.baseline));
-  }
-  if (calib.image_size.width < 0 || calib.image_size.height < 0) {
-    throw InputError(fmt::format("{}: negative image size {}", name, size_text(calib.image_size)));
-  }
-  return calib;
-}
-
-void write_stereo_calib(const StereoCalib& calib, const std::filesystem::path& path) {
-  // FileStorage picks the format from the extension, so the temporary keeps it.
-  const auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
-  {
-    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write the stereo calibration", path.string()));
-    fs << "K" << cv::Mat(calib.K);
-    fs << "baseline" << calib.baseline;
-    fs << "width" << calib.image_size.width << "height" << calib.image_size.height;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot write the stereo calibration: {}", path.string(), ec.message()));
-}
 
 struct DisparityEstimator::Impl {
   StereoConfig config;
@@ -152,35 +97,6 @@ DisparityError disparity_error(const cv::Mat& estimate, const cv::Mat& truth, co
   }
   if (truth_valid > 0) e.density = static_cast<double>(e.pixels) / static_cast<double>(truth_valid);
   return e;
-}
-
-void write_disparity_png(const cv::Mat& disparity, const std::filesystem::path& path) {
-  if (disparity.type() != CV_32F) throw InputError(fmt::format("{}: disparity must be CV_32F", path.string()));
-  cv::Mat out(disparity.size(), CV_16U);
-  for (int y = 0; y < disparity.rows; ++y) {
-    const float* d = disparity.ptr<float>(y);
-    ushort* o = out.ptr<ushort>(y);
-    for (int x = 0; x < disparity.cols; ++x) {
-      const double v = d[x] > 0 ? std::round(static_cast<double>(d[x]) * 256.0) : 0.0;
-      o[x] = static_cast<ushort>(std::clamp(v, 0.0, 65535.0));
-    }
-  }
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path.string(), out);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(fmt::format("{}: cannot write the disparity image", path.string()));
-}
-
-cv::Mat read_disparity_png(const std::filesystem::path& path) {
-  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-  if (raw.empty()) throw InputError(fmt::format("{}: cannot read the disparity image", path.string()));
-  if (raw.type() != CV_16U) throw InputError(fmt::format("{}: a disparity image must be 16-bit single-channel", path.string()));
-  cv::Mat d;
-  raw.convertTo(d, CV_32F, 1.0 / 256.0);
-  return d;
 }
 
 }  // namespace egotrack

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <random>
 
 #include <Eigen/Dense>
@@ -13,22 +11,9 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/imu.hpp"
 
 namespace egotrack {
 namespace {
-
-cv::Vec3d rotation_vector(const cv::Matx33d& R) {
-  cv::Vec3d r;
-  cv::Rodrigues(R, r);
-  return r;
-}
-
-cv::Matx33d rotation_matrix(const cv::Vec3d& r) {
-  cv::Matx33d R;
-  cv::Rodrigues(r, R);
-  return R;
-}
 
 /// The two rows of Eq. 7 for one point, unknowns (tx, ty, tz, wx, wy, wz) of the rigid motion
 /// X_prev = R(w) X_cur + t (see the header for the relation to seed 002's V, W).
@@ -77,32 +62,6 @@ StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur) {
   m.V = m.t_prev_cur;
   m.W = rotation_vector(m.R_prev_cur);
   return m;
-}
-
-std::vector<CameraPose> read_camera_gt_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open the camera poses", path.string()));
-  std::vector<CameraPose> poses;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty() || (number == 1 && line.rfind("frame", 0) == 0)) continue;
-    CameraPose p;
-    cv::Vec4d q;
-    char extra = 0;
-    if (std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf%c", &p.frame, &p.centre[0], &p.centre[1], &p.centre[2],
-                    &q[0], &q[1], &q[2], &q[3], &extra) != 8) {
-      throw InputError(fmt::format("{}:{}: expected frame,cx,cy,cz,qw,qx,qy,qz", path.string(), number));
-    }
-    if (std::abs(cv::norm(q) - 1.0) > 1e-3) {
-      throw InputError(fmt::format("{}:{}: the quaternion is not a unit quaternion", path.string(), number));
-    }
-    p.R_world_cam = quaternion_to_matrix(q);
-    poses.push_back(p);
-  }
-  if (poses.empty()) throw InputError(fmt::format("{}: no camera poses", path.string()));
-  return poses;
 }
 
 MotionError motion_error(const StereoMotion& estimate, const StereoMotion& truth) {
@@ -341,12 +300,12 @@ struct StereoOdometry::Impl {
       r = cv::Vec3d(rvec), t = cv::Vec3d(tvec);
       // Inliers again, under the exact model.
       inlier_index.clear();
-      const cv::Matx33d R = rotation_matrix(r);
+      const cv::Matx33d R = rotation_from_vector(r);
       for (int i = 0; i < motion.points; ++i) {
         if (rigid_residual(points[static_cast<std::size_t>(i)], R, t, K) < config.vo_threshold) inlier_index.push_back(i);
       }
     }
-    motion.R_prev_cur = rotation_matrix(r);
+    motion.R_prev_cur = rotation_from_vector(r);
     motion.t_prev_cur = t;
     motion.V = t;
     motion.W = r;

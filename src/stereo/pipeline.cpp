@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/stereo/disparity.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
 
 namespace egotrack {

@@ -11,7 +11,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 
 namespace egotrack {
 

@@ -1,18 +1,19 @@
 #include "egotrack/synthetic/scene3d.hpp"
-#include "egotrack/stereo/disparity.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <random>
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/ground_truth.hpp"
+#include "egotrack/io/imu_log.hpp"
+#include "egotrack/io/mot.hpp"
+#include "io/image_file.hpp"
 
 namespace egotrack {
 
@@ -560,26 +561,7 @@ namespace {
 std::string frame_name(int index) { return fmt::format("frame_{:06d}.png", index); }
 
 void write_image(const std::filesystem::path& path, const cv::Mat& image) {
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path.string(), image);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(fmt::format("{}: cannot write the image", path.string()));
-}
-
-template <class Fn>
-void write_text(const std::filesystem::path& path, Fn&& body) {
-  auto tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError(fmt::format("{}: cannot write", path.string()));
-    body(out);
-    if (!out) throw InputError(fmt::format("{}: writing failed", path.string()));
-  }
-  std::filesystem::rename(tmp, path);
+  if (!try_imwrite(path, image)) throw InputError(fmt::format("{}: cannot write the image", path.string()));
 }
 
 }  // namespace
@@ -626,14 +608,7 @@ void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outd
     write_stereo_calib(stereo_calib(seq), outdir / "calib.yaml");
   }
   write_ground_truth(outdir / "gt.txt", seq.ground_truth);
-  write_text(outdir / "camera_gt.csv", [&](std::ostream& out) {
-    out << "frame,cx,cy,cz,qw,qx,qy,qz\n";
-    for (const auto& p : seq.poses) {
-      const cv::Vec4d q = matrix_to_quaternion(p.R_world_cam);
-      out << fmt::format("{},{:.9g},{:.9g},{:.9g},{:.12g},{:.12g},{:.12g},{:.12g}\n", p.frame, p.centre[0],
-                         p.centre[1], p.centre[2], q[0], q[1], q[2], q[3]);
-    }
-  });
+  write_camera_gt_csv(seq.poses, outdir / "camera_gt.csv");
   write_intrinsics(seq.K, seq.frames.empty() ? cv::Size() : seq.frames.front().size(), outdir / "K.yaml");
   write_imu_csv(seq.imu, outdir / "imu.csv");
 }

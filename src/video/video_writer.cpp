@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "io/image_file.hpp"
 
 namespace egotrack {
 namespace {
@@ -123,12 +124,7 @@ void PngSink::write(const cv::Mat& bgr) {
   const fs::path final_path = next_path();
   const fs::path part = dir_ / fmt::format("frame_{:06d}.part.png", next_);
   const std::vector<int> params{cv::IMWRITE_PNG_COMPRESSION, compression_};
-  bool ok = false;
-  try {
-    ok = cv::imwrite(part.string(), bgr, params);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
+  const bool ok = try_imwrite(part, bgr, params);
   std::error_code ec;
   if (ok) fs::rename(part, final_path, ec);
   if (!ok || ec) {

@@ -11,7 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "test_support.hpp"
 
 using namespace egotrack;

@@ -10,7 +10,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/ground_truth.hpp"
+#include "egotrack/io/mot.hpp"
 #include "egotrack/stereo/disparity.hpp"
 #include "test_support.hpp"
 

@@ -14,7 +14,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "egotrack/evaluation/report.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/core/warp.hpp"

@@ -13,7 +13,8 @@
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/registration/fourier_mellin.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "test_support.hpp"
 
 namespace egotrack {

@@ -9,7 +9,9 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/atomic_file.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "test_support.hpp"
 

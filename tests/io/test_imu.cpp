@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/imu.hpp"
+#include "egotrack/core/camera.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/imu_log.hpp"
+#include "egotrack/registration/imu_prior.hpp"
 #include "test_support.hpp"
 
 using namespace egotrack;

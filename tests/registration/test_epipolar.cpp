@@ -14,6 +14,8 @@
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
+#include "egotrack/core/camera.hpp"
+#include "egotrack/registration/imu_prior.hpp"
 #include "egotrack/core/warp.hpp"
 
 using namespace egotrack;

@@ -13,6 +13,8 @@
 #include "egotrack/stereo/residual_flow.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
 #include "egotrack/stereo/disparity.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/ground_truth.hpp"
 #include "egotrack/stereo/odometry.hpp"
 #include "egotrack/stereo/pipeline.hpp"
 #include "test_support.hpp"

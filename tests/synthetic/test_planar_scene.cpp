@@ -16,7 +16,8 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "test_support.hpp"
 

@@ -9,6 +9,10 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
+#include "egotrack/core/camera.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/imu_log.hpp"
+#include "egotrack/registration/imu_prior.hpp"
 #include "test_support.hpp"
 
 using namespace egotrack;

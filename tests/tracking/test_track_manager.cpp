@@ -219,7 +219,7 @@ TEST(TrackManager, BadConfigNamesTheKey) {
 // recall are what a filter sitting on compensation errors would fail.
 #include <cstdio>
 
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/mot.hpp"
 #include "filter_fixture.hpp"
 #include "test_support.hpp"
 

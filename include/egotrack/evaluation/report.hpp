@@ -18,7 +18,7 @@
 #include "egotrack/config.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

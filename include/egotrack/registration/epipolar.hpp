@@ -17,7 +17,7 @@
 
 #include "egotrack/config.hpp"
 #include "egotrack/registration/estimator.hpp"
-#include "egotrack/io/imu.hpp"
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {

@@ -14,7 +14,7 @@
 /// the signs of Eq. 1 (dP/dt = -(V + W x P) for a static point P in camera coordinates).
 /// Camera axes: x right, y down, z forward.
 
-#include <filesystem>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,8 +23,7 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/config.hpp"
-#include "egotrack/synthetic/scene3d.hpp"
-#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/core/camera.hpp"
 
 namespace egotrack {
 
@@ -46,13 +45,8 @@ struct StereoMotion {
 };
 
 /// The motion of a camera from pose `prev` to pose `cur` in this file's convention (for
-/// ground truth: scene3d's camera_gt.csv poses). ok = true.
+/// ground truth: the poses of read_camera_gt_csv, io/ground_truth.hpp). ok = true.
 [[nodiscard]] StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur);
-
-/// Reads the camera poses scene3d's write_scene3d writes (camera_gt.csv: a header, then
-/// frame,cx,cy,cz,qw,qx,qy,qz per line: centre and the unit quaternion of R_world_cam).
-/// Throws InputError naming the file and line when it is missing or malformed.
-[[nodiscard]] std::vector<CameraPose> read_camera_gt_csv(const std::filesystem::path& path);
 
 /// How far an estimate is from the truth, seed 002's way (parameters against the INS): the
 /// translation error relative to the true translation, and the rotation error absolute and

@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/config.hpp"
-#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/core/camera.hpp"
 #include "egotrack/stereo/odometry.hpp"
 #include "egotrack/core/types.hpp"
 

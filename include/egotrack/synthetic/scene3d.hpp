@@ -15,8 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/stereo/disparity.hpp"
-#include "egotrack/io/imu.hpp"
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -78,13 +77,6 @@ struct Scene3dConfig {
 };
 void validate(const Scene3dConfig& c);
 
-/// One camera pose: X_world = R_world_cam * X_cam + centre.
-struct CameraPose {
-  int frame = 0;
-  cv::Matx33d R_world_cam = cv::Matx33d::eye();
-  cv::Vec3d centre{0, 0, 0};
-};
-
 /// A rendered 3-D sequence and its ground truth. All vectors are indexed by frame - 1.
 struct Scene3dSequence {
   std::vector<Frame> frames;            ///< Frame::index 1..N.
@@ -120,10 +112,10 @@ struct Scene3dSequence {
 
 /// Writes a sequence to `outdir` (created): frames as frame_000001.png..., gt.txt (MOT ground
 /// truth rows frame,id,left,top,width,height,1,1,1), masks/frame_000001.png..., camera_gt.csv
-/// (frame,cx,cy,cz,qw,qx,qy,qz: centre and R_world_cam), K.yaml (write_intrinsics), imu.csv
+/// (write_camera_gt_csv: centre and R_world_cam), K.yaml (write_intrinsics), imu.csv
 /// (write_imu_csv) and, for stereo, right/frame_000001.png..., disparity/frame_000001.png...
-/// (ground truth, KITTI-style 16-bit PNG: write_disparity_png of stereo.hpp) and calib.yaml
-/// (write_stereo_calib: K, baseline). Throws InputError when a file cannot be written.
+/// (ground truth, KITTI-style 16-bit PNG: write_disparity_png) and calib.yaml
+/// (write_stereo_calib: K, baseline); the formats are io/'s. Throws InputError when a file cannot be written.
 void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outdir);
 
 }  // namespace egotrack

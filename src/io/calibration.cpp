@@ -1,0 +1,117 @@
+#include "egotrack/io/calibration.hpp"
+
+#include <cmath>
+#include <string>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "egotrack/core/error.hpp"
+
+namespace egotrack {
+
+cv::Matx33d read_intrinsics(const std::filesystem::path& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw InputError(fmt::format("{}: cannot open the intrinsics file", path.string()));
+  }
+  cv::Mat K;
+  try {
+    cv::FileStorage fs(path.string(), cv::FileStorage::READ);
+    if (!fs.isOpened()) throw InputError(fmt::format("{}: the intrinsics file does not parse", path.string()));
+    cv::FileNode node = fs["K"];
+    if (node.empty()) node = fs["camera_matrix"];
+    if (node.empty()) {
+      throw InputError(fmt::format("{}: no key 'K' (or 'camera_matrix') in the intrinsics file", path.string()));
+    }
+    node >> K;
+  } catch (const cv::Exception& e) {
+    // OpenCV's parsers put "<file>(<line>): <problem>" into e.func; turn it into file:line.
+    const std::string& where = e.func;
+    const auto close = where.find("): ");
+    const auto open = close == std::string::npos ? std::string::npos : where.rfind('(', close);
+    if (open != std::string::npos) {
+      throw InputError(fmt::format("{}:{}: the intrinsics file does not parse: {}", path.string(),
+                                   where.substr(open + 1, close - open - 1), where.substr(close + 3)));
+    }
+    throw InputError(fmt::format("{}: the intrinsics file does not parse (expected OpenCV YAML, XML or JSON): {}",
+                                 path.string(), e.err));
+  }
+  if (K.rows != 3 || K.cols != 3 || K.channels() != 1) {
+    throw InputError(fmt::format("{}: key 'K' is a {}x{} matrix, expected 3x3", path.string(), K.rows, K.cols));
+  }
+  cv::Matx33d Kd;
+  K.convertTo(cv::Mat(3, 3, CV_64F, Kd.val), CV_64F);
+  if (!(Kd(0, 0) > 0 && Kd(1, 1) > 0) || Kd(1, 0) != 0 || Kd(2, 0) != 0 || Kd(2, 1) != 0 || Kd(2, 2) != 1) {
+    throw InputError(fmt::format("{}: K is not a camera matrix [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0",
+                                 path.string()));
+  }
+  return Kd;
+}
+
+void write_intrinsics(const cv::Matx33d& K, cv::Size image_size, const std::filesystem::path& path) {
+  // FileStorage picks the format from the extension, so the temporary keeps it.
+  auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
+  {
+    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write the intrinsics file", path.string()));
+    fs << "K" << cv::Mat(K);
+    fs << "width" << image_size.width << "height" << image_size.height;
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+StereoCalib read_stereo_calib(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  if (!std::filesystem::is_regular_file(path)) throw InputError(fmt::format("{}: cannot open the stereo calibration", name));
+  StereoCalib calib;
+  try {
+    cv::FileStorage fs(name, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw InputError(fmt::format("{}: the stereo calibration does not parse", name));
+    const cv::FileNode k = fs["K"];
+    if (k.empty()) throw InputError(fmt::format("{}: no key 'K' in the stereo calibration", name));
+    cv::Mat K;
+    k >> K;
+    if (K.rows != 3 || K.cols != 3) throw InputError(fmt::format("{}: 'K' must be a 3x3 matrix", name));
+    K.convertTo(K, CV_64F);
+    calib.K = cv::Matx33d(K);
+    const cv::FileNode b = fs["baseline"];
+    if (b.empty() || !(b.isReal() || b.isInt())) {
+      throw InputError(fmt::format("{}: no number 'baseline' (metres) in the stereo calibration", name));
+    }
+    calib.baseline = static_cast<double>(b);
+    int w = 0, h = 0;
+    if (!fs["width"].empty()) fs["width"] >> w;
+    if (!fs["height"].empty()) fs["height"] >> h;
+    calib.image_size = cv::Size(w, h);
+  } catch (const cv::Exception& e) {
+    throw InputError(fmt::format("{}: the stereo calibration does not parse (expected OpenCV YAML, XML or JSON): {}", name,
+                                 e.err.empty() ? e.what() : e.err));
+  }
+  if (!(calib.K(0, 0) > 0) || !(calib.K(1, 1) > 0)) {
+    throw InputError(fmt::format("{}: K must have positive focal lengths, got fx {} fy {}", name, calib.K(0, 0), calib.K(1, 1)));
+  }
+  if (!(calib.baseline > 0) || !std::isfinite(calib.baseline)) {
+    throw InputError(fmt::format("{}: baseline must be positive (metres), got {}", name, calib.baseline));
+  }
+  if (calib.image_size.width < 0 || calib.image_size.height < 0) {
+    throw InputError(fmt::format("{}: negative image size {}x{}", name, calib.image_size.width, calib.image_size.height));
+  }
+  return calib;
+}
+
+void write_stereo_calib(const StereoCalib& calib, const std::filesystem::path& path) {
+  // FileStorage picks the format from the extension, so the temporary keeps it.
+  const auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
+  {
+    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write the stereo calibration", path.string()));
+    fs << "K" << cv::Mat(calib.K);
+    fs << "baseline" << calib.baseline;
+    fs << "width" << calib.image_size.width << "height" << calib.image_size.height;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot write the stereo calibration: {}", path.string(), ec.message()));
+}
+
+}  // namespace egotrack
