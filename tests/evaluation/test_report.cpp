@@ -16,6 +16,7 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/io/ego_csv.hpp"
 #include "egotrack/io/mot.hpp"
+#include "egotrack/evaluation/plot.hpp"
 #include "egotrack/evaluation/report.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/core/warp.hpp"

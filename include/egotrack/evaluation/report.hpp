@@ -2,8 +2,8 @@
 /// @file report.hpp
 /// The method comparison behind `egotrack report`: run several ego-motion + detection
 /// pipelines over sequences with ground truth, collect per-frame numbers (registration
-/// error, particle count, wall time), score them with evaluation.hpp, and draw the plots
-/// (plain OpenCV drawing, no contrib plot module) and the Markdown page.
+/// error, particle count, wall time), score them with metrics.hpp, and draw the plots
+/// (plot.hpp) and the Markdown page.
 
 #include <cstdint>
 #include <filesystem>
@@ -107,35 +107,6 @@ using ReportProgress = std::function<void(int, int)>;
 /// `frames` are the processed frame indices in order.
 [[nodiscard]] std::vector<WarpSample> truth_over_frames(const std::vector<WarpSample>& truth,
                                                         const std::vector<int>& frames);
-
-// --- Plotting: a small helper of our own (axes, ticks, legend, labels) --------------------
-
-/// One line of a line plot. Points with a non-finite y are gaps.
-struct PlotSeries {
-  std::string label;
-  cv::Scalar color;                 ///< BGR.
-  std::vector<cv::Point2d> points;  ///< (x, y), x increasing.
-};
-
-/// Axes and canvas of a plot.
-struct PlotStyle {
-  std::string title, x_label, y_label;
-  cv::Size size{640, 360};  ///< Canvas, pixels.
-  bool log_y = false;       ///< Logarithmic y axis (values <= 0 are clamped to the lowest decade).
-};
-
-/// "Nice" tick values (1, 2, 5 x 10^k steps) covering [lo, hi], about `target` of them.
-[[nodiscard]] std::vector<double> nice_ticks(double lo, double hi, int target = 6);
-
-/// Draws a line plot: white canvas, axes with ticks and numbers, axis labels, a title and a
-/// legend. Empty series are listed in the legend but draw nothing.
-[[nodiscard]] cv::Mat plot_lines(const std::vector<PlotSeries>& series, const PlotStyle& style);
-
-/// Draws grouped bars: one group per entry of `groups` (x axis), one bar per entry of
-/// `bars` in each group (legend, colours `colors`), heights values[group][bar]. y from 0.
-[[nodiscard]] cv::Mat plot_bars(const std::vector<std::string>& groups, const std::vector<std::string>& bars,
-                                const std::vector<cv::Scalar>& colors, const std::vector<std::vector<double>>& values,
-                                const PlotStyle& style);
 
 /// A fixed, distinguishable colour per method (BGR), the same in every plot.
 [[nodiscard]] cv::Scalar method_color(ReportMethod method);
