@@ -8,6 +8,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/warp_detail.hpp"
+
 namespace egotrack {
 namespace {
 
@@ -224,6 +226,83 @@ bool NormalisedCorrespondences::set(std::span<const cv::Point2f> prev_pts, std::
   }
   return true;
 }
+
+template <LinearWarpModel M>
+std::optional<std::array<double, M::num_params>> fit_params(std::span<const cv::Point2f> prev,
+                                                            std::span<const cv::Point2f> cur,
+                                                            std::span<const std::uint8_t> use) {
+  constexpr int P = M::num_params;
+  if (prev.size() != cur.size() || (!use.empty() && use.size() != prev.size())) return std::nullopt;
+  const auto np = detail::normalisation(prev, use);
+  const auto nc = detail::normalisation(cur, use);
+  if (!np || !nc) return std::nullopt;
+  const auto an = detail::solve_normalised<M>([&](auto&& sink) {
+    for (std::size_t i = 0; i < prev.size(); ++i) {
+      if (!use.empty() && !use[i]) continue;
+      sink(np->scale * (prev[i].x - np->cx), np->scale * (prev[i].y - np->cy), nc->scale * (cur[i].x - nc->cx),
+           nc->scale * (cur[i].y - nc->cy));
+    }
+  });
+  if (!an) return std::nullopt;
+  std::array<double, P> a{};
+  if (!detail::denormalise(M::kind, P, *an, *np, *nc, a)) return std::nullopt;
+  return a;
+}
+
+template <LinearWarpModel M>
+std::optional<std::array<double, M::num_params>> NormalisedCorrespondences::fit(
+    std::span<const std::uint8_t> use) const {
+  return detail::solve_normalised<M>([&](auto&& sink) {
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (use[i]) sink(x[i], y[i], u[i], v[i]);
+    }
+  });
+}
+
+template <LinearWarpModel M>
+std::optional<std::array<double, M::num_params>> NormalisedCorrespondences::to_pixels(
+    const std::array<double, M::num_params>& an) const {
+  std::array<double, M::num_params> a{};
+  if (!detail::denormalise(M::kind, M::num_params, an, prev, cur, a)) return std::nullopt;
+  return a;
+}
+
+template <LinearWarpModel M>
+std::optional<Warp> fit_least_squares(std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,
+                                      std::span<const std::uint8_t> use) {
+  const auto a = fit_params<M>(prev, cur, use);
+  if (!a) return std::nullopt;
+  if constexpr (M::kind == WarpModelKind::Similarity || M::kind == WarpModelKind::Affine) {
+    return detail::warp_from_params(M::kind, *a);
+  } else {
+    // The bounding box of the used prev points stands in for the (unknown) frame.
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+    for (std::size_t i = 0; i < prev.size(); ++i) {
+      if (!use.empty() && !use[i]) continue;
+      x0 = std::min(x0, prev[i].x), y0 = std::min(y0, prev[i].y);
+      x1 = std::max(x1, prev[i].x), y1 = std::max(y1, prev[i].y);
+    }
+    Warp w = detail::warp_from_params(M::kind, *a);
+    w.H_cur_prev = detail::homography_over(w, cv::Rect2d(x0, y0, std::max(x1 - x0, 1.0f), std::max(y1 - y0, 1.0f)));
+    return w;
+  }
+}
+
+// The fits of warp.hpp for its four models (see the comment there).
+#define EGOTRACK_WARP_FITS(M)                                                                                   \
+  template std::optional<std::array<double, M::num_params>> fit_params<M>(                                     \
+      std::span<const cv::Point2f>, std::span<const cv::Point2f>, std::span<const std::uint8_t>);             \
+  template std::optional<std::array<double, M::num_params>> NormalisedCorrespondences::fit<M>(                 \
+      std::span<const std::uint8_t>) const;                                                                    \
+  template std::optional<std::array<double, M::num_params>> NormalisedCorrespondences::to_pixels<M>(           \
+      const std::array<double, M::num_params>&) const;                                                         \
+  template std::optional<Warp> fit_least_squares<M>(std::span<const cv::Point2f>, std::span<const cv::Point2f>, \
+                                                    std::span<const std::uint8_t>);
+EGOTRACK_WARP_FITS(SimilarityModel)
+EGOTRACK_WARP_FITS(AffineModel)
+EGOTRACK_WARP_FITS(BilinearModel)
+EGOTRACK_WARP_FITS(PseudoPerspectiveModel)
+#undef EGOTRACK_WARP_FITS
 
 Warp make_warp(WarpModelKind model, std::span<const double> params, cv::Size frame) {
   Warp w = detail::warp_from_params(model, params);

@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "egotrack/core/warp.hpp"
+#include "core/warp_detail.hpp"
 
 namespace egotrack {
 namespace {

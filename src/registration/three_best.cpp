@@ -7,6 +7,7 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/warp.hpp"
+#include "core/warp_detail.hpp"
 
 namespace egotrack {
 namespace {

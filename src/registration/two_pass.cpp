@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "egotrack/core/warp.hpp"
+#include "core/warp_detail.hpp"
 
 namespace egotrack {
 namespace {

@@ -8,7 +8,6 @@
 /// Every warp here maps a pixel of the previous frame to its place in the current frame
 /// (`w_cur_prev`), with parameters in pixel coordinates in the order of `Warp::params`.
 
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <concepts>
@@ -17,7 +16,6 @@
 #include <span>
 #include <vector>
 
-#include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
 #include "egotrack/core/types.hpp"
@@ -95,26 +93,6 @@ struct Normalisation {
   double cx = 0, cy = 0, scale = 1;
 };
 
-namespace detail {
-/// Converts params fitted on normalised points (q_n = w_n(p_n)) back to pixel params
-/// (q = w(p)). Exact for the closed families above. Returns false when the conversion does
-/// not close (never for the models above).
-bool denormalise(WarpModelKind kind, int num_params, std::span<const double> params_n,
-                 const Normalisation& prev, const Normalisation& cur, std::span<double> params);
-
-/// The least-squares homography (cv::findHomography method 0) from a 9x9 grid over
-/// `region` to its image under w.map.
-cv::Matx33d homography_over(const Warp& w, cv::Rect2d region);
-
-/// A Warp with the params set and H_cur_prev exact for similarity, affine and homography,
-/// the identity for the others (make_warp fills it).
-Warp warp_from_params(WarpModelKind model, std::span<const double> params);
-
-/// Normalisation of the points selected by `use` (all when empty); nullopt when fewer
-/// than one point or all points coincide.
-std::optional<Normalisation> normalisation(std::span<const cv::Point2f> pts, std::span<const std::uint8_t> use);
-}  // namespace detail
-
 /// The map of model M with params `a` at (x, y): (rx(x, y) . a, ry(x, y) . a), through the
 /// design rows, i.e. exactly the parameterisation the fits use (the same values as Warp::map
 /// for M's kind, and in any coordinates the params were fitted in, pixels or normalised).
@@ -128,40 +106,10 @@ template <LinearWarpModel M>
   return {u, v};
 }
 
-namespace detail {
-/// The least-squares params of M on normalised correspondences: `each(sink)` calls
-/// sink(x, y, u, v) once per used correspondence (x, y) -> (u, v), coordinates already
-/// normalised. Normal equations in fixed-size matrices solved with a pivoting LDLT (no heap
-/// allocation; the conditioning comes from the normalisation). nullopt when fewer than P/2
-/// correspondences are used or the system is degenerate.
-template <LinearWarpModel M, class Each>
-[[nodiscard]] std::optional<std::array<double, M::num_params>> solve_normalised(Each&& each) {
-  constexpr int P = M::num_params;
-  Eigen::Matrix<double, P, P> AtA = Eigen::Matrix<double, P, P>::Zero();
-  Eigen::Matrix<double, P, 1> Atb = Eigen::Matrix<double, P, 1>::Zero();
-  std::array<double, P> rx{}, ry{};
-  int used = 0;
-  each([&](double x, double y, double u, double v) {
-    ++used;
-    M::design_rows(x, y, std::span<double, P>(rx), std::span<double, P>(ry));
-    const Eigen::Map<const Eigen::Matrix<double, P, 1>> ex(rx.data()), ey(ry.data());
-    AtA.noalias() += ex * ex.transpose() + ey * ey.transpose();
-    Atb.noalias() += ex * u + ey * v;
-  });
-  if (2 * used < P) return std::nullopt;
-  const Eigen::LDLT<Eigen::Matrix<double, P, P>> ldlt(AtA);
-  if (ldlt.info() != Eigen::Success) return std::nullopt;
-  // Rank check on the pivoted diagonal: normalised coordinates make the columns comparable,
-  // so a tiny pivot relative to the largest means a degenerate configuration.
-  const auto d = ldlt.vectorD().cwiseAbs();
-  if (!(d.minCoeff() > 1e-9 * d.maxCoeff())) return std::nullopt;
-  const Eigen::Matrix<double, P, 1> an = ldlt.solve(Atb);
-  if (!an.allFinite()) return std::nullopt;
-  std::array<double, P> out{};
-  for (int j = 0; j < P; ++j) out[j] = an(j);
-  return out;
-}
-}  // namespace detail
+// fit_params, NormalisedCorrespondences::fit / to_pixels and fit_least_squares are defined
+// in the library for the four models above (explicit instantiations in src/core/warp.cpp),
+// not here. Why: converting normalised params back to pixels works per WarpModelKind, so the
+// fits hold for these four models only anyway, and their solver stays an internal of src/.
 
 /// Closed-form least-squares params of model M from correspondences prev[i] -> cur[i]
 /// (those with use[i] != 0, or all when `use` is empty), in pixel coordinates.
@@ -172,24 +120,7 @@ template <LinearWarpModel M, class Each>
 /// system is degenerate (e.g. all points collinear for the affine model).
 template <LinearWarpModel M>
 [[nodiscard]] std::optional<std::array<double, M::num_params>> fit_params(
-    std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur, std::span<const std::uint8_t> use = {}) {
-  constexpr int P = M::num_params;
-  if (prev.size() != cur.size() || (!use.empty() && use.size() != prev.size())) return std::nullopt;
-  const auto np = detail::normalisation(prev, use);
-  const auto nc = detail::normalisation(cur, use);
-  if (!np || !nc) return std::nullopt;
-  const auto an = detail::solve_normalised<M>([&](auto&& sink) {
-    for (std::size_t i = 0; i < prev.size(); ++i) {
-      if (!use.empty() && !use[i]) continue;
-      sink(np->scale * (prev[i].x - np->cx), np->scale * (prev[i].y - np->cy), nc->scale * (cur[i].x - nc->cx),
-           nc->scale * (cur[i].y - nc->cy));
-    }
-  });
-  if (!an) return std::nullopt;
-  std::array<double, P> a{};
-  if (!detail::denormalise(M::kind, P, *an, *np, *nc, a)) return std::nullopt;
-  return a;
-}
+    std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur, std::span<const std::uint8_t> use = {});
 
 /// Correspondences normalised once, for many fits on subsets of them (iterated least
 /// squares): each fit then neither renormalises nor converts back, and residuals come out
@@ -206,13 +137,7 @@ struct NormalisedCorrespondences {
   /// Least-squares params of M in normalised coordinates from those with use[i] != 0
   /// (use.size() == size()). Same nullopt rules as fit_params.
   template <LinearWarpModel M>
-  [[nodiscard]] std::optional<std::array<double, M::num_params>> fit(std::span<const std::uint8_t> use) const {
-    return detail::solve_normalised<M>([&](auto&& sink) {
-      for (std::size_t i = 0; i < x.size(); ++i) {
-        if (use[i]) sink(x[i], y[i], u[i], v[i]);
-      }
-    });
-  }
+  [[nodiscard]] std::optional<std::array<double, M::num_params>> fit(std::span<const std::uint8_t> use) const;
   /// residual[i] = |cur_i - w(prev_i)| in pixels, w given by normalised params `an` of M.
   template <LinearWarpModel M>
   void residuals(const std::array<double, M::num_params>& an, std::span<double> residual) const {
@@ -226,11 +151,7 @@ struct NormalisedCorrespondences {
   /// Pixel params of M from normalised ones (nullopt never for the models here).
   template <LinearWarpModel M>
   [[nodiscard]] std::optional<std::array<double, M::num_params>> to_pixels(
-      const std::array<double, M::num_params>& an) const {
-    std::array<double, M::num_params> a{};
-    if (!detail::denormalise(M::kind, M::num_params, an, prev, cur, a)) return std::nullopt;
-    return a;
-  }
+      const std::array<double, M::num_params>& an) const;
 };
 
 /// fit_params wrapped into a Warp. H_cur_prev is exact for the similarity and affine; for
@@ -288,26 +209,5 @@ class WarpImager {
 [[nodiscard]] double mean_grid_error(const Warp& a, const Warp& b, cv::Size size, int step = 8);
 /// Median of the same distances.
 [[nodiscard]] double median_grid_error(const Warp& a, const Warp& b, cv::Size size, int step = 8);
-
-template <LinearWarpModel M>
-std::optional<Warp> fit_least_squares(std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,
-                                      std::span<const std::uint8_t> use) {
-  const auto a = fit_params<M>(prev, cur, use);
-  if (!a) return std::nullopt;
-  if constexpr (M::kind == WarpModelKind::Similarity || M::kind == WarpModelKind::Affine) {
-    return detail::warp_from_params(M::kind, *a);
-  } else {
-    // The bounding box of the used prev points stands in for the (unknown) frame.
-    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-    for (std::size_t i = 0; i < prev.size(); ++i) {
-      if (!use.empty() && !use[i]) continue;
-      x0 = std::min(x0, prev[i].x), y0 = std::min(y0, prev[i].y);
-      x1 = std::max(x1, prev[i].x), y1 = std::max(y1, prev[i].y);
-    }
-    Warp w = detail::warp_from_params(M::kind, *a);
-    w.H_cur_prev = detail::homography_over(w, cv::Rect2d(x0, y0, std::max(x1 - x0, 1.0f), std::max(y1 - y0, 1.0f)));
-    return w;
-  }
-}
 
 }  // namespace egotrack

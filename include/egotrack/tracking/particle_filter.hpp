@@ -20,11 +20,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -257,13 +257,16 @@ class AdaptiveParticleFilter {
 
   [[nodiscard]] std::size_t chunk_size() const { return static_cast<std::size_t>(config_.chunk); }
 
+  // Messages by std::to_string, not fmt: fmt is a private dependency of the library and must
+  // not be needed by a public header.
   static void check(const MotionEvidence& ev) {
     if (ev.diff.empty() || ev.diff.type() != CV_32F) {
-      throw InputError(fmt::format("motion evidence of frame {}: diff must be a non-empty CV_32F image", ev.frame));
+      throw InputError("motion evidence of frame " + std::to_string(ev.frame) +
+                       ": diff must be a non-empty CV_32F image");
     }
     if (ev.integral.type() != CV_64F || ev.integral.rows != ev.diff.rows + 1 || ev.integral.cols != ev.diff.cols + 1) {
-      throw InputError(fmt::format("motion evidence of frame {}: integral must be CV_64F of {}x{}", ev.frame,
-                                   ev.diff.cols + 1, ev.diff.rows + 1));
+      throw InputError("motion evidence of frame " + std::to_string(ev.frame) + ": integral must be CV_64F of " +
+                       std::to_string(ev.diff.cols + 1) + "x" + std::to_string(ev.diff.rows + 1));
     }
   }
 
