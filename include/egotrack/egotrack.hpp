@@ -18,6 +18,7 @@
 #include "egotrack/io/ground_truth.hpp"
 #include "egotrack/io/imu_log.hpp"
 #include "egotrack/io/mot.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/registration/features.hpp"

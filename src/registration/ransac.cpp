@@ -1,5 +1,6 @@
 #include "egotrack/registration/ransac.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -7,24 +8,9 @@
 
 #include "egotrack/core/warp.hpp"
 #include "core/warp_detail.hpp"
+#include "registration/failed_motion.hpp"
 
 namespace egotrack {
-namespace {
-
-EgoMotion failed(WarpModelKind model, std::string message, int matches) {
-  EgoMotion e;
-  e.warp = Warp::identity(model);
-  e.matches = matches;
-  e.message = std::move(message);
-  return e;
-}
-
-}  // namespace
-
-EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& cfg, cv::Size frame) {
-  RansacScratch scratch;
-  return fit_ransac(corr, model, cfg, frame, scratch);
-}
 
 EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& cfg, cv::Size frame,
                      RansacScratch& s) {
@@ -34,7 +20,7 @@ EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const Ran
   const int need = std::max(model == WarpModelKind::Similarity ? 2 : model == WarpModelKind::Affine ? 3 : 4,
                             min_correspondences(model));
   if (n < need) {
-    return failed(model, fmt::format("{} correspondences, RANSAC {} needs {}", n, to_string(model), need), n);
+    return failed_motion(model, fmt::format("{} correspondences, RANSAC {} needs {}", n, to_string(model), need), n);
   }
   // Headers over the vectors: no copies.
   const cv::Mat p(n, 1, CV_32FC2, const_cast<cv::Point2f*>(corr.prev.data()));
@@ -74,7 +60,7 @@ EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const Ran
       break;
     }
   }
-  if (!w) return failed(model, fmt::format("RANSAC found no {} model in {} correspondences", to_string(model), n), n);
+  if (!w) return failed_motion(model, fmt::format("RANSAC found no {} model in {} correspondences", to_string(model), n), n);
   EgoMotion e;
   e.warp = *w;
   e.ok = true;
@@ -94,26 +80,16 @@ EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const Ran
   return e;
 }
 
-RansacEstimator::RansacEstimator(const EstimatorConfig& config)
-    : config_((validate(config), config)), finder_(config.features) {}
+EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& cfg, cv::Size frame) {
+  RansacScratch scratch;
+  return fit_ransac(corr, model, cfg, frame, scratch);
+}
 
-EgoMotion RansacEstimator::estimate(const Frame& prev, const Frame& cur) {
-  EgoMotion e;
-  if (prev.empty() || cur.empty() || prev.size() != cur.size()) {
-    e = failed(config_.model, "frames empty or of different size", 0);
-  } else {
-    const Correspondences& c = finder_.find(prev, cur);
-    const int need = std::max(config_.features.min_correspondences, min_correspondences(config_.model));
-    if (static_cast<int>(c.size()) < need) {
-      e = failed(config_.model, fmt::format("{} correspondences ({} features), need {}", c.size(), c.features, need),
-                 static_cast<int>(c.size()));
-    } else {
-      e = fit_ransac(c, config_.model, config_.ransac, cur.size(), scratch_);
-    }
-    e.features = c.features;
-  }
-  e.estimator = std::string(name());
-  return e;
+RansacEstimator::RansacEstimator(const EstimatorConfig& config)
+    : CorrespondenceEstimator(config), config_(config) {}
+
+EgoMotion RansacEstimator::fit(const Correspondences& correspondences, cv::Size frame) {
+  return fit_ransac(correspondences, config_.model, config_.ransac, frame, scratch_);
 }
 
 }  // namespace egotrack

@@ -8,6 +8,7 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/warp.hpp"
 #include "core/warp_detail.hpp"
+#include "registration/failed_motion.hpp"
 
 namespace egotrack {
 namespace {
@@ -17,11 +18,7 @@ double triangle_area(const cv::Point2f& a, const cv::Point2f& b, const cv::Point
 }
 
 EgoMotion failed(std::string message, int matches) {
-  EgoMotion e;
-  e.warp = Warp::identity(WarpModelKind::Affine);
-  e.matches = matches;
-  e.message = std::move(message);
-  return e;
+  return failed_motion(WarpModelKind::Affine, std::move(message), matches);
 }
 
 }  // namespace
@@ -89,24 +86,18 @@ FeatureConfig ThreeBestEstimator::descriptor_features(FeatureConfig f) {
   return f;
 }
 
+// No count check before the fit (0): fit_three_best needs 3 matches, not
+// features.min_correspondences, and says so itself.
 ThreeBestEstimator::ThreeBestEstimator(const EstimatorConfig& config)
-    : config_((validate(config), config)), finder_(descriptor_features(config.features)) {
+    : CorrespondenceEstimator((validate(config), descriptor_features(config.features)), WarpModelKind::Affine, 0),
+      config_(config) {
   if (config_.model != WarpModelKind::Affine) {
     throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(config_.model)));
   }
 }
 
-EgoMotion ThreeBestEstimator::estimate(const Frame& prev, const Frame& cur) {
-  EgoMotion e;
-  if (prev.empty() || cur.empty() || prev.size() != cur.size()) {
-    e = failed("frames empty or of different size", 0);
-  } else {
-    const Correspondences& c = finder_.find(prev, cur);
-    e = fit_three_best(c, config_.three_best, cur.size());
-    e.features = c.features;
-  }
-  e.estimator = std::string(name());
-  return e;
+EgoMotion ThreeBestEstimator::fit(const Correspondences& ranked, cv::Size frame) {
+  return fit_three_best(ranked, config_.three_best, frame);
 }
 
 }  // namespace egotrack

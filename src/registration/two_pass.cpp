@@ -7,6 +7,7 @@
 
 #include "egotrack/core/warp.hpp"
 #include "core/warp_detail.hpp"
+#include "registration/failed_motion.hpp"
 
 namespace egotrack {
 namespace {
@@ -15,15 +16,6 @@ double median_of(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
-}
-
-EgoMotion failed(WarpModelKind model, std::string message, int matches) {
-  EgoMotion e;
-  e.warp = Warp::identity(model);
-  e.ok = false;
-  e.matches = matches;
-  e.message = std::move(message);
-  return e;
 }
 
 // The passes, common to all models. `refit()` fits on s.use and fills s.residual (pixels),
@@ -111,9 +103,9 @@ EgoMotion fit_linear(const Correspondences& corr, const TwoPassConfig& cfg, cv::
     s.points.template residuals<M>(an, s.residual);
     return true;
   };
-  if (auto error = iterate(n, M::kind, cfg, s, refit)) return failed(M::kind, std::move(*error), n);
+  if (auto error = iterate(n, M::kind, cfg, s, refit)) return failed_motion(M::kind, std::move(*error), n);
   const auto a = s.points.template to_pixels<M>(an);
-  if (!a) return failed(M::kind, fmt::format("degenerate {} fit", to_string(M::kind)), n);
+  if (!a) return failed_motion(M::kind, fmt::format("degenerate {} fit", to_string(M::kind)), n);
   // H_cur_prev of bilinear / pseudo-perspective warps only once, at the end.
   constexpr bool approximate_h = M::kind == WarpModelKind::Bilinear || M::kind == WarpModelKind::PseudoPerspective;
   return succeeded(approximate_h && !frame.empty() ? make_warp(M::kind, *a, frame) : detail::warp_from_params(M::kind, *a),
@@ -133,24 +125,19 @@ EgoMotion fit_homography(const Correspondences& corr, const TwoPassConfig& cfg, 
     return true;
   };
   if (auto error = iterate(n, WarpModelKind::Homography, cfg, s, refit)) {
-    return failed(WarpModelKind::Homography, std::move(*error), n);
+    return failed_motion(WarpModelKind::Homography, std::move(*error), n);
   }
   return succeeded(*w, n, s);
 }
 
 }  // namespace
 
-EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {
-  TwoPassScratch scratch;
-  return fit_two_pass(corr, model, cfg, frame, scratch);
-}
-
 EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame,
                        TwoPassScratch& s) {
   const int n = static_cast<int>(corr.size());
   const int need = min_correspondences(model);
   if (n < need) {
-    return failed(model, fmt::format("{} correspondences, the {} model needs {}", n, to_string(model), need), n);
+    return failed_motion(model, fmt::format("{} correspondences, the {} model needs {}", n, to_string(model), need), n);
   }
   switch (model) {
     case WarpModelKind::Similarity: return fit_linear<SimilarityModel>(corr, cfg, frame, s);
@@ -159,30 +146,19 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
     case WarpModelKind::PseudoPerspective: return fit_linear<PseudoPerspectiveModel>(corr, cfg, frame, s);
     case WarpModelKind::Homography: return fit_homography(corr, cfg, s);
   }
-  return failed(model, "unknown model", n);
+  return failed_motion(model, "unknown model", n);
+}
+
+EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {
+  TwoPassScratch scratch;
+  return fit_two_pass(corr, model, cfg, frame, scratch);
 }
 
 TwoPassEstimator::TwoPassEstimator(const EstimatorConfig& config)
-    : config_((validate(config), config)), finder_(config.features) {}
+    : CorrespondenceEstimator(config), config_(config) {}
 
-EgoMotion TwoPassEstimator::estimate(const Frame& prev, const Frame& cur) {
-  EgoMotion e;
-  if (prev.empty() || cur.empty() || prev.size() != cur.size()) {
-    e = failed(config_.model, "frames empty or of different size", 0);
-  } else {
-    const Correspondences& c = finder_.find(prev, cur);
-    last_ = &c;
-    const int need = std::max(config_.features.min_correspondences, min_correspondences(config_.model));
-    if (static_cast<int>(c.size()) < need) {
-      e = failed(config_.model, fmt::format("{} correspondences ({} features), need {}", c.size(), c.features, need),
-                 static_cast<int>(c.size()));
-    } else {
-      e = fit_two_pass(c, config_.model, config_.two_pass, cur.size(), scratch_);
-    }
-    e.features = c.features;
-  }
-  e.estimator = std::string(name());
-  return e;
+EgoMotion TwoPassEstimator::fit(const Correspondences& correspondences, cv::Size frame) {
+  return fit_two_pass(correspondences, config_.model, config_.two_pass, frame, scratch_);
 }
 
 }  // namespace egotrack

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "egotrack/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"
 
@@ -24,27 +24,24 @@ struct RansacScratch {
 /// bilinear and pseudo-perspective the inliers of a RANSAC homography, then the closed-form
 /// least-squares fit of the model on them. ok = false with a message when there are too
 /// few correspondences or RANSAC finds no model. `frame` sizes the H_cur_prev of bilinear
-/// and pseudo-perspective warps. features/estimator are left for the caller.
-[[nodiscard]] EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& config,
-                                   cv::Size frame);
-/// The same, with caller-owned buffers.
+/// and pseudo-perspective warps; `scratch` holds the buffers, reused from call to call.
+/// features/estimator are left for the caller.
 [[nodiscard]] EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& config,
                                    cv::Size frame, RansacScratch& scratch);
+/// The same, with buffers of its own.
+[[nodiscard]] EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const RansacConfig& config,
+                                   cv::Size frame);
 
 /// RANSAC on KLT (default), ORB or SIFT correspondences.
-class RansacEstimator : public EgoMotionEstimator {
+class RansacEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
   explicit RansacEstimator(const EstimatorConfig& config);
-  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "ransac"; }
-  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
-    finder_.set_excluded_regions(regions_prev);
-  }
 
  private:
+  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override;
   EstimatorConfig config_;
-  CorrespondenceFinder finder_;
   RansacScratch scratch_;
 };
 

@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "egotrack/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"
 
@@ -32,20 +32,16 @@ namespace egotrack {
 
 /// Three-best estimator on ORB (default; FeatureKind::Klt is read as ORB, because KLT tracks
 /// have no similarity rank) or SIFT matches. The model must be affine.
-class ThreeBestEstimator : public EgoMotionEstimator {
+class ThreeBestEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
   explicit ThreeBestEstimator(const EstimatorConfig& config);
-  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "three-best"; }
-  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
-    finder_.set_excluded_regions(regions_prev);
-  }
 
  private:
+  [[nodiscard]] EgoMotion fit(const Correspondences& ranked, cv::Size frame) override;
   static FeatureConfig descriptor_features(FeatureConfig f);
   EstimatorConfig config_;
-  CorrespondenceFinder finder_;
 };
 
 }  // namespace egotrack

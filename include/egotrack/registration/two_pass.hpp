@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "egotrack/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/core/warp.hpp"
@@ -32,32 +32,25 @@ struct TwoPassScratch {
 /// inliers = {r_i < eps}, refit on them; until the inlier set repeats or max_passes fits.
 /// Returns ok = false with a message when there are fewer correspondences or inliers than
 /// the model needs, or the fit is degenerate. `frame` sizes the H_cur_prev of bilinear and
-/// pseudo-perspective warps. features/estimator are left for the caller.
-[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
-                                     cv::Size frame);
-/// The same, with caller-owned buffers.
+/// pseudo-perspective warps; `scratch` holds the buffers, reused from call to call.
+/// features/estimator are left for the caller.
 [[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
                                      cv::Size frame, TwoPassScratch& scratch);
+/// The same, with buffers of its own.
+[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
+                                     cv::Size frame);
 
 /// Two-pass least squares on KLT (default), ORB or SIFT correspondences.
-class TwoPassEstimator : public EgoMotionEstimator {
+class TwoPassEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
   explicit TwoPassEstimator(const EstimatorConfig& config);
-  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "two-pass"; }
-  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
-    finder_.set_excluded_regions(regions_prev);
-  }
-  /// The correspondences of the last estimate (for diagnostics and drawing).
-  [[nodiscard]] const Correspondences& last_correspondences() const { return *last_; }
 
  private:
+  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override;
   EstimatorConfig config_;
-  CorrespondenceFinder finder_;
   TwoPassScratch scratch_;
-  Correspondences empty_;
-  const Correspondences* last_ = &empty_;
 };
 
 }  // namespace egotrack
