@@ -14,6 +14,8 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/io/frame_sequence.hpp"
@@ -26,7 +28,6 @@
 namespace egotrack::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
 
 struct BenchOptions {
@@ -39,20 +40,10 @@ struct BenchOptions {
   TrackerOverrides overrides;
 };
 
-double ms_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 /// The frames to run over, all in memory so that reading is not timed. With no input, a
@@ -178,9 +169,10 @@ void run_bench(const BenchOptions& o) {
                 {"tracks", stage(sum.tracks)}}},
               {"end_to_end_ms", e2e_ms},
               {"end_to_end_fps", e2e_ms > 0 ? 1000.0 / e2e_ms : 0.0},
-              {"two_pass_fit_ms", median(two_pass_ms)},
-              {"ransac_fit_ms", median(ransac_ms)},
-              {"two_pass_over_ransac", median(ransac_ms) > 0 ? median(two_pass_ms) / median(ransac_ms) : 0.0},
+              {"two_pass_fit_ms", upper_median(two_pass_ms)},
+              {"ransac_fit_ms", upper_median(ransac_ms)},
+              {"two_pass_over_ransac",
+               upper_median(ransac_ms) > 0 ? upper_median(two_pass_ms) / upper_median(ransac_ms) : 0.0},
               {"peak_rss_mb", peak_rss_mb()}};
   if (!bench.ego_truth.empty()) {
     result["two_pass_grid_error_px"] = mean(two_pass_err);

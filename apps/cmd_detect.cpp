@@ -17,6 +17,7 @@
 #include "egotrack/evidence/threshold_detector.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/registration/fourier_mellin.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/ego_csv.hpp"
@@ -85,16 +86,16 @@ void run_detect(const DetectOptions& o) {
   while (auto frame = frames.next()) {
     ++processed;
     if (prev) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = Clock::now();
       const EgoMotion ego = estimator->estimate(*prev, *frame);
-      const auto t1 = std::chrono::steady_clock::now();
+      const auto t1 = Clock::now();
       const MotionEvidence& evidence = compensator.compute(*prev, *frame, ego);
-      const auto t2 = std::chrono::steady_clock::now();
+      const auto t2 = Clock::now();
       const auto found = detector.detect(evidence, *frame);
-      const auto t3 = std::chrono::steady_clock::now();
-      ms_ego += std::chrono::duration<double, std::milli>(t1 - t0).count();
-      ms_comp += std::chrono::duration<double, std::milli>(t2 - t1).count();
-      ms_detect += std::chrono::duration<double, std::milli>(t3 - t2).count();
+      const auto t3 = Clock::now();
+      ms_ego += ms_between(t0, t1);
+      ms_comp += ms_between(t1, t2);
+      ms_detect += ms_between(t2, t3);
       if (!ego.ok) {
         ++ego_failures;
         spdlog::debug("frame {}: ego-motion not ok ({}), no detections", frame->index, ego.message);

@@ -20,6 +20,7 @@
 #include "cli_common.hpp"
 #include "config_file.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
 #include "egotrack/stereo/disparity.hpp"
@@ -66,12 +67,7 @@ void write_panel(const fs::path& path, const Frame& left, const StereoResult& s,
   cv::imwrite(path.string(), panel);
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+double median(std::vector<double> v) { return egotrack::median(v); }  // of a copy: callers keep the order
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;

@@ -17,6 +17,7 @@
 #include "config_file.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/atomic_file.hpp"
 #include "egotrack/io/calibration.hpp"
@@ -247,7 +248,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
 
   TrackerResult first_stereo;  // the stereo path's first frame: disparity only
   while (auto frame = frames.next()) {
-    const auto t_frame = std::chrono::steady_clock::now();
+    const auto t_frame = Clock::now();
     const TrackerResult* result = nullptr;
     if (stereo) {
       auto right_frame = right_frames->next();
@@ -323,7 +324,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
       if (video) video->write(image);
       if (pngs) pngs->write(image);
     }
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_frame).count();
+    const double ms = ms_since(t_frame);
     const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
     fps_smoothed = fps_smoothed == 0.0 ? fps_now : 0.9 * fps_smoothed + 0.1 * fps_now;
     progress.update(processed);

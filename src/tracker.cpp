@@ -1,6 +1,5 @@
 #include "egotrack/tracker.hpp"
 
-#include <chrono>
 #include <optional>
 
 #include <fmt/format.h>
@@ -10,20 +9,12 @@
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/tracking/particle_filter.hpp"
 #include "egotrack/tracking/particle_model.hpp"
 #include "egotrack/tracking/track_manager.hpp"
 
 namespace egotrack {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-}  // namespace
 
 std::vector<Track> TrackerResult::confirmed() const {
   std::vector<Track> out;

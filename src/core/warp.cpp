@@ -8,6 +8,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "egotrack/core/statistics.hpp"
 #include "core/warp_detail.hpp"
 
 namespace egotrack {
@@ -501,11 +502,7 @@ double mean_grid_error(const Warp& a, const Warp& b, cv::Size size, int step) {
 double median_grid_error(const Warp& a, const Warp& b, cv::Size size, int step) {
   std::vector<double> e;
   grid_errors(a, b, size, step, [&](double v) { e.push_back(v); });
-  if (e.empty()) return 0.0;
-  const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
-  std::nth_element(e.begin(), mid, e.end());
-  if (e.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(e.begin(), mid));
+  return median(e);
 }
 
 }  // namespace egotrack

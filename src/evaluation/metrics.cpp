@@ -10,6 +10,7 @@
 
 #include "egotrack/core/assignment.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/core/warp.hpp"
 
 namespace egotrack {
@@ -24,14 +25,6 @@ constexpr double kForbidden = 1e8;
 
 // TrackEval's convention: denominators are clamped to at least 1, so an empty count gives 0.
 double ratio(double num, double den) { return num / std::max(1.0, den); }
-
-double area(const cv::Rect2d& r) { return r.width > 0.0 && r.height > 0.0 ? r.width * r.height : 0.0; }
-
-double intersection_area(const cv::Rect2d& a, const cv::Rect2d& b) {
-  const double w = std::min(a.x + a.width, b.x + b.width) - std::max(a.x, b.x);
-  const double h = std::min(a.y + a.height, b.y + b.height) - std::max(a.y, b.y);
-  return w > 0.0 && h > 0.0 ? w * h : 0.0;
-}
 
 bool considered(const BoxRecord& r, const std::vector<int>& classes) {
   return r.confidence != 0.0 && std::find(classes.begin(), classes.end(), r.object_class) != classes.end();
@@ -163,7 +156,7 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
       // The detections attributed to g count together as one blob (seed 000's multi-box TP).
       const double overlap = covered_area(g, blob);
       const double blob_area = union_area(blob);
-      if (!blob.empty() && overlap > omega_b * blob_area && overlap > omega_g * area(g)) {
+      if (!blob.empty() && overlap > omega_b * blob_area && overlap > omega_g * box_area(g)) {
         ++s.n_tp;
       } else {
         ++s.n_partial;
@@ -327,22 +320,7 @@ MotScores score_mot(const std::vector<FrameData>& frames, double thr, std::vecto
   return s;
 }
 
-// Median of a non-empty vector (reorders it); the mean of the two middle values for an even
-// count.
-double median(std::vector<double>& v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
-
 }  // namespace
-
-double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
-  const double inter = intersection_area(a, b);
-  const double uni = area(a) + area(b) - inter;
-  return uni > 0.0 ? inter / uni : 0.0;
-}
 
 double union_area(std::span<const cv::Rect2d> boxes) {
   // Exact union by slabs between the sorted x edges: boxes per frame are few (tens), so
@@ -350,7 +328,7 @@ double union_area(std::span<const cv::Rect2d> boxes) {
   std::vector<double> xs;
   xs.reserve(boxes.size() * 2);
   for (const auto& b : boxes) {
-    if (area(b) <= 0.0) continue;
+    if (box_area(b) <= 0.0) continue;
     xs.push_back(b.x);
     xs.push_back(b.x + b.width);
   }
@@ -362,7 +340,7 @@ double union_area(std::span<const cv::Rect2d> boxes) {
     const double x0 = xs[k], x1 = xs[k + 1];
     spans.clear();
     for (const auto& b : boxes) {
-      if (area(b) > 0.0 && b.x <= x0 && b.x + b.width >= x1) spans.emplace_back(b.y, b.y + b.height);
+      if (box_area(b) > 0.0 && b.x <= x0 && b.x + b.width >= x1) spans.emplace_back(b.y, b.y + b.height);
     }
     if (spans.empty()) continue;
     std::sort(spans.begin(), spans.end());

@@ -1,7 +1,6 @@
 #include "egotrack/evaluation/report.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
@@ -13,6 +12,7 @@
 #include "egotrack/evidence/threshold_detector.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/core/warp.hpp"
 #include "egotrack/io/atomic_file.hpp"
@@ -185,14 +185,6 @@ std::vector<WarpSample> truth_over_frames(const std::vector<WarpSample>& truth, 
 }
 
 // --- Running one method -------------------------------------------------------------------
-
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-}  // namespace
 
 MethodResult run_method(const ReportSequence& sequence, ReportMethod method, const ReportOptions& options,
                         const ReportProgress& progress) {

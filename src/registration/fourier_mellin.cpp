@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
 
 namespace egotrack {
 namespace {
@@ -436,8 +437,7 @@ bool FourierMellinEstimator::Impl::refine(cv::Matx33d& H, double& rms, int& used
       residuals.push_back(cv::norm(cv::Point2d(m.x, m.y) - ref_q[k]));
     }
     sorted.assign(residuals.begin(), residuals.end());
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-    const double limit = std::max(0.5, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+    const double limit = std::max(0.5, 3.0 * 1.4826 * upper_median(sorted));
     bool changed = false;
     double ss = 0;
     used = 0;

@@ -5,18 +5,13 @@
 
 #include <fmt/format.h>
 
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/core/warp.hpp"
 #include "core/warp_detail.hpp"
 #include "registration/failed_motion.hpp"
 
 namespace egotrack {
 namespace {
-
-double median_of(std::vector<double>& v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 
 // The passes, common to all models. `refit()` fits on s.use and fills s.residual (pixels),
 // returning false for a degenerate fit. Returns the failure message, or nullopt with the
@@ -49,9 +44,9 @@ std::optional<std::string> iterate(int n, WarpModelKind model, const TwoPassConf
     double eps = cfg.epsilon;
     if (cfg.robust_epsilon) {
       s.sorted = s.residual;
-      const double med = median_of(s.sorted);
+      const double med = upper_median(s.sorted);
       for (auto& r : s.sorted) r = std::abs(r - med);
-      const double mad = median_of(s.sorted);
+      const double mad = upper_median(s.sorted);
       eps = std::clamp(med + cfg.mad_factor * 1.4826 * mad, cfg.epsilon_min, cfg.epsilon);
     }
     int count = 0;

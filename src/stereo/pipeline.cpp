@@ -1,21 +1,14 @@
 #include "egotrack/stereo/pipeline.hpp"
 
-#include <chrono>
-
 #include <fmt/format.h>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/stereo/disparity.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
 
 namespace egotrack {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 std::string size_text(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
 

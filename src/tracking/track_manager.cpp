@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "egotrack/core/boxes.hpp"
+
 namespace egotrack {
 namespace {
 
@@ -12,12 +14,6 @@ constexpr double kConfidenceRate = 0.3;
 cv::Point2d centre_of(const cv::Rect2d& b) { return {b.x + 0.5 * b.width, b.y + 0.5 * b.height}; }
 
 cv::Rect2d box_at(cv::Point2d centre, double w, double h) { return {centre.x - 0.5 * w, centre.y - 0.5 * h, w, h}; }
-
-double iou(const cv::Rect2d& a, const cv::Rect2d& b) {
-  const double inter = (a & b).area();
-  const double uni = a.area() + b.area() - inter;
-  return uni > 0.0 ? inter / uni : 0.0;
-}
 
 }  // namespace
 

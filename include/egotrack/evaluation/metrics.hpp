@@ -21,12 +21,10 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/config.hpp"
+#include "egotrack/core/boxes.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
-
-/// Intersection over union of two boxes; 0 when the union is empty.
-[[nodiscard]] double iou(const cv::Rect2d& a, const cv::Rect2d& b);
 
 /// Area of `region` covered by the union of `boxes` (exact, overlapping boxes counted once).
 [[nodiscard]] double covered_area(const cv::Rect2d& region, std::span<const cv::Rect2d> boxes);
