@@ -85,11 +85,4 @@ EgoMotion fit_ransac(const Correspondences& corr, WarpModelKind model, const Ran
   return fit_ransac(corr, model, cfg, frame, scratch);
 }
 
-RansacEstimator::RansacEstimator(const EstimatorConfig& config)
-    : CorrespondenceEstimator(config), config_(config) {}
-
-EgoMotion RansacEstimator::fit(const Correspondences& correspondences, cv::Size frame) {
-  return fit_ransac(correspondences, config_.model, config_.ransac, frame, scratch_);
-}
-
 }  // namespace egotrack

@@ -96,8 +96,4 @@ ThreeBestEstimator::ThreeBestEstimator(const EstimatorConfig& config)
   }
 }
 
-EgoMotion ThreeBestEstimator::fit(const Correspondences& ranked, cv::Size frame) {
-  return fit_three_best(ranked, config_.three_best, frame);
-}
-
 }  // namespace egotrack

@@ -149,11 +149,4 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   return fit_two_pass(corr, model, cfg, frame, scratch);
 }
 
-TwoPassEstimator::TwoPassEstimator(const EstimatorConfig& config)
-    : CorrespondenceEstimator(config), config_(config) {}
-
-EgoMotion TwoPassEstimator::fit(const Correspondences& correspondences, cv::Size frame) {
-  return fit_two_pass(correspondences, config_.model, config_.two_pass, frame, scratch_);
-}
-
 }  // namespace egotrack

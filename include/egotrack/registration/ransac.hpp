@@ -36,11 +36,13 @@ struct RansacScratch {
 class RansacEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
-  explicit RansacEstimator(const EstimatorConfig& config);
+  explicit RansacEstimator(const EstimatorConfig& config) : CorrespondenceEstimator(config), config_(config) {}
   [[nodiscard]] std::string_view name() const override { return "ransac"; }
 
  private:
-  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override;
+  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override {
+    return fit_ransac(correspondences, config_.model, config_.ransac, frame, scratch_);
+  }
   EstimatorConfig config_;
   RansacScratch scratch_;
 };

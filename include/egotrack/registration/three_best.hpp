@@ -39,7 +39,9 @@ class ThreeBestEstimator : public CorrespondenceEstimator {
   [[nodiscard]] std::string_view name() const override { return "three-best"; }
 
  private:
-  [[nodiscard]] EgoMotion fit(const Correspondences& ranked, cv::Size frame) override;
+  [[nodiscard]] EgoMotion fit(const Correspondences& ranked, cv::Size frame) override {
+    return fit_three_best(ranked, config_.three_best, frame);
+  }
   static FeatureConfig descriptor_features(FeatureConfig f);
   EstimatorConfig config_;
 };

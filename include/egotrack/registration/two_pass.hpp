@@ -44,11 +44,13 @@ struct TwoPassScratch {
 class TwoPassEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
-  explicit TwoPassEstimator(const EstimatorConfig& config);
+  explicit TwoPassEstimator(const EstimatorConfig& config) : CorrespondenceEstimator(config), config_(config) {}
   [[nodiscard]] std::string_view name() const override { return "two-pass"; }
 
  private:
-  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override;
+  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override {
+    return fit_two_pass(correspondences, config_.model, config_.two_pass, frame, scratch_);
+  }
   EstimatorConfig config_;
   TwoPassScratch scratch_;
 };
