@@ -1,6 +1,6 @@
-// egotrack detect: seed 000's pipeline without the particle filter. Per frame: ego-motion
-// (Fourier-Mellin by default), the compensated difference, the threshold detector; the boxes
-// go to a MOTChallenge file with id -1, so `egotrack eval` scores them.
+// egotrack detect: Thoduka et al.'s threshold detector, without the particle filter. Per frame:
+// ego-motion (Fourier-Mellin by default), the compensated difference, the threshold detector; the
+// boxes go to a MOTChallenge file with id -1, so `egotrack eval` scores them.
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -51,7 +51,7 @@ std::unique_ptr<EgoMotionEstimator> make_any_estimator(const EstimatorConfig& co
 void run_detect(const DetectOptions& o) {
   StopRequest::install();
   TrackerOverrides overrides = o.overrides;
-  // Seed 000's pipeline registers with Fourier-Mellin unless told otherwise.
+  // Thoduka et al.'s pipeline registers with Fourier-Mellin unless told otherwise.
   if (overrides.estimator.empty() && overrides.config_file.empty()) overrides.estimator = "fourier-mellin";
   const TrackerConfig config = overrides.apply();
   // detection.* from --config / --set, then the flags.
@@ -134,7 +134,8 @@ void run_detect(const DetectOptions& o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<DetectOptions>();
   auto* cmd = app.add_subcommand(
-      "detect", "Detect moving objects with seed 000's threshold pipeline (no particle filter); boxes as MOTChallenge");
+      "detect",
+      "Detect moving objects with Thoduka et al.'s threshold detector (no particle filter); boxes as MOTChallenge");
   cmd->add_option("INPUT", o->input, "Folder of frames or video file")->required();
   cmd->add_option("--boxes", o->boxes, "Write the detections (MOTChallenge, id -1) here")->capture_default_str();
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
@@ -146,7 +147,8 @@ void setup(CLI::App& app) {
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
-  cmd->footer("The estimator defaults to fourier-mellin (seed 000) unless --estimator or --config says otherwise;\n"
+  cmd->footer("The estimator defaults to fourier-mellin (Thoduka et al.'s registration) unless --estimator or "
+              "--config says otherwise;\n"
               "the detector reads detection.* from --config / --set, then the flags above.");
   cmd->callback([o] {
     setup_logging(global_options().verbosity, global_options().quiet);

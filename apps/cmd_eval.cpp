@@ -132,7 +132,7 @@ void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const st
   fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:9.4f} {:7.4f} {:7.4f}  {:8.4f}\n\n", d.gt,
              d.detections, d.tp, d.fp, d.fn, d.precision, d.recall, d.f1, d.mean_iou);
   const auto& s = r.objects;
-  fmt::print("objects (seed 000, omega_b {:.2f}, omega_g {:.2f})\n", o.omega_b, o.omega_g);
+  fmt::print("objects (Thoduka et al., omega_b {:.2f}, omega_g {:.2f})\n", o.omega_b, o.omega_g);
   fmt::print("                           n_gt    n_d   n_tp   n_fn   n_fp  partial     TPR     FNR     FDR\n");
   fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:7d} {:7.4f} {:7.4f} {:7.4f}\n\n", s.n_gt,
              s.n_detections, s.n_tp, s.n_fn, s.n_fp, s.n_partial, s.tpr, s.fnr, s.fdr);
@@ -272,9 +272,9 @@ void setup(CLI::App& app) {
   cmd->add_option("--tracks", args->tracks, "Tracks, MOTChallenge text (frame,id,left,top,width,height,conf,-1,-1,-1)");
   cmd->add_option("--boxes", args->boxes, "Detections without ids (like --tracks; MOT metrics are skipped)");
   cmd->add_option("--iou", args->iou, "IoU a match needs (detection scores, CLEAR MOT, IDF1)")->capture_default_str();
-  cmd->add_option("--omega-b", args->omega_b, "Seed 000 TP: overlap > omega_b of the detections' area")
+  cmd->add_option("--omega-b", args->omega_b, "Thoduka et al. TP: overlap > omega_b of the detections' area")
       ->capture_default_str();
-  cmd->add_option("--omega-g", args->omega_g, "Seed 000 TP: overlap > omega_g of the GT box area")
+  cmd->add_option("--omega-g", args->omega_g, "Thoduka et al. TP: overlap > omega_g of the GT box area")
       ->capture_default_str();
   cmd->add_option("--classes", args->classes, "Ground-truth classes to score, comma-separated (others are ignored)")
       ->capture_default_str();

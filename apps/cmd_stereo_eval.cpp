@@ -1,6 +1,6 @@
-// egotrack stereo-eval DIR: runs seed 002's stereo stages over a stereo sequence written by
-// `egotrack synth --scene 3d --stereo` and scores each against the ground truth there:
-// disparity (disparity/), mixed flow and visual odometry (camera_gt.csv), the residual-flow
+// egotrack stereo-eval DIR: runs the stages of Min & Huang's stereo residual flow over a stereo
+// sequence written by `egotrack synth --scene 3d --stereo` and scores each against the ground truth
+// there: disparity (disparity/), mixed flow and visual odometry (camera_gt.csv), the residual-flow
 // evidence (masks/), and the time of each stage.
 #include <algorithm>
 #include <chrono>
@@ -270,14 +270,15 @@ void run_stereo_eval(const StereoEvalOptions& o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<StereoEvalOptions>();
   auto* cmd = app.add_subcommand(
-      "stereo-eval", "Score seed 002's stereo stages (disparity, flow, odometry, evidence) on a synth --stereo sequence");
+      "stereo-eval", "Score the stages of Min & Huang's stereo residual flow (disparity, flow, odometry, evidence) "
+                     "on a synth --stereo sequence");
   cmd->add_option("DIR", o->dir, "Folder written by 'egotrack synth --scene 3d --stereo'")->required();
   cmd->add_option("--right", o->right, "Right frames (default DIR/right)");
   cmd->add_option("--stereo-calib", o->calib, "Stereo calibration (default DIR/calib.yaml)");
   cmd->add_option("--config", o->config_file, "YAML configuration (stereo.* keys)");
   cmd->add_option("--set", o->sets, "Override one configuration key, e.g. --set stereo.flow=farneback (repeatable)");
   cmd->add_flag("--per-frame", o->per_frame, "Also list every frame (JSON lines)");
-  cmd->add_option("--images", o->images, "Write a panel per frame here (seed 002 boxes | disparity | evidence)");
+  cmd->add_option("--images", o->images, "Write a panel per frame here (Min & Huang's boxes | disparity | evidence)");
   cmd->add_flag("--gt-disparity", o->gt_disparity, "Use the true disparity (disparity/) instead of SGBM");
   cmd->add_flag("--json", o->json_out, "Print one JSON object instead of the summary");
   add_sequence_options(*cmd, o->sequence);

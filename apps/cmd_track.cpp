@@ -43,7 +43,7 @@ struct TrackOptions {
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
   std::string imu, intrinsics;  // for --estimator epipolar
-  std::string right, stereo_calib;       // seed 002's stereo path
+  std::string right, stereo_calib;       // Min & Huang's stereo residual flow
   std::string evidence;                  // residual-flow | difference (default: by --right)
   std::string stereo_boxes, stereo_motion;
   bool panels = false;
@@ -201,7 +201,7 @@ json run_sequence(const TrackOptions& o, const AppConfig& app_config, const fs::
   if (!plan.dir.empty()) fs::create_directories(plan.dir);
 
   Tracker tracker = make_tracker(o, config);
-  // Seed 002's stereo path: right frames read in step with the left ones.
+  // Min & Huang's stereo residual flow: right frames read in step with the left ones.
   std::optional<StereoPipeline> stereo;
   std::optional<FrameSequence> right_frames;
   std::optional<MotWriter> boxes_out;
@@ -441,11 +441,13 @@ void setup(CLI::App& app) {
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
   cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
-  cmd->add_option("--right", o->right, "Right camera's frames (folder or video, rectified) for seed 002's stereo path");
+  cmd->add_option("--right", o->right,
+                  "Right camera's frames (folder or video, rectified) for Min & Huang's stereo residual flow");
   cmd->add_option("--stereo-calib", o->stereo_calib, "Stereo calibration (OpenCV YAML: K, baseline in metres)");
   cmd->add_option("--evidence", o->evidence,
                   "Motion evidence: residual-flow (stereo, default with --right) or difference (mono, default)");
-  cmd->add_option("--stereo-boxes", o->stereo_boxes, "Write seed 002's residual-flow boxes (MOTChallenge, id -1) here");
+  cmd->add_option("--stereo-boxes", o->stereo_boxes,
+                  "Write Min & Huang's residual-flow boxes (MOTChallenge, id -1) here");
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);

@@ -1,6 +1,6 @@
-// Fourier-Mellin estimator and its phase correlation, ms per frame pair at 320x240 and
-// 640x480, against cv::phaseCorrelate; and the threshold detector (seed 000's pipeline after
-// the compensated difference) per frame. Run: build/bin/bench_fourier_mellin
+// Fourier-Mellin estimator and its phase correlation, ms per frame pair at 320x240 and 640x480,
+// against cv::phaseCorrelate; and Thoduka et al.'s threshold detector (their pipeline after the
+// compensated difference) per frame. Run: build/bin/bench_fourier_mellin
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgproc.hpp>

@@ -1,6 +1,7 @@
-// Seed 002's stereo stages per frame, at 320x240 and 640x480 on a rendered forward scene:
-// SGBM disparity (3-way and full), mixed flow (DIS presets, Farneback), the odometry, the
-// residual evidence, and the whole StereoPipeline in both orders (compensated / seed 002's).
+// The stages of Min & Huang's stereo residual flow per frame, at 320x240 and 640x480 on a
+// rendered forward scene: SGBM disparity (3-way and full), mixed flow (DIS presets, Farneback),
+// the odometry, the residual evidence, and the whole StereoPipeline in both orders (compensated /
+// Min & Huang's).
 //   build/bin/bench_stereo --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 
@@ -94,7 +95,7 @@ void BM_ResidualEvidence(benchmark::State& s) {
 }
 BENCHMARK(BM_ResidualEvidence)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 
-// args: width, compensated order (1) or seed 002's (0); one frame of the whole pipeline.
+// args: width, compensated order (1) or Min & Huang's (0); one frame of the whole pipeline.
 void BM_StereoPipeline(benchmark::State& s) {
   const auto& seq = scene(static_cast<int>(s.range(0)));
   StereoConfig c;

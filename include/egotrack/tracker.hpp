@@ -53,7 +53,7 @@ class Tracker {
   const TrackerResult& process(const Frame& frame);
 
   /// Runs the particle filter, clustering and track management on evidence made by the caller
-  /// (e.g. the stereo residual flow, stereo_pipeline.hpp), skipping the tracker's own
+  /// (e.g. the stereo residual flow, stereo/pipeline.hpp), skipping the tracker's own
   /// estimator and compensation. `ego_cur_prev` (maps the previous frame to `frame`) carries
   /// particles and tracks along; the result's `evidence` points to `evidence`, so it must
   /// outlive the use of the result. Every call is a filter step (result.first is false).

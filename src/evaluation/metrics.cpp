@@ -153,7 +153,7 @@ ObjectScores score_objects(const std::vector<FrameData>& frames, double omega_b,
         ++s.n_fn;  // "a GT box not overlapped by any detected object"
         continue;
       }
-      // The detections attributed to g count together as one blob (seed 000's multi-box TP).
+      // The detections attributed to g count together as one blob (Thoduka et al.'s multi-box TP).
       const double overlap = covered_area(g, blob);
       const double blob_area = union_area(blob);
       if (!blob.empty() && overlap > omega_b * blob_area && overlap > omega_g * box_area(g)) {

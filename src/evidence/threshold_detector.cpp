@@ -25,9 +25,9 @@ ThresholdDetector::ThresholdDetector(const DetectionConfig& config) : config_(co
   histogram_.assign(kBins, 0);
   open_kernel_ = square_kernel(config_.open_size);
   close_kernel_ = square_kernel(config_.close_size);
-  // Dilating every foreground pixel by a disc of radius d/2 joins exactly the pixels closer
-  // than about d: Euclidean clustering in O(pixels) (cv::partition is O(n^2) in the points;
-  // DESIGN.md measured 1-20 ms a frame for it in seed 000's port).
+  // Dilating every foreground pixel by a disc of radius d/2 joins exactly the pixels closer than
+  // about d: Euclidean clustering in O(pixels) (cv::partition is O(n^2) in the points; DESIGN.md
+  // measured 1-20 ms a frame for it in the C++ port of Thoduka et al.'s detector).
   const int d = config_.cluster_distance | 1;
   cluster_kernel_ = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d));
   gate_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
@@ -50,8 +50,8 @@ void ThresholdDetector::prepare(cv::Size size) {
 }
 
 double ThresholdDetector::histogram_threshold(const MotionEvidence& ev) {
-  // A quantile of I_d from a 256-bin histogram: one pass, no sort (seed 000's port spent
-  // 9-37 ms a frame sorting pixels for its percentile, DESIGN.md).
+  // A quantile of I_d from a 256-bin histogram: one pass, no sort (the C++ port of Thoduka et al.'s
+  // detector spent 9-37 ms a frame sorting pixels for its percentile, DESIGN.md).
   if (config_.noise_factor <= 0.0) return config_.threshold;
   std::fill(histogram_.begin(), histogram_.end(), 0);
   long total = 0;
@@ -233,7 +233,7 @@ std::vector<cv::Rect2d> ThresholdDetector::detect(const MotionEvidence& ev, cons
     }
   }
 
-  // 5. Boxes filtered by size and by fill (seed 000 drops boxes with a low white share).
+  // 5. Boxes filtered by size and by fill (Thoduka et al. drop boxes with a low white share).
   const double max_area = config_.max_box_area * size_.area();
   for (int l = 1; l < n; ++l) {
     const Blob& b = blobs_[static_cast<size_t>(l)];

@@ -94,7 +94,8 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
     F = *F_prior;
     s.used_prior = true;
   } else {
-    // Without an IMU: F from RANSAC on all correspondences (seed 003's "previous method").
+    // Without an IMU: F from RANSAC on all correspondences (the "previous method" Jung et al.
+    // compare with).
     const auto Fr =
         to_F(cv::findFundamentalMat(prev, cur, cv::FM_RANSAC, cfg.ransac_threshold, cfg.ransac_confidence));
     if (!Fr) return failed(s, "RANSAC found no fundamental matrix");

@@ -155,7 +155,7 @@ PhasePeak PhaseCorrelator::correlate(const cv::Mat& spec_a, const cv::Mat& spec_
 
 int PhaseCorrelator::correlate_peaks(const cv::Mat& spec_a, const cv::Mat& spec_b, std::span<PhasePeak> peaks,
                                      int suppress) {
-  // Normalised cross-power spectrum B conj(A) / |B conj(A)| (seed 000 Eq. 4).
+  // Normalised cross-power spectrum B conj(A) / |B conj(A)| (Thoduka et al. Eq. 4).
   cv::mulSpectrums(spec_b, spec_a, cps_, 0, /*conjB=*/true);
   for (int y = 0; y < cps_.rows; ++y) {
     auto* c = cps_.ptr<cv::Vec2f>(y);
@@ -309,7 +309,7 @@ void FourierMellinEstimator::Impl::prepare(cv::Size size) {
       const double xi = (x - square / 2) / static_cast<double>(square);
       // Reddy & Chatterji's emphasis H = (1 - X)(2 - X), X = cos(pi xi) cos(pi eta): zero at
       // DC, largest at the Nyquist corners; it removes the false peak at 0 degrees that the
-      // strong low frequencies (and the window) cause (seed 000, "High-pass Filtering").
+      // strong low frequencies (and the window) cause (Thoduka et al., "High-pass Filtering").
       const double X = std::cos(kPi * xi) * std::cos(kPi * eta);
       row[x] = static_cast<float>(std::pow((1.0 - X) * (2.0 - X), config.high_pass));
     }

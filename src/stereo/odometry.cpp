@@ -16,7 +16,7 @@ namespace egotrack {
 namespace {
 
 /// The two rows of Eq. 7 for one point, unknowns (tx, ty, tz, wx, wy, wz) of the rigid motion
-/// X_prev = R(w) X_cur + t (see the header for the relation to seed 002's V, W).
+/// X_prev = R(w) X_cur + t (see the header for the relation to Min & Huang's V, W).
 /// With x, y relative to the principal point and f the focal length (fx, fy separately):
 ///   u = (fx tx - x' tz) / Z - wx x' y / fy + wy (fx + x' x / fx) - wz fx y / fy
 ///   v = (fy ty - y' tz) / Z - wx (fy + y' y / fy) + wy y' x / fx + wz fy x / fx
@@ -142,7 +142,7 @@ struct StereoOdometry::Impl {
   Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k), rng(c.vo_seed) {}
 
   bool on_ground(const FlowPoint& p) const {
-    // Seed 002 Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
+    // Min & Huang Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
     // Y_g = (H - Z sin(theta)) / cos(theta) for a camera tilted down by theta.
     const double th = config.camera_tilt_deg * CV_PI / 180.0;
     const double Y = (p.cur.y - calib.K(1, 2)) / calib.K(1, 1) * p.depth;
@@ -239,7 +239,7 @@ struct StereoOdometry::Impl {
     }
 
     // RANSAC over minimal 3-point samples (6 equations, 6 unknowns). With vo_ground_seed the
-    // samples come from the ground points (seed 002's static points), so a large textured
+    // samples come from the ground points (Min & Huang's static points), so a large textured
     // moving object cannot propose the winning motion; the inliers are counted over all points.
     pool.clear();
     if (config.vo_ground_seed && !config.vo_ground_only) {
@@ -269,7 +269,7 @@ struct StereoOdometry::Impl {
       motion.message = "no non-degenerate sample of 3 points";
       return motion;
     }
-    // Least squares on the inliers (seed 002 Eq. 13), twice, re-selecting the inliers.
+    // Least squares on the inliers (Min & Huang Eq. 13), twice, re-selecting the inliers.
     cv::Vec6d m = *best;
     for (int pass = 0; pass < 2; ++pass) {
       count_inliers(m, inlier_index);

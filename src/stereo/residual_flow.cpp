@@ -256,7 +256,7 @@ const cv::Mat& ResidualFlow::ego_valid() const { return impl_->ego_valid; }
 const cv::Mat& ResidualFlow::ego_flow() const { return impl_->ego; }
 
 // ---------------------------------------------------------------------------------------------
-// Seed 002's segmentation.
+// Min & Huang's segmentation of the residual flow.
 
 std::vector<cv::Rect2d> segment_residual(const cv::Mat& residual, const cv::Mat& valid, const StereoConfig& config) {
   if (residual.type() != CV_32F || valid.type() != CV_8U || residual.size() != valid.size()) {

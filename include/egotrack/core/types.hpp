@@ -33,7 +33,8 @@ struct Frame {
   [[nodiscard]] bool empty() const { return gray.empty(); }
 };
 
-/// The 2-D warp models. Affine, bilinear and pseudo-perspective are seed 001 Eq. 1-3.
+/// The 2-D warp models. Affine, bilinear and pseudo-perspective are Jung & Sukhatme's
+/// (ego-motion report Eq. 1-3).
 enum class WarpModelKind : std::uint8_t {
   Similarity,         ///< 4 parameters: x' = a x - b y + tx, y' = b x + a y + ty.
   Affine,             ///< 6 parameters (Eq. 1).
@@ -52,12 +53,11 @@ enum class WarpModelKind : std::uint8_t {
 
 /// A warp that maps a pixel of the previous frame to its place in the current frame.
 ///
-/// `params` holds the model's own parameters in pixel coordinates, in the order of seed 001
-/// Eq. 1-3 (a0, a1, ...); for a homography h11, h12, h13, h21, h22, h23, h31, h32; for a
-/// similarity a, b, tx, ty. Unused trailing entries are 0.
-/// `H_cur_prev` is exact for similarity, affine and homography; for bilinear and
-/// pseudo-perspective it is the least-squares homography closest to the warp over the frame
-/// it was fitted on (what the ego CSV writes in h11..h33).
+/// `params` holds the model's own parameters in pixel coordinates, in the order of the ego-motion
+/// report's Eq. 1-3 (a0, a1, ...); for a homography h11, h12, h13, h21, h22, h23, h31, h32; for a
+/// similarity a, b, tx, ty. Unused trailing entries are 0. `H_cur_prev` is exact for similarity,
+/// affine and homography; for bilinear and pseudo-perspective it is the least-squares homography
+/// closest to the warp over the frame it was fitted on (what the ego CSV writes in h11..h33).
 struct Warp {
   WarpModelKind model = WarpModelKind::Affine;
   std::array<double, 10> params{1, 0, 0, 0, 1, 0, 0, 0, 0, 0};

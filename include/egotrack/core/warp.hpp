@@ -1,8 +1,8 @@
 #pragma once
 /// @file warp.hpp
-/// Warp models that are linear in their parameters (seed 001 Eq. 1-3 plus the similarity),
-/// one templated closed-form least-squares fit over them, the homography that stands in
-/// for a warp where a 3x3 matrix is needed, image warping for compensation, and the
+/// Warp models that are linear in their parameters (Jung & Sukhatme's, ego-motion report Eq. 1-3,
+/// plus the similarity), one templated closed-form least-squares fit over them, the homography that
+/// stands in for a warp where a 3x3 matrix is needed, image warping for compensation, and the
 /// registration error metric.
 ///
 /// Every warp here maps a pixel of the previous frame to its place in the current frame
@@ -46,7 +46,7 @@ struct SimilarityModel {
   static std::array<double, 4> identity() { return {1, 0, 0, 0}; }
 };
 
-/// Seed 001 Eq. 1: x' = a0 x + a1 y + a2, y' = a3 x + a4 y + a5.
+/// Affine, ego-motion report Eq. 1: x' = a0 x + a1 y + a2, y' = a3 x + a4 y + a5.
 struct AffineModel {
   static constexpr WarpModelKind kind = WarpModelKind::Affine;
   static constexpr int num_params = 6;
@@ -57,7 +57,7 @@ struct AffineModel {
   static std::array<double, 6> identity() { return {1, 0, 0, 0, 1, 0}; }
 };
 
-/// Seed 001 Eq. 2: x' = a0 x + a1 y + a2 + a3 xy, y' = a4 x + a5 y + a6 + a7 xy.
+/// Bilinear, ego-motion report Eq. 2: x' = a0 x + a1 y + a2 + a3 xy, y' = a4 x + a5 y + a6 + a7 xy.
 struct BilinearModel {
   static constexpr WarpModelKind kind = WarpModelKind::Bilinear;
   static constexpr int num_params = 8;
@@ -68,7 +68,8 @@ struct BilinearModel {
   static std::array<double, 8> identity() { return {1, 0, 0, 0, 0, 1, 0, 0}; }
 };
 
-/// Seed 001 Eq. 3: x' = a0 x + a1 y + a2 + a3 x^2 + a4 xy, y' = a5 x + a6 y + a7 + a8 xy + a9 y^2.
+/// Pseudo-perspective, ego-motion report Eq. 3: x' = a0 x + a1 y + a2 + a3 x^2 + a4 xy,
+/// y' = a5 x + a6 y + a7 + a8 xy + a9 y^2.
 struct PseudoPerspectiveModel {
   static constexpr WarpModelKind kind = WarpModelKind::PseudoPerspective;
   static constexpr int num_params = 10;

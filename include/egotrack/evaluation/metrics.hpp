@@ -1,6 +1,6 @@
 #pragma once
-/// @file evaluation.hpp
-/// Scores results against ground truth: precision/recall at an IoU threshold, seed 000's
+/// @file metrics.hpp
+/// Scores results against ground truth: precision/recall at an IoU threshold, Thoduka et al.'s
 /// object-level TPR/FNR/FDR, CLEAR MOT (MOTA, MOTP, ID switches, fragmentations), IDF1,
 /// the particle precision of the filter, and the registration error of an estimator.
 ///
@@ -60,7 +60,7 @@ struct DetectionScores {
   double mean_iou = 0.0;   ///< Mean IoU of the matched pairs.
 };
 
-/// Seed 000's object-level scores (its section 4 and Eq. 5), summed over frames.
+/// Thoduka et al.'s object-level scores (their section 4 and Eq. 5), summed over frames.
 /// Per frame, each result box is attributed to the considered GT box it overlaps most (by
 /// area). For a GT box g with D the result boxes attributed to it: TP when
 /// |g ∩ ∪D| > omega_b |∪D| and |g ∩ ∪D| > omega_g |g| (several detections count together);

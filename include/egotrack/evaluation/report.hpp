@@ -28,7 +28,7 @@ enum class ReportMethod : std::uint8_t {
   TwoPassFilter,          ///< Jung-Sukhatme two-pass LSQ + adaptive particle filter ("two-pass").
   ThreeBestFilter,        ///< Three best matches + particle filter ("three-best").
   FourierMellinFilter,    ///< Fourier-Mellin + particle filter ("fourier-mellin").
-  FourierMellinThreshold, ///< Seed 000's pipeline: Fourier-Mellin + threshold detection ("fm-threshold").
+  FourierMellinThreshold, ///< Thoduka et al.'s pipeline: Fourier-Mellin + threshold detector ("fm-threshold").
   RansacFilter,           ///< OpenCV RANSAC + particle filter ("ransac").
 };
 

@@ -1,7 +1,8 @@
 #pragma once
 /// @file compensation.hpp
-/// The ego-motion-compensated difference (seed 001 Eq. 6): warp prev onto cur, keep the valid
-/// region R, I_d = |cur - warp(prev)| in [0, 1] inside R and 0 outside, with its integral image.
+/// The ego-motion-compensated difference (Jung & Sukhatme's, ego-motion report Eq. 6): warp prev
+/// onto cur, keep the valid region R, I_d = |cur - warp(prev)| in [0, 1] inside R and 0 outside,
+/// with its integral image.
 
 #include <memory>
 

@@ -1,10 +1,10 @@
 #pragma once
-/// @file detection.hpp
-/// Seed 000's motion detection by temporal differencing (3.II), as a stage on its own: it
-/// turns one frame's MotionEvidence into boxes of independently moving things, without the
-/// particle filter. Threshold (from a histogram), a shift-tolerant gate (sub-pixel
-/// misregistration; not in the seed), edge mask (straight edges are registration errors),
-/// morphology, clustering into blobs, boxes filtered by size and fill.
+/// @file threshold_detector.hpp
+/// Thoduka et al.'s threshold detector: motion detection by temporal differencing (their 3.II), as
+/// a stage on its own: it turns one frame's MotionEvidence into boxes of independently moving
+/// things, without the particle filter. Threshold (from a histogram), a shift-tolerant gate
+/// (sub-pixel misregistration; not in the paper), edge mask (straight edges are registration
+/// errors), morphology, clustering into blobs, boxes filtered by size and fill.
 
 #include <cstdint>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file frame.hpp
+/// @file frame_sequence.hpp
 /// Frame sources: a folder of images (natural sort: img_2.png before img_10.png), a single
 /// image file, or a video file (cv::VideoCapture).
 

@@ -1,10 +1,10 @@
 #pragma once
 /// @file epipolar.hpp
-/// Seed 003 (Jung et al. 2020): split matched features into background and foreground by
-/// their distance to the epipolar line, with the fundamental matrix started from the IMU
-/// (F = K^-T [t]x R K^-1) or, without an IMU, from RANSAC (the seed's "previous method"),
-/// refined by normalised eight-point refits on the background, RANSAC removing what remains;
-/// then the registration warp is fitted on background features only.
+/// Jung et al.'s epipolar background split (Jung, Cho, Kim & Chang 2020): split matched features
+/// into background and foreground by their distance to the epipolar line, with the fundamental
+/// matrix started from the IMU (F = K^-T [t]x R K^-1) or, without an IMU, from RANSAC (the paper's
+/// "previous method"), refined by normalised eight-point refits on the background, RANSAC removing
+/// what remains; then the registration warp is fitted on background features only.
 ///
 /// The split is reported in EgoMotion::points_prev / EgoMotion::foreground (1 = moving).
 
@@ -38,7 +38,7 @@ struct EpipolarSplit {
   bool static_camera = false;          ///< Split by displacement (static-camera branch).
 };
 
-/// Distance of `cur` from the epipolar line F * prev in the current image (seed 003 Eq. 7).
+/// Distance of `cur` from the epipolar line F * prev in the current image (Jung et al. Eq. 7).
 [[nodiscard]] double epipolar_distance(const cv::Matx33d& F_cur_prev, cv::Point2f prev, cv::Point2f cur);
 
 /// The epipolar split of given correspondences (prev[i] <-> cur[i]). With `F_prior`

@@ -1,8 +1,8 @@
 #pragma once
-/// @file ego_motion.hpp
-/// The run-time choice of ego-motion estimator. Each estimator has its own header
-/// (two_pass.hpp, three_best.hpp, ransac_estimator.hpp, fourier_mellin.hpp, ...); this
-/// header holds the interface they share and the factory.
+/// @file estimator.hpp
+/// The run-time choice of ego-motion estimator. Each estimator has its own header (two_pass.hpp,
+/// three_best.hpp, ransac.hpp, fourier_mellin.hpp, epipolar.hpp; the first three share
+/// correspondence_estimator.hpp); this header holds the interface they share and the factory.
 
 #include <memory>
 #include <span>

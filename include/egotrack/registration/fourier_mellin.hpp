@@ -1,7 +1,7 @@
 #pragma once
 /// @file fourier_mellin.hpp
-/// Fourier-Mellin similarity registration (seed 000, 3.I; Reddy & Chatterji): rotation and
-/// scale from phase correlation of the log-polar Fourier magnitudes, translation from phase
+/// Thoduka et al.'s Fourier-Mellin similarity registration (3.I; after Reddy & Chatterji): rotation
+/// and scale from phase correlation of the log-polar Fourier magnitudes, translation from phase
 /// correlation of the de-rotated frames, then an optional refinement from patch-wise phase
 /// correlation. Needs no features, survives large steps; see docs/fourier_mellin.md.
 

@@ -1,5 +1,5 @@
 #pragma once
-/// @file ransac_estimator.hpp
+/// @file ransac.hpp
 /// The RANSAC baseline: OpenCV's robust fits on the same correspondences the other
 /// estimators see.
 

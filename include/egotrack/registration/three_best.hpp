@@ -1,7 +1,8 @@
 #pragma once
 /// @file three_best.hpp
-/// Seed 001's single-step affine (3.1.4): the three best-ranked descriptor matches that
-/// span a large enough triangle determine the six affine parameters exactly.
+/// The ego-motion report's three-best-match affine (its 3.1.4, a single step after Jung &
+/// Sukhatme's features): the three best-ranked descriptor matches that span a large enough triangle
+/// determine the six affine parameters exactly.
 
 #include <array>
 #include <optional>

@@ -1,8 +1,8 @@
 #pragma once
 /// @file two_pass.hpp
-/// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3, Eq. 4-5): fit T0 on
-/// all correspondences, keep those with residual below epsilon, refit on them, and repeat
-/// until the inlier set stops changing.
+/// Jung & Sukhatme's two-pass (iterated) least squares (ego-motion report 3.1.3, Eq. 4-5): fit T0
+/// on all correspondences, keep those with residual below epsilon, refit on them, and repeat until
+/// the inlier set stops changing.
 
 #include <string_view>
 #include <vector>

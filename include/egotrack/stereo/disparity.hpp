@@ -1,8 +1,8 @@
 #pragma once
 /// @file disparity.hpp
-/// Dense disparity of a rectified stereo pair (seed 002) by semi-global matching
-/// (cv::StereoSGBM), and its error against a true disparity. The rig itself (StereoCalib) is
-/// in core/camera.hpp, its file format in io/calibration.hpp, disparity PNGs in
+/// Dense disparity of a rectified stereo pair (for Min & Huang's stereo residual flow) by
+/// semi-global matching (cv::StereoSGBM), and its error against a true disparity. The rig itself
+/// (StereoCalib) is in core/camera.hpp, its file format in io/calibration.hpp, disparity PNGs in
 /// io/ground_truth.hpp.
 ///
 /// Conventions: the pair is rectified and the right camera sits to the right of the left one,

@@ -1,13 +1,13 @@
 #pragma once
-/// @file stereo_odometry.hpp
-/// Seed 002's visual odometry (2.4): the camera's six motion parameters (V, W) by linear least
-/// squares of the flow-depth-motion relation (Eq. 7) over Harris corners with stereo depth,
+/// @file odometry.hpp
+/// Min & Huang's visual odometry (their 2.4): the camera's six motion parameters (V, W) by linear
+/// least squares of the flow-depth-motion relation (Eq. 7) over Harris corners with stereo depth,
 /// made robust to corners on moving objects by RANSAC over 3-point samples.
 ///
-/// Frames and signs. Everything is computed in the *current* left frame: corners, their depth
-/// (from the current pair's disparity) and the backward flow `flow_cur_prev` (where each pixel
-/// of the current frame was in the previous one). The rigid motion found maps a point from the
-/// current camera frame to the previous one, X_prev = R_prev_cur X_cur + t_prev_cur. Seed 002's
+/// Frames and signs. Everything is computed in the *current* left frame: corners, their depth (from
+/// the current pair's disparity) and the backward flow `flow_cur_prev` (where each pixel of the
+/// current frame was in the previous one). The rigid motion found maps a point from the current
+/// camera frame to the previous one, X_prev = R_prev_cur X_cur + t_prev_cur. Min & Huang's
 /// parameters of the camera's motion from prev to cur are then
 ///   V = t_prev_cur            (the camera's displacement, metres per frame, prev camera axes),
 ///   W = rotation vector of R_prev_cur   (radians per frame),
@@ -34,8 +34,8 @@ namespace egotrack {
 struct StereoMotion {
   bool ok = false;
   std::string message;
-  cv::Vec3d V{0, 0, 0};                        ///< Seed 002's translation, metres per frame.
-  cv::Vec3d W{0, 0, 0};                        ///< Seed 002's rotation, radians per frame.
+  cv::Vec3d V{0, 0, 0};                        ///< Min & Huang's translation, metres per frame.
+  cv::Vec3d W{0, 0, 0};                        ///< Min & Huang's rotation, radians per frame.
   cv::Matx33d R_prev_cur = cv::Matx33d::eye();  ///< X_prev = R_prev_cur X_cur + t_prev_cur.
   cv::Vec3d t_prev_cur{0, 0, 0};               ///< Equals V.
   int corners = 0;   ///< Harris corners detected in the current frame.
@@ -48,7 +48,7 @@ struct StereoMotion {
 /// ground truth: the poses of read_camera_gt_csv, io/ground_truth.hpp). ok = true.
 [[nodiscard]] StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur);
 
-/// How far an estimate is from the truth, seed 002's way (parameters against the INS): the
+/// How far an estimate is from the truth, Min & Huang's way (parameters against the INS): the
 /// translation error relative to the true translation, and the rotation error absolute and
 /// relative to the true rotation.
 struct MotionError {
@@ -66,7 +66,7 @@ struct FlowPoint {
   double depth = 0.0;
 };
 
-/// Seed 002 Eq. 13: the least-squares (V, W) of Eq. 7 over `points` (all of them, or the
+/// Min & Huang Eq. 13: the least-squares (V, W) of Eq. 7 over `points` (all of them, or the
 /// indices in `subset`), returned as the rigid motion's (t_prev_cur, omega) = (V, W).
 /// `discrete` = true uses the matched position x' in the depth-change terms (first order in
 /// rotation, exact in translation: u (Z + dZ) = f dX - x dZ rearranged); false is the literal
@@ -75,7 +75,7 @@ struct FlowPoint {
 [[nodiscard]] std::optional<cv::Vec6d> solve_eq7(const std::vector<FlowPoint>& points, const cv::Matx33d& K,
                                                  bool discrete, const std::vector<int>* subset = nullptr);
 
-/// Seed 002's visual odometer with RANSAC and an optional exact refinement.
+/// Min & Huang's visual odometer with RANSAC and an optional exact refinement.
 ///
 /// Per call: Harris corners (goodFeaturesToTrack, useHarris) where the disparity is valid,
 /// optionally only those on the ground plane (Eq. 8); depth Z = f B / d; RANSAC over 3-point

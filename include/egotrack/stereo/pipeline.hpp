@@ -1,9 +1,9 @@
 #pragma once
-/// @file stereo_pipeline.hpp
-/// Seed 002's stereo-motion fusion per frame: disparity of the current pair, mixed flow from
-/// the current left frame to the previous one, visual odometry, ego flow, residual flow as a
-/// MotionEvidence, and seed 002's boxes. Feed its `ego` and `evidence` to
-/// Tracker::process(frame, ego, evidence) to run the particle filter, clusters and tracks on it.
+/// @file pipeline.hpp
+/// Min & Huang's stereo residual flow, per frame (their stereo-motion fusion): disparity of the
+/// current pair, mixed flow from the current left frame to the previous one, visual odometry, ego
+/// flow, residual flow as a MotionEvidence, and Min & Huang's boxes. Feed its `ego` and `evidence`
+/// to Tracker::process(frame, ego, evidence) to run the particle filter, clusters and tracks on it.
 
 #include <memory>
 #include <vector>
@@ -34,7 +34,7 @@ struct StereoResult {
   EgoMotion ego;                       ///< The homography of the ego flow (for the filter).
   const MotionEvidence* evidence = nullptr;  ///< Residual-flow evidence; null on the first frame.
   cv::Mat residual;                    ///< Residual magnitude (evidence units), CV_32F.
-  std::vector<cv::Rect2d> boxes;       ///< Seed 002's segmentation of the residual.
+  std::vector<cv::Rect2d> boxes;       ///< Min & Huang's segmentation of the residual.
   StereoTimes times;
 };
 

@@ -1,11 +1,11 @@
 #pragma once
 /// @file residual_flow.hpp
-/// Seed 002's motion cue: the mixed flow measured between consecutive left frames, the
-/// ego-motion flow that the camera's motion (V, W) predicts at every pixel with depth (Eq. 7,
-/// evaluated exactly), and their difference, the residual (independent) flow of Eq. 14. Its
-/// magnitude becomes a MotionEvidence, so the particle filter, clusters and tracks run on it
-/// unchanged; seed 002's own segmentation (Otsu threshold, connected components, size filter)
-/// turns it into boxes.
+/// Min & Huang's stereo residual flow, the motion cue: the mixed flow measured between consecutive
+/// left frames, the ego-motion flow that the camera's motion (V, W) predicts at every pixel with
+/// depth (Eq. 7, evaluated exactly), and their difference, the residual (independent) flow of
+/// Eq. 14. Its magnitude becomes a MotionEvidence, so the particle filter, clusters and tracks run
+/// on it unchanged; Min & Huang's own segmentation (Otsu threshold, connected components, size
+/// filter) turns it into boxes.
 ///
 /// All maps live in the current left frame. Flows are CV_32FC2 (dx, dy) and point from the
 /// current frame to the previous one: pixel x of the current frame was at x + flow(x).
@@ -102,7 +102,7 @@ class ResidualFlow {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Seed 002's segmentation (2.5): an Otsu threshold t on the residual magnitudes inside
+/// Min & Huang's segmentation (their 2.5): an Otsu threshold t on the residual magnitudes inside
 /// `valid` (t at least config.seg_min_threshold), a closing of config.seg_close, connected
 /// components (8-connected) with at least config.seg_min_area pixels, and their bounding boxes
 /// (sides at least config.seg_min_side, at most config.seg_max_box_area of the frame). Preconditions: `residual` CV_32F, `valid`

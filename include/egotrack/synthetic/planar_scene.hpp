@@ -1,5 +1,5 @@
 #pragma once
-/// @file synth.hpp
+/// @file planar_scene.hpp
 /// Synthetic sequences with exact ground truth: a procedural textured background seen through
 /// a known per-frame camera warp, with independently moving textured objects on top.
 ///

@@ -62,9 +62,10 @@ struct Scene3dConfig {
   /// Render at this many times the resolution and average down (anti-aliasing), in [1, 4].
   int supersample = 2;
   double fps = 10.0;              ///< Frame::timestamp = index / fps.
-  /// IMU error model (seed 003 uses a calibrated IMU): per-frame Gaussian noise and a constant
-  /// bias, on the rotation (degrees, per axis of the rotation vector) and the translation
-  /// (metres, per axis) of each ImuSample. The true motion is in Scene3dSequence::imu_true.
+  /// IMU error model (Jung et al.'s epipolar split uses a calibrated IMU): per-frame Gaussian noise
+  /// and a constant bias, on the rotation (degrees, per axis of the rotation vector) and the
+  /// translation (metres, per axis) of each ImuSample. The true motion is in
+  /// Scene3dSequence::imu_true.
   double imu_rotation_noise_deg = 0.0;
   double imu_translation_noise = 0.0;
   cv::Vec3d imu_rotation_bias_deg{0, 0, 0};

@@ -1,6 +1,6 @@
 #pragma once
 /// @file particle_filter.hpp
-/// The adaptive particle filter of seed 001 section 3.2 (Eq. 7-9) with KLD-sampling
+/// Jung & Sukhatme's adaptive particle filter (ego-motion report 3.2, Eq. 7-9) with KLD-sampling
 /// (Fox 2003), as a template over a motion/measurement model.
 ///
 /// One `step()` per frame: resample the previous generation systematically, with the
@@ -348,8 +348,8 @@ class AdaptiveParticleFilter {
   }
 
   void initialise(const MotionEvidence& ev) {
-    // The first set is uniform (seed 001), plus the evidence share drawn from I_d so a
-    // first frame that already shows motion is covered.
+    // The first set is uniform (as in the ego-motion report), plus the evidence share drawn from
+    // I_d so a first frame that already shows motion is covered.
     const auto n = static_cast<std::size_t>(config_.n_max);
     const bool built = config_.inject_evidence > 0.0 && ev.trusted && sampler_.build(ev);
     plan_spawn(n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev, built);

@@ -1,7 +1,7 @@
 #pragma once
 /// @file particle_model.hpp
-/// The default particle model: position and own velocity in pixels (seed 001 Eq. 8-9), and
-/// the filter type built on it.
+/// The default particle model: position and own velocity in pixels (Jung & Sukhatme's, ego-motion
+/// report Eq. 8-9), and the filter type built on it.
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 #pragma once
 /// @file render.hpp
-/// The particle video renderer: draws one frame's particles, clusters and tracks over the
-/// frame, optionally beside the uncompensated and the compensated difference images (seed 001
-/// Figures 2-4 as one video).
+/// The particle video renderer: draws one frame's particles, clusters and tracks over the frame,
+/// optionally beside the uncompensated and the compensated difference images (the ego-motion
+/// report's Figures 2-4 as one video).
 ///
 /// Layout (all deterministic from the input size and the RenderConfig, see output_size()):
 ///

@@ -1,10 +1,10 @@
 #pragma once
 /// @file video_writer.hpp
-/// Where rendered frames go: a video file (H.264 .mp4, falling back to MJPG .avi) or a folder
-/// of numbered PNGs. Both write under a temporary name and rename when complete, so a final
-/// name always denotes a finished file (the same rule as io.hpp's AtomicFile). A VideoSink
-/// destroyed without close() (an exception unwinding the run) still finishes the container,
-/// so the part file it leaves is a playable video of every frame written.
+/// Where rendered frames go: a video file (H.264 .mp4, falling back to MJPG .avi) or a folder of
+/// numbered PNGs. Both write under a temporary name and rename when complete, so a final name
+/// always denotes a finished file (the same rule as io/atomic_file.hpp's AtomicFile). A VideoSink
+/// destroyed without close() (an exception unwinding the run) still finishes the container, so the
+/// part file it leaves is a playable video of every frame written.
 
 #include <filesystem>
 #include <string>
