@@ -2,13 +2,33 @@
 
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 #include <fmt/format.h>
 
 #include "egotrack/core/error.hpp"
+#include "core/format.hpp"
 
 namespace egotrack {
+namespace {
+
+// Writes a FileStorage file through body(fs) under a temporary name, then renames it to `path`.
+// The temporary keeps the extension: FileStorage picks the format (YAML, XML, JSON) from it.
+template <class Body>
+void write_storage(const std::filesystem::path& path, std::string_view what, Body&& body) {
+  const auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
+  {
+    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
+    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write {}", path.string(), what));
+    body(fs);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot write {}: {}", path.string(), what, ec.message()));
+}
+
+}  // namespace
 
 cv::Matx33d read_intrinsics(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) {
@@ -49,15 +69,10 @@ cv::Matx33d read_intrinsics(const std::filesystem::path& path) {
 }
 
 void write_intrinsics(const cv::Matx33d& K, cv::Size image_size, const std::filesystem::path& path) {
-  // FileStorage picks the format from the extension, so the temporary keeps it.
-  auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
-  {
-    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write the intrinsics file", path.string()));
+  write_storage(path, "the intrinsics file", [&](cv::FileStorage& fs) {
     fs << "K" << cv::Mat(K);
     fs << "width" << image_size.width << "height" << image_size.height;
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 StereoCalib read_stereo_calib(const std::filesystem::path& path) {
@@ -94,24 +109,17 @@ StereoCalib read_stereo_calib(const std::filesystem::path& path) {
     throw InputError(fmt::format("{}: baseline must be positive (metres), got {}", name, calib.baseline));
   }
   if (calib.image_size.width < 0 || calib.image_size.height < 0) {
-    throw InputError(fmt::format("{}: negative image size {}x{}", name, calib.image_size.width, calib.image_size.height));
+    throw InputError(fmt::format("{}: negative image size {}", name, size_text(calib.image_size)));
   }
   return calib;
 }
 
 void write_stereo_calib(const StereoCalib& calib, const std::filesystem::path& path) {
-  // FileStorage picks the format from the extension, so the temporary keeps it.
-  const auto tmp = path.parent_path() / (".tmp-" + path.filename().string());
-  {
-    cv::FileStorage fs(tmp.string(), cv::FileStorage::WRITE);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: cannot write the stereo calibration", path.string()));
+  write_storage(path, "the stereo calibration", [&](cv::FileStorage& fs) {
     fs << "K" << cv::Mat(calib.K);
     fs << "baseline" << calib.baseline;
     fs << "width" << calib.image_size.width << "height" << calib.image_size.height;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot write the stereo calibration: {}", path.string(), ec.message()));
+  });
 }
 
 }  // namespace egotrack

@@ -12,6 +12,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "core/format.hpp"
 
 namespace egotrack {
 
@@ -105,8 +106,6 @@ bool has_image_subfolder(const fs::path& folder, int depth) {
   return false;
 }
 
-std::string size_str(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
-
 }  // namespace
 
 bool FrameSequence::is_dataset_root(const fs::path& folder) {
@@ -151,8 +150,8 @@ struct FrameSequence::Impl {
       expected = color.size();
       expected_from = source;
     } else if (color.size() != expected) {
-      throw InputError(fmt::format("{}: frame size {} differs from {} of {}", source, size_str(color.size()),
-                                   size_str(expected), expected_from.string()));
+      throw InputError(fmt::format("{}: frame size {} differs from {} of {}", source, size_text(color.size()),
+                                   size_text(expected), expected_from.string()));
     }
     f.index = index;
     f.timestamp = index / fps;

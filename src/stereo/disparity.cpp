@@ -7,14 +7,9 @@
 #include <opencv2/calib3d.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "core/format.hpp"
 
 namespace egotrack {
-namespace {
-
-std::string size_text(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
-
-}  // namespace
-
 struct DisparityEstimator::Impl {
   StereoConfig config;
   cv::Ptr<cv::StereoSGBM> sgbm;

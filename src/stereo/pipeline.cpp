@@ -6,13 +6,9 @@
 #include "egotrack/core/timing.hpp"
 #include "egotrack/stereo/disparity.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
+#include "core/format.hpp"
 
 namespace egotrack {
-namespace {
-
-std::string size_text(cv::Size s) { return fmt::format("{}x{}", s.width, s.height); }
-
-}  // namespace
 
 struct StereoPipeline::Impl {
   StereoConfig config;
