@@ -1,8 +1,8 @@
 #pragma once
 /// @file three_best.hpp
-/// The ego-motion report's three-best-match affine (its 3.1.4, a single step after Jung &
-/// Sukhatme's features): the three best-ranked descriptor matches that span a large enough triangle
-/// determine the six affine parameters exactly.
+/// The ego-motion report's three-best-match affine (its 3.1.4, proposed there as a one-step
+/// alternative to Jung & Sukhatme's two passes): the three best-ranked descriptor matches that
+/// span a large enough triangle determine the six affine parameters exactly.
 
 #include <array>
 #include <optional>

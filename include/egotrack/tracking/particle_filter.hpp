@@ -257,8 +257,8 @@ class AdaptiveParticleFilter {
 
   [[nodiscard]] std::size_t chunk_size() const { return static_cast<std::size_t>(config_.chunk); }
 
-  // Messages by std::to_string, not fmt: fmt is a private dependency of the library and must
-  // not be needed by a public header.
+  // Messages by std::to_string: the formatting library egotrack uses inside is a private
+  // dependency, and a public header must not need it.
   static void check(const MotionEvidence& ev) {
     if (ev.diff.empty() || ev.diff.type() != CV_32F) {
       throw InputError("motion evidence of frame " + std::to_string(ev.frame) +
