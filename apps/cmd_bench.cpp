@@ -14,8 +14,8 @@
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/evaluation/benchmark.hpp"
-#include "egotrack/evaluation/summary.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/tracker.hpp"
@@ -84,7 +84,8 @@ void run_bench(const BenchOptions& o) {
 
   const PipelineTiming timing = time_pipeline(bench.frames, config, o.repeat);
   const FitComparison fits = compare_fits(bench.frames, config.ego, o.repeat, bench.ego_truth);
-  const double two_pass_ms = summarize(fits.two_pass_ms).median, ransac_ms = summarize(fits.ransac_ms).median;
+  std::vector<double> two_pass_times = fits.two_pass_ms, ransac_times = fits.ransac_ms;
+  const double two_pass_ms = upper_median(two_pass_times), ransac_ms = upper_median(ransac_times);
   const int timed = timing.frames_timed;
 
   auto stage = [](double ms) { return json{{"ms", ms}, {"fps", ms > 0 ? 1000.0 / ms : 0.0}}; };

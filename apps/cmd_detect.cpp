@@ -1,7 +1,6 @@
-// egotrack detect: seed 000's pipeline without the particle filter. Per frame: ego-motion
-// (Fourier-Mellin by default), the compensated difference, the threshold detector; the boxes
-// go to a MOTChallenge file with id -1, so `egotrack eval` scores them.
-#include <chrono>
+// egotrack detect: Thoduka et al.'s threshold detector, without the particle filter. Per frame:
+// ego-motion (Fourier-Mellin by default), the compensated difference, the threshold detector; the
+// boxes go to a MOTChallenge file with id -1, so `egotrack eval` scores them.
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -14,9 +13,11 @@
 #include "cli_common.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/detector.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
 
@@ -65,7 +66,7 @@ void run_detect(const DetectOptions& o) {
 
   const std::string name = sequence_name(input);
   Progress progress(name, frames.size(), !global_options().quiet);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   int processed = 0, boxes_written = 0, ego_failures = 0, last = 0;
   DetectorTimes sum;
   while (auto frame = frames.next()) {
@@ -99,7 +100,7 @@ void run_detect(const DetectOptions& o) {
   progress.finish();
   boxes_out.close();
   if (ego_out) ego_out->close();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = ms_since(start) / 1000.0;
   const int pairs = std::max(1, processed - 1);
   fmt::print("{}: {} frames, {} boxes in {:.1f} s; per frame: ego-motion {:.2f} ms ({}), compensation {:.2f} ms, "
              "detection {:.2f} ms{} -> {}\n",
@@ -111,7 +112,8 @@ void run_detect(const DetectOptions& o) {
 void setup(CLI::App& app) {
   auto o = std::make_shared<DetectOptions>();
   auto* cmd = app.add_subcommand(
-      "detect", "Detect moving objects with seed 000's threshold pipeline (no particle filter); boxes as MOTChallenge");
+      "detect",
+      "Detect moving objects with Thoduka et al.'s threshold detector (no particle filter); boxes as MOTChallenge");
   cmd->add_option("INPUT", o->input, "Folder of frames or video file")->required();
   cmd->add_option("--boxes", o->boxes, "Write the detections (MOTChallenge, id -1) here")->capture_default_str();
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
@@ -123,7 +125,8 @@ void setup(CLI::App& app) {
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
-  cmd->footer("The estimator defaults to fourier-mellin (seed 000) unless --estimator or --config says otherwise;\n"
+  cmd->footer("The estimator defaults to fourier-mellin (Thoduka et al.'s registration) unless --estimator or "
+              "--config says otherwise;\n"
               "the detector reads detection.* from --config / --set, then the flags above.");
   cmd->callback([o] {
     setup_logging(global_options().verbosity, global_options().quiet);

@@ -1,6 +1,5 @@
 // egotrack track: run the tracker over a sequence (or a dataset root of sequences) and write
 // the overlay video, tracks (MOTChallenge and JSON lines), the ego-motion CSV and a summary.
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -16,10 +15,11 @@
 #include "cli_common.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/files.hpp"
+#include "egotrack/core/timing.hpp"
+#include "egotrack/io/atomic_file.hpp"
+#include "egotrack/io/calibration.hpp"
 #include "egotrack/io/frame_sequence.hpp"
-#include "egotrack/io/imu.hpp"
-#include "egotrack/stereo/disparity.hpp"
+#include "egotrack/io/imu_log.hpp"
 #include "egotrack/tracker.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
@@ -37,7 +37,7 @@ struct TrackOptions {
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
   std::string imu, intrinsics;  // for --estimator epipolar
-  std::string right, stereo_calib;       // seed 002's stereo path
+  std::string right, stereo_calib;       // Min & Huang's stereo residual flow
   std::string evidence;                  // residual-flow | difference (default: by --right)
   std::string stereo_boxes, stereo_motion;
   bool panels = false;
@@ -146,13 +146,13 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   TrackOutputs outputs(plan, render_config, frames.fps() > 0 ? frames.fps() : 10.0);
 
   Progress progress(name, frames.size(), !global_options().quiet);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   StageStats stats;
   int processed = 0, ego_failures = 0;
   double fps_smoothed = 0.0;
   bool interrupted = false;
   while (auto frame = frames.next()) {
-    const auto t_frame = std::chrono::steady_clock::now();
+    const auto t_frame = Clock::now();
     const TrackerResult* result = nullptr;
     if (right_frames) {
       auto right_frame = right_frames->next();
@@ -168,7 +168,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
     stats.add(r);
     if (!r.first && !r.ego.ok) ++ego_failures;
     outputs.write(*frame, r, frames.to_input_scale(), fps_smoothed);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_frame).count();
+    const double ms = ms_since(t_frame);
     const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
     fps_smoothed = fps_smoothed == 0.0 ? fps_now : 0.9 * fps_smoothed + 0.1 * fps_now;
     progress.update(processed);
@@ -179,7 +179,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
     }
   }
   progress.finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = ms_since(start) / 1000.0;
 
   json summary{{"sequence", name},
                {"input", input.string()},
@@ -276,13 +276,15 @@ void setup(CLI::App& app) {
   cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
   cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
-  cmd->add_option("--right", o->right, "Right camera's frames (folder or video, rectified) for seed 002's stereo path");
+  cmd->add_option("--right", o->right,
+                  "Right camera's frames (folder or video, rectified) for Min & Huang's stereo residual flow");
   cmd->add_option("--stereo-calib", o->stereo_calib, "Stereo calibration (OpenCV YAML: K, baseline in metres)");
   cmd->add_option("--evidence", o->evidence,
                   fmt::format("Motion evidence: {} (mono; default evidence.kind), or residual-flow (stereo, the default "
                               "with --right)",
                               enum_choices<EvidenceKind>()));
-  cmd->add_option("--stereo-boxes", o->stereo_boxes, "Write seed 002's residual-flow boxes (MOTChallenge, id -1) here");
+  cmd->add_option("--stereo-boxes", o->stereo_boxes,
+                  "Write Min & Huang's residual-flow boxes (MOTChallenge, id -1) here");
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);

@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "egotrack/io/files.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
+#include "egotrack/io/atomic_file.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/video/render.hpp"

@@ -1,8 +1,7 @@
 #include "egotrack/detector.hpp"
 
-#include <chrono>
-
 #include "core/frame_checks.hpp"
+#include "egotrack/core/timing.hpp"
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/evidence_model.hpp"
@@ -10,16 +9,6 @@
 #include "egotrack/registration/estimator.hpp"
 
 namespace egotrack {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-}  // namespace
-
 struct Detector::Impl {
   TrackerConfig config;
   std::unique_ptr<EgoMotionEstimator> estimator;

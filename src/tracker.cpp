@@ -1,33 +1,22 @@
 #include "egotrack/tracker.hpp"
 
-#include "core/config_walk.hpp"
-#include "core/frame_checks.hpp"
-
-#include <chrono>
 #include <optional>
 
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
-#include "egotrack/tracking/clustering.hpp"
-#include "egotrack/evidence/compensation.hpp"
+#include "core/config_walk.hpp"
+#include "core/frame_checks.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/core/timing.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/registration/estimator.hpp"
-#include "egotrack/core/error.hpp"
+#include "egotrack/tracking/clustering.hpp"
 #include "egotrack/tracking/particle_filter.hpp"
 #include "egotrack/tracking/particle_model.hpp"
 #include "egotrack/tracking/track_manager.hpp"
 
 namespace egotrack {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-}  // namespace
 
 void validate(const TrackerConfig& c) { config_walk::check_keys(c); }
 

@@ -9,15 +9,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/config_keys.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/evidence/config.hpp"
 #include "egotrack/evidence/evidence_model.hpp"
 #include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
-#include "egotrack/io/imu.hpp"
 #include "egotrack/stereo/config.hpp"
-#include "egotrack/stereo/disparity.hpp"
 #include "egotrack/stereo/pipeline.hpp"
 #include "egotrack/tracking/config.hpp"
 
@@ -76,7 +75,7 @@ struct Sensors {
   /// The camera's intrinsics K. With `imu`: Jung et al.'s epipolar estimator uses the IMU's
   /// motion for its fundamental-matrix prior (ego.kind must be epipolar).
   std::optional<cv::Matx33d> intrinsics;
-  /// Per-frame camera motion (io/imu.hpp's log), for the epipolar prior; needs `intrinsics`.
+  /// Per-frame camera motion (io/imu_log.hpp reads it), for the epipolar prior; needs `intrinsics`.
   std::vector<ImuSample> imu;
   /// A rectified right camera: Min & Huang's stereo residual flow becomes the motion evidence
   /// (Tracker::process(left, right)).

@@ -1,23 +1,12 @@
 #include "egotrack/evaluation/benchmark.hpp"
 
-#include <chrono>
-
+#include "egotrack/core/timing.hpp"
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/registration/ransac.hpp"
 #include "egotrack/registration/two_pass.hpp"
 
 namespace egotrack {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-}  // namespace
-
 PipelineTiming time_pipeline(const std::vector<Frame>& frames, const TrackerConfig& config, int repeat) {
   Tracker tracker(config);
   PipelineTiming out;

@@ -7,6 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/io/calibration.hpp"
+#include "egotrack/io/ground_truth.hpp"
 #include "egotrack/stereo/odometry.hpp"
 #include "egotrack/stereo/residual_flow.hpp"
 

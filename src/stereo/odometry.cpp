@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <random>
 
 #include <Eigen/Dense>
@@ -13,25 +11,12 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "egotrack/core/error.hpp"
-#include "egotrack/io/imu.hpp"
 
 namespace egotrack {
 namespace {
 
-cv::Vec3d rotation_vector(const cv::Matx33d& R) {
-  cv::Vec3d r;
-  cv::Rodrigues(R, r);
-  return r;
-}
-
-cv::Matx33d rotation_matrix(const cv::Vec3d& r) {
-  cv::Matx33d R;
-  cv::Rodrigues(r, R);
-  return R;
-}
-
 /// The two rows of Eq. 7 for one point, unknowns (tx, ty, tz, wx, wy, wz) of the rigid motion
-/// X_prev = R(w) X_cur + t (see the header for the relation to seed 002's V, W).
+/// X_prev = R(w) X_cur + t (see the header for the relation to Min & Huang's V, W).
 /// With x, y relative to the principal point and f the focal length (fx, fy separately):
 ///   u = (fx tx - x' tz) / Z - wx x' y / fy + wy (fx + x' x / fx) - wz fx y / fy
 ///   v = (fy ty - y' tz) / Z - wx (fy + y' y / fy) + wy y' x / fx + wz fy x / fx
@@ -77,32 +62,6 @@ StereoMotion motion_between(const CameraPose& prev, const CameraPose& cur) {
   m.V = m.t_prev_cur;
   m.W = rotation_vector(m.R_prev_cur);
   return m;
-}
-
-std::vector<CameraPose> read_camera_gt_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open the camera poses", path.string()));
-  std::vector<CameraPose> poses;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty() || (number == 1 && line.rfind("frame", 0) == 0)) continue;
-    CameraPose p;
-    cv::Vec4d q;
-    char extra = 0;
-    if (std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf%c", &p.frame, &p.centre[0], &p.centre[1], &p.centre[2],
-                    &q[0], &q[1], &q[2], &q[3], &extra) != 8) {
-      throw InputError(fmt::format("{}:{}: expected frame,cx,cy,cz,qw,qx,qy,qz", path.string(), number));
-    }
-    if (std::abs(cv::norm(q) - 1.0) > 1e-3) {
-      throw InputError(fmt::format("{}:{}: the quaternion is not a unit quaternion", path.string(), number));
-    }
-    p.R_world_cam = quaternion_to_matrix(q);
-    poses.push_back(p);
-  }
-  if (poses.empty()) throw InputError(fmt::format("{}: no camera poses", path.string()));
-  return poses;
 }
 
 MotionError motion_error(const StereoMotion& estimate, const StereoMotion& truth) {
@@ -183,7 +142,7 @@ struct StereoOdometry::Impl {
   Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k), rng(c.vo_seed) {}
 
   bool on_ground(const FlowPoint& p) const {
-    // Seed 002 Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
+    // Min & Huang Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
     // Y_g = (H - Z sin(theta)) / cos(theta) for a camera tilted down by theta.
     const double th = config.camera_tilt_deg * CV_PI / 180.0;
     const double Y = (p.cur.y - calib.K(1, 2)) / calib.K(1, 1) * p.depth;
@@ -280,7 +239,7 @@ struct StereoOdometry::Impl {
     }
 
     // RANSAC over minimal 3-point samples (6 equations, 6 unknowns). With vo_ground_seed the
-    // samples come from the ground points (seed 002's static points), so a large textured
+    // samples come from the ground points (Min & Huang's static points), so a large textured
     // moving object cannot propose the winning motion; the inliers are counted over all points.
     pool.clear();
     if (config.vo_ground_seed && !config.vo_ground_only) {
@@ -310,7 +269,7 @@ struct StereoOdometry::Impl {
       motion.message = "no non-degenerate sample of 3 points";
       return motion;
     }
-    // Least squares on the inliers (seed 002 Eq. 13), twice, re-selecting the inliers.
+    // Least squares on the inliers (Min & Huang Eq. 13), twice, re-selecting the inliers.
     cv::Vec6d m = *best;
     for (int pass = 0; pass < 2; ++pass) {
       count_inliers(m, inlier_index);
@@ -341,12 +300,12 @@ struct StereoOdometry::Impl {
       r = cv::Vec3d(rvec), t = cv::Vec3d(tvec);
       // Inliers again, under the exact model.
       inlier_index.clear();
-      const cv::Matx33d R = rotation_matrix(r);
+      const cv::Matx33d R = rotation_from_vector(r);
       for (int i = 0; i < motion.points; ++i) {
         if (rigid_residual(points[static_cast<std::size_t>(i)], R, t, K) < config.vo_threshold) inlier_index.push_back(i);
       }
     }
-    motion.R_prev_cur = rotation_matrix(r);
+    motion.R_prev_cur = rotation_from_vector(r);
     motion.t_prev_cur = t;
     motion.V = t;
     motion.W = r;

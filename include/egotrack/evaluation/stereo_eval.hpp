@@ -10,7 +10,7 @@
 #include <functional>
 #include <vector>
 
-#include "egotrack/evaluation/summary.hpp"
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/stereo/config.hpp"
 #include "egotrack/stereo/disparity.hpp"

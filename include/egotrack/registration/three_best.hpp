@@ -1,6 +1,7 @@
 #pragma once
 /// @file three_best.hpp
-/// Seed 001's single-step affine (3.1.4): the three best-ranked descriptor matches that
+/// The ego-motion report's three-best-match affine (its 3.1.4, proposed there as a one-step
+/// alternative to Jung & Sukhatme's two passes): the three best-ranked descriptor matches that
 /// span a large enough triangle determine the six affine parameters exactly.
 
 #include <array>
@@ -8,7 +9,7 @@
 #include <string_view>
 
 #include "egotrack/registration/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"
 
@@ -32,20 +33,18 @@ namespace egotrack {
 
 /// Three-best estimator on ORB (default; FeatureKind::Klt is read as ORB, because KLT tracks
 /// have no similarity rank) or SIFT matches. The model must be affine.
-class ThreeBestEstimator : public EgoMotionEstimator {
+class ThreeBestEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
   explicit ThreeBestEstimator(const EstimatorConfig& config);
-  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
   [[nodiscard]] std::string_view name() const override { return "three-best"; }
-  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
-    finder_.set_excluded_regions(regions_prev);
-  }
 
  private:
+  [[nodiscard]] EgoMotion fit(const Correspondences& ranked, cv::Size frame) override {
+    return fit_three_best(ranked, config_.three_best, frame);
+  }
   static FeatureConfig descriptor_features(FeatureConfig f);
   EstimatorConfig config_;
-  CorrespondenceFinder finder_;
 };
 
 }  // namespace egotrack

@@ -1,14 +1,14 @@
 #pragma once
 /// @file two_pass.hpp
-/// Jung-Sukhatme two-pass (iterated) least squares (seed 001, 3.1.3, Eq. 4-5): fit T0 on
-/// all correspondences, keep those with residual below epsilon, refit on them, and repeat
-/// until the inlier set stops changing.
+/// Jung & Sukhatme's two-pass (iterated) least squares (ego-motion report 3.1.3, Eq. 4-5): fit T0
+/// on all correspondences, keep those with residual below epsilon, refit on them, and repeat until
+/// the inlier set stops changing.
 
 #include <string_view>
 #include <vector>
 
 #include "egotrack/registration/config.hpp"
-#include "egotrack/registration/estimator.hpp"
+#include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/core/warp.hpp"
@@ -32,32 +32,27 @@ struct TwoPassScratch {
 /// inliers = {r_i < eps}, refit on them; until the inlier set repeats or max_passes fits.
 /// Returns ok = false with a message when there are fewer correspondences or inliers than
 /// the model needs, or the fit is degenerate. `frame` sizes the H_cur_prev of bilinear and
-/// pseudo-perspective warps. features/estimator are left for the caller.
-[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
-                                     cv::Size frame);
-/// The same, with caller-owned buffers.
+/// pseudo-perspective warps; `scratch` holds the buffers, reused from call to call.
+/// features/estimator are left for the caller.
 [[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
                                      cv::Size frame, TwoPassScratch& scratch);
+/// The same, with buffers of its own.
+[[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
+                                     cv::Size frame);
 
 /// Two-pass least squares on KLT (default), ORB or SIFT correspondences.
-class TwoPassEstimator : public EgoMotionEstimator {
+class TwoPassEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
-  explicit TwoPassEstimator(const EstimatorConfig& config);
-  [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
+  explicit TwoPassEstimator(const EstimatorConfig& config) : CorrespondenceEstimator(config), config_(config) {}
   [[nodiscard]] std::string_view name() const override { return "two-pass"; }
-  void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) override {
-    finder_.set_excluded_regions(regions_prev);
-  }
-  /// The correspondences of the last estimate (for diagnostics and drawing).
-  [[nodiscard]] const Correspondences& last_correspondences() const { return *last_; }
 
  private:
+  [[nodiscard]] EgoMotion fit(const Correspondences& correspondences, cv::Size frame) override {
+    return fit_two_pass(correspondences, config_.model, config_.two_pass, frame, scratch_);
+  }
   EstimatorConfig config_;
-  CorrespondenceFinder finder_;
   TwoPassScratch scratch_;
-  Correspondences empty_;
-  const Correspondences* last_ = &empty_;
 };
 
 }  // namespace egotrack

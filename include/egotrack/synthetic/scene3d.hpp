@@ -15,8 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/stereo/disparity.hpp"
-#include "egotrack/io/imu.hpp"
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -63,9 +62,10 @@ struct Scene3dConfig {
   /// Render at this many times the resolution and average down (anti-aliasing), in [1, 4].
   int supersample = 2;
   double fps = 10.0;              ///< Frame::timestamp = index / fps.
-  /// IMU error model (seed 003 uses a calibrated IMU): per-frame Gaussian noise and a constant
-  /// bias, on the rotation (degrees, per axis of the rotation vector) and the translation
-  /// (metres, per axis) of each ImuSample. The true motion is in Scene3dSequence::imu_true.
+  /// IMU error model (Jung et al.'s epipolar split uses a calibrated IMU): per-frame Gaussian noise
+  /// and a constant bias, on the rotation (degrees, per axis of the rotation vector) and the
+  /// translation (metres, per axis) of each ImuSample. The true motion is in
+  /// Scene3dSequence::imu_true.
   double imu_rotation_noise_deg = 0.0;
   double imu_translation_noise = 0.0;
   cv::Vec3d imu_rotation_bias_deg{0, 0, 0};
@@ -77,13 +77,6 @@ struct Scene3dConfig {
   double stereo_baseline = 0.12;
 };
 void validate(const Scene3dConfig& c);
-
-/// One camera pose: X_world = R_world_cam * X_cam + centre.
-struct CameraPose {
-  int frame = 0;
-  cv::Matx33d R_world_cam = cv::Matx33d::eye();
-  cv::Vec3d centre{0, 0, 0};
-};
 
 /// A rendered 3-D sequence and its ground truth. All vectors are indexed by frame - 1.
 struct Scene3dSequence {
@@ -120,10 +113,10 @@ struct Scene3dSequence {
 
 /// Writes a sequence to `outdir` (created): frames as frame_000001.png..., gt.txt (MOT ground
 /// truth rows frame,id,left,top,width,height,1,1,1), masks/frame_000001.png..., camera_gt.csv
-/// (frame,cx,cy,cz,qw,qx,qy,qz: centre and R_world_cam), K.yaml (write_intrinsics), imu.csv
+/// (write_camera_gt_csv: centre and R_world_cam), K.yaml (write_intrinsics), imu.csv
 /// (write_imu_csv) and, for stereo, right/frame_000001.png..., disparity/frame_000001.png...
-/// (ground truth, KITTI-style 16-bit PNG: write_disparity_png of stereo.hpp) and calib.yaml
-/// (write_stereo_calib: K, baseline). Throws InputError when a file cannot be written.
+/// (ground truth, KITTI-style 16-bit PNG: write_disparity_png) and calib.yaml
+/// (write_stereo_calib: K, baseline); the formats are io/'s. Throws InputError when a file cannot be written.
 void write_scene3d(const Scene3dSequence& seq, const std::filesystem::path& outdir);
 
 }  // namespace egotrack

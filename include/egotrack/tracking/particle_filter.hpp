@@ -1,6 +1,6 @@
 #pragma once
 /// @file particle_filter.hpp
-/// The adaptive particle filter of seed 001 section 3.2 (Eq. 7-9) with KLD-sampling
+/// Jung & Sukhatme's adaptive particle filter (ego-motion report 3.2, Eq. 7-9) with KLD-sampling
 /// (Fox 2003), as a template over a motion/measurement model.
 ///
 /// One `step()` per frame: resample the previous generation systematically, with the
@@ -20,11 +20,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -257,13 +257,16 @@ class AdaptiveParticleFilter {
 
   [[nodiscard]] std::size_t chunk_size() const { return static_cast<std::size_t>(config_.chunk); }
 
+  // Messages by std::to_string: the formatting library egotrack uses inside is a private
+  // dependency, and a public header must not need it.
   static void check(const MotionEvidence& ev) {
     if (ev.diff.empty() || ev.diff.type() != CV_32F) {
-      throw InputError(fmt::format("motion evidence of frame {}: diff must be a non-empty CV_32F image", ev.frame));
+      throw InputError("motion evidence of frame " + std::to_string(ev.frame) +
+                       ": diff must be a non-empty CV_32F image");
     }
     if (ev.integral.type() != CV_64F || ev.integral.rows != ev.diff.rows + 1 || ev.integral.cols != ev.diff.cols + 1) {
-      throw InputError(fmt::format("motion evidence of frame {}: integral must be CV_64F of {}x{}", ev.frame,
-                                   ev.diff.cols + 1, ev.diff.rows + 1));
+      throw InputError("motion evidence of frame " + std::to_string(ev.frame) + ": integral must be CV_64F of " +
+                       std::to_string(ev.diff.cols + 1) + "x" + std::to_string(ev.diff.rows + 1));
     }
   }
 
@@ -345,8 +348,8 @@ class AdaptiveParticleFilter {
   }
 
   void initialise(const MotionEvidence& ev) {
-    // The first set is uniform (seed 001), plus the evidence share drawn from I_d so a
-    // first frame that already shows motion is covered.
+    // The first set is uniform (as in the ego-motion report), plus the evidence share drawn from
+    // I_d so a first frame that already shows motion is covered.
     const auto n = static_cast<std::size_t>(config_.n_max);
     const bool built = config_.inject_evidence > 0.0 && ev.trusted && sampler_.build(ev);
     plan_spawn(n, config_.inject_evidence, 1.0 - config_.inject_evidence, ev, built);
