@@ -104,8 +104,12 @@ void setup(CLI::App& app) {
   cmd->add_option("SEQ", a->inputs, "Folders of frames with gt.txt beside them (optionally ego_gt.csv)")->required();
   cmd->add_option("-o,--output", a->out_dir, "Output folder: report.md, plots, <seq>/<method>/ outputs")
       ->capture_default_str();
+  std::string defaults;
+  for (const ReportMethod& m : all_report_methods()) defaults += (defaults.empty() ? "" : ",") + to_string(m);
   cmd->add_option("--methods", a->methods,
-                  "Comma-separated subset of two-pass, three-best, fourier-mellin, fm-threshold, ransac (default all)");
+                  fmt::format("Comma-separated methods: an estimator ({}) with the particle filter, or NAME-threshold "
+                              "with the threshold detector (default {})",
+                              enum_choices<EstimatorKind>(), defaults));
   cmd->add_flag("--skip-missing", a->skip_missing, "Leave out folders without gt.txt (listed on the page) instead of failing");
   cmd->add_option("--iou", a->iou, "IoU a match needs")->capture_default_str();
   cmd->add_option("--grid-step", a->grid_step, "Registration error grid spacing, pixels")->capture_default_str();

@@ -43,7 +43,7 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
   c.seed = static_cast<unsigned>(opt.seed);
   if (cmd.count("--size")) c.size = parse_size(opt.size);  // else the 3-D default, 640x480
   try {
-    c.path = egotrack::parse_camera_path(opt.path);
+    c.path = egotrack::parse_enum<egotrack::CameraPath>(opt.path);
   } catch (const ConfigError&) {
     throw ConfigError(fmt::format("--path '{}' must be one of forward, turning, lateral", opt.path));
   }
@@ -91,7 +91,7 @@ void setup(CLI::App& app) {
   cmd->add_option("OUTDIR", opt->outdir, "Output folder (created)")->required();
   cmd->add_option("--frames", opt->config.frames, "Number of frames (>= 2)")->capture_default_str();
   cmd->add_option("--objects", opt->config.objects, "Independently moving objects (0-64)")->capture_default_str();
-  cmd->add_option("--camera", opt->camera, "Camera motion: pan|zoom|rotate|shake|forward|mixed")->capture_default_str();
+  cmd->add_option("--camera", opt->camera, fmt::format("Camera motion: {}", egotrack::enum_choices<egotrack::CameraMotion>()))->capture_default_str();
   cmd->add_option("--size", opt->size, "Frame size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--seed", opt->seed, "Random seed (same seed, same bytes)")->capture_default_str();
   cmd->add_option("--noise", opt->config.noise_sigma, "Sensor noise std, grey levels")->capture_default_str();
@@ -101,7 +101,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--jpeg-quality", opt->jpeg_quality, "JPEG quality for --format jpg (1-100)")->capture_default_str();
   cmd->add_option("--scene", opt->scene, "2d (warped canvas) or 3d (pinhole camera in a planar 3-D world)")
       ->capture_default_str();
-  cmd->add_option("--path", opt->path, "3d: camera path forward|turning|lateral")->capture_default_str();
+  cmd->add_option("--path", opt->path, fmt::format("3d: camera path, {}", egotrack::enum_choices<egotrack::CameraPath>()))->capture_default_str();
   cmd->add_option("--coverage", opt->coverage, "3d: share of the image the objects cover (0-0.8)")
       ->capture_default_str();
   cmd->add_option("--imu-rotation-noise", opt->imu_rotation_noise, "3d: IMU rotation noise per frame, degrees")
@@ -123,7 +123,7 @@ void setup(CLI::App& app) {
     }
     auto cfg = opt->config;
     try {
-      cfg.camera = egotrack::parse_camera_motion(opt->camera);
+      cfg.camera = egotrack::parse_enum<egotrack::CameraMotion>(opt->camera);
     } catch (const ConfigError&) {
       throw ConfigError(fmt::format("--camera '{}' must be one of pan, zoom, rotate, shake, forward, mixed", opt->camera));
     }

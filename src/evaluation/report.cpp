@@ -1,6 +1,7 @@
 #include "egotrack/evaluation/report.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <set>
@@ -25,60 +26,49 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct MethodInfo {
-  ReportMethod method;
-  std::string_view name, label;
-};
+constexpr std::string_view kThresholdSuffix = "-threshold";
+constexpr std::string_view kFourierMellinThreshold = "fm-threshold";  // Thoduka et al.'s own name
 
-constexpr MethodInfo kMethods[] = {
-    {ReportMethod::TwoPassFilter, "two-pass", "two-pass + PF"},
-    {ReportMethod::ThreeBestFilter, "three-best", "three-best + PF"},
-    {ReportMethod::FourierMellinFilter, "fourier-mellin", "Fourier-Mellin + PF"},
-    {ReportMethod::FourierMellinThreshold, "fm-threshold", "Fourier-Mellin + threshold"},
-    {ReportMethod::RansacFilter, "ransac", "RANSAC + PF"},
-};
-
-const MethodInfo& info(ReportMethod m) {
-  for (const auto& i : kMethods) {
-    if (i.method == m) return i;
-  }
-  return kMethods[0];
-}
-
-EstimatorKind estimator_of(ReportMethod m) {
-  switch (m) {
-    case ReportMethod::TwoPassFilter: return EstimatorKind::TwoPass;
-    case ReportMethod::ThreeBestFilter: return EstimatorKind::ThreeBest;
-    case ReportMethod::FourierMellinFilter:
-    case ReportMethod::FourierMellinThreshold: return EstimatorKind::FourierMellin;
-    case ReportMethod::RansacFilter: return EstimatorKind::Ransac;
-  }
-  return EstimatorKind::TwoPass;
-}
-
-std::string_view estimator_label(EstimatorKind kind) {
+// Human names of the estimators that differ from their command-line names.
+std::string estimator_label(EstimatorKind kind) {
   switch (kind) {
-    case EstimatorKind::TwoPass: return "two-pass";
-    case EstimatorKind::ThreeBest: return "three-best";
     case EstimatorKind::FourierMellin: return "Fourier-Mellin";
     case EstimatorKind::Ransac: return "RANSAC";
-    case EstimatorKind::Epipolar: return "epipolar";
+    default: return std::string(to_string(kind));
   }
-  return "?";
+}
+
+std::string valid_method_names() {
+  return fmt::format("{}, each with {}, or {}", enum_choices<EstimatorKind>(", "), kThresholdSuffix,
+                     kFourierMellinThreshold);
 }
 
 }  // namespace
 
-std::string_view to_string(ReportMethod method) { return info(method).name; }
-std::string_view label(ReportMethod method) { return info(method).label; }
+std::string to_string(const ReportMethod& method) {
+  if (!method.threshold) return std::string(to_string(method.estimator));
+  if (method.estimator == EstimatorKind::FourierMellin) return std::string(kFourierMellinThreshold);
+  return std::string(to_string(method.estimator)) + std::string(kThresholdSuffix);
+}
+
+std::string label(const ReportMethod& method) {
+  return estimator_label(method.estimator) + (method.threshold ? " + threshold" : " + PF");
+}
 
 ReportMethod parse_report_method(std::string_view name) {
-  for (const auto& i : kMethods) {
-    if (i.name == name) return i.method;
+  if (name == kFourierMellinThreshold) return ReportMethod::FourierMellinThreshold;
+  ReportMethod m;
+  if (name.size() > kThresholdSuffix.size() && name.substr(name.size() - kThresholdSuffix.size()) == kThresholdSuffix) {
+    m.threshold = true;
+    name.remove_suffix(kThresholdSuffix.size());
   }
-  std::string valid;
-  for (const auto& i : kMethods) valid += (valid.empty() ? "" : ", ") + std::string(i.name);
-  throw ConfigError(fmt::format("--methods: unknown method '{}' (valid: {})", name, valid));
+  const auto kind = enum_from_string<EstimatorKind>(name);
+  if (!kind) {
+    throw ConfigError(fmt::format("--methods: unknown method '{}{}' (valid: {})", name,
+                                  m.threshold ? kThresholdSuffix : "", valid_method_names()));
+  }
+  m.estimator = *kind;
+  return m;
 }
 
 std::vector<ReportMethod> parse_report_methods(std::string_view list) {
@@ -100,23 +90,24 @@ std::vector<ReportMethod> parse_report_methods(std::string_view list) {
 }
 
 std::vector<ReportMethod> all_report_methods() {
-  std::vector<ReportMethod> out;
-  for (const auto& i : kMethods) out.push_back(i.method);
-  return out;
+  return {ReportMethod::TwoPassFilter, ReportMethod::ThreeBestFilter, ReportMethod::FourierMellinFilter,
+          ReportMethod::FourierMellinThreshold, ReportMethod::RansacFilter};
 }
 
-bool uses_particle_filter(ReportMethod method) { return method != ReportMethod::FourierMellinThreshold; }
+bool uses_particle_filter(const ReportMethod& method) { return !method.threshold; }
 
-cv::Scalar method_color(ReportMethod method) {
-  // Tableau-like palette, BGR.
-  switch (method) {
-    case ReportMethod::TwoPassFilter: return {180, 119, 31};         // blue
-    case ReportMethod::ThreeBestFilter: return {14, 127, 255};       // orange
-    case ReportMethod::FourierMellinFilter: return {44, 160, 44};    // green
-    case ReportMethod::FourierMellinThreshold: return {40, 39, 214}; // red
-    case ReportMethod::RansacFilter: return {189, 103, 148};         // purple
-  }
-  return {0, 0, 0};
+cv::Scalar method_color(const ReportMethod& method) {
+  // Tableau-like palette, BGR: one colour per estimator, red for every threshold pipeline.
+  if (method.threshold) return {40, 39, 214};
+  static const std::array<cv::Scalar, 8> palette{{{180, 119, 31},     // blue: two-pass
+                                                        {14, 127, 255},     // orange: three-best
+                                                        {189, 103, 148},    // purple: RANSAC
+                                                        {44, 160, 44},      // green: Fourier-Mellin
+                                                        {75, 86, 140},      // brown
+                                                        {194, 119, 227},    // pink
+                                                        {127, 127, 127},    // grey
+                                                        {34, 189, 188}}};   // olive
+  return palette[static_cast<std::size_t>(method.estimator) % palette.size()];
 }
 
 // --- Sequences ----------------------------------------------------------------------------
@@ -201,7 +192,7 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
 
   // Exactly one of the two pipelines is built.
   TrackerConfig config = options.tracker;
-  config.ego.kind = estimator_of(method);
+  config.ego.kind = method.estimator;
   std::optional<Tracker> tracker;
   std::optional<Detector> detector;
   if (uses_particle_filter(method)) {
@@ -382,10 +373,10 @@ void write_report(const std::vector<SequenceReport>& sequences, const fs::path& 
       std::vector<EstimatorKind> drawn;
       for (const auto& m : s.methods) {
         if (!m.registration) continue;
-        const EstimatorKind kind = estimator_of(m.method);
+        const EstimatorKind kind = m.method.estimator;
         if (std::find(drawn.begin(), drawn.end(), kind) != drawn.end()) continue;
         drawn.push_back(kind);
-        PlotSeries ps{std::string(estimator_label(kind)), method_color(m.method), {}};
+        PlotSeries ps{estimator_label(kind), method_color(m.method), {}};
         for (const auto& f : m.frames) {
           if (f.registration >= 0) ps.points.emplace_back(f.frame, f.registration);
         }

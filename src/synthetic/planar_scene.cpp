@@ -16,28 +16,6 @@
 
 namespace egotrack {
 
-std::string_view to_string(CameraMotion motion) {
-  switch (motion) {
-    case CameraMotion::Pan: return "pan";
-    case CameraMotion::Zoom: return "zoom";
-    case CameraMotion::Rotate: return "rotate";
-    case CameraMotion::Shake: return "shake";
-    case CameraMotion::Forward: return "forward";
-    case CameraMotion::Mixed: return "mixed";
-  }
-  return "unknown";
-}
-
-CameraMotion parse_camera_motion(std::string_view name) {
-  for (auto m : {CameraMotion::Pan, CameraMotion::Zoom, CameraMotion::Rotate, CameraMotion::Shake,
-                 CameraMotion::Forward, CameraMotion::Mixed}) {
-    if (name == to_string(m)) return m;
-  }
-  throw ConfigError(fmt::format("synth.camera: unknown camera motion '{}' (expected pan, zoom, "
-                                "rotate, shake, forward or mixed)",
-                                name));
-}
-
 void validate(const SynthConfig& c) {
   auto fail = [](const std::string& msg) { throw ConfigError(msg); };
   if (c.frames < 2) fail(fmt::format("synth.frames ({}) must be at least 2", c.frames));

@@ -17,22 +17,6 @@
 
 namespace egotrack {
 
-std::string_view to_string(CameraPath path) {
-  switch (path) {
-    case CameraPath::Forward: return "forward";
-    case CameraPath::Turning: return "turning";
-    case CameraPath::Lateral: return "lateral";
-  }
-  return "unknown";
-}
-
-CameraPath parse_camera_path(std::string_view name) {
-  for (auto p : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
-    if (name == to_string(p)) return p;
-  }
-  throw ConfigError(fmt::format("unknown camera path '{}' (expected forward, turning or lateral)", name));
-}
-
 namespace {
 
 template <class T>

@@ -70,8 +70,8 @@ cv::Mat box_mask(const SynthSequence& s, int frame, int grow) {
 }  // namespace
 
 TEST(Synth, CameraMotionNamesRoundTrip) {
-  for (auto m : kAllMotions) EXPECT_EQ(parse_camera_motion(to_string(m)), m);
-  EXPECT_THROW((void)parse_camera_motion("dolly"), ConfigError);
+  for (auto m : kAllMotions) EXPECT_EQ(parse_enum<CameraMotion>(to_string(m)), m);
+  EXPECT_THROW((void)parse_enum<CameraMotion>("dolly"), ConfigError);
 }
 
 TEST(Synth, BadConfigThrowsNamingTheKey) {

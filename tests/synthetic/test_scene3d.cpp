@@ -274,6 +274,6 @@ TEST(Scene3d, BadConfigNamesTheKey) {
   c = {};
   c.imu_rotation_noise_deg = -1;
   expect_key(c, "scene3d.imu_rotation_noise_deg");
-  EXPECT_THROW((void)parse_camera_path("sideways"), ConfigError);
-  EXPECT_EQ(parse_camera_path("turning"), CameraPath::Turning);
+  EXPECT_THROW((void)parse_enum<CameraPath>("sideways"), ConfigError);
+  EXPECT_EQ(parse_enum<CameraPath>("turning"), CameraPath::Turning);
 }

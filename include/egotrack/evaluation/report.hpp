@@ -23,29 +23,42 @@
 
 namespace egotrack {
 
-/// The pipelines the report compares.
-enum class ReportMethod : std::uint8_t {
-  TwoPassFilter,          ///< Jung-Sukhatme two-pass LSQ + adaptive particle filter ("two-pass").
-  ThreeBestFilter,        ///< Three best matches + particle filter ("three-best").
-  FourierMellinFilter,    ///< Fourier-Mellin + particle filter ("fourier-mellin").
-  FourierMellinThreshold, ///< Thoduka et al.'s pipeline: Fourier-Mellin + threshold detector ("fm-threshold").
-  RansacFilter,           ///< OpenCV RANSAC + particle filter ("ransac").
-};
+/// One pipeline the report compares: an ego-motion estimator, followed by the particle filter
+/// (the Tracker) or by Thoduka et al.'s threshold detector (the Detector). Every estimator
+/// can be run either way; a new estimator needs nothing here.
+struct ReportMethod {
+  EstimatorKind estimator = EstimatorKind::TwoPass;
+  bool threshold = false;  ///< The threshold detector instead of the particle filter.
 
-/// Command-line name: "two-pass", "three-best", "fourier-mellin", "fm-threshold", "ransac".
-[[nodiscard]] std::string_view to_string(ReportMethod method);
-/// Human label for tables and legends, e.g. "two-pass + PF".
-[[nodiscard]] std::string_view label(ReportMethod method);
+  friend bool operator==(const ReportMethod&, const ReportMethod&) = default;
+
+  // The methods of the default report.
+  static const ReportMethod TwoPassFilter, ThreeBestFilter, FourierMellinFilter, FourierMellinThreshold,
+      RansacFilter;
+};
+inline constexpr ReportMethod ReportMethod::TwoPassFilter{EstimatorKind::TwoPass, false};
+inline constexpr ReportMethod ReportMethod::ThreeBestFilter{EstimatorKind::ThreeBest, false};
+inline constexpr ReportMethod ReportMethod::FourierMellinFilter{EstimatorKind::FourierMellin, false};
+inline constexpr ReportMethod ReportMethod::FourierMellinThreshold{EstimatorKind::FourierMellin, true};
+inline constexpr ReportMethod ReportMethod::RansacFilter{EstimatorKind::Ransac, false};
+
+/// Command-line name: the estimator's name ("two-pass"), with "-threshold" for the threshold
+/// detector ("ransac-threshold"; Fourier-Mellin's is "fm-threshold", Thoduka et al.'s
+/// pipeline as they published it).
+[[nodiscard]] std::string to_string(const ReportMethod& method);
+/// Human label for tables and legends, e.g. "two-pass + PF", "Fourier-Mellin + threshold".
+[[nodiscard]] std::string label(const ReportMethod& method);
 /// Inverse of to_string; throws ConfigError naming the value and listing the valid names.
 [[nodiscard]] ReportMethod parse_report_method(std::string_view name);
 /// Parses "a,b,c" (empty items ignored, duplicates dropped, order kept); ConfigError when
 /// a name is unknown or the list is empty.
 [[nodiscard]] std::vector<ReportMethod> parse_report_methods(std::string_view list);
-/// All five methods in the order above.
+/// The default report's five methods: two-pass, three-best, Fourier-Mellin and RANSAC with the
+/// particle filter, and Thoduka et al.'s Fourier-Mellin + threshold.
 [[nodiscard]] std::vector<ReportMethod> all_report_methods();
 /// Whether the method runs the particle filter and track manager (tracks with ids), as
 /// opposed to untracked threshold detections.
-[[nodiscard]] bool uses_particle_filter(ReportMethod method);
+[[nodiscard]] bool uses_particle_filter(const ReportMethod& method);
 
 /// Where one sequence's frames and ground truth are.
 struct ReportSequence {
@@ -108,7 +121,7 @@ using ReportProgress = std::function<void(int, int)>;
                                                         const std::vector<int>& frames);
 
 /// A fixed, distinguishable colour per method (BGR), the same in every plot.
-[[nodiscard]] cv::Scalar method_color(ReportMethod method);
+[[nodiscard]] cv::Scalar method_color(const ReportMethod& method);
 
 // --- The whole report ---------------------------------------------------------------------
 

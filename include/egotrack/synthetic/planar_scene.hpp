@@ -17,6 +17,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "egotrack/core/enum_names.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -31,10 +32,17 @@ enum class CameraMotion {
   Mixed     ///< Pan + zoom + rotate combined smoothly.
 };
 
-/// "pan", "zoom", "rotate", "shake", "forward", "mixed".
-[[nodiscard]] std::string_view to_string(CameraMotion motion);
-/// Inverse of to_string; throws ConfigError naming the value when it is not a motion name.
-[[nodiscard]] CameraMotion parse_camera_motion(std::string_view name);
+template <>
+struct EnumNames<CameraMotion> {
+  static constexpr std::string_view what = "camera motion";
+  static constexpr std::array<std::pair<CameraMotion, std::string_view>, 6> names{
+      {{CameraMotion::Pan, "pan"},
+       {CameraMotion::Zoom, "zoom"},
+       {CameraMotion::Rotate, "rotate"},
+       {CameraMotion::Shake, "shake"},
+       {CameraMotion::Forward, "forward"},
+       {CameraMotion::Mixed, "mixed"}}};
+};
 
 /// What to generate. Validated by generate_synthetic (ConfigError naming the key).
 struct SynthConfig {

@@ -16,6 +16,7 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/core/camera.hpp"
+#include "egotrack/core/enum_names.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -26,9 +27,12 @@ enum class CameraPath : std::uint8_t {
   Turning,  ///< Ahead along a curve with a constant yaw rate.
   Lateral,  ///< Sideways (along x), looking ahead: the epipoles lie at infinity.
 };
-[[nodiscard]] std::string_view to_string(CameraPath path);
-/// "forward", "turning" or "lateral"; throws ConfigError naming the value otherwise.
-[[nodiscard]] CameraPath parse_camera_path(std::string_view name);
+template <>
+struct EnumNames<CameraPath> {
+  static constexpr std::string_view what = "camera path";
+  static constexpr std::array<std::pair<CameraPath, std::string_view>, 3> names{
+      {{CameraPath::Forward, "forward"}, {CameraPath::Turning, "turning"}, {CameraPath::Lateral, "lateral"}}};
+};
 
 /// Everything that shapes a 3-D scene. validate(const Scene3dConfig&) throws ConfigError
 /// naming the key (scene3d.<field>).
