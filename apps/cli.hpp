@@ -24,4 +24,8 @@ struct GlobalOptions {
 };
 GlobalOptions& global_options();
 
+/// Sets up logging from the global options (-q, -v), then runs `run(options)`: the callback
+/// of every command that processes sequences.
+void with_logging(const std::function<void()>& run);
+
 }  // namespace egotrack::cli

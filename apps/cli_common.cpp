@@ -19,7 +19,7 @@ cv::Size parse_size(const std::string& text, const std::string& option) {
   return {w, h};
 }
 
-FrameSequenceOptions SequenceOptions::frame_options(bool strict) const {
+FrameSequenceOptions SequenceOptions::frame_options(bool force_strict) const {
   FrameSequenceOptions f;
   if (stride < 1) throw ConfigError(fmt::format("--stride ({}) must be at least 1", stride));
   if (first < 1) throw ConfigError(fmt::format("--first ({}) must be at least 1", first));
@@ -28,7 +28,7 @@ FrameSequenceOptions SequenceOptions::frame_options(bool strict) const {
   f.first = first;
   f.last = last;
   if (!resize.empty()) f.resize = parse_size(resize, "--resize");
-  f.strict = strict;
+  f.strict = strict || force_strict;
   return f;
 }
 
@@ -37,11 +37,18 @@ void add_sequence_options(CLI::App& cmd, SequenceOptions& o) {
   cmd.add_option("--first", o.first, "First frame to use (1-based position in the input)")->capture_default_str();
   cmd.add_option("--last", o.last, "Last frame to use (0 = to the end)")->capture_default_str();
   cmd.add_option("--resize", o.resize, "Resize frames to WxH before processing");
+  cmd.add_flag("--strict", o.strict, "An unreadable frame is an error (default: skipped with a warning)");
+}
+
+Config ConfigOptions::load() const { return load_effective_config(config_file, sets); }
+
+void add_config_options(CLI::App& cmd, ConfigOptions& o, const std::string& example) {
+  cmd.add_option("--config", o.config_file, "YAML configuration (see 'egotrack config --dump')");
+  cmd.add_option("--set", o.sets, fmt::format("Override one configuration key, e.g. --set {} (repeatable)", example));
 }
 
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
-  cmd.add_option("--config", o.config_file, "YAML configuration (see 'egotrack config --dump')");
-  cmd.add_option("--set", o.sets, "Override one configuration key, e.g. --set filter.n_max=8000 (repeatable)");
+  add_config_options(cmd, o);
   const TrackerConfig defaults;
   cmd.add_option("--estimator", o.estimator,
                  fmt::format("Ego-motion estimator: {} (default {})", enum_choices<EstimatorKind>(),
@@ -57,7 +64,7 @@ void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
 }
 
 Config TrackerOverrides::apply() const {
-  Config c = load_effective_config(config_file, sets);
+  Config c = load();
   if (!estimator.empty()) c.ego.kind = parse_enum<EstimatorKind>(estimator);
   if (!model.empty()) c.ego.model = parse_enum<WarpModelKind>(model);
   if (!features.empty()) c.ego.features.kind = parse_enum<FeatureKind>(features);

@@ -14,20 +14,33 @@
 
 namespace egotrack::cli {
 
-/// --stride, --first, --last, --resize.
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+/// --stride, --first, --last, --resize, --strict.
 struct SequenceOptions {
   int stride = 1;
   int first = 1;
   int last = 0;
   std::string resize;  ///< "WxH" or empty.
-  [[nodiscard]] FrameSequenceOptions frame_options(bool strict = false) const;
+  bool strict = false;  ///< An unreadable frame is an error.
+  /// The reading options; `force_strict` for commands that never skip a frame.
+  [[nodiscard]] FrameSequenceOptions frame_options(bool force_strict = false) const;
 };
 void add_sequence_options(CLI::App& cmd, SequenceOptions& o);
 
-/// --config, then --estimator, --model, --features, --particles, --seed, --threads on top.
-struct TrackerOverrides {
+/// --config FILE and --set KEY=VALUE: the configuration file and single keys over it.
+struct ConfigOptions {
   std::string config_file;
   std::vector<std::string> sets;  ///< --set KEY=VALUE, applied after the file.
+  /// Defaults, the file over them, then the --set keys; validated.
+  [[nodiscard]] Config load() const;
+};
+/// Registers --config and --set; `example` is the --set example in the help ("filter.n_max=8000").
+void add_config_options(CLI::App& cmd, ConfigOptions& o, const std::string& example = "filter.n_max=8000");
+
+/// --config and --set, then --estimator, --model, --features, --particles, --seed, --threads.
+struct TrackerOverrides : ConfigOptions {
   std::string estimator, model, features, particles;
   long long seed = -1;
   int threads = -1;

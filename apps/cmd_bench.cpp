@@ -23,8 +23,7 @@
 namespace egotrack::cli {
 namespace {
 
-using json = nlohmann::json;
-
+/// What `egotrack bench` is given: frames, their size and the passes.
 struct BenchOptions {
   std::string input;
   std::string size = "320x240";

@@ -24,13 +24,11 @@
 namespace egotrack::cli {
 namespace {
 
-namespace fs = std::filesystem;
-
+/// What `egotrack detect` is given: input, outputs, the detector's flags.
 struct DetectOptions {
   std::string input;
   std::string boxes = "boxes.txt";
   std::string ego;
-  bool strict = false;
   SequenceOptions sequence;
   TrackerOverrides overrides;
   double threshold = -1;  // < 0: from the config
@@ -53,7 +51,7 @@ void run_detect(const DetectOptions& o) {
 
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
-  FrameSequence frames(input, o.sequence.frame_options(o.strict));
+  FrameSequence frames(input, o.sequence.frame_options());
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
@@ -122,16 +120,12 @@ void setup(CLI::App& app) {
   cmd->add_option("--edge-source", o->edge_source, "Where straight edges are found: threshold (default) or frame");
   cmd->add_flag("--no-edge-mask", o->no_edge_mask, "Do not mask straight edges out of the difference");
   cmd->add_option("--min-pixels", o->min_pixels, "Drop blobs with fewer foreground pixels (default 40)");
-  cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->footer("The estimator defaults to fourier-mellin (Thoduka et al.'s registration) unless --estimator or "
               "--config says otherwise;\n"
               "the detector reads detection.* from --config / --set, then the flags above.");
-  cmd->callback([o] {
-    setup_logging(global_options().verbosity, global_options().quiet);
-    run_detect(*o);
-  });
+  cmd->callback([o] { with_logging([&] { run_detect(*o); }); });
 }
 
 const bool registered = register_command(15, setup);

@@ -23,15 +23,14 @@
 namespace egotrack {
 namespace {
 
+using cli::json;
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 struct EvalArgs {
   std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
   // eval.* from --config / --set; the flags above override them when given.
-  std::string config_file;
-  std::vector<std::string> sets;
+  cli::ConfigOptions config;
   bool has_iou = false, has_omega_b = false, has_omega_g = false, has_classes = false;
   int grid_step = 8;
   bool json = false;
@@ -188,7 +187,7 @@ void run(const EvalArgs& a) {
     if (a.gt.empty()) throw ConfigError("--gt is required with --tracks / --boxes");
     if (a.tracks.empty() == a.boxes.empty()) throw ConfigError("--gt needs exactly one of --tracks and --boxes");
     EvaluationOptions o;
-    static_cast<EvaluationConfig&>(o) = load_effective_config(a.config_file, a.sets).eval;
+    static_cast<EvaluationConfig&>(o) = a.config.load().eval;
     if (a.has_iou) o.iou = a.iou;
     if (a.has_omega_b) o.omega_b = a.omega_b;
     if (a.has_omega_g) o.omega_g = a.omega_g;
@@ -286,8 +285,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
   cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
-  cmd->add_option("--config", args->config_file, "YAML configuration: eval.* (see 'egotrack config --dump'); the flags above override it");
-  cmd->add_option("--set", args->sets, "Override one configuration key, e.g. --set eval.iou=0.3 (repeatable)");
+  cli::add_config_options(*cmd, args->config, "eval.iou=0.3");
   cmd->callback([args, cmd] {
     args->has_iou = cmd->count("--iou") > 0;
     args->has_omega_b = cmd->count("--omega-b") > 0;

@@ -20,8 +20,6 @@
 namespace egotrack::cli {
 namespace {
 
-namespace fs = std::filesystem;
-
 struct ReportArgs {
   std::vector<std::string> inputs;
   std::string out_dir = "report";
@@ -114,8 +112,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--iou", a->iou, "IoU a match needs")->capture_default_str();
   cmd->add_option("--grid-step", a->grid_step, "Registration error grid spacing, pixels")->capture_default_str();
   add_sequence_options(*cmd, a->sequence);
-  cmd->add_option("--config", a->overrides.config_file, "YAML configuration (see 'egotrack config --dump')");
-  cmd->add_option("--set", a->overrides.sets, "Override one configuration key, e.g. --set filter.n_max=8000");
+  add_config_options(*cmd, a->overrides);
   cmd->add_option("--model", a->overrides.model, "Warp model of the feature methods (default affine)");
   cmd->add_option("--seed", a->overrides.seed, "Random seed of the particle filter (default 1)");
   cmd->add_option("--threads", a->overrides.threads, "Worker threads (0 = all cores)");

@@ -25,14 +25,11 @@
 namespace egotrack::cli {
 namespace {
 
-namespace fs = std::filesystem;
-using json = nlohmann::json;
-
+/// What `egotrack stereo-eval` is given: the sequence, its rig, what to print.
 struct StereoEvalOptions {
   std::string dir;
   std::string right, calib;
-  std::string config_file;
-  std::vector<std::string> sets;
+  ConfigOptions config;
   SequenceOptions sequence;
   bool per_frame = false;
   bool json_out = false;
@@ -66,7 +63,7 @@ json summary_of(const std::vector<double>& v) {
 }
 
 void run_stereo_eval(const StereoEvalOptions& o) {
-  const Config config = load_effective_config(o.config_file, o.sets);
+  const Config config = o.config.load();
   StereoEvalInput input;
   input.dir = o.dir;
   input.right = o.right;
@@ -157,8 +154,7 @@ void setup(CLI::App& app) {
   cmd->add_option("DIR", o->dir, "Folder written by 'egotrack synth --scene 3d --stereo'")->required();
   cmd->add_option("--right", o->right, "Right frames (default DIR/right)");
   cmd->add_option("--stereo-calib", o->calib, "Stereo calibration (default DIR/calib.yaml)");
-  cmd->add_option("--config", o->config_file, "YAML configuration (stereo.* keys)");
-  cmd->add_option("--set", o->sets, "Override one configuration key, e.g. --set stereo.flow=farneback (repeatable)");
+  add_config_options(*cmd, o->config, "stereo.flow=farneback");
   cmd->add_flag("--per-frame", o->per_frame, "Also list every frame (JSON lines)");
   cmd->add_option("--images", o->images, "Write a panel per frame here (Min & Huang's boxes | disparity | evidence)");
   cmd->add_flag("--gt-disparity", o->gt_disparity, "Use the true disparity (disparity/) instead of SGBM");

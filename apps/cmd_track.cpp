@@ -28,9 +28,7 @@
 namespace egotrack::cli {
 namespace {
 
-namespace fs = std::filesystem;
-using json = nlohmann::json;
-
+/// What `egotrack track` is given: input, sensors, outputs and rendering.
 struct TrackOptions {
   std::string input;
   std::string out_dir;             // -o: the output folder (single input) or root (dataset)
@@ -42,7 +40,6 @@ struct TrackOptions {
   std::string stereo_boxes, stereo_motion;
   bool panels = false;
   bool no_video = false;
-  bool strict = false;
   SequenceOptions sequence;
   TrackerOverrides overrides;
   RenderConfig render;
@@ -120,7 +117,7 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
 /// Runs one sequence; returns its summary (also written to plan.summary).
 json run_sequence(const TrackOptions& o, const Config& config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
-  FrameSequence frames(input, o.sequence.frame_options(o.strict));
+  FrameSequence frames(input, o.sequence.frame_options());
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
@@ -133,7 +130,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
-    right_frames.emplace(right, o.sequence.frame_options(o.strict));
+    right_frames.emplace(right, o.sequence.frame_options());
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
@@ -273,7 +270,6 @@ void setup(CLI::App& app) {
   cmd->add_flag("--no-video", o->no_video, "Do not render the overlay video");
   cmd->add_flag("--panels", o->panels, "Render uncompensated difference | compensated difference | particles");
   cmd->add_option("--frames-dir", o->frames_dir, "Also write the rendered frames as PNG into this folder");
-  cmd->add_flag("--strict", o->strict, "An unreadable frame is an error (default: skipped with a warning)");
   cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
   cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
   cmd->add_option("--right", o->right,
@@ -288,10 +284,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
-  cmd->callback([o] {
-    setup_logging(global_options().verbosity, global_options().quiet);
-    run_track(*o);
-  });
+  cmd->callback([o] { with_logging([&] { run_track(*o); }); });
 }
 
 const bool registered = register_command(10, setup);

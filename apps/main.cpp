@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli.hpp"
+#include "progress.hpp"
 #include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
@@ -26,6 +27,11 @@ bool register_command(int order, CommandSetup setup) {
 GlobalOptions& global_options() {
   static GlobalOptions options;
   return options;
+}
+
+void with_logging(const std::function<void()>& run) {
+  setup_logging(global_options().verbosity, global_options().quiet);
+  run();
 }
 
 }  // namespace egotrack::cli

@@ -5,9 +5,8 @@
 #include <fmt/format.h>
 
 namespace egotrack::cli {
-namespace {
-
 using json = nlohmann::json;
+namespace {
 
 /// A track with its positions carried back to the input's pixels (--resize).
 Track to_input_pixels(Track t, cv::Point2d scale) {

@@ -37,7 +37,7 @@ struct TrackerConfig {
   /// is too big (scooter-black), docs/tracking.md.
   bool exclude_tracked = false;
   double exclude_margin = 0.1;
-  int threads = 0;
+  int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
   DetectionConfig detection;  ///< Thoduka et al.'s threshold detector (the detect path).
   StereoConfig stereo;        ///< Min & Huang's stereo residual flow (the stereo path).
 };

@@ -13,9 +13,9 @@ namespace egotrack {
 /// Scoring against ground truth.
 struct EvaluationConfig {
   static constexpr std::string_view key_path = "eval";
-  double iou = 0.5;
-  double omega_b = 0.5;
-  double omega_g = 0.5;
+  double iou = 0.5;  ///< Match when IoU >= iou (precision/recall, CLEAR MOT, IDF1).
+  double omega_b = 0.5;  ///< Seed 000 TP: overlap > omega_b of the detections' area...
+  double omega_g = 0.5;  ///< ... and > omega_g of the GT box area.
   /// Other classes, and rows with confidence 0, are ignore regions.
   std::vector<int> classes{1};
 };

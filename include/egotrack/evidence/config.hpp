@@ -16,14 +16,14 @@ namespace egotrack {
 /// The compensated difference (MotionEvidence).
 struct CompensationConfig {
   static constexpr std::string_view key_path = "compensation";
-  int margin = 4;
-  int blur = 3;
-  double noise_floor = 0.04;
+  int margin = 4;  ///< Shrink the valid region R by this many pixels.
+  int blur = 3;  ///< Gaussian blur kernel side applied before differencing (0 = off).
+  double noise_floor = 0.04;  ///< Differences below this (in [0,1]) are set to 0.
   /// Parallax and sub-pixel misregistration light up strong gradients of the warped frame:
   /// d' = d * g0 / (g0 + |grad|). 20 raised DAVIS recall and precision and most generated
   /// sequences' F1 (docs/tracking.md, "Parallax residue").
-  double gradient_suppression = 20.0;
-  bool keep_raw_diff = true;
+  double gradient_suppression = 20.0;  ///< g0, grey levels per pixel; 0 = off.
+  bool keep_raw_diff = true;  ///< Also compute the uncompensated difference (for panels).
 };
 
 template <class Keys>
@@ -55,30 +55,30 @@ struct EnumNames<EdgeMaskSource> {
 struct DetectionConfig {
   static constexpr std::string_view key_path = "detection";
   /// The quantile is read from a histogram of I_d (no pixel sort).
-  double threshold = 0.06;
-  double quantile = 0.9;
-  double noise_factor = 2.0;
+  double threshold = 0.06;  ///< Lowest foreground threshold on I_d.
+  double quantile = 0.9;  ///< Quantile of I_d over R for the noise level.
+  double noise_factor = 2.0;  ///< Foreground above noise_factor * that quantile.
   /// Not in Thoduka et al.: a shift-tolerant gate against misregistration. A pixel is
   /// "unexplained" when cur lies outside the range the warped previous frame takes over
   /// shifts of up to this much (linear between a pixel and its 8 neighbours) and that frame
   /// outside the same range of cur. Needs MotionEvidence::warped_prev (else skipped).
-  double shift_tolerance = 1.0;
-  double gate_min_share = 0.1;
-  int gate_blur = 3;
-  bool edge_mask = true;
-  EdgeMaskSource edge_source = EdgeMaskSource::Threshold;
-  double canny_low = 40.0;
-  double canny_high = 120.0;
-  double edge_aspect = 6.0;
-  int edge_min_length = 20;
-  int edge_band = 3;
-  int close_size = 5;
-  int open_size = 0;
+  double shift_tolerance = 1.0;  ///< Pixels, in [0, 1]; 0 = gate off.
+  double gate_min_share = 0.1;  ///< Share of unexplained pixels a blob needs.
+  int gate_blur = 3;  ///< Must match compensation.blur; 0 = none.
+  bool edge_mask = true;  ///< Mask out straight edges (registration errors).
+  EdgeMaskSource edge_source = EdgeMaskSource::Threshold;  ///< Where straight edges are found.
+  double canny_low = 40.0;  ///< Canny hysteresis thresholds (grey levels).
+  double canny_high = 120.0;  ///< Canny high threshold (grey levels).
+  double edge_aspect = 6.0;  ///< Long / short side of a straight edge.
+  int edge_min_length = 20;  ///< Segments whose oriented rectangle is shorter are kept.
+  int edge_band = 3;  ///< Half-width added around a straight edge's rectangle, px.
+  int close_size = 5;  ///< Side of the closing that joins broken lines (0 = off).
+  int open_size = 0;  ///< Side of an opening after it that drops speckle (0 = off).
   int cluster_distance = 9;  ///< (Euclidean clustering by dilation and connected components.)
-  int min_pixels = 40;
-  int min_box_side = 6;
-  double min_fill = 0.15;
-  double max_box_area = 0.5;
+  int min_pixels = 40;  ///< Blobs with fewer foreground pixels are dropped.
+  int min_box_side = 6;  ///< Boxes narrower or lower than this are dropped, px.
+  double min_fill = 0.15;  ///< Boxes whose foreground share is below this are dropped.
+  double max_box_area = 0.5;  ///< Boxes larger than this share of the frame are dropped.
 };
 
 template <class Keys>
@@ -91,9 +91,7 @@ void describe(Keys& k, DetectionConfig& c) {
     "A pixel is unexplained when no shift of up to this many pixels (0-1) explains it, cur vs warped prev both ways; 0 = "
     "gate off.",
     share());
-  k(c.gate_min_share, "gate_min_share",
-    "Blobs with fewer unexplained pixels than this share of their pixels are dropped (misregistration residue).",
-    share());
+  k(c.gate_min_share, "gate_min_share", "Blobs with a smaller share of unexplained pixels are dropped (residue).", share());
   k(c.gate_blur, "gate_blur",
     "Gaussian blur side applied to the current frame before that gate; must match compensation.blur (0 = none).",
     in(3, 31).odd().or_zero());

@@ -48,22 +48,22 @@ struct FeatureConfig {
   /// KLT defaults (200 corners found at half resolution, window 11) cost ~1.5 ms per 320x240
   /// pair at the accuracy of 300 / full resolution / 21 on generated sequences
   /// (docs/registration.md).
-  int max_features = 200;
-  double quality_level = 0.01;
-  double min_distance = 8.0;
-  int klt_window = 11;
-  int klt_levels = 3;
-  double max_fb_error = 1.0;
+  int max_features = 200;  ///< Corners (KLT) or keypoints (ORB/SIFT) per frame.
+  double quality_level = 0.01;  ///< goodFeaturesToTrack quality level.
+  double min_distance = 8.0;  ///< Minimum corner spacing, pixels.
+  int klt_window = 11;  ///< Lucas-Kanade window side, pixels.
+  int klt_levels = 3;  ///< Pyramid levels above the base image.
+  double max_fb_error = 1.0;  ///< Forward-backward LK check: drop tracks that err more, px.
   /// goodFeaturesToTrack on pyramid level 1 is about 3x cheaper than on the full image;
   /// corners are scaled back to full resolution, where LK tracks them.
-  int detect_level = 1;
+  int detect_level = 1;  ///< Pyramid level of the corner search; at most klt_levels.
   int klt_iterations = 30;  ///< (LK's epsilon is 0.01 px.)
   /// So a large textured object cannot take most of the corners and with them the fit. 4
   /// raised DAVIS recall at full size from 0.527 to 0.618 and FBMS bear02's from 0.579 to
   /// 0.789, the generated sequences unchanged (docs/tracking.md, "Choosing the defaults").
-  int grid = 4;
-  double ratio = 0.8;
-  int min_correspondences = 12;
+  int grid = 4;  ///< grid x grid cells; 0 or 1 = off.
+  double ratio = 0.8;  ///< Lowe ratio test for SIFT.
+  int min_correspondences = 12;  ///< Fewer than this: EgoMotion::ok = false.
 };
 
 template <class Keys>
@@ -93,16 +93,16 @@ struct TwoPassConfig {
   /// With `robust_epsilon` the threshold of each pass is median(r) + mad_factor * 1.4826 *
   /// MAD(r) over all residuals r, clamped to [epsilon_min, epsilon] (the sweep is in
   /// docs/registration.md).
-  double epsilon = 2.0;
-  bool robust_epsilon = true;
-  double mad_factor = 3.0;
-  double epsilon_min = 0.5;
+  double epsilon = 2.0;  ///< Inlier threshold (the cap of the robust one), pixels.
+  bool robust_epsilon = true;  ///< Per-pass threshold from the residuals' MAD.
+  double mad_factor = 3.0;  ///< MADs above the median.
+  double epsilon_min = 0.5;  ///< Floor of the robust threshold, pixels.
   /// Two passes are Jung & Sukhatme's minimum; iterate until the inlier set stops changing.
-  int max_passes = 5;
+  int max_passes = 5;  ///< At least 2.
   /// Least-trimmed-squares concentration before thresholding, so that a T0 pulled off by
   /// moving objects does not lock the inlier set (docs/registration.md).
-  double trim = 0.3;
-  int trim_passes = 3;
+  double trim = 0.3;  ///< Share kept by each trimmed refit.
+  int trim_passes = 3;  ///< 0 = plain Jung & Sukhatme.
 };
 
 template <class Keys>
@@ -126,7 +126,7 @@ void describe(Keys& k, TwoPassConfig& c) {
 /// The closed-form affine from the three best matches (seed 001, 3.1.4).
 struct ThreeBestConfig {
   static constexpr std::string_view key_path = "ego.three_best";
-  double min_triangle_area = 0.1;
+  double min_triangle_area = 0.1;  ///< Share of the frame area.
   /// The scan stops at the first qualifying triple, so this only bounds the cost when none
   /// qualifies.
   int candidates = 100;
@@ -142,9 +142,9 @@ void describe(Keys& k, ThreeBestConfig& c) {
 /// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
 struct RansacConfig {
   static constexpr std::string_view key_path = "ego.ransac";
-  double threshold = 1.0;
-  int max_iters = 2000;
-  double confidence = 0.995;
+  double threshold = 1.0;  ///< Reprojection threshold, pixels.
+  int max_iters = 2000;  ///< RANSAC iterations at most.
+  double confidence = 0.995;  ///< RANSAC confidence.
 };
 
 template <class Keys>
@@ -157,19 +157,19 @@ void describe(Keys& k, RansacConfig& c) {
 /// Thoduka et al.'s Fourier-Mellin similarity registration (seed 000, 3.I).
 struct FourierMellinConfig {
   static constexpr std::string_view key_path = "ego.fourier_mellin";
-  double min_peak = 0.05;
-  int log_polar_size = 256;
-  double high_pass = 1.0;
+  double min_peak = 0.05;  ///< Phase-correlation response below this: ok = false.
+  int log_polar_size = 256;  ///< Side of the log-polar image.
+  double high_pass = 1.0;  ///< Exponent of the Reddy-Chatterji emphasis; 0 = off.
   /// See fourier_mellin.cpp for why 0.5 (between phase and plain cross-correlation).
-  double polar_whitening = 0.5;
-  int max_work_width = 320;
+  double polar_whitening = 0.5;  ///< w of C / |C|^w.
+  int max_work_width = 320;  ///< Wider frames are downscaled; 0 = never.
   /// The Fourier magnitude alone cannot tell theta from theta + 180 degrees.
   bool resolve_180 = true;
   /// So that a large moving object does not capture the estimate.
   int candidates = 2;
-  int refine_passes = 1;
-  int refine_grid = 4;
-  double min_texture = 2.0;
+  int refine_passes = 1;  ///< 0 = off.
+  int refine_grid = 4;  ///< Patches per side of the refinement grid.
+  double min_texture = 2.0;  ///< Grey-level std below which a frame is blank.
 };
 
 template <class Keys>
@@ -201,37 +201,37 @@ void describe(Keys& k, FourierMellinConfig& c) {
 /// background points.
 struct EpipolarConfig {
   static constexpr std::string_view key_path = "ego.epipolar";
-  FeatureKind descriptor = FeatureKind::Sift;
-  int max_corners = 1000;
-  double harris_quality = 0.001;
-  double harris_k = 0.04;
-  double min_distance = 6.0;
-  double ratio = 0.7;
+  FeatureKind descriptor = FeatureKind::Sift;  ///< sift or orb (klt is not a descriptor).
+  int max_corners = 1000;  ///< Harris corners per frame.
+  double harris_quality = 0.001;  ///< Corner response threshold relative to the strongest.
+  double harris_k = 0.04;  ///< Harris detector free parameter.
+  double min_distance = 6.0;  ///< Minimum corner spacing, pixels.
+  double ratio = 0.7;  ///< Lowe ratio test on the two nearest descriptors.
   /// OpenCV's SIFT describes a patch of radius about 5 x size; ORB needs 31.
-  double descriptor_size = 0.0;
-  double threshold = 1.0;
+  double descriptor_size = 0.0;  ///< Pixels; 0 = the descriptor's default.
+  double threshold = 1.0;  ///< Epipolar distance above which a feature is foreground, px.
   /// The IMU's error shifts the epipolar lines (more where the flow is large), and a 1 px
   /// first split then refits on a skewed background. Measured on the 3-D scenes with IMU
   /// noise 0.1 deg + 0.02 m per frame: see docs/epipolar.md.
-  double prior_threshold = 3.0;
-  int iterations = 3;
+  double prior_threshold = 3.0;  ///< First split with the IMU prior, pixels.
+  int iterations = 3;  ///< Split / eight-point refit rounds (seed 003: three suffice).
   /// The plain eight-point fit on the whole background followed movers near their epipolar
   /// lines when objects cover half the image (docs/epipolar.md).
   bool robust_refit = true;
-  double ransac_confidence = 0.999;
+  double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Tighter than `threshold`: at 1 px a wrong F that also explains part of an object often
   /// has more inliers than the true one (measured on the 3-D scenes: 79% split accuracy at
   /// 1 px, 94% at 0.3 px, forward path, 20% coverage).
   double ransac_threshold = 0.3;
-  int min_background = 15;
-  double static_rotation_deg = 0.05;
-  double static_translation = 0.005;
-  double static_displacement = 1.5;
-  bool robust_warp = false;
+  int min_background = 15;  ///< Fewer background features: EgoMotion::ok = false.
+  double static_rotation_deg = 0.05;  ///< Static-camera branch below this IMU rotation.
+  double static_translation = 0.005;  ///< ... and this translation, metres.
+  double static_displacement = 1.5;  ///< Static camera: foreground above this, pixels.
+  bool robust_warp = false;  ///< RANSAC warp on the background features.
   /// Not in Jung et al.: independently detected corners are often a different nearby corner,
   /// 1-5 px off, which the 1 px split then calls moving (docs/epipolar.md has the effect).
   int refine_window = 11;
-  double refine_max_shift = 6.0;
+  double refine_max_shift = 6.0;  ///< Drop a match that refinement moves farther than this, px.
 };
 
 template <class Keys>

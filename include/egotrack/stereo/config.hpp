@@ -38,58 +38,58 @@ struct StereoConfig {
   static constexpr std::string_view key_path = "stereo";
   // -- Disparity: cv::StereoSGBM on the rectified pair (minDisparity 0).
   int num_disparities = 64;  ///< Rounded up to a multiple of 16 (SGBM's requirement).
-  int block_size = 5;
-  int uniqueness = 10;
-  int speckle_window = 100;
-  int speckle_range = 2;
-  int disp12_max_diff = 1;
-  bool three_way = true;
+  int block_size = 5;  ///< SGBM matching block side, pixels (odd).
+  int uniqueness = 10;  ///< SGBM uniqueness ratio, percent.
+  int speckle_window = 100;  ///< SGBM speckle filter region size (0 = off).
+  int speckle_range = 2;  ///< SGBM speckle filter disparity range (x16 internally).
+  int disp12_max_diff = 1;  ///< SGBM left-right check tolerance, pixels (-1 = off).
+  bool three_way = true;  ///< cv::StereoSGBM::MODE_SGBM_3WAY (else MODE_SGBM).
   double min_disparity = 0.5;  ///< (Also marks no-match.)
   // -- Mixed flow between consecutive left frames (current -> previous).
-  FlowMethod flow = FlowMethod::DisMedium;
+  FlowMethod flow = FlowMethod::DisMedium;  ///< Dense flow method.
   /// The flow against the previous frame warped by the predicted ego flow is the residual
   /// itself (the background barely moves), with the odometry on Lucas-Kanade tracks of its
   /// corners; false: Min & Huang's order, the dense mixed flow first, the odometry sampling it.
   bool compensated_flow = true;
   // -- Visual odometry (Min & Huang 2.4): Harris corners with valid depth.
-  int vo_corners = 400;
-  double vo_quality = 0.005;
-  double vo_min_distance = 8.0;
-  int vo_klt_window = 21;
-  int vo_klt_levels = 3;
-  double vo_max_fb_error = 1.0;
+  int vo_corners = 400;  ///< Harris corners detected in the current left frame.
+  double vo_quality = 0.005;  ///< goodFeaturesToTrack quality level (Harris, k = 0.04).
+  double vo_min_distance = 8.0;  ///< Minimum corner spacing, pixels.
+  int vo_klt_window = 21;  ///< compensated_flow: Lucas-Kanade window side, pixels.
+  int vo_klt_levels = 3;  ///< compensated_flow: pyramid levels above the base.
+  double vo_max_fb_error = 1.0;  ///< compensated_flow: forward-backward LK check, pixels.
   /// Camera coordinate Y within ground_tolerance of the ground height at that depth.
   bool vo_ground_only = false;
   /// Min & Huang's static-point choice for the hypothesis, every static corner for the fit.
   bool vo_ground_seed = true;
-  double camera_height = 1.5;
-  double camera_tilt_deg = 0.0;
-  double ground_tolerance = 0.25;
+  double camera_height = 1.5;  ///< Camera height above the ground, metres (ground points).
+  double camera_tilt_deg = 0.0;  ///< Downward tilt of the optical axis, degrees (ground points).
+  double ground_tolerance = 0.25;  ///< Height band of ground points, metres (ground points).
   bool vo_discrete = true;  ///< First-order in rotation, exact in translation.
-  double vo_threshold = 1.5;
-  int vo_iterations = 300;
-  bool vo_refine = true;
-  int vo_min_points = 12;
+  double vo_threshold = 1.5;  ///< RANSAC inlier threshold on the flow residual, pixels.
+  int vo_iterations = 300;  ///< RANSAC iterations over 3-point (6-equation) samples.
+  bool vo_refine = true;  ///< cv::solvePnPRefineLM on the inliers.
+  int vo_min_points = 12;  ///< Fewer inlier corners: the motion is not ok.
   /// Measured on the 3-D scenes, frames where a large moving object won the vote had 13-19 %
   /// inliers.
   double vo_min_inlier_share = 0.25;
-  unsigned vo_seed = 1;
+  unsigned vo_seed = 1;  ///< RANSAC random seed.
   // -- Residual flow -> MotionEvidence.
-  bool residual_normalize = true;
-  double flow_sigma = 0.5;
-  double disparity_sigma = 0.25;
-  double residual_floor = 2.0;
-  double residual_scale = 6.0;
-  int margin = 4;
+  bool residual_normalize = true;  ///< Residuals in sigmas (else pixels).
+  double flow_sigma = 0.5;  ///< Assumed std of the mixed flow, pixels (normalize).
+  double disparity_sigma = 0.25;  ///< Assumed std of the disparity, pixels (normalize).
+  double residual_floor = 2.0;  ///< Evidence = clamp((r - floor) / scale, 0, 1).
+  double residual_scale = 6.0;  ///< See residual_floor.
+  int margin = 4;  ///< Pixels this close to the border are invalid.
   /// Min & Huang compute on edges only: the disparity (found along rows) is not determined
   /// on surfaces without texture along x.
   double min_texture = 4.0;
   // -- Min & Huang's own segmentation of the residual flow into boxes (2.5).
-  double seg_min_threshold = 3.0;
-  int seg_close = 5;
-  int seg_min_area = 80;
-  int seg_min_side = 8;
-  double seg_max_box_area = 0.5;
+  double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
+  int seg_close = 5;  ///< Side of the closing before connected components (0 = off).
+  int seg_min_area = 80;  ///< Components with fewer pixels are dropped.
+  int seg_min_side = 8;  ///< Boxes narrower or lower than this are dropped, pixels.
+  double seg_max_box_area = 0.5;  ///< Boxes larger than this share of the frame are dropped.
 };
 
 template <class Keys>

@@ -12,27 +12,27 @@ namespace egotrack {
 /// Adaptive particle filter (seed 001 Eq. 7-9, KLD-sampling after Fox 2003).
 struct ParticleFilterConfig {
   static constexpr std::string_view key_path = "filter";
-  int n_min = 500;
-  int n_max = 5000;
-  double kld_epsilon = 0.05;
-  double kld_delta = 0.01;
-  double bin_size = 8.0;
-  double bin_velocity = 4.0;
-  int window = 9;
-  double likelihood_floor = 1e-3;
+  int n_min = 500;  ///< KLD lower bound on the particle count.
+  int n_max = 5000;  ///< KLD upper bound.
+  double kld_epsilon = 0.05;  ///< KLD error bound epsilon.
+  double kld_delta = 0.01;  ///< KLD: bound holds with probability 1 - delta.
+  double bin_size = 8.0;  ///< KLD histogram bin side, pixels (position).
+  double bin_velocity = 4.0;  ///< KLD histogram bin side, pixels/frame (velocity).
+  int window = 9;  ///< m, side of the likelihood window of Eq. 9, pixels (odd).
+  double likelihood_floor = 1e-3;  ///< Added to every window mean, so no weight is 0.
   /// 1 is Eq. 9 as written; 2 favours the strongest object so much that weaker ones starve
   /// (docs/tracking.md, "Choosing defaults").
   double likelihood_power = 1.0;
-  double position_noise = 2.0;
-  double velocity_noise = 1.0;
-  double velocity_damping = 0.9;
-  double inject_evidence = 0.10;
-  double inject_uniform = 0.02;
+  double position_noise = 2.0;  ///< Std of the position noise of Eq. 8, pixels.
+  double velocity_noise = 1.0;  ///< Std of the velocity random walk, pixels/frame.
+  double velocity_damping = 0.9;  ///< v(t+1) = damping * v(t) + noise.
+  double inject_evidence = 0.10;  ///< Share of each generation drawn fresh from I_d.
+  double inject_uniform = 0.02;  ///< Share drawn uniformly over the frame.
   /// Modes are connected components of the particles' occupancy grid (cells of bin_size), so
   /// one strong object does not starve the others. Needs a model with positions.
   double mode_balance = 1.0;
-  unsigned seed = 1;
-  int chunk = 256;
+  unsigned seed = 1;  ///< Random seed; the same seed gives the same particles.
+  int chunk = 256;  ///< Particles per random stream (fixed, thread-independent).
 };
 
 template <class Keys>
@@ -62,18 +62,18 @@ void describe(Keys& k, ParticleFilterConfig& c) {
 /// Clustering of particles into object boxes.
 struct ClusterConfig {
   static constexpr std::string_view key_path = "cluster";
-  double cell = 6.0;
+  double cell = 6.0;  ///< Occupancy grid cell, pixels.
   /// Low, because one particle set over several objects gives a weak object a small share;
   /// confirmation (tracks) filters noise.
   double min_mass = 0.005;
-  int min_particles = 8;
+  int min_particles = 8;  ///< ... or with fewer particles.
   /// So that stray low-weight particles neither form nor bridge clusters.
   double min_cell_weight = 0.5;
-  bool grow_box = true;
-  double support_threshold = 0.08;
+  bool grow_box = true;  ///< Grow the box over the support of I_d.
+  double support_threshold = 0.08;  ///< I_d above this is support.
   /// Faint objects keep their extent, strong ones keep residue out.
   double support_relative = 0.5;
-  double max_box_area = 0.5;
+  double max_box_area = 0.5;  ///< Boxes larger than this share of the frame are dropped.
 };
 
 template <class Keys>
@@ -94,12 +94,12 @@ void describe(Keys& k, ClusterConfig& c) {
 /// Track management: association, confirmation, smoothing.
 struct TrackManagerConfig {
   static constexpr std::string_view key_path = "tracks";
-  double gate = 60.0;
-  double min_iou_gate = 0.0;
-  int confirm_hits = 3;
-  int max_misses = 4;
-  double box_smoothing = 0.5;
-  int trail_length = 20;
+  double gate = 60.0;  ///< Max centre distance for association, pixels.
+  double min_iou_gate = 0.0;  ///< Alternatively accept when IoU exceeds this (0 = unused).
+  int confirm_hits = 3;  ///< Hits to turn tentative into confirmed.
+  int max_misses = 4;  ///< Misses to end a track.
+  double box_smoothing = 0.5;  ///< Exponential smoothing of the box (0 = none, 1 = frozen).
+  int trail_length = 20;  ///< Centres kept for drawing.
   /// The centre's displacement from its birth position (carried through every frame's
   /// ego-motion), divided by its age. Parallax residue along depth edges stays (nearly) put
   /// once the ego-motion is removed, so it stays tentative.

@@ -36,20 +36,20 @@ struct RenderConfig {
   /// Text and dots are drawn at output resolution, so a 320x240 input still gets readable
   /// labels and a 1920x1080 one does not make a 5760-pixel-wide panel video.
   double scale = 0.0;
-  int upscale_below = 480;
-  int downscale_above = 1280;
-  int particle_radius = 2;
-  int max_particles = 5000;
-  ColorMapKind particle_colormap = ColorMapKind::Turbo;
-  ColorMapKind diff_colormap = ColorMapKind::Inferno;
+  int upscale_below = 480;  ///< Automatic scale: frames narrower than this are doubled.
+  int downscale_above = 1280;  ///< Automatic scale: frames wider are halved (0 = never).
+  int particle_radius = 2;  ///< Dot radius in output pixels (0 = one pixel).
+  int max_particles = 5000;  ///< Draw at most this many (an even subsample beyond).
+  ColorMapKind particle_colormap = ColorMapKind::Turbo;  ///< Weight colours, low -> high.
+  ColorMapKind diff_colormap = ColorMapKind::Inferno;  ///< Difference panels (0 = black).
   /// The compensated difference is mostly small, so a full [0, 1] scale would look black.
   double diff_display_max = 0.25;
-  double weight_decades = 2.0;
-  double frame_brightness = 0.65;
-  int trail_length = 20;
-  double font_scale = 0.5;
-  bool draw_tentative = false;
-  bool draw_clusters = true;
+  double weight_decades = 2.0;  ///< Log-scale span of the weight colours.
+  double frame_brightness = 0.65;  ///< Multiplier on the frame under the overlay, so dots stand out.
+  int trail_length = 20;  ///< Recent track centres drawn as a trail (0 = none).
+  double font_scale = 0.5;  ///< cv::putText scale for a 640-pixel-wide panel; grows with width.
+  bool draw_tentative = false;  ///< Also draw tentative tracks (thin, grey, no id label).
+  bool draw_clusters = true;  ///< Draw each cluster's 2-sigma covariance ellipse.
 };
 
 template <class Keys>
