@@ -8,8 +8,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "egotrack/config.hpp"
 #include "egotrack/core/types.hpp"
+#include "egotrack/registration/config.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/registration/features.hpp"
 
