@@ -5,8 +5,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
-#include "config_file.hpp"
-#include "egotrack/error.hpp"
+#include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
 
@@ -20,7 +19,7 @@ cv::Size parse_size(const std::string& text, const std::string& option) {
   return {w, h};
 }
 
-FrameSequenceOptions SequenceOptions::frame_options(bool strict) const {
+FrameSequenceOptions SequenceOptions::frame_options(bool force_strict) const {
   FrameSequenceOptions f;
   if (stride < 1) throw ConfigError(fmt::format("--stride ({}) must be at least 1", stride));
   if (first < 1) throw ConfigError(fmt::format("--first ({}) must be at least 1", first));
@@ -29,7 +28,7 @@ FrameSequenceOptions SequenceOptions::frame_options(bool strict) const {
   f.first = first;
   f.last = last;
   if (!resize.empty()) f.resize = parse_size(resize, "--resize");
-  f.strict = strict;
+  f.strict = strict || force_strict;
   return f;
 }
 
@@ -38,26 +37,37 @@ void add_sequence_options(CLI::App& cmd, SequenceOptions& o) {
   cmd.add_option("--first", o.first, "First frame to use (1-based position in the input)")->capture_default_str();
   cmd.add_option("--last", o.last, "Last frame to use (0 = to the end)")->capture_default_str();
   cmd.add_option("--resize", o.resize, "Resize frames to WxH before processing");
+  cmd.add_flag("--strict", o.strict, "An unreadable frame is an error (default: skipped with a warning)");
+}
+
+Config ConfigOptions::load() const { return load_effective_config(config_file, sets); }
+
+void add_config_options(CLI::App& cmd, ConfigOptions& o, const std::string& example) {
+  cmd.add_option("--config", o.config_file, "YAML configuration (see 'egotrack config --dump')");
+  cmd.add_option("--set", o.sets, fmt::format("Override one configuration key, e.g. --set {} (repeatable)", example));
 }
 
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
-  cmd.add_option("--config", o.config_file, "YAML configuration (see 'egotrack config --dump')");
-  cmd.add_option("--set", o.sets, "Override one configuration key, e.g. --set filter.n_max=8000 (repeatable)");
-  cmd.add_option("--estimator", o.estimator, "Ego-motion estimator: two-pass (default), three-best, ransac, fourier-mellin");
-  cmd.add_option("--model", o.model, "Warp model: affine (default), bilinear, pseudo-perspective, homography, similarity");
-  cmd.add_option("--features", o.features, "Correspondences: klt (default), orb, sift");
+  add_config_options(cmd, o);
+  const TrackerConfig defaults;
+  cmd.add_option("--estimator", o.estimator,
+                 fmt::format("Ego-motion estimator: {} (default {})", enum_choices<EstimatorKind>(),
+                             to_string(defaults.ego.kind)));
+  cmd.add_option("--model", o.model,
+                 fmt::format("Warp model: {} (default {})", enum_choices<WarpModelKind>(), to_string(defaults.ego.model)));
+  cmd.add_option("--features", o.features,
+                 fmt::format("Correspondences: {} (default {})", enum_choices<FeatureKind>(),
+                             to_string(defaults.ego.features.kind)));
   cmd.add_option("--particles", o.particles, "Particle count bounds MIN:MAX for KLD-sampling (default 500:5000)");
   cmd.add_option("--seed", o.seed, "Random seed of the particle filter (default 1)");
   cmd.add_option("--threads", o.threads, "Worker threads (0 = all cores); results do not depend on it");
 }
 
-TrackerConfig TrackerOverrides::apply() const { return apply_app(); }
-
-AppConfig TrackerOverrides::apply_app() const {
-  AppConfig c = load_effective_config(config_file, sets);
-  if (!estimator.empty()) c.ego.kind = parse_estimator_kind(estimator);
-  if (!model.empty()) c.ego.model = parse_warp_model(model);
-  if (!features.empty()) c.ego.features.kind = parse_feature_kind(features);
+Config TrackerOverrides::apply() const {
+  Config c = load();
+  if (!estimator.empty()) c.ego.kind = parse_enum<EstimatorKind>(estimator);
+  if (!model.empty()) c.ego.model = parse_enum<WarpModelKind>(model);
+  if (!features.empty()) c.ego.features.kind = parse_enum<FeatureKind>(features);
   if (!particles.empty()) {
     int lo = 0, hi = 0;
     char colon = 0, extra = 0;
@@ -114,6 +124,6 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
 }
 }  // namespace
 
-nlohmann::json config_to_json(const TrackerConfig& config) { return yaml_to_json(YAML::Load(dump_config_yaml(config))); }
+nlohmann::json config_to_json(const Config& config) { return yaml_to_json(YAML::Load(dump_config_yaml(config))); }
 
 }  // namespace egotrack::cli

@@ -10,33 +10,43 @@
 #include <nlohmann/json.hpp>
 
 #include "egotrack/config.hpp"
-#include "config_file.hpp"
-#include "egotrack/frame.hpp"
+#include "egotrack/io/frame_sequence.hpp"
 
 namespace egotrack::cli {
 
-/// --stride, --first, --last, --resize.
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+/// --stride, --first, --last, --resize, --strict.
 struct SequenceOptions {
   int stride = 1;
   int first = 1;
   int last = 0;
   std::string resize;  ///< "WxH" or empty.
-  [[nodiscard]] FrameSequenceOptions frame_options(bool strict = false) const;
+  bool strict = false;  ///< An unreadable frame is an error.
+  /// The reading options; `force_strict` for commands that never skip a frame.
+  [[nodiscard]] FrameSequenceOptions frame_options(bool force_strict = false) const;
 };
 void add_sequence_options(CLI::App& cmd, SequenceOptions& o);
 
-/// --config, then --estimator, --model, --features, --particles, --seed, --threads on top.
-struct TrackerOverrides {
+/// --config FILE and --set KEY=VALUE: the configuration file and single keys over it.
+struct ConfigOptions {
   std::string config_file;
   std::vector<std::string> sets;  ///< --set KEY=VALUE, applied after the file.
+  /// Defaults, the file over them, then the --set keys; validated.
+  [[nodiscard]] Config load() const;
+};
+/// Registers --config and --set; `example` is the --set example in the help ("filter.n_max=8000").
+void add_config_options(CLI::App& cmd, ConfigOptions& o, const std::string& example = "filter.n_max=8000");
+
+/// --config and --set, then --estimator, --model, --features, --particles, --seed, --threads.
+struct TrackerOverrides : ConfigOptions {
   std::string estimator, model, features, particles;
   long long seed = -1;
   int threads = -1;
   /// The effective configuration: defaults, the config file over them, then the flags given.
   /// Throws ConfigError naming the option or key.
-  [[nodiscard]] TrackerConfig apply() const;
-  /// As apply(), with the sections the tracker does not own (render, detection, eval).
-  [[nodiscard]] AppConfig apply_app() const;
+  [[nodiscard]] Config apply() const;
 };
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o);
 
@@ -45,6 +55,6 @@ cv::Size parse_size(const std::string& text, const std::string& option);
 /// The name of a sequence for output folders: the folder name, or the video's stem.
 std::string sequence_name(const std::filesystem::path& input);
 /// The configuration as JSON (the same keys as the YAML config file).
-nlohmann::json config_to_json(const TrackerConfig& config);
+nlohmann::json config_to_json(const Config& config);
 
 }  // namespace egotrack::cli

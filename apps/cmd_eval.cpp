@@ -14,23 +14,23 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "config_file.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/evaluation.hpp"
-#include "egotrack/io.hpp"
+#include "egotrack/config.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/io/ego_csv.hpp"
+#include "egotrack/io/mot.hpp"
 
 namespace egotrack {
 namespace {
 
+using cli::json;
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 struct EvalArgs {
   std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
   // eval.* from --config / --set; the flags above override them when given.
-  std::string config_file;
-  std::vector<std::string> sets;
+  cli::ConfigOptions config;
   bool has_iou = false, has_omega_b = false, has_omega_g = false, has_classes = false;
   int grid_step = 8;
   bool json = false;
@@ -131,7 +131,7 @@ void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const st
   fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:9.4f} {:7.4f} {:7.4f}  {:8.4f}\n\n", d.gt,
              d.detections, d.tp, d.fp, d.fn, d.precision, d.recall, d.f1, d.mean_iou);
   const auto& s = r.objects;
-  fmt::print("objects (seed 000, omega_b {:.2f}, omega_g {:.2f})\n", o.omega_b, o.omega_g);
+  fmt::print("objects (Thoduka et al., omega_b {:.2f}, omega_g {:.2f})\n", o.omega_b, o.omega_g);
   fmt::print("                           n_gt    n_d   n_tp   n_fn   n_fp  partial     TPR     FNR     FDR\n");
   fmt::print("                         {:6d} {:6d} {:6d} {:6d} {:6d}  {:7d} {:7.4f} {:7.4f} {:7.4f}\n\n", s.n_gt,
              s.n_detections, s.n_tp, s.n_fn, s.n_fp, s.n_partial, s.tpr, s.fnr, s.fdr);
@@ -187,7 +187,7 @@ void run(const EvalArgs& a) {
     if (a.gt.empty()) throw ConfigError("--gt is required with --tracks / --boxes");
     if (a.tracks.empty() == a.boxes.empty()) throw ConfigError("--gt needs exactly one of --tracks and --boxes");
     EvaluationOptions o;
-    static_cast<EvaluationConfig&>(o) = cli::load_effective_config(a.config_file, a.sets).eval;
+    static_cast<EvaluationConfig&>(o) = a.config.load().eval;
     if (a.has_iou) o.iou = a.iou;
     if (a.has_omega_b) o.omega_b = a.omega_b;
     if (a.has_omega_g) o.omega_g = a.omega_g;
@@ -271,9 +271,9 @@ void setup(CLI::App& app) {
   cmd->add_option("--tracks", args->tracks, "Tracks, MOTChallenge text (frame,id,left,top,width,height,conf,-1,-1,-1)");
   cmd->add_option("--boxes", args->boxes, "Detections without ids (like --tracks; MOT metrics are skipped)");
   cmd->add_option("--iou", args->iou, "IoU a match needs (detection scores, CLEAR MOT, IDF1)")->capture_default_str();
-  cmd->add_option("--omega-b", args->omega_b, "Seed 000 TP: overlap > omega_b of the detections' area")
+  cmd->add_option("--omega-b", args->omega_b, "Thoduka et al. TP: overlap > omega_b of the detections' area")
       ->capture_default_str();
-  cmd->add_option("--omega-g", args->omega_g, "Seed 000 TP: overlap > omega_g of the GT box area")
+  cmd->add_option("--omega-g", args->omega_g, "Thoduka et al. TP: overlap > omega_g of the GT box area")
       ->capture_default_str();
   cmd->add_option("--classes", args->classes, "Ground-truth classes to score, comma-separated (others are ignored)")
       ->capture_default_str();
@@ -285,8 +285,7 @@ void setup(CLI::App& app) {
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
   cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
-  cmd->add_option("--config", args->config_file, "YAML configuration: eval.* (see 'egotrack config --dump'); the flags above override it");
-  cmd->add_option("--set", args->sets, "Override one configuration key, e.g. --set eval.iou=0.3 (repeatable)");
+  cli::add_config_options(*cmd, args->config, "eval.iou=0.3");
   cmd->callback([args, cmd] {
     args->has_iou = cmd->count("--iou") > 0;
     args->has_omega_b = cmd->count("--omega-b") > 0;

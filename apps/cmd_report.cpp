@@ -12,15 +12,13 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "egotrack/error.hpp"
-#include "egotrack/report.hpp"
+#include "egotrack/core/error.hpp"
+#include "egotrack/evaluation/report.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
 
 namespace egotrack::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct ReportArgs {
   std::vector<std::string> inputs;
@@ -104,14 +102,17 @@ void setup(CLI::App& app) {
   cmd->add_option("SEQ", a->inputs, "Folders of frames with gt.txt beside them (optionally ego_gt.csv)")->required();
   cmd->add_option("-o,--output", a->out_dir, "Output folder: report.md, plots, <seq>/<method>/ outputs")
       ->capture_default_str();
+  std::string defaults;
+  for (const ReportMethod& m : all_report_methods()) defaults += (defaults.empty() ? "" : ",") + to_string(m);
   cmd->add_option("--methods", a->methods,
-                  "Comma-separated subset of two-pass, three-best, fourier-mellin, fm-threshold, ransac (default all)");
+                  fmt::format("Comma-separated methods: an estimator ({}) with the particle filter, or NAME-threshold "
+                              "with the threshold detector (default {})",
+                              enum_choices<EstimatorKind>(), defaults));
   cmd->add_flag("--skip-missing", a->skip_missing, "Leave out folders without gt.txt (listed on the page) instead of failing");
   cmd->add_option("--iou", a->iou, "IoU a match needs")->capture_default_str();
   cmd->add_option("--grid-step", a->grid_step, "Registration error grid spacing, pixels")->capture_default_str();
   add_sequence_options(*cmd, a->sequence);
-  cmd->add_option("--config", a->overrides.config_file, "YAML configuration (see 'egotrack config --dump')");
-  cmd->add_option("--set", a->overrides.sets, "Override one configuration key, e.g. --set filter.n_max=8000");
+  add_config_options(*cmd, a->overrides);
   cmd->add_option("--model", a->overrides.model, "Warp model of the feature methods (default affine)");
   cmd->add_option("--seed", a->overrides.seed, "Random seed of the particle filter (default 1)");
   cmd->add_option("--threads", a->overrides.threads, "Worker threads (0 = all cores)");

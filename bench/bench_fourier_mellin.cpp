@@ -1,14 +1,14 @@
-// Fourier-Mellin estimator and its phase correlation, ms per frame pair at 320x240 and
-// 640x480, against cv::phaseCorrelate; and the threshold detector (seed 000's pipeline after
-// the compensated difference) per frame. Run: build/bin/bench_fourier_mellin
+// Fourier-Mellin estimator and its phase correlation, ms per frame pair at 320x240 and 640x480,
+// against cv::phaseCorrelate; and Thoduka et al.'s threshold detector (their pipeline after the
+// compensated difference) per frame. Run: build/bin/bench_fourier_mellin
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgproc.hpp>
 
-#include "egotrack/compensation.hpp"
-#include "egotrack/detection.hpp"
-#include "egotrack/fourier_mellin.hpp"
-#include "egotrack/synth.hpp"
+#include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/threshold_detector.hpp"
+#include "egotrack/registration/fourier_mellin.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 
 namespace {
 

@@ -3,18 +3,83 @@
 /// The facade: one of each stage, run per frame. Every stage is usable on its own too.
 
 #include <memory>
+#include <optional>
+#include <string_view>
 #include <vector>
 
-#include "egotrack/config.hpp"
-#include "egotrack/ego_motion.hpp"
-#include "egotrack/types.hpp"
+#include <opencv2/core.hpp>
+
+#include "egotrack/core/camera.hpp"
+#include "egotrack/core/config_keys.hpp"
+#include "egotrack/core/types.hpp"
+#include "egotrack/evidence/config.hpp"
+#include "egotrack/evidence/evidence_model.hpp"
+#include "egotrack/registration/config.hpp"
+#include "egotrack/registration/estimator.hpp"
+#include "egotrack/stereo/config.hpp"
+#include "egotrack/stereo/pipeline.hpp"
+#include "egotrack/tracking/config.hpp"
 
 namespace egotrack {
+
+/// Everything the pipeline runs on: each stage's settings, and how the stages are joined.
+struct TrackerConfig {
+  static constexpr std::string_view key_path = "";
+  EstimatorConfig ego;
+  EvidenceConfig evidence;
+  CompensationConfig compensation;
+  ParticleFilterConfig filter;
+  ClusterConfig cluster;
+  TrackManagerConfig tracks;
+  /// Regions of the previous frame's confirmed tracks, so that a large moving object cannot
+  /// pull the camera's warp onto itself (EgoMotionEstimator::set_excluded_regions). Off by
+  /// default: on DAVIS it helps where the track box is right (car-shadow) and hurts where it
+  /// is too big (scooter-black), docs/tracking.md.
+  bool exclude_tracked = false;
+  double exclude_margin = 0.1;
+  int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
+  DetectionConfig detection;  ///< Thoduka et al.'s threshold detector (the detect path).
+  StereoConfig stereo;        ///< Min & Huang's stereo residual flow (the stereo path).
+};
+
+template <class Keys>
+void describe(Keys& k, TrackerConfig& c) {
+  k.section(c.ego, "ego", "Ego-motion estimation: correspondences and the warp fitted to them.");
+  k.section(c.evidence, "evidence", "Which measurement model the particle filter weighs its particles by.");
+  k.section(c.compensation, "compensation", "Ego-motion-compensated difference image (the difference evidence).");
+  k.section(c.filter, "filter", "Adaptive particle filter (Jung & Sukhatme's Eq. 7-9, KLD-sampling after Fox 2003).");
+  k.section(c.cluster, "cluster", "Clustering of particles into object boxes.");
+  k.section(c.tracks, "tracks", "Track management: association, confirmation, smoothing.");
+  k(c.exclude_tracked, "exclude_tracked", "Take no ego-motion features inside the confirmed tracks of the previous frame.");
+  k(c.exclude_margin, "exclude_margin", "Grow each excluded track box by this share of its size on every side.", share());
+  k(c.threads, "threads", "Worker threads; 0 = all cores. Results do not depend on it.", non_negative());
+  k.section(c.detection, "detection",
+            "Thoduka et al.'s threshold detection over the compensated difference: threshold, edge mask, morphology, "
+            "blobs.");
+  k.section(c.stereo, "stereo",
+            "Min & Huang's stereo-motion fusion: SGBM disparity, mixed flow, visual odometry, residual flow "
+            "(docs/stereo.md).");
+}
+
+/// Throws ConfigError naming the first bad key of any stage.
+void validate(const TrackerConfig& c);
 
 /// Wall time of each stage for one frame, milliseconds.
 struct StageTimes {
   double ego = 0, compensation = 0, filter = 0, clusters = 0, tracks = 0;
   [[nodiscard]] double total() const { return ego + compensation + filter + clusters + tracks; }
+};
+
+/// What a camera rig gives besides the frames; every part is optional.
+struct Sensors {
+  /// The camera's intrinsics K. With `imu`: Jung et al.'s epipolar estimator uses the IMU's
+  /// motion for its fundamental-matrix prior (ego.kind must be epipolar).
+  std::optional<cv::Matx33d> intrinsics;
+  /// Per-frame camera motion (io/imu_log.hpp reads it), for the epipolar prior; needs `intrinsics`.
+  std::vector<ImuSample> imu;
+  /// A rectified right camera: Min & Huang's stereo residual flow becomes the motion evidence
+  /// (Tracker::process(left, right)).
+  std::optional<StereoCalib> stereo;
 };
 
 /// What one call of Tracker::process produced.
@@ -26,44 +91,59 @@ struct TrackerResult {
   std::vector<Particle> particles;
   std::vector<Cluster> clusters;
   std::vector<Track> tracks;            ///< Live tracks (tentative and confirmed) and those ended now.
-  StageTimes times;
+  StageTimes times;                     ///< The stereo path's own stages are in `stereo->times`.
+  /// The stereo path's frame (disparity, odometry, Min & Huang's own boxes); null on the mono
+  /// path. Owned by the Tracker; valid until the next call.
+  const StereoResult* stereo = nullptr;
 
   /// The confirmed tracks of this frame.
   [[nodiscard]] std::vector<Track> confirmed() const;
 };
 
-/// Runs ego-motion estimation, compensation, the adaptive particle filter, clustering and
-/// track management on each frame in turn.
+/// Runs ego-motion estimation, the motion evidence, the adaptive particle filter, clustering
+/// and track management on each frame in turn. Which estimator and which evidence follow from
+/// the configuration and the sensors: the mono path (the compensated frame difference), or
+/// with a stereo calibration Min & Huang's stereo residual flow.
 ///
 /// Preconditions: frames come in order and keep one size. The result for a fixed seed does
 /// not depend on the number of threads.
 class Tracker {
  public:
-  /// Validates the config (ConfigError naming the key) and builds the stages.
-  explicit Tracker(const TrackerConfig& config = {});
-  /// As above, but with an estimator built by the caller (e.g. the epipolar estimator with an
-  /// IMU log and intrinsics, which the config cannot carry). Precondition: `estimator` is not
+  /// Validates the config (ConfigError naming the key) and the sensors (ConfigError: an IMU
+  /// log without intrinsics, or IMU / intrinsics with an estimator other than epipolar), and
+  /// builds the stages.
+  explicit Tracker(const TrackerConfig& config = {}, const Sensors& sensors = {});
+  /// As above, but with an estimator built by the caller. Precondition: `estimator` is not
   /// null; `config.ego` is then ignored.
   Tracker(const TrackerConfig& config, std::unique_ptr<EgoMotionEstimator> estimator);
   ~Tracker();
   Tracker(Tracker&&) noexcept;
   Tracker& operator=(Tracker&&) noexcept;
 
-  /// Processes the next frame. Throws InputError when its size differs from the first frame's.
+  /// Processes the next frame (the mono path). Throws InputError when its size differs from
+  /// the first frame's, ConfigError when the Tracker was built for stereo.
   const TrackerResult& process(const Frame& frame);
 
-  /// Runs the particle filter, clustering and track management on evidence made by the caller
-  /// (e.g. the stereo residual flow, stereo_pipeline.hpp), skipping the tracker's own
-  /// estimator and compensation. `ego_cur_prev` (maps the previous frame to `frame`) carries
-  /// particles and tracks along; the result's `evidence` points to `evidence`, so it must
-  /// outlive the use of the result. Every call is a filter step (result.first is false).
-  /// Throws InputError when the evidence's size differs from the frame's.
+  /// Processes the next rectified stereo pair (the stereo path: Sensors::stereo given).
+  /// Throws ConfigError without a stereo calibration, InputError when the sizes differ.
+  const TrackerResult& process(const Frame& left, const Frame& right);
+
+  /// Runs the particle filter, clustering and track management on evidence made by the caller,
+  /// skipping the tracker's own estimator and evidence. `ego_cur_prev` (maps the previous
+  /// frame to `frame`) carries particles and tracks along; the result's `evidence` points to
+  /// `evidence`, so it must outlive the use of the result. Every call is a filter step
+  /// (result.first is false). Throws InputError when the evidence's size differs from the
+  /// frame's.
   const TrackerResult& process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence);
 
   /// Forgets all state; the next frame is treated as the first.
   void reset();
 
   [[nodiscard]] const TrackerConfig& config() const;
+  /// Whether the Tracker runs the stereo path (process(left, right)).
+  [[nodiscard]] bool stereo() const;
+  /// The estimator's name ("two-pass", ...; "stereo-odometry" on the stereo path).
+  [[nodiscard]] std::string_view estimator_name() const;
 
  private:
   struct Impl;
