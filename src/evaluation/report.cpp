@@ -114,28 +114,19 @@ cv::Scalar method_color(const ReportMethod& method) {
 
 std::optional<ReportSequence> locate_sequence(const fs::path& folder) {
   if (!fs::is_directory(folder)) throw InputError(fmt::format("{}: no such folder", folder.string()));
+  const DatasetInput input = resolve_dataset(folder);
+  if (input.root)
+    throw InputError(fmt::format("{}: a dataset root of {} sequences; give the sequence folders", folder.string(),
+                                 input.sequences.size()));
+  const DatasetSequence& d = input.sequences.front();
+  if (d.gt.empty()) return std::nullopt;
   ReportSequence s;
+  s.name = d.name;
+  s.frames = d.frames;
+  s.gt = d.gt;
+  s.gt_format = d.gt_format;
   fs::path base = folder;
   if (base.filename().empty()) base = base.parent_path();
-  s.name = fs::weakly_canonical(base).filename().string();
-  if (!FrameSequence::list_images(base).empty()) {
-    s.frames = base;
-  } else {
-    for (const char* sub : {"img1", "JPEGImages"}) {
-      if (fs::is_directory(base / sub) && !FrameSequence::list_images(base / sub).empty()) {
-        s.frames = base / sub;
-        break;
-      }
-    }
-  }
-  if (s.frames.empty()) throw InputError(fmt::format("{}: no frames (images) in the folder", base.string()));
-  for (const fs::path& candidate : {s.frames / "gt.txt", base / "gt.txt", base / "gt" / "gt.txt"}) {
-    if (fs::is_regular_file(candidate)) {
-      s.gt = candidate;
-      break;
-    }
-  }
-  if (s.gt.empty()) return std::nullopt;
   for (const fs::path& candidate : {s.gt.parent_path() / "ego_gt.csv", s.frames / "ego_gt.csv", base / "ego_gt.csv"}) {
     if (fs::is_regular_file(candidate)) {
       s.ego_gt = candidate;
@@ -179,7 +170,10 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
                         const ReportProgress& progress) {
   validate(options.evaluation);
   if (options.grid_step < 1) throw ConfigError(fmt::format("--grid-step ({}) must be at least 1", options.grid_step));
-  const auto gt = read_mot(sequence.gt);
+  DatasetSequence gt_source;
+  gt_source.gt = sequence.gt;
+  gt_source.gt_format = sequence.gt_format;
+  const auto gt = read_sequence_ground_truth(gt_source);
   std::vector<WarpSample> truth;
   if (!sequence.ego_gt.empty()) {
     for (const auto& row : read_ego_csv(sequence.ego_gt)) truth.push_back({row.frame, row.warp, true});

@@ -21,6 +21,8 @@ namespace fs = std::filesystem;
 void validate(const FrameSequenceOptions& o) {
   if (o.stride < 1) throw ConfigError(fmt::format("frames.stride ({}) must be >= 1", o.stride));
   if (o.first < 1) throw ConfigError(fmt::format("frames.first ({}) must be >= 1 (frames count from 1)", o.first));
+  if (!(o.fps >= 0.0 && o.fps < 1000.0))
+    throw ConfigError(fmt::format("frames.fps ({}) must be 0 (nominal 30) or in (0, 1000)", o.fps));
   if (o.last != 0 && o.last < o.first)
     throw ConfigError(fmt::format("frames.last ({}) must be 0 (to the end) or >= frames.first ({})", o.last, o.first));
   const bool keep = o.resize.width == 0 && o.resize.height == 0;
@@ -221,6 +223,7 @@ FrameSequence::FrameSequence(const fs::path& input, FrameSequenceOptions options
   auto& d = *impl_;
   d.input = input;
   d.options = options;
+  if (options.fps > 0) d.fps = options.fps;
   std::error_code ec;
   if (input.empty() || !fs::exists(input, ec)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
 

@@ -17,6 +17,7 @@
 
 #include "egotrack/tracker.hpp"
 #include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/ego_csv.hpp"
 #include "egotrack/core/types.hpp"
@@ -64,14 +65,17 @@ inline constexpr ReportMethod ReportMethod::RansacFilter{EstimatorKind::Ransac, 
 struct ReportSequence {
   std::string name;                 ///< Folder name (made unique by the caller if needed).
   std::filesystem::path frames;     ///< Folder of frames.
-  std::filesystem::path gt;         ///< MOTChallenge ground truth.
+  std::filesystem::path gt;         ///< Ground truth (a MOTChallenge file unless gt_format says).
+  GroundTruthFormat gt_format = GroundTruthFormat::Mot;  ///< How `gt` is read (dataset_layout.hpp).
   std::filesystem::path ego_gt;     ///< True ego-motion CSV; empty when there is none.
 };
 
-/// Finds the frames and ground truth of `folder`: frames in the folder itself, else in its
-/// img1/ or JPEGImages/ subfolder (MOTChallenge, DAVIS); gt.txt beside the frames, in the
-/// folder, or in gt/gt.txt; ego_gt.csv beside gt.txt. nullopt when there is no ground truth.
-/// Throws InputError naming the folder when it does not exist or holds no frames.
+/// Finds the frames and ground truth of `folder` by its layout (resolve_dataset): a MOTChallenge
+/// sequence (seqinfo.ini, gt/gt.txt), KITTI's image_02/NNNN (label_02/NNNN.txt), DAVIS's
+/// JPEGImages/480p/SEQ (Annotations/480p/SEQ), or frames in the folder, its img1/ or
+/// JPEGImages/ with gt.txt beside them, in the folder or in gt/gt.txt; ego_gt.csv beside gt.txt.
+/// nullopt when there is no ground truth. Throws InputError naming the folder when it does
+/// not exist, holds no frames, or is a root of several sequences.
 [[nodiscard]] std::optional<ReportSequence> locate_sequence(const std::filesystem::path& folder);
 
 /// What the report runs and how.

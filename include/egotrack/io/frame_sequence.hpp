@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/core/types.hpp"
+#include "egotrack/io/frame_source.hpp"
 
 namespace egotrack {
 
@@ -24,6 +25,7 @@ struct FrameSequenceOptions {
   int last = 0;         ///< Last frame, inclusive; 0 = to the end; else >= first.
   cv::Size resize{};    ///< Resize every frame to this (0x0 = keep the input size).
   bool strict = false;  ///< An unreadable image is an InputError instead of a skipped frame.
+  double fps = 0.0;     ///< Frame rate of a folder of images (MOT's seqinfo.ini); 0 = 30 nominal.
 };
 
 /// Checks options; throws ConfigError naming the key ("frames.stride (0) must be >= 1").
@@ -41,12 +43,12 @@ void validate(const FrameSequenceOptions& options);
   return {box.x * scale.x, box.y * scale.y, box.width * scale.x, box.height * scale.y};
 }
 
-class FrameSequence {
+class FrameSequence final : public FrameSource {
  public:
   /// Opens a folder of images, an image file or a video file. Throws InputError (bad input)
   /// or ConfigError (bad options, or `first` beyond the end of a folder).
   explicit FrameSequence(const std::filesystem::path& input, FrameSequenceOptions options = {});
-  ~FrameSequence();
+  ~FrameSequence() override;
   FrameSequence(FrameSequence&&) noexcept;
   FrameSequence& operator=(FrameSequence&&) noexcept;
 
@@ -57,24 +59,24 @@ class FrameSequence {
   /// (a video decodes straight into them): no fresh memory per frame. Returns false at the
   /// end. Precondition: nobody else holds a shallow copy of frame.color / frame.gray (cv::Mat
   /// shares data) — ping-pong two Frames (prev, cur) and swap them instead.
-  bool next(Frame& frame);
+  bool next(Frame& frame) override;
   /// How many frames it will yield: for a folder the selected images (fewer if some turn out
   /// unreadable); for a video computed from CAP_PROP_FRAME_COUNT (0 when the video does not
   /// say).
-  [[nodiscard]] int size() const;
+  [[nodiscard]] int size() const override;
   [[nodiscard]] bool is_video() const;
   /// The input as given.
   [[nodiscard]] const std::filesystem::path& path() const;
-  /// Frames per second: the video's CAP_PROP_FPS, or 30 (nominal) for images and videos that
-  /// do not say.
-  [[nodiscard]] double fps() const;
+  /// Frames per second: the video's CAP_PROP_FPS, options.fps for images, or 30 (nominal)
+  /// when neither says.
+  [[nodiscard]] double fps() const override;
   /// The size of the input frames before any resize; empty until the first frame is read.
   [[nodiscard]] cv::Size input_size() const;
   /// Factors (x, y) that carry a point of the delivered (resized) frames back to the input's
   /// pixels: (1, 1) without resize or before the first frame.
-  [[nodiscard]] cv::Point2d to_input_scale() const;
+  [[nodiscard]] cv::Point2d to_input_scale() const override;
   /// Where warnings (skipped images, a video shorter than its header said) go.
-  void set_warning_handler(std::function<void(const std::string&)> handler);
+  void set_warning_handler(std::function<void(const std::string&)> handler) override;
 
   /// The image files of a folder (png, jpg, jpeg, ppm, pgm, bmp, tif, tiff, any case; hidden
   /// files and other files ignored), in natural order of their names. Empty when none;
