@@ -3,6 +3,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# highgui only here: the library stays headless; --show's window is the program's (live_view.cpp).
+find_package(OpenCV 4 REQUIRED COMPONENTS highgui)
 
 # apps/main.cpp and the apps/cmd_*.cpp subcommands make the program; every other apps/*.cpp
 # (config files, progress line, signal handling) goes into egotrack_appcore, a static library
@@ -15,7 +17,7 @@ list(FILTER EGOTRACK_APP_SOURCES INCLUDE REGEX "/(main|cmd_[^/]*)\\.cpp$")
 add_library(egotrack_appcore STATIC ${EGOTRACK_APPCORE_SOURCES})
 target_include_directories(egotrack_appcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(egotrack_appcore PUBLIC egotrack::egotrack fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp egotrack_warnings)
+  PRIVATE yaml-cpp opencv_highgui egotrack_warnings)
 
 add_executable(egotrack-cli ${EGOTRACK_APP_SOURCES})
 set_target_properties(egotrack-cli PROPERTIES OUTPUT_NAME egotrack)

@@ -14,9 +14,11 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
+#include "eval_json.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/ego_csv.hpp"
 #include "egotrack/io/mot.hpp"
 
@@ -77,50 +79,6 @@ void parse_frames(const std::string& text, EvaluationOptions& o) {
   if (o.frame_list.empty()) throw ConfigError("--frames ('') must be gt, all or a list like 1-20,40");
 }
 
-json to_json(const DetectionScores& d) {
-  return {{"gt", d.gt},           {"detections", d.detections}, {"tp", d.tp},   {"fp", d.fp},
-          {"fn", d.fn},           {"precision", d.precision},   {"recall", d.recall},
-          {"f1", d.f1},           {"mean_iou", d.mean_iou}};
-}
-
-json to_json(const ObjectScores& s) {
-  return {{"n_gt", s.n_gt}, {"n_detections", s.n_detections}, {"n_tp", s.n_tp}, {"n_fn", s.n_fn},
-          {"n_fp", s.n_fp}, {"n_partial", s.n_partial},       {"tpr", s.tpr},   {"fnr", s.fnr},
-          {"fdr", s.fdr}};
-}
-
-json to_json(const MotScores& m) {
-  return {{"gt", m.gt},
-          {"detections", m.detections},
-          {"matches", m.matches},
-          {"fp", m.fp},
-          {"fn", m.fn},
-          {"id_switches", m.id_switches},
-          {"fragmentations", m.fragmentations},
-          {"gt_ids", m.gt_ids},
-          {"track_ids", m.track_ids},
-          {"mostly_tracked", m.mostly_tracked},
-          {"partially_tracked", m.partially_tracked},
-          {"mostly_lost", m.mostly_lost},
-          {"mota", m.mota},
-          {"motp", m.motp},
-          {"idtp", m.idtp},
-          {"idfp", m.idfp},
-          {"idfn", m.idfn},
-          {"idf1", m.idf1},
-          {"idp", m.idp},
-          {"idr", m.idr}};
-}
-
-json to_json(const RegistrationScores& r) {
-  json frames = json::array();
-  for (const auto& f : r.per_frame) {
-    frames.push_back({{"frame", f.frame}, {"ok", f.ok}, {"mean", f.mean}, {"median", f.median}, {"max", f.max}});
-  }
-  return {{"frames", r.frames}, {"missing", r.missing}, {"not_ok", r.not_ok}, {"mean", r.mean},
-          {"median", r.median}, {"max", r.max},         {"per_frame", frames}};
-}
-
 void print_boxes(const EvaluationReport& r, const EvaluationOptions& o, const std::string& gt_path,
                  const std::string& res_path, bool untracked) {
   fmt::print("ground truth {}  results {}\n", gt_path, res_path);
@@ -176,6 +134,17 @@ std::vector<WarpSample> load_warps(const fs::path& path) {
   return out;
 }
 
+// --gt: a MOTChallenge file, or a sequence folder whose layout defines its ground truth (MOT's
+// gt/gt.txt, KITTI's label_02, DAVIS's masks; dataset_layout.hpp).
+std::vector<BoxRecord> read_gt(const std::string& gt) {
+  if (!fs::is_directory(gt)) return read_mot(gt);
+  const DatasetInput input = resolve_dataset(gt);
+  if (input.root) throw InputError(fmt::format("{}: a dataset root; --gt takes one sequence (or its gt file)", gt));
+  const DatasetSequence& s = input.sequences.front();
+  if (s.gt.empty()) throw InputError(fmt::format("{}: no ground truth in its layout ({})", gt, to_string(s.layout)));
+  return read_sequence_ground_truth(s);
+}
+
 void run(const EvalArgs& a) {
   const bool boxes_mode = !a.gt.empty() || !a.tracks.empty() || !a.boxes.empty();
   const bool ego_mode = !a.gt_ego.empty() || !a.ego.empty();
@@ -199,7 +168,7 @@ void run(const EvalArgs& a) {
     validate(static_cast<const EvaluationConfig&>(o));
     const bool untracked = !a.boxes.empty();
     const std::string& res_path = untracked ? a.boxes : a.tracks;
-    const auto gt = read_mot(a.gt);
+    const auto gt = read_gt(a.gt);
     auto results = read_mot(res_path);
     if (untracked) {
       for (auto& r : results) r.id = -1;  // detections: identities are not scored
@@ -215,31 +184,10 @@ void run(const EvalArgs& a) {
       }
     }();
     if (a.json) {
+      out = cli::evaluation_to_json(report, o, a.per_frame, untracked);
       out["gt_file"] = a.gt;
       out["results_file"] = res_path;
-      out["options"] = {{"iou", o.iou}, {"omega_b", o.omega_b}, {"omega_g", o.omega_g}, {"classes", o.classes},
-                        {"frames", a.frames}};
-      out["frames"] = report.frames;
-      out["ignored_gt"] = report.ignored_gt;
-      out["ignored_results"] = report.ignored_results;
-      out["results_outside"] = report.results_outside;
-      out["detection"] = to_json(report.detection);
-      out["objects"] = to_json(report.objects);
-      if (report.mot.computed) {
-        out["mot"] = to_json(report.mot);
-      } else {
-        out["mot"] = nullptr;
-        out["mot_note"] = untracked ? "--boxes: detections without ids, MOT metrics skipped"
-                                    : "some results have id -1, MOT metrics skipped";
-      }
-      if (a.per_frame) {
-        json rows = json::array();
-        for (const auto& f : report.per_frame) {
-          rows.push_back({{"frame", f.frame}, {"gt", f.gt}, {"detections", f.detections}, {"tp", f.tp},
-                          {"fp", f.fp}, {"fn", f.fn}, {"id_switches", f.id_switches}});
-        }
-        out["per_frame"] = rows;
-      }
+      out["options"]["frames"] = a.frames;
     } else {
       print_boxes(report, o, a.gt, res_path, untracked);
       if (a.per_frame) print_frames(report);
@@ -253,7 +201,7 @@ void run(const EvalArgs& a) {
     const auto est = load_warps(a.ego);
     const auto reg = registration_error(truth, est, size, a.grid_step);
     if (a.json) {
-      out["registration"] = to_json(reg);
+      out["registration"] = cli::to_json(reg);
       out["registration"]["size"] = {size.width, size.height};
       out["registration"]["grid_step"] = a.grid_step;
     } else {
@@ -267,7 +215,8 @@ void run(const EvalArgs& a) {
 void setup(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   auto* cmd = app.add_subcommand("eval", "Score tracks/detections against ground truth, or ego-motion against true warps");
-  cmd->add_option("--gt", args->gt, "Ground truth, MOTChallenge text (frame,id,left,top,width,height,conf,class,...)");
+  cmd->add_option("--gt", args->gt, "Ground truth: MOTChallenge text (frame,id,left,top,width,height,conf,class,...), or a sequence folder "
+                 "whose layout has it (MOT gt/gt.txt, KITTI label_02, DAVIS Annotations)");
   cmd->add_option("--tracks", args->tracks, "Tracks, MOTChallenge text (frame,id,left,top,width,height,conf,-1,-1,-1)");
   cmd->add_option("--boxes", args->boxes, "Detections without ids (like --tracks; MOT metrics are skipped)");
   cmd->add_option("--iou", args->iou, "IoU a match needs (detection scores, CLEAR MOT, IDF1)")->capture_default_str();

@@ -10,19 +10,25 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "cli.hpp"
 #include "cli_common.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/statistics.hpp"
 #include "egotrack/core/timing.hpp"
 #include "egotrack/io/atomic_file.hpp"
 #include "egotrack/io/calibration.hpp"
+#include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/io/frame_source.hpp"
 #include "egotrack/io/imu_log.hpp"
 #include "egotrack/tracker.hpp"
+#include "live_view.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
+#include "track_inputs.hpp"
 #include "track_outputs.hpp"
 
 namespace egotrack::cli {
@@ -40,6 +46,11 @@ struct TrackOptions {
   std::string stereo_boxes, stereo_motion;
   bool panels = false;
   bool no_video = false;
+  std::string camera;            // --camera: a camera index or device instead of INPUT
+  bool live = false;             // --live: play a video file through the live path
+  bool show = false;             // --show: a window with the overlay
+  double timeout = 10.0;         // --timeout: bounded waits of live inputs, seconds
+  std::string shard;             // --shard I/N
   SequenceOptions sequence;
   TrackerOverrides overrides;
   RenderConfig render;
@@ -114,13 +125,32 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
   return sensors;
 }
 
-/// Runs one sequence; returns its summary (also written to plan.summary).
-json run_sequence(const TrackOptions& o, const Config& config, const fs::path& input, const OutputPlan& plan,
-                  const std::string& name) {
-  FrameSequence frames(input, o.sequence.frame_options());
+/// Latency (capture to written result) and drops of a live input, for the progress line and
+/// summary.json.
+struct LiveStats {
+  std::vector<double> latency_ms;
+  [[nodiscard]] std::string note(const SourceStats& s) const {
+    return fmt::format("dropped {}  latency {:.0f} ms", s.dropped, latency_ms.empty() ? 0.0 : latency_ms.back());
+  }
+  [[nodiscard]] json to_json(const SourceStats& s) const {
+    const SampleSummary l = summarize(latency_ms);
+    return {{"captured", s.captured}, {"dropped", s.dropped},
+            {"latency_ms", {{"mean", l.mean}, {"median", l.median}, {"max", l.max}}}};
+  }
+};
+
+/// Runs one sequence (`spec`: its frames, or a live input); returns its summary (also written
+/// to plan.summary).
+json run_sequence(const TrackOptions& o, const Config& config, const std::string& spec, const DatasetSequence& seq,
+                  const OutputPlan& plan, bool live) {
+  const std::string& name = seq.name;
+  FrameSequenceOptions frame_options = o.sequence.frame_options();
+  frame_options.fps = seq.fps;
+  const std::unique_ptr<FrameSource> source = make_frame_source(spec, frame_options, live, o.timeout);
+  FrameSource& frames = *source;
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
-  if (frames.size() < 2) {
-    throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
+  if (!live && frames.size() < 2) {
+    throw InputError(fmt::format("{}: needs at least two frames, found {}", spec, frames.size()));
   }
   if (!plan.dir.empty()) fs::create_directories(plan.dir);
 
@@ -134,21 +164,27 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
-                                   input.string(), frames.size()));
+                                   spec, frames.size()));
     }
   }
 
   RenderConfig render_config = config.render;
   render_config.panels = render_config.panels || o.panels;
   TrackOutputs outputs(plan, render_config, frames.fps() > 0 ? frames.fps() : 10.0);
+  std::optional<LiveView> view;
+  if (o.show) view.emplace(name, render_config);
 
   Progress progress(name, frames.size(), !global_options().quiet);
   const auto start = Clock::now();
   StageStats stats;
+  LiveStats live_stats;
   int processed = 0, ego_failures = 0;
   double fps_smoothed = 0.0;
-  bool interrupted = false;
-  while (auto frame = frames.next()) {
+  bool interrupted = false, quit = false;
+  // Two frames in turn: the tracker keeps the previous one (shallow), the source fills the other.
+  Frame buffers[2];
+  for (int k = 0; frames.next(buffers[k]); k ^= 1) {
+    const Frame* frame = &buffers[k];
     const auto t_frame = Clock::now();
     const TrackerResult* result = nullptr;
     if (right_frames) {
@@ -161,17 +197,28 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
       result = &tracker.process(*frame);
     }
     const TrackerResult& r = *result;
+    if (processed == 0 && !seq.size.empty() && frame_options.resize.empty() && frame->size() != seq.size) {
+      throw InputError(fmt::format("{}: frame size {}x{} differs from {}x{} of the sequence's seqinfo.ini",
+                                   frame->source, frame->size().width, frame->size().height, seq.size.width,
+                                   seq.size.height));
+    }
     ++processed;
     stats.add(r);
     if (!r.first && !r.ego.ok) ++ego_failures;
     outputs.write(*frame, r, frames.to_input_scale(), fps_smoothed);
+    if (view && !view->show(*frame, r, fps_smoothed)) quit = true;
     const double ms = ms_since(t_frame);
     const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
     fps_smoothed = fps_smoothed == 0.0 ? fps_now : 0.9 * fps_smoothed + 0.1 * fps_now;
-    progress.update(processed);
-    if (StopRequest::requested()) {
-      interrupted = true;
-      spdlog::warn("{}: interrupted after frame {}; closing outputs", name, r.frame);
+    if (frames.live()) {
+      live_stats.latency_ms.push_back(ms_since(frames.captured_at()));
+      progress.update(processed, live_stats.note(frames.stats()));
+    } else {
+      progress.update(processed);
+    }
+    if (quit || StopRequest::requested()) {
+      interrupted = !quit;
+      spdlog::warn("{}: {} after frame {}; closing outputs", name, quit ? "quit" : "interrupted", r.frame);
       break;
     }
   }
@@ -179,7 +226,8 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   const double seconds = ms_since(start) / 1000.0;
 
   json summary{{"sequence", name},
-               {"input", input.string()},
+               {"input", spec},
+               {"layout", to_string(seq.layout)},
                {"frames", processed},
                {"seconds", seconds},
                {"fps", seconds > 0 ? processed / seconds : 0.0},
@@ -190,6 +238,10 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
                {"interrupted", interrupted},
                {"outputs", outputs.close()},
                {"config", config_to_json(config)}};
+  if (frames.live()) {
+    summary["live"] = live_stats.to_json(frames.stats());
+    summary["dropped"] = frames.stats().dropped;
+  }
   if (!plan.summary.empty()) {
     AtomicFile out(plan.summary);
     out.stream() << summary.dump(2) << '\n';
@@ -198,60 +250,77 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   return summary;
 }
 
+/// The sequences to run: the live input, the one sequence, or the shard's share of a dataset
+/// root's sequences (any layout).
+std::vector<DatasetSequence> choose_sequences(const TrackOptions& o, const std::string& spec, bool live,
+                                              bool& dataset) {
+  const Shard shard = o.shard.empty() ? Shard{} : parse_shard(o.shard);
+  dataset = false;
+  if (live) {
+    if (!o.shard.empty()) throw ConfigError("--shard takes a dataset root, not a live input");
+    DatasetSequence s;
+    s.name = live_input_kind(spec).empty() ? sequence_name(spec) : fmt::format("{}{}", live_input_kind(spec),
+                                                                               live_input_kind(spec) == "camera" ? spec : "");
+    s.frames = spec;
+    return {s};
+  }
+  const fs::path input(spec);
+  if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
+  DatasetInput d = resolve_dataset(input);
+  dataset = d.root;
+  if (!o.shard.empty() && !dataset)
+    throw ConfigError(fmt::format("--shard takes a dataset root; {} is one sequence", input.string()));
+  return select_shard(d.sequences, shard);
+}
+
 void run_track(const TrackOptions& o) {
   StopRequest::install();
   Config app_config = o.overrides.apply();
   const bool with_stereo = stereo_requested(o, app_config);
-  const fs::path input(o.input);
-  if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
+  if (o.camera.empty() == o.input.empty()) throw ConfigError("track: give INPUT or --camera, not both");
+  const std::string spec = o.camera.empty() ? o.input : o.camera;
+  if (!o.camera.empty() && live_input_kind(o.camera) != "camera" && live_input_kind(o.camera) != "device")
+    throw ConfigError(fmt::format("--camera ({}) must be a camera index (0) or a device (/dev/video0)", o.camera));
+  const bool live = o.live || !live_input_kind(spec).empty();
+  // OpenCV's backends log every probe of a missing camera ("[ WARN:0@0.06] ... can't open
+  // camera by index") around our own one-line error; with -v they are shown.
+  if (live && global_options().verbosity == 0)
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   if (with_stereo) {
+    if (live) throw ConfigError("--right takes a recorded sequence, not a live input");
     (void)read_stereo_calib(o.stereo_calib);  // a missing or unparsable file fails before any output
     if (!fs::exists(o.right)) throw InputError(fmt::format("{}: no such file or folder (--right)", o.right));
   }
+  if (o.show) check_display();
 
-  const bool dataset = fs::is_directory(input) && FrameSequence::is_dataset_root(input);
+  bool dataset = false;
+  const std::vector<DatasetSequence> sequences = choose_sequences(o, spec, live, dataset);
   if (dataset && with_stereo) throw ConfigError("--right takes one sequence, not a dataset root");
-  std::vector<std::pair<std::string, fs::path>> sequences;
-  if (dataset) {
-    for (const auto& entry : fs::directory_iterator(input)) {
-      const auto name = entry.path().filename().string();
-      if (!entry.is_directory() || name.empty() || name[0] == '.') continue;
-      if (FrameSequence::list_images(entry.path()).empty()) continue;
-      sequences.emplace_back(name, entry.path());
-    }
-    std::sort(sequences.begin(), sequences.end());
-  } else {
-    sequences.emplace_back(sequence_name(input), input);
-  }
 
   json combined = json::array();
-  for (const auto& [name, path] : sequences) {
-    const OutputPlan plan = plan_outputs(o, input, dataset, name);
-    const json s = run_sequence(o, app_config, path, plan, name);
+  for (const auto& seq : sequences) {
+    const OutputPlan plan = plan_outputs(o, spec, dataset, seq.name);
+    const json s = run_sequence(o, app_config, live ? spec : seq.frames.string(), seq, plan, live);
     combined.push_back(s);
-    fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}\n", name, s["frames"].get<int>(),
+    fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}{}\n", seq.name, s["frames"].get<int>(),
                s["seconds"].get<double>(), s["fps"].get<double>(), s["tracks"].get<std::size_t>(),
+               s.contains("dropped") ? fmt::format(", {} dropped", s["dropped"].get<long long>()) : "",
                plan.dir.empty() ? "" : " -> " + plan.dir.string(), s["interrupted"].get<bool>() ? " (interrupted)" : "");
     if (StopRequest::requested()) break;
   }
   if (dataset) {
     const fs::path root = o.out_dir.empty() ? fs::path("out") : fs::path(o.out_dir);
     fs::create_directories(root);
-    json summary{{"input", input.string()}, {"sequences", combined}};
-    int frames = 0;
-    double seconds = 0;
-    for (const auto& s : combined) {
-      frames += s["frames"].get<int>();
-      seconds += s["seconds"].get<double>();
-    }
-    summary["frames"] = frames;
-    summary["seconds"] = seconds;
-    summary["fps"] = seconds > 0 ? frames / seconds : 0.0;
-    AtomicFile out(root / "summary.json");
+    const json summary = combine_summaries(spec, combined);
+    // Each shard writes its own summary, so shards sharing -o never overwrite each other's.
+    const Shard shard = o.shard.empty() ? Shard{} : parse_shard(o.shard);
+    const fs::path file =
+        root / (shard.sharded() ? fmt::format("summary.shard-{}-of-{}.json", shard.index, shard.count) : "summary.json");
+    AtomicFile out(file);
     out.stream() << summary.dump(2) << '\n';
     out.commit();
-    fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), frames,
-               seconds > 0 ? frames / seconds : 0.0, (root / "summary.json").string());
+    fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), summary["frames"].get<long long>(),
+               summary["fps"].get<double>(), file.string());
   }
 }
 
@@ -259,8 +328,18 @@ void setup(CLI::App& app) {
   auto o = std::make_shared<TrackOptions>();
   auto* cmd = app.add_subcommand("track", "Track independently moving objects in a sequence, a video or a dataset root");
   cmd->add_option("INPUT", o->input,
-                  "Folder of frames, video file, or dataset root holding one folder of frames per sequence")
-      ->required();
+                  "Folder of frames, video file, dataset root (plain, MOTChallenge, KITTI, DAVIS, PARSE-27k), camera "
+                  "index, /dev/videoN, RTSP/HTTP URL or GStreamer pipeline");
+  cmd->add_option("--camera", o->camera, "Read a live camera: an index (0) or a device (/dev/video0)");
+  cmd->add_flag("--live", o->live,
+                "Play a video file through the live path at its frame rate (a stand-in camera: frames that arrive "
+                "while one is processed are dropped)");
+  cmd->add_flag("--show", o->show, "Open a window with the overlay (space pauses, q quits and writes the outputs)");
+  cmd->add_option("--timeout", o->timeout, "Longest wait for a live input to open or send a frame, seconds")
+      ->capture_default_str();
+  cmd->add_option("--shard", o->shard,
+                  "Run the I-th (0-based) of N equal shares of a dataset root's sequences, e.g. "
+                  "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT");
   cmd->add_option("-o,--output", o->out_dir,
                   "Output folder (default out/<input name>/; for a dataset root, DIR/<sequence>/)");
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");

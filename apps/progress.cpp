@@ -121,6 +121,11 @@ void Progress::update(int done) {
   draw_locked();
 }
 
+void Progress::update(int done, std::string_view note) {
+  note_.assign(note);
+  update(done);
+}
+
 void Progress::finish() {
   if (finished_) return;
   finished_ = true;
@@ -139,6 +144,7 @@ void Progress::draw_locked() {
   const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
   buffer_.assign(1, '\r');
   append_line(buffer_, label_, done_, total_, elapsed);
+  if (!note_.empty()) (buffer_ += "  ") += note_;
   const std::size_t width = buffer_.size() - 1;
   if (width < width_) buffer_.append(width_ - width, ' ');  // blank what the last line left
   width_ = width;

@@ -41,6 +41,8 @@ class Progress {
 
   /// `done` items are complete. Cheap when nothing is drawn (one clock read).
   void update(int done);
+  /// As update(done), with `note` after the rate (a live input's "dropped 3  latency 41 ms").
+  void update(int done, std::string_view note);
   /// Draws the final state and ends the line with '\n' (when anything was drawn). Idempotent.
   void finish();
 
@@ -68,6 +70,7 @@ class Progress {
   bool drawn_ = false;
   std::size_t width_ = 0;  // length of the line on screen, to blank leftovers
   std::string buffer_;     // reused for every draw
+  std::string note_;       // shown after the rate
 };
 
 }  // namespace egotrack::cli
