@@ -12,6 +12,7 @@ endif()
 option(EGOTRACK_BUILD_APP "Build the egotrack command-line program" ON)
 option(EGOTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EGOTRACK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(EGOTRACK_BUILD_PYTHON "Build the Python module when pybind11 is found" ON)
 option(EGOTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 include(GNUInstallDirs)
@@ -57,6 +58,23 @@ if(EGOTRACK_BUILD_TESTS)
 endif()
 if(EGOTRACK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+# The Python module (python/): built when pybind11 is there, into build/python/. Not in the
+# sanitizer build, whose runtime would have to be preloaded into the interpreter.
+if(EGOTRACK_BUILD_PYTHON AND NOT EGOTRACK_SANITIZE)
+  # Debian's interpreter, where python3-numpy and python3-pytest are and where `cmake --install`
+  # puts the module; a pyenv or venv python3 earlier on PATH would be found first otherwise.
+  # -DPython3_EXECUTABLE=... picks another.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "egotrack: pybind11 or Python 3 not found, no Python module (apt-get install pybind11-dev python3-pybind11)")
+  endif()
 endif()
 
 # Install with an exported package config: find_package(egotrack CONFIG REQUIRED).
