@@ -92,7 +92,8 @@ TEST(CliInputs, MotRootShardsUnionEqualsTheUnshardedRun) {
     r = capture(cli() + " -q track " + root.string() + " --no-video --shard " + shard + " -o " +
                 (base / "shards").string());
     ASSERT_EQ(r.status, 0) << shard << ": " << r.text;
-    shard_summaries += " " + (base / "shards" / ("summary.shard-" + std::to_string(i) + "-of-3.json")).string();
+    shard_summaries += ' ';  // (not " " + path: GCC 12 warns falsely, -Wrestrict)
+    shard_summaries += (base / "shards" / ("summary.shard-" + std::to_string(i) + "-of-3.json")).string();
   }
   merged = outputs(base / "shards");
   EXPECT_EQ(merged, all) << "the shards' outputs differ from the unsharded run's";
