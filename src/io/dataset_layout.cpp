@@ -129,11 +129,17 @@ DatasetSequence mot_sequence(const fs::path& dir) {
   return s;
 }
 
-DatasetSequence kitti_sequence(const fs::path& frames, const fs::path& labels_dir) {
+/// A sequence of `layout` whose frames are `frames`, named after its folder.
+DatasetSequence frames_of(DatasetLayout layout, const fs::path& frames) {
   DatasetSequence s;
-  s.layout = DatasetLayout::Kitti;
+  s.layout = layout;
   s.name = folder_name(frames);
   s.frames = frames;
+  return s;
+}
+
+DatasetSequence kitti_sequence(const fs::path& frames, const fs::path& labels_dir) {
+  DatasetSequence s = frames_of(DatasetLayout::Kitti, frames);
   s.gt = first_file({labels_dir / (s.name + ".txt")});
   if (!s.gt.empty()) s.gt_format = GroundTruthFormat::KittiLabels;
   s.fps = 10.0;  // KITTI's cameras run at 10 Hz
@@ -141,10 +147,7 @@ DatasetSequence kitti_sequence(const fs::path& frames, const fs::path& labels_di
 }
 
 DatasetSequence davis_sequence(const fs::path& frames, const fs::path& annotations_dir) {
-  DatasetSequence s;
-  s.layout = DatasetLayout::Davis;
-  s.name = folder_name(frames);
-  s.frames = frames;
+  DatasetSequence s = frames_of(DatasetLayout::Davis, frames);
   const fs::path masks = annotations_dir / s.name;
   if (has_images(masks)) {
     s.gt = masks;
@@ -239,11 +242,7 @@ DatasetInput resolve_dataset(const fs::path& path) {
   if (fs::is_directory(path / "sequences", ec) &&
       (fs::is_regular_file(path / "annotations.sqlite3", ec) || !subfolders(path / "sequences").empty())) {
     return root_of(DatasetLayout::Parse, each_with_images(path / "sequences", [](const fs::path& d) {
-                     DatasetSequence s;
-                     s.layout = DatasetLayout::Parse;
-                     s.name = folder_name(d);
-                     s.frames = d;
-                     return s;
+                     return frames_of(DatasetLayout::Parse, d);
                    }));
   }
   if (fs::is_directory(path / "image_02", ec)) {

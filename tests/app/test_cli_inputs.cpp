@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <fstream>
-#include <sstream>
 
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -22,17 +21,11 @@
 using namespace egotrack;
 namespace fs = std::filesystem;
 using test::capture;
+using test::read_file;
 
 namespace {
 
 std::string cli() { return test::cli().string(); }
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 SynthSequence synth(int frames, unsigned seed, cv::Size size = {128, 96}) {
   SynthConfig c;

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <sys/wait.h>
@@ -28,6 +30,12 @@ inline std::filesystem::path scratch(const std::string& name) {
   std::filesystem::create_directories(p);
   return p;
 }
+/// A file's bytes ("" when it cannot be read).
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
 /// Runs a shell command, returns its exit status (not the raw wait status).
 inline int run(const std::string& command) {
   const int status = std::system(command.c_str());
