@@ -1,6 +1,7 @@
 #include "cli_common.hpp"
 
 #include <cstdio>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -63,24 +64,46 @@ void add_tracker_options(CLI::App& cmd, TrackerOverrides& o) {
   cmd.add_option("--threads", o.threads, "Worker threads (0 = all cores); results do not depend on it");
 }
 
+void add_key_option(CLI::App& cmd, TrackerOverrides& o, const std::string& flag, const std::string& key,
+                    const std::string& help) {
+  cmd.add_option_function<std::string>(
+      flag, [&o, flag, key](const std::string& text) { o.keyed.push_back({flag, key, text}); }, help);
+}
+
 Config TrackerOverrides::apply() const {
-  Config c = load();
-  if (!estimator.empty()) c.ego.kind = parse_enum<EstimatorKind>(estimator);
-  if (!model.empty()) c.ego.model = parse_enum<WarpModelKind>(model);
-  if (!features.empty()) c.ego.features.kind = parse_enum<FeatureKind>(features);
+  // Each flag names its key; the flags go after --set, as items of the same codec.
+  std::vector<std::pair<std::string, std::string>> flags;  // "--seed (filter.seed)", KEY=VALUE
+  const auto flag = [&](const char* name, const char* key, const std::string& text) {
+    if (!text.empty()) flags.emplace_back(fmt::format("{} ({})", name, key), fmt::format("{}={}", key, text));
+  };
+  flag("--estimator", "ego.kind", estimator);
+  flag("--model", "ego.model", model);
+  flag("--features", "ego.features.kind", features);
   if (!particles.empty()) {
-    int lo = 0, hi = 0;
-    char colon = 0, extra = 0;
-    if (std::sscanf(particles.c_str(), "%d%c%d%c", &lo, &colon, &hi, &extra) != 3 || colon != ':') {
+    const auto colon = particles.find(':');
+    if (colon == std::string::npos || colon == 0 || colon + 1 == particles.size()) {
       throw ConfigError(fmt::format("--particles ({}) must be MIN:MAX, e.g. 500:5000", particles));
     }
-    c.filter.n_min = lo;
-    c.filter.n_max = hi;
+    flag("--particles", "filter.n_min", particles.substr(0, colon));
+    flag("--particles", "filter.n_max", particles.substr(colon + 1));
   }
-  if (seed >= 0) c.filter.seed = static_cast<unsigned>(seed);
-  if (threads >= 0) c.threads = threads;
-  validate(c);
-  return c;
+  flag("--seed", "filter.seed", seed);
+  flag("--threads", "threads", threads);
+  for (const auto& k : keyed) flag(k.flag.c_str(), k.key.c_str(), k.text);
+  std::vector<std::string> items = sets;
+  for (const auto& f : flags) items.push_back(f.second);
+  try {
+    return load_effective_config(config_file, items);
+  } catch (const ConfigError& e) {
+    // Name the flag when one of them set the bad key.
+    for (const auto& [name, item] : flags) {
+      if (item.rfind(e.key() + "=", 0) != 0) continue;
+      std::string_view what = e.what();
+      if (what.rfind("--set: ", 0) == 0) what.remove_prefix(7);  // the flag, not --set, gave it
+      throw ConfigError(fmt::format("{}: {}", name, what), e.key());
+    }
+    throw;
+  }
 }
 
 std::string sequence_name(const std::filesystem::path& input) {

@@ -40,14 +40,23 @@ struct ConfigOptions {
 void add_config_options(CLI::App& cmd, ConfigOptions& o, const std::string& example = "filter.n_max=8000");
 
 /// --config and --set, then --estimator, --model, --features, --particles, --seed, --threads.
+/// Each flag given becomes a KEY=VALUE item after the --set ones, so a flag is parsed and
+/// bounded exactly as its key is ("--seed -5" fails as "--set filter.seed=-5" does).
 struct TrackerOverrides : ConfigOptions {
-  std::string estimator, model, features, particles;
-  long long seed = -1;
-  int threads = -1;
+  std::string estimator, model, features, particles, seed, threads;
+  /// A flag of one command that sets one key (detect's --threshold), with the text given.
+  struct KeyedFlag {
+    std::string flag, key, text;
+  };
+  std::vector<KeyedFlag> keyed;
   /// The effective configuration: defaults, the config file over them, then the flags given.
-  /// Throws ConfigError naming the option or key.
+  /// Throws ConfigError naming the option and its key.
   [[nodiscard]] Config apply() const;
 };
+/// Registers an option that sets `key` (e.g. detect's --threshold for detection.threshold):
+/// its text goes through the same parsing and bounds as --set KEY=VALUE.
+void add_key_option(CLI::App& cmd, TrackerOverrides& o, const std::string& flag, const std::string& key,
+                    const std::string& help);
 void add_tracker_options(CLI::App& cmd, TrackerOverrides& o);
 
 /// Parses "WxH" (e.g. "320x240"); ConfigError naming `option` otherwise.

@@ -51,9 +51,10 @@ struct BenchFrames {
 BenchFrames load_frames(const BenchOptions& o) {
   BenchFrames out;
   const cv::Size size = parse_size(o.size, "--size");
+  if (o.frames < 2) throw ConfigError(fmt::format("--frames ({}) must be at least 2", o.frames));
   if (o.input.empty()) {
     SynthConfig c;
-    c.frames = std::max(2, o.frames);
+    c.frames = o.frames;
     c.size = size;
     c.objects = 3;
     c.camera = CameraMotion::Mixed;

@@ -31,8 +31,6 @@ struct DetectOptions {
   std::string ego;
   SequenceOptions sequence;
   TrackerOverrides overrides;
-  double threshold = -1;  // < 0: from the config
-  int min_pixels = -1;
   std::string edge_source;
   bool no_edge_mask = false;
 };
@@ -44,8 +42,6 @@ void run_detect(const DetectOptions& o) {
   if (overrides.estimator.empty() && overrides.config_file.empty()) overrides.estimator = "fourier-mellin";
   Config config = overrides.apply();
   // detection.* from --config / --set, then the flags.
-  if (o.threshold >= 0) config.detection.threshold = o.threshold;
-  if (o.min_pixels >= 0) config.detection.min_pixels = o.min_pixels;
   if (!o.edge_source.empty()) config.detection.edge_source = parse_enum<EdgeMaskSource>(o.edge_source);
   if (o.no_edge_mask) config.detection.edge_mask = false;
 
@@ -115,11 +111,12 @@ void setup(CLI::App& app) {
   cmd->add_option("INPUT", o->input, "Folder of frames or video file")->required();
   cmd->add_option("--boxes", o->boxes, "Write the detections (MOTChallenge, id -1) here")->capture_default_str();
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
-  cmd->add_option("--threshold", o->threshold,
-                  "Lowest threshold on the compensated difference, in (0, 1) (default: detection.threshold, 0.06)");
+  add_key_option(*cmd, o->overrides, "--threshold", "detection.threshold",
+                 "Lowest threshold on the compensated difference, in (0, 1) (default: detection.threshold, 0.06)");
   cmd->add_option("--edge-source", o->edge_source, "Where straight edges are found: threshold (default) or frame");
   cmd->add_flag("--no-edge-mask", o->no_edge_mask, "Do not mask straight edges out of the difference");
-  cmd->add_option("--min-pixels", o->min_pixels, "Drop blobs with fewer foreground pixels (default 40)");
+  add_key_option(*cmd, o->overrides, "--min-pixels", "detection.min_pixels",
+                 "Drop blobs with fewer foreground pixels (default 40)");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->footer("The estimator defaults to fourier-mellin (Thoduka et al.'s registration) unless --estimator or "

@@ -7,12 +7,13 @@
 
 #include "egotrack/core/warp.hpp"
 #include "registration/failed_motion.hpp"
+#include "registration/fit_checks.hpp"
 
 namespace egotrack {
 
 CorrespondenceEstimator::CorrespondenceEstimator(const FeatureConfig& features, WarpModelKind model,
                                                  int min_correspondences)
-    : finder_(features), model_(model), min_correspondences_(min_correspondences) {}
+    : finder_(features), model_(model), min_correspondences_(min_correspondences), checks_(fit_checks(features, model)) {}
 
 CorrespondenceEstimator::CorrespondenceEstimator(const EstimatorConfig& config)
     : CorrespondenceEstimator((validate(config), config.features), config.model,
@@ -32,6 +33,12 @@ EgoMotion CorrespondenceEstimator::estimate(const Frame& prev, const Frame& cur)
                         static_cast<int>(c.size()));
     } else {
       e = fit(c, cur.size());
+      if (e.ok) {
+        if (auto why = implausible_fit(e, checks_)) {
+          e.ok = false;
+          e.message = std::move(*why);
+        }
+      }
     }
     e.features = c.features;
   }

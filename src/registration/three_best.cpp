@@ -64,7 +64,6 @@ EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, c
         e.warp = *w;
         e.ok = true;
         e.matches = n;
-        e.inliers = 3;
         double ss = 0;
         int agree = 0;
         for (int t = 0; t < n; ++t) {
@@ -72,6 +71,9 @@ EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, c
           const double r2 = d.x * d.x + d.y * d.y;
           if (r2 < agree_px * agree_px) ss += r2, ++agree;
         }
+        // The matches that agree with the triple are its support (the three themselves among
+        // them), so the fit checks see how many correspondences back it, not just three.
+        e.inliers = agree;
         e.rms = agree ? std::sqrt(ss / agree) : 0.0;
         e.confidence = static_cast<double>(agree) / n;
         return e;

@@ -112,7 +112,18 @@ std::string other_value(const ConfigKey& k, const std::string& current) {
     case ValueKind::Unsigned: return std::to_string(std::stoll(current) + 2);  // +2 keeps odd sizes odd
     case ValueKind::Number: {
       const double v = std::stod(current);
-      return fmt::format("{}", v == 0.0 ? 0.25 : v * 0.5);  // halving keeps shares and bounds valid
+      if (v != 0.0) return fmt::format("{}", v * 0.5);  // halving keeps shares and bounds valid
+      // 0 is often "off" beside a range that starts higher (descriptor_size: 0 or [1, 128]).
+      for (const char* candidate : {"0.25", "1"}) {
+        Config probe;
+        try {
+          set_config_value(probe, k.key, candidate);
+          validate(probe);
+          return candidate;
+        } catch (const ConfigError&) {
+        }
+      }
+      return "0.25";
     }
     case ValueKind::Boolean: return current == "true" ? "false" : "true";
     case ValueKind::Choice:

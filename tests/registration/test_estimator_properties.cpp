@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include <fmt/format.h>
+
 #include "egotrack/core/warp.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "registration_images.hpp"
@@ -64,6 +66,31 @@ TEST_P(EstimatorProperties, ABlankFrameIsAFailureNotAnException) {
   ASSERT_NO_THROW(m = make()->estimate(blank, blank2));
   EXPECT_FALSE(m.ok);
   EXPECT_FALSE(m.message.empty());
+}
+
+TEST_P(EstimatorProperties, UnrelatedNoiseFramesAreNotOk) {
+  // Independent pure noise in every frame: no warp relates them, so no estimate may be ok
+  // (issue 18: an exact fit of the model's minimal sample, rms 1e-14, was reported ok).
+  if (GetParam() == EstimatorKind::FourierMellin) {
+    GTEST_SKIP() << "Fourier-Mellin has no correspondences to check; its self-checks are issue 15's";
+  }
+  cv::RNG rng(18);
+  auto noise = [&rng](int index) {
+    cv::Mat m(120, 160, CV_8UC1);
+    rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    return test::make_frame(m, index);
+  };
+  auto estimator = make();
+  Frame prev = noise(1);
+  int ok = 0;
+  std::string last;
+  for (int i = 2; i <= 20; ++i) {
+    Frame cur = noise(i);
+    const EgoMotion m = estimator->estimate(prev, cur);
+    if (m.ok) ++ok, last += fmt::format("frame {}: {} inliers of {}, rms {}; ", i, m.inliers, m.matches, m.rms);
+    prev = std::move(cur);
+  }
+  EXPECT_EQ(ok, 0) << "of 19 noise pairs; last ok " << last;
 }
 
 TEST_P(EstimatorProperties, ReportsItsConfigurationName) {

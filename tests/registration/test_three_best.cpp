@@ -64,7 +64,7 @@ TEST(ThreeBest, RefusesCollinearAndSmallTriangles) {
   const EgoMotion e = fit_three_best(c, {}, kFrame);
   ASSERT_TRUE(e.ok) << e.message;
   EXPECT_LT(mean_grid_error(e.warp, truth, kFrame), 1e-3);
-  EXPECT_EQ(e.inliers, 3);
+  EXPECT_EQ(e.inliers, 5);  // every match agrees with the triple
   EXPECT_DOUBLE_EQ(e.confidence, 1.0);
   c.prev.pop_back(), c.cur.pop_back(), c.distance.pop_back();  // all collinear now
   const EgoMotion f = fit_three_best(c, {}, kFrame);

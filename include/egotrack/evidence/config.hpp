@@ -28,8 +28,8 @@ struct CompensationConfig {
 
 template <class Keys>
 void describe(Keys& k, CompensationConfig& c) {
-  k(c.margin, "margin", "Shrink the valid region R by this many pixels.", non_negative());
-  k(c.blur, "blur", "Gaussian blur kernel side applied before differencing (0 = off).", at_least(3).odd().or_zero());
+  k(c.margin, "margin", "Shrink the valid region R by this many pixels.", in(0, 1000));
+  k(c.blur, "blur", "Gaussian blur kernel side applied before differencing (0 = off).", in(3, 31).odd().or_zero());
   k(c.noise_floor, "noise_floor", "Differences below this (in [0, 1]) are set to 0.", in_closed_open(0, 1));
   k(c.gradient_suppression, "gradient_suppression",
     "Damp differences at strong gradients of the warped frame: d * g0 / (g0 + |grad|) with g0 this value (0 = off).",

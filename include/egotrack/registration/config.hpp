@@ -64,15 +64,19 @@ struct FeatureConfig {
   int grid = 4;  ///< grid x grid cells; 0 or 1 = off.
   double ratio = 0.8;  ///< Lowe ratio test for SIFT.
   int min_correspondences = 12;  ///< Fewer than this: EgoMotion::ok = false.
+  /// An exact fit of the model's minimal sample (3 points for an affine) always "succeeds",
+  /// even on pure noise (rms 1e-14); a believable fit has more support than that.
+  int min_inliers = 0;  ///< Fewer inliers: not ok; 0 = three times the model's minimal sample.
+  double min_inlier_share = 0.15;  ///< Inliers / correspondences below this: not ok.
 };
 
 template <class Keys>
 void describe(Keys& k, FeatureConfig& c) {
   k(c.kind, "kind", "Where correspondences come from: KLT corners + pyramidal LK, ORB or SIFT matching.");
-  k(c.max_features, "max_features", "Corners (KLT) or keypoints (ORB/SIFT) per frame.", at_least(8));
+  k(c.max_features, "max_features", "Corners (KLT) or keypoints (ORB/SIFT) per frame.", in(8, 100000));
   k(c.quality_level, "quality_level", "goodFeaturesToTrack quality level, in (0, 1).", in_open(0, 1));
-  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", non_negative());
-  k(c.klt_window, "klt_window", "Lucas-Kanade window side, pixels (odd).", at_least(3).odd());
+  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", in(0, 10000));
+  k(c.klt_window, "klt_window", "Lucas-Kanade window side, pixels (odd).", in(3, 101).odd());
   k(c.klt_levels, "klt_levels", "Pyramid levels above the base image.", in(0, 8));
   k(c.max_fb_error, "max_fb_error", "Forward-backward LK check: drop tracks that err more, pixels.", positive());
   k(c.detect_level, "detect_level",
@@ -85,6 +89,11 @@ void describe(Keys& k, FeatureConfig& c) {
   k(c.ratio, "ratio", "Lowe ratio test for SIFT matching.", in_open_closed(0, 1));
   k(c.min_correspondences, "min_correspondences", "Fewer correspondences than this: the ego-motion is not ok.",
     at_least(3));
+  k(c.min_inliers, "min_inliers",
+    "A fit with fewer inliers is not ok; 0 = three times the warp model's minimal sample (at least one more than it).",
+    in(0, 100000));
+  k(c.min_inlier_share, "min_inlier_share", "A fit whose inliers are a smaller share of the correspondences is not ok.",
+    share());
 }
 
 /// Jung & Sukhatme's two-pass (iterated) least squares (seed 001, 3.1.3).
@@ -150,7 +159,7 @@ struct RansacConfig {
 template <class Keys>
 void describe(Keys& k, RansacConfig& c) {
   k(c.threshold, "threshold", "Reprojection threshold, pixels.", positive());
-  k(c.max_iters, "max_iters", "Maximum RANSAC iterations.", at_least(1));
+  k(c.max_iters, "max_iters", "Maximum RANSAC iterations.", in(1, 1000000));
   k(c.confidence, "confidence", "RANSAC confidence, in (0, 1).", in_open(0, 1));
 }
 
@@ -175,7 +184,7 @@ struct FourierMellinConfig {
 template <class Keys>
 void describe(Keys& k, FourierMellinConfig& c) {
   k(c.min_peak, "min_peak", "Phase-correlation response below this: the ego-motion is not ok.", share());
-  k(c.log_polar_size, "log_polar_size", "Side of the log-polar image, pixels.", at_least(32));
+  k(c.log_polar_size, "log_polar_size", "Side of the log-polar image, pixels.", in(32, 2048));
   k(c.high_pass, "high_pass",
     "Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier magnitudes; 0 = off.",
     non_negative());
@@ -238,13 +247,13 @@ template <class Keys>
 void describe(Keys& k, EpipolarConfig& c) {
   k(c.descriptor, "descriptor", "Descriptor of the Harris corners (klt is not a descriptor).");
   k.rule(c.descriptor != FeatureKind::Klt, "descriptor", "be sift or orb");
-  k(c.max_corners, "max_corners", "Harris corners per frame.", at_least(8));
+  k(c.max_corners, "max_corners", "Harris corners per frame.", in(8, 100000));
   k(c.harris_quality, "harris_quality", "Corner response threshold relative to the strongest.", in_open(0, 1));
   k(c.harris_k, "harris_k", "Harris detector free parameter.", in_open(0, 0.25));
-  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", non_negative());
+  k(c.min_distance, "min_distance", "Minimum corner spacing, pixels.", in(0, 10000));
   k(c.ratio, "ratio", "Lowe ratio test on the two nearest descriptors.", in_open_closed(0, 1));
   k(c.descriptor_size, "descriptor_size",
-    "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31).", non_negative());
+    "Keypoint size given to the descriptor, pixels; 0 = the descriptor's default (SIFT 4, ORB 31).", in(1, 128).or_zero());
   k(c.threshold, "threshold", "Epipolar distance above which a feature is foreground, pixels.", positive());
   k(c.prior_threshold, "prior_threshold",
     "Threshold of the first split when F comes from the IMU, pixels; steps down to threshold over the iterations.");
@@ -268,7 +277,7 @@ void describe(Keys& k, EpipolarConfig& c) {
   k(c.robust_warp, "robust_warp",
     "Fit the warp on the background features with RANSAC (ransac.threshold) instead of least squares.");
   k(c.refine_window, "refine_window", "Sub-pixel Lucas-Kanade refinement of each match: window side, pixels (0 = off).",
-    at_least(5).odd().or_zero());
+    in(5, 101).odd().or_zero());
   k(c.refine_max_shift, "refine_max_shift", "Drop a match that refinement moves farther than this, pixels.",
     positive());
 }

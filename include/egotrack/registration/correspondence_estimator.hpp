@@ -15,6 +15,14 @@
 
 namespace egotrack {
 
+/// The plausibility thresholds a fit must pass to be ok, resolved for one warp model from
+/// ego.features.min_inliers / min_inlier_share (src/registration/fit_checks.hpp applies them).
+struct FitChecks {
+  int minimal = 1;                ///< Points in the model's minimal sample.
+  int min_inliers = 2;            ///< At least minimal + 1.
+  double min_inlier_share = 0.0;  ///< Inliers / correspondences at least this.
+};
+
 /// An ego-motion estimator that finds correspondences (CorrespondenceFinder) and fits a warp
 /// on them; the fit is the only part a derived estimator provides.
 class CorrespondenceEstimator : public EgoMotionEstimator {
@@ -48,6 +56,7 @@ class CorrespondenceEstimator : public EgoMotionEstimator {
   CorrespondenceFinder finder_;
   WarpModelKind model_;
   int min_correspondences_;
+  FitChecks checks_;
   Correspondences empty_;
   const Correspondences* last_ = &empty_;
 };

@@ -26,7 +26,7 @@ namespace egotrack {
 /// Scans the first `config.candidates` matches (best first) for the triple whose worst rank
 /// is smallest (then the next-worst, then the best) and whose triangles in prev and cur both
 /// have an area of at least min_triangle_area * frame area. ok = false when no triple
-/// qualifies. inliers = 3; rms and confidence are the residual RMS and share of all matches
+/// qualifies. inliers, rms and confidence are the count, residual RMS and share of all matches
 /// within `agree_px` of the fit (a diagnostic: the fit itself ignores them).
 [[nodiscard]] EgoMotion fit_three_best(const Correspondences& ranked, const ThreeBestConfig& config, cv::Size frame,
                                        double agree_px = 2.0);

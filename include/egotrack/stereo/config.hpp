@@ -108,10 +108,10 @@ void describe(Keys& k, StereoConfig& c) {
   k(c.compensated_flow, "compensated_flow",
     "Dense flow against the previous frame warped by the ego flow (the residual directly), odometry on LK tracks; "
     "false: Min & Huang's mixed flow first.");
-  k(c.vo_corners, "vo_corners", "Harris corners detected for the visual odometry.", at_least(6));
+  k(c.vo_corners, "vo_corners", "Harris corners detected for the visual odometry.", in(6, 100000));
   k(c.vo_quality, "vo_quality", "goodFeaturesToTrack quality level of those corners.", in_open(0, 1));
-  k(c.vo_min_distance, "vo_min_distance", "Minimum corner spacing, pixels.", non_negative());
-  k(c.vo_klt_window, "vo_klt_window", "compensated_flow: Lucas-Kanade window side, pixels.", at_least(3));
+  k(c.vo_min_distance, "vo_min_distance", "Minimum corner spacing, pixels.", in(0, 10000));
+  k(c.vo_klt_window, "vo_klt_window", "compensated_flow: Lucas-Kanade window side, pixels.", in(3, 101));
   k(c.vo_klt_levels, "vo_klt_levels", "compensated_flow: Lucas-Kanade pyramid levels above the base.", in(0, 8));
   k(c.vo_max_fb_error, "vo_max_fb_error", "compensated_flow: forward-backward Lucas-Kanade check, pixels.", positive());
   k(c.vo_ground_only, "vo_ground_only", "Use only corners on the ground plane (Min & Huang's height constraint, Eq. 8).");
@@ -125,7 +125,7 @@ void describe(Keys& k, StereoConfig& c) {
     "Eq. 7 with the matched position in the depth-change terms (exact in translation); false: the literal "
     "instantaneous model.");
   k(c.vo_threshold, "vo_threshold", "RANSAC inlier threshold on the flow residual, pixels.", positive());
-  k(c.vo_iterations, "vo_iterations", "RANSAC iterations over 3-point samples.", at_least(1));
+  k(c.vo_iterations, "vo_iterations", "RANSAC iterations over 3-point samples.", in(1, 100000));
   k(c.vo_refine, "vo_refine", "Refine the rigid motion on the inliers with cv::solvePnPRefineLM.");
   k(c.vo_min_points, "vo_min_points", "Fewer inlier corners: the motion is not ok.", at_least(3));
   k(c.vo_min_inlier_share, "vo_min_inlier_share", "A smaller share of the points as inliers: the motion is not ok.",

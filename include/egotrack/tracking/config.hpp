@@ -41,7 +41,7 @@ void describe(Keys& k, ParticleFilterConfig& c) {
   k(c.n_max, "n_max", "KLD upper bound on the particle count.", in(1, 10'000'000));
   k.rule(c.n_min <= c.n_max, "n_min", "not exceed {n_max}");
   k(c.kld_epsilon, "kld_epsilon", "KLD error bound epsilon.", in_open(0, 1));
-  k(c.kld_delta, "kld_delta", "KLD: the bound holds with probability 1 - delta.", in_open(0, 1));
+  k(c.kld_delta, "kld_delta", "KLD: the bound holds with probability 1 - delta.", in_open(1e-9, 1));
   k(c.bin_size, "bin_size", "KLD histogram bin side for position, pixels.", positive());
   k(c.bin_velocity, "bin_velocity", "KLD histogram bin side for velocity, pixels/frame.", positive());
   k(c.window, "window", "Side m of the likelihood window of Eq. 9, pixels (odd).", at_least(1));
@@ -78,7 +78,7 @@ struct ClusterConfig {
 
 template <class Keys>
 void describe(Keys& k, ClusterConfig& c) {
-  k(c.cell, "cell", "Occupancy grid cell, pixels.", positive());
+  k(c.cell, "cell", "Occupancy grid cell, pixels.", at_least(1));
   k(c.min_mass, "min_mass", "Drop clusters lighter than this share of the total weight.", share());
   k(c.min_particles, "min_particles", "Drop clusters with fewer particles than this.", at_least(1));
   k(c.min_cell_weight, "min_cell_weight",

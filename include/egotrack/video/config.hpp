@@ -67,7 +67,7 @@ void describe(Keys& k, RenderConfig& c) {
   k(c.max_particles, "max_particles", "Draw at most this many particles (an even subsample beyond).", non_negative());
   k(c.particle_colormap, "particle_colormap", "Colour map of particle weights, low to high.");
   k(c.diff_colormap, "diff_colormap", "Colour map of the difference panels.");
-  k(c.diff_display_max, "diff_display_max", "Differences at or above this get the top colour.", in_open_closed(0, 1));
+  k(c.diff_display_max, "diff_display_max", "Differences at or above this get the top colour.", in(1e-6, 1));
   k(c.weight_decades, "weight_decades",
     "Weights are coloured on a log scale spanning this many decades below the largest.", in_open_closed(0, 12));
   k(c.frame_brightness, "frame_brightness", "Multiplier on the frame under the overlay, so dots stand out.", share());
