@@ -1,5 +1,6 @@
 // egotrack track: run the tracker over a sequence (or a dataset root of sequences) and write
 // the overlay video, tracks (MOTChallenge and JSON lines), the ego-motion CSV and a summary.
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -122,7 +123,8 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
   }
-  if (!plan.dir.empty()) fs::create_directories(plan.dir);
+  // A second run on these folders fails here, before it writes anything.
+  const OutputLock lock(plan);
 
   Tracker tracker(config, read_sensors(o, config));
   // The stereo path's right frames, read in step with the left ones.
@@ -187,9 +189,22 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
                {"evidence", tracker.stereo() ? kStereoEvidence : to_string(config.evidence.kind)},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
-               {"interrupted", interrupted},
-               {"outputs", outputs.close()},
-               {"config", config_to_json(config)}};
+               {"interrupted", interrupted}};
+  if (interrupted) {
+    // Partial outputs keep their part names (the summary too: summary.json.part), so no
+    // complete output of an earlier run is replaced.
+    summary["outputs"] = outputs.close(false);
+    summary["config"] = config_to_json(config);
+    if (!plan.summary.empty()) {
+      AtomicFile out(plan.summary);  // not committed: stays "summary.json.part"
+      out.stream() << summary.dump(2) << '\n';
+      out.flush();
+    }
+    return summary;
+  }
+  const SignalsHeld held;  // all outputs are renamed into place, or none
+  summary["outputs"] = outputs.close(true);
+  summary["config"] = config_to_json(config);
   if (!plan.summary.empty()) {
     AtomicFile out(plan.summary);
     out.stream() << summary.dump(2) << '\n';
@@ -224,9 +239,21 @@ void run_track(const TrackOptions& o) {
     sequences.emplace_back(sequence_name(input), input);
   }
 
-  json combined = json::array();
+  // Every plan is checked before the first sequence runs: clashing outputs fail at once.
+  std::vector<OutputPlan> plans;
   for (const auto& [name, path] : sequences) {
-    const OutputPlan plan = plan_outputs(o, input, dataset, name);
+    plans.push_back(plan_outputs(o, input, dataset, name));
+    check_output_plan(plans.back(), {{"INPUT", path},
+                                     {"--right", o.right},
+                                     {"--imu", o.imu},
+                                     {"--intrinsics", o.intrinsics},
+                                     {"--stereo-calib", o.stereo_calib}});
+  }
+
+  json combined = json::array();
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    const auto& [name, path] = sequences[i];
+    const OutputPlan& plan = plans[i];
     const json s = run_sequence(o, app_config, path, plan, name);
     combined.push_back(s);
     fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}\n", name, s["frames"].get<int>(),
@@ -247,11 +274,22 @@ void run_track(const TrackOptions& o) {
     summary["frames"] = frames;
     summary["seconds"] = seconds;
     summary["fps"] = seconds > 0 ? frames / seconds : 0.0;
+    summary["interrupted"] = StopRequest::requested();
     AtomicFile out(root / "summary.json");
     out.stream() << summary.dump(2) << '\n';
-    out.commit();
-    fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), frames,
-               seconds > 0 ? frames / seconds : 0.0, (root / "summary.json").string());
+    if (StopRequest::requested()) {
+      out.flush();  // stays "summary.json.part"
+    } else {
+      out.commit();
+      fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), frames,
+                 seconds > 0 ? frames / seconds : 0.0, (root / "summary.json").string());
+    }
+  }
+  if (StopRequest::requested()) {
+    const int sig = StopRequest::signal_number();
+    throw RunInterrupted(sig, fmt::format("interrupted by {}: partial outputs kept under their .part names, earlier "
+                                          "outputs untouched",
+                                          sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"));
   }
 }
 

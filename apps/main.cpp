@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "progress.hpp"
+#include "run_control.hpp"
 #include "egotrack/core/error.hpp"
 
 namespace egotrack::cli {
@@ -59,6 +60,9 @@ int main(int argc, char** argv) {
     // One line like every other error (CLI11's own exit() adds "Run with --help ...").
     std::fprintf(stderr, "egotrack: error: %s\n", e.what());
     return e.get_exit_code();
+  } catch (const cli::RunInterrupted& e) {
+    std::fprintf(stderr, "egotrack: %s\n", e.what());
+    return e.exit_code();
   } catch (const InputError& e) {
     std::fprintf(stderr, "egotrack: error: %s\n", e.what());
     return 1;

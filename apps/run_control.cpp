@@ -11,6 +11,9 @@ namespace {
 
 // Only lock-free atomics may be touched from a signal handler.
 std::atomic<int> stop_signal{0};
+// While SignalsHeld is alive a second signal is deferred instead of ending the process.
+std::atomic<bool> held{false};
+std::atomic<int> deferred{0};
 static_assert(std::atomic<int>::is_always_lock_free);
 
 void write_stderr(const char* text) {
@@ -35,7 +38,12 @@ extern "C" void on_stop_signal(int sig) {
     write_stderr("\negotrack: stopping after the current frame (signal again to quit at once)\n");
     return;
   }
-  // Second signal: hard exit with the signal's default action (so the exit status says so).
+  // Second signal: hard exit with the signal's default action (so the exit status says so),
+  // unless the outputs are being completed right now (SignalsHeld): then just after that.
+  if (held.load()) {
+    deferred.store(sig);
+    return;
+  }
   set_handler(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -54,6 +62,18 @@ int StopRequest::signal_number() { return stop_signal.load(std::memory_order_rel
 void StopRequest::reset() {
   stop_signal.store(0);
   install();
+}
+
+SignalsHeld::SignalsHeld() { held.store(true); }
+
+SignalsHeld::~SignalsHeld() {
+  held.store(false);
+  // A second signal that came while held ends the process now, as it would have.
+  const int sig = deferred.exchange(0);
+  if (sig != 0) {
+    set_handler(sig, SIG_DFL);
+    ::raise(sig);
+  }
 }
 
 }  // namespace egotrack::cli

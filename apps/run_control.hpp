@@ -6,6 +6,9 @@
 /// frames, finishes the current frame, closes the video and writes its summary. A second
 /// signal restores the default action and re-raises it, so the process ends at once.
 
+#include <stdexcept>
+#include <string>
+
 namespace egotrack::cli {
 
 /// Process-wide stop flag set from SIGINT / SIGTERM handlers (async-signal-safe: the handler
@@ -20,6 +23,25 @@ class StopRequest {
   [[nodiscard]] static int signal_number();
   /// Clears the flag and re-arms the handlers (a following signal is again the "first").
   static void reset();
+};
+
+/// Thrown when a run stopped on request; main() exits with 128 + the signal (130 for SIGINT,
+/// 143 for SIGTERM), as a shell reports a process killed by it.
+struct RunInterrupted : std::runtime_error {
+  explicit RunInterrupted(int signal, const std::string& message) : std::runtime_error(message), signal(signal) {}
+  int signal;
+  [[nodiscard]] int exit_code() const { return 128 + signal; }
+};
+
+/// While alive (the renames that complete a run's outputs) a second signal does not end the
+/// process at once but when the scope ends, so a signal cannot leave some outputs renamed and
+/// others not.
+class SignalsHeld {
+ public:
+  SignalsHeld();
+  ~SignalsHeld();
+  SignalsHeld(const SignalsHeld&) = delete;
+  SignalsHeld& operator=(const SignalsHeld&) = delete;
 };
 
 }  // namespace egotrack::cli

@@ -1,11 +1,21 @@
 #include "track_outputs.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <system_error>
 
 #include <fmt/format.h>
 
+#include "egotrack/core/error.hpp"
+
 namespace egotrack::cli {
 using json = nlohmann::json;
+namespace fs = std::filesystem;
 namespace {
 
 /// A track with its positions carried back to the input's pixels (--resize).
@@ -148,8 +158,28 @@ void TrackOutputs::write(const Frame& frame, const TrackerResult& r, cv::Point2d
   }
 }
 
-json TrackOutputs::close() {
+json TrackOutputs::close(bool complete) {
   json outputs = json::object();
+  if (!complete) {
+    // Everything stays under its part name; the destructors close the files (the video's
+    // container index included, so the partial video plays).
+    if (ego_) { ego_->flush(); outputs["ego"] = plan_.ego.string() + ".part"; }
+    if (tracks_) { tracks_->flush(); outputs["tracks"] = plan_.tracks.string() + ".part"; }
+    if (jsonl_) { jsonl_->flush(); outputs["jsonl"] = jsonl_->part_path().string(); }
+    if (video_) outputs["video"] = video_->part_path().string();
+    if (pngs_) outputs["frames_dir"] = plan_.frames_dir.string();
+    if (stereo_boxes_) { stereo_boxes_->flush(); outputs["stereo_boxes"] = plan_.stereo_boxes.string() + ".part"; }
+    if (stereo_motion_) { stereo_motion_->flush(); outputs["stereo_motion"] = stereo_motion_->part_path().string(); }
+    return outputs;
+  }
+  // First make sure every file is whole (each flush throws on a failed write, the video is
+  // read back), then rename them all, so a failure replaces no earlier output.
+  if (ego_) ego_->flush();
+  if (tracks_) tracks_->flush();
+  if (jsonl_) jsonl_->flush();
+  if (stereo_boxes_) stereo_boxes_->flush();
+  if (stereo_motion_) stereo_motion_->flush();
+  if (video_) video_->finish();
   if (ego_) { ego_->close(); outputs["ego"] = plan_.ego.string(); }
   if (tracks_) { tracks_->close(); outputs["tracks"] = plan_.tracks.string(); }
   if (jsonl_) { jsonl_->commit(); outputs["jsonl"] = plan_.jsonl.string(); }
@@ -158,6 +188,88 @@ json TrackOutputs::close() {
   if (stereo_boxes_) { stereo_boxes_->close(); outputs["stereo_boxes"] = plan_.stereo_boxes.string(); }
   if (stereo_motion_) { stereo_motion_->commit(); outputs["stereo_motion"] = plan_.stereo_motion.string(); }
   return outputs;
+}
+
+namespace {
+
+/// A path as the file system resolves it, for comparing (symlinks and ".." resolved as far as
+/// the path exists).
+fs::path resolved(const fs::path& p) {
+  std::error_code ec;
+  auto r = fs::weakly_canonical(fs::absolute(p, ec), ec);
+  return ec ? fs::absolute(p) : r;
+}
+
+}  // namespace
+
+void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& inputs) {
+  const std::vector<std::pair<std::string, fs::path>> files{
+      {"ego.csv (--ego)", plan.ego},         {"tracks (--tracks)", plan.tracks},
+      {"JSON lines (--json)", plan.jsonl},   {"video (--video)", plan.video},
+      {"summary.json", plan.summary},        {"stereo boxes (--stereo-boxes)", plan.stereo_boxes},
+      {"stereo motion (--stereo-motion)", plan.stereo_motion}};
+  std::vector<std::pair<std::string, fs::path>> seen;
+  for (const auto& [what, path] : files) {
+    if (path.empty()) continue;
+    const fs::path r = resolved(path);
+    std::error_code ec;
+    if (fs::is_directory(r, ec)) {
+      throw ConfigError(fmt::format("{} would be written to {}, which is a folder; give a file name", what, path.string()));
+    }
+    for (const auto& [other, other_path] : seen) {
+      if (other_path == r) throw ConfigError(fmt::format("{} and {} are both {}", other, what, path.string()));
+    }
+    for (const auto& in : inputs) {
+      if (!in.path.empty() && resolved(in.path) == r) {
+        throw ConfigError(fmt::format("{} would overwrite the input {} ({})", what, in.what, path.string()));
+      }
+    }
+    seen.emplace_back(what, r);
+  }
+  if (!plan.frames_dir.empty()) {
+    const fs::path r = resolved(plan.frames_dir);
+    for (const auto& in : inputs) {
+      if (!in.path.empty() && resolved(in.path) == r) {
+        throw ConfigError(fmt::format("--frames-dir {} is the input {}: its frames would be overwritten",
+                                      plan.frames_dir.string(), in.what));
+      }
+    }
+    for (const auto& [what, path] : seen) {
+      if (path == r) throw ConfigError(fmt::format("--frames-dir {} is also the {}", plan.frames_dir.string(), what));
+    }
+  }
+}
+
+OutputLock::OutputLock(const OutputPlan& plan) {
+  std::vector<fs::path> dirs;
+  auto add = [&](const fs::path& folder) {
+    const fs::path d = resolved(folder.empty() ? fs::path(".") : folder);
+    if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
+  };
+  if (!plan.dir.empty()) add(plan.dir);
+  for (const auto* p : {&plan.ego, &plan.tracks, &plan.jsonl, &plan.video, &plan.summary, &plan.stereo_boxes,
+                        &plan.stereo_motion}) {
+    if (!p->empty()) add(p->parent_path());
+  }
+  if (!plan.frames_dir.empty()) add(plan.frames_dir);
+  for (const auto& d : dirs) {
+    std::error_code ec;
+    fs::create_directories(d, ec);
+    if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", d.string(), ec.message()));
+    const fs::path file = d / ".egotrack.lock";
+    const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) throw InputError(fmt::format("{}: cannot create the lock file: {}", file.string(), std::strerror(errno)));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      throw InputError(fmt::format("{}: another egotrack run is writing to this folder (lock {})", d.string(),
+                                   file.string()));
+    }
+    fds_.push_back(fd);
+  }
+}
+
+OutputLock::~OutputLock() {
+  for (const int fd : fds_) ::close(fd);  // closing releases the flock
 }
 
 }  // namespace egotrack::cli

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -25,6 +27,33 @@ struct OutputPlan {
   std::filesystem::path dir;  ///< Empty when only explicit files are written.
   std::filesystem::path ego, tracks, jsonl, video, frames_dir, summary;
   std::filesystem::path stereo_boxes, stereo_motion;  ///< Stereo path only.
+};
+
+/// A file or folder the run reads, for check_output_plan: "INPUT", "--right", "--imu", ...
+struct NamedInput {
+  std::string what;
+  std::filesystem::path path;
+};
+
+/// Refuses, before anything is written, a plan whose outputs clash: two outputs on one path
+/// (`--ego o/x.txt --tracks o/x.txt`, `--json o/summary.json`), a file output that is an
+/// existing folder, an output that is one of the inputs, or a --frames-dir that is an input
+/// folder (its frames would be overwritten). Throws ConfigError naming both.
+void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& inputs);
+
+/// An exclusive flock(2) on "<folder>/.egotrack.lock" of every folder the plan writes to,
+/// held for the run, so a second run on the same output folder fails at once instead of
+/// mixing its rows into the first one's files. Released when destroyed (or the process ends).
+class OutputLock {
+ public:
+  /// Creates the folders. Throws InputError naming the folder when another run holds it.
+  explicit OutputLock(const OutputPlan& plan);
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  std::vector<int> fds_;
 };
 
 /// Running means of the per-stage times (and of the stereo stages, when they run).
@@ -51,8 +80,11 @@ class TrackOutputs {
   /// Writes one processed frame (`r` is the tracker's result for `frame`). `to_input` carries
   /// the processed frame's pixels to the input's (--resize); `fps_now` is shown in the video.
   void write(const Frame& frame, const TrackerResult& r, cv::Point2d to_input, double fps_now);
-  /// Completes every file (renames it into place) and says which were written.
-  [[nodiscard]] nlohmann::json close();
+  /// With `complete`: finishes every file and checks it (the video must play back), then
+  /// renames them all into place; a failure leaves the part files and no final name replaced.
+  /// Without (an interrupted run): keeps every file under its part name ("tracks.txt.part",
+  /// "overlay.part.mp4"), never replacing a complete earlier output. Says which were written.
+  [[nodiscard]] nlohmann::json close(bool complete = true);
   /// The distinct ids of the confirmed tracks written so far.
   [[nodiscard]] std::size_t confirmed_tracks() const { return confirmed_ids_.size(); }
 

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "egotrack/core/error.hpp"
 #include "io/image_file.hpp"
@@ -70,7 +71,7 @@ VideoSink::~VideoSink() {
   if (!open_) return;
   open_ = false;
   try {
-    writer_.release();  // a playable part file: the container index is written on release
+    if (!finished_) writer_.release();  // a playable part file: the container index is written on release
     if (frames_ == 0) {
       std::error_code ec;
       fs::remove(part_, ec);
@@ -90,10 +91,32 @@ void VideoSink::write(const cv::Mat& bgr) {
   ++frames_;
 }
 
+void VideoSink::finish() {
+  if (!open_ || finished_) return;
+  finished_ = true;
+  writer_.release();  // flushes the encoder and writes the container index
+  if (frames_ == 0) return;
+  // cv::VideoWriter reports no write error: read the file back. A full disk typically leaves
+  // an MP4 without its moov atom, which does not open at all.
+  std::error_code ec;
+  const auto bytes = fs::file_size(part_, ec);
+  bool readable = !ec && bytes > 0;
+  if (readable) {
+    cv::VideoCapture check(part_.string());
+    cv::Mat first;
+    readable = check.isOpened() && check.read(first) && !first.empty();
+  }
+  if (!readable) {
+    throw InputError(fmt::format("{}: the video is incomplete ({} frames written, the file does not play back; disk "
+                                 "full?); kept as {}",
+                                 path_.string(), frames_, part_.string()));
+  }
+}
+
 void VideoSink::close() {
   if (!open_) return;
+  finish();
   open_ = false;
-  writer_.release();  // flushes the encoder and writes the container index
   std::error_code ec;
   if (frames_ == 0) {
     fs::remove(part_, ec);

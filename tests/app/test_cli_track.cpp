@@ -167,15 +167,19 @@ TEST(CliTrack, InterruptKeepsAPlayableVideoAndCompleteTracks) {
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status)) << "the run must end by itself after SIGINT, not be killed";
-  const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  // Partial outputs keep their part names (docs/reliability.md), complete and playable.
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json.part"));
   const int done = summary["frames"].get<int>();
   EXPECT_TRUE(summary["interrupted"].get<bool>());
   EXPECT_GT(done, 0);
   EXPECT_LT(done, 240);
-  EXPECT_EQ(video_frames(out / "overlay.mp4"), done);
-  const auto rows = read_mot(out / "tracks.txt");  // parses: complete rows only
+  EXPECT_EQ(video_frames(out / "overlay.part.mp4"), done);
+  const auto rows = read_mot(out / "tracks.txt.part");  // parses: complete rows only
   for (const auto& row : rows) EXPECT_LE(row.frame, done);
-  EXPECT_EQ(read_ego_csv(out / "ego.csv").size(), static_cast<std::size_t>(done - 1));
+  EXPECT_EQ(read_ego_csv(out / "ego.csv.part").size(), static_cast<std::size_t>(done - 1));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "overlay.mp4"));
 }
 
 // ---- bad input: a one-line error naming the file and the problem, non-zero exit ----

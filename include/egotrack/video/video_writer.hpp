@@ -49,8 +49,12 @@ class VideoSink final : public FrameSink {
   VideoSink& operator=(const VideoSink&) = delete;
 
   void write(const cv::Mat& bgr) override;
-  /// Releases the writer and renames the part file onto path(). Throws InputError naming the
-  /// path when the rename fails.
+  /// Releases the writer and checks the part file: it must open as a video and decode its
+  /// first frame (a full disk leaves an MP4 without its index). Throws InputError naming the
+  /// path when it does not; the part file then stays and nothing is renamed. Idempotent.
+  void finish();
+  /// finish(), then renames the part file onto path(). Throws InputError naming the path when
+  /// the video is incomplete or the rename fails.
   void close() override;
   [[nodiscard]] int frames_written() const override { return frames_; }
 
@@ -72,6 +76,7 @@ class VideoSink final : public FrameSink {
   cv::VideoWriter writer_;
   int frames_ = 0;
   bool open_ = false;
+  bool finished_ = false;
   bool fell_back_ = false;
 };
 
