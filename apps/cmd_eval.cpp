@@ -1,5 +1,6 @@
 // egotrack eval: score tracks or detections against MOTChallenge ground truth, and estimated
 // ego-motion against true warps. Definitions: docs/evaluation.md.
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
@@ -57,7 +59,9 @@ std::vector<std::string> split(const std::string& text, char sep) {
 
 // --frames: "gt" (frames of the ground truth), "all" (of gt or results), or a list such as
 // "1-20,40,60-80".
-void parse_frames(const std::string& text, EvaluationOptions& o) {
+// A range's end is clipped to `last_frame`, the last frame of the ground truth or the results
+// ("1-1999999999" means "to the end", not two billion frames to hold).
+void parse_frames(const std::string& text, EvaluationOptions& o, int last_frame) {
   if (text == "gt") {
     o.frames = FrameSelection::GroundTruth;
     return;
@@ -72,9 +76,12 @@ void parse_frames(const std::string& text, EvaluationOptions& o) {
     const int a = parse_int(item.substr(0, dash), "--frames");
     const int b = dash == std::string::npos ? a : parse_int(item.substr(dash + 1), "--frames");
     if (b < a) throw ConfigError(fmt::format("--frames ('{}') has a range that ends before it starts", item));
-    for (int f = a; f <= b; ++f) o.frame_list.push_back(f);
+    for (int f = a; f <= std::min(b, last_frame); ++f) o.frame_list.push_back(f);
   }
-  if (o.frame_list.empty()) throw ConfigError("--frames ('') must be gt, all or a list like 1-20,40");
+  if (o.frame_list.empty()) {
+    throw ConfigError(fmt::format("--frames ('{}') must be gt, all or a list like 1-20,40 of frames up to {}", text,
+                                  last_frame));
+  }
 }
 
 json to_json(const DetectionScores& d) {
@@ -195,12 +202,16 @@ void run(const EvalArgs& a) {
       o.classes.clear();
       for (const auto& c : split(a.classes, ',')) o.classes.push_back(parse_int(c, "--classes"));
     }
-    parse_frames(a.frames, o);
     validate(static_cast<const EvaluationConfig&>(o));
     const bool untracked = !a.boxes.empty();
     const std::string& res_path = untracked ? a.boxes : a.tracks;
     const auto gt = read_mot(a.gt);
     auto results = read_mot(res_path);
+    if (gt.empty()) spdlog::warn("{}: no ground-truth rows: every score is vacuous (MOTA 1 from nothing)", a.gt);
+    int last_frame = 0;
+    for (const auto& r : gt) last_frame = std::max(last_frame, r.frame);
+    for (const auto& r : results) last_frame = std::max(last_frame, r.frame);
+    parse_frames(a.frames, o, last_frame);
     if (untracked) {
       for (auto& r : results) r.id = -1;  // detections: identities are not scored
     }

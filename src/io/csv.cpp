@@ -42,6 +42,13 @@ std::ifstream open_for_reading(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) throw InputError(fmt::format("{}: is a folder, not a file", path.string()));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open file", path.string()));
+  // A UTF-8 byte-order mark (spreadsheets on Windows write one) is not part of the first row.
+  char bom[3] = {};
+  in.read(bom, 3);
+  if (!(in.gcount() == 3 && bom[0] == '\xEF' && bom[1] == '\xBB' && bom[2] == '\xBF')) {
+    in.clear();
+    in.seekg(0);
+  }
   return in;
 }
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 
 #include <fmt/format.h>
 
@@ -52,6 +53,7 @@ std::vector<EgoCsvRow> read_ego_csv(const std::filesystem::path& path) {
   std::ifstream in = csv::open_for_reading(path);
   std::vector<EgoCsvRow> out;
   bool header = false, with_params = false;
+  std::unordered_set<int> seen;
   csv::for_each_line(in, path, [&](std::string_view line, int) {
     if (line.empty() || line.front() == '#') return;
     if (!header) {
@@ -103,6 +105,9 @@ std::vector<EgoCsvRow> read_ego_csv(const std::filesystem::path& path) {
           throw LineError{fmt::format("model {} needs the a0..a9 columns", to_string(row.model))};
       }
     }
+    // One row per frame: a second one (two runs appended, a merge gone wrong) would be
+    // scored twice or silently win.
+    if (!seen.insert(row.frame).second) throw LineError{fmt::format("frame {} has a row already", row.frame)};
     out.push_back(row);
   });
   if (!header) throw InputError(fmt::format("{}: empty file, no header", path.string()));

@@ -13,6 +13,7 @@
 
 #include "egotrack/core/error.hpp"
 #include "core/format.hpp"
+#include "io/image_file.hpp"
 
 namespace egotrack {
 
@@ -170,6 +171,15 @@ struct FrameSequence::Impl {
       const fs::path& file = files[cursor];
       const int index = positions[cursor];
       ++cursor;
+      // A file cut short decodes "fine" (libjpeg fills the rest grey and only prints a
+      // warning), so its end marker is checked first; that also tells an unreadable file
+      // from a corrupt one.
+      if (const auto problem = image_file_problem(file)) {
+        const std::string msg = fmt::format("{}: {}", file.string(), *problem);
+        if (options.strict) throw InputError(msg);
+        warn(msg + ", skipped");
+        continue;
+      }
       // imread always allocates (OpenCV 4.6 has no imread into a given Mat).
       cv::Mat color = cv::imread(file.string(), cv::IMREAD_COLOR);
       if (color.empty()) {
@@ -210,8 +220,12 @@ struct FrameSequence::Impl {
 
   bool end_of_video() {
     video_done = true;
-    if (video_count > 0 && video_pos < video_count && (options.last == 0 || video_pos < options.last))
-      warn(fmt::format("{}: video ended after {} frames, its header said {}", input.string(), video_pos, video_count));
+    if (video_count > 0 && video_pos < video_count && (options.last == 0 || video_pos < options.last)) {
+      const std::string msg = fmt::format("{}: video ended after {} frames, its header said {}", input.string(),
+                                          video_pos, video_count);
+      if (options.strict) throw InputError(msg + " (--strict)");
+      warn(msg);
+    }
     return false;
   }
 };
