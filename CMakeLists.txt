@@ -14,6 +14,8 @@ option(EGOTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EGOTRACK_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(EGOTRACK_BUILD_PYTHON "Build the Python module when pybind11 is found" ON)
 option(EGOTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EGOTRACK_TSAN "Build with ThreadSanitizer (the tsan preset)" OFF)
+option(EGOTRACK_FUZZ "Build the libFuzzer targets of tests/fuzz (the fuzz preset; needs clang)" OFF)
 
 include(GNUInstallDirs)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -30,6 +32,15 @@ add_library(egotrack_warnings INTERFACE)
 target_compile_options(egotrack_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(EGOTRACK_SANITIZE)
   target_compile_options(egotrack_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(egotrack_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(EGOTRACK_TSAN)
+  target_compile_options(egotrack_warnings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(egotrack_warnings INTERFACE -fsanitize=thread)
+endif()
+if(EGOTRACK_FUZZ)
+  # The library is instrumented for coverage; only the fuzz targets link libFuzzer's main.
+  target_compile_options(egotrack_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   target_link_options(egotrack_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -60,8 +71,8 @@ if(EGOTRACK_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 # The Python module (python/): built when pybind11 is there, into build/python/. Not in the
-# sanitizer build, whose runtime would have to be preloaded into the interpreter.
-if(EGOTRACK_BUILD_PYTHON AND NOT EGOTRACK_SANITIZE)
+# sanitizer builds, whose runtime would have to be preloaded into the interpreter.
+if(EGOTRACK_BUILD_PYTHON AND NOT EGOTRACK_SANITIZE AND NOT EGOTRACK_TSAN AND NOT EGOTRACK_FUZZ)
   # Debian's interpreter, where python3-numpy and python3-pytest are and where `cmake --install`
   # puts the module; a pyenv or venv python3 earlier on PATH would be found first otherwise.
   # -DPython3_EXECUTABLE=... picks another.
@@ -75,6 +86,9 @@ if(EGOTRACK_BUILD_PYTHON AND NOT EGOTRACK_SANITIZE)
   else()
     message(STATUS "egotrack: pybind11 or Python 3 not found, no Python module (apt-get install pybind11-dev python3-pybind11)")
   endif()
+endif()
+if(EGOTRACK_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Install with an exported package config: find_package(egotrack CONFIG REQUIRED).

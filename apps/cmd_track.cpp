@@ -1,5 +1,6 @@
 // egotrack track: run the tracker over a sequence (or a dataset root of sequences) and write
 // the overlay video, tracks (MOTChallenge and JSON lines), the ego-motion CSV and a summary.
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -152,7 +153,8 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   if (!live && frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", spec, frames.size()));
   }
-  if (!plan.dir.empty()) fs::create_directories(plan.dir);
+  // A second run on these folders fails here, before it writes anything.
+  const OutputLock lock(plan);
 
   Tracker tracker(config, read_sensors(o, config));
   // The stereo path's right frames, read in step with the left ones.
@@ -235,13 +237,26 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                {"evidence", tracker.stereo() ? kStereoEvidence : to_string(config.evidence.kind)},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
-               {"interrupted", interrupted},
-               {"outputs", outputs.close()},
-               {"config", config_to_json(config)}};
+               {"interrupted", interrupted}};
   if (frames.live()) {
     summary["live"] = live_stats.to_json(frames.stats());
     summary["dropped"] = frames.stats().dropped;
   }
+  if (interrupted) {
+    // Partial outputs keep their part names (the summary too: summary.json.part), so no
+    // complete output of an earlier run is replaced.
+    summary["outputs"] = outputs.close(false);
+    summary["config"] = config_to_json(config);
+    if (!plan.summary.empty()) {
+      AtomicFile out(plan.summary);  // not committed: stays "summary.json.part"
+      out.stream() << summary.dump(2) << '\n';
+      out.flush();
+    }
+    return summary;
+  }
+  const SignalsHeld held;  // all outputs are renamed into place, or none
+  summary["outputs"] = outputs.close(true);
+  summary["config"] = config_to_json(config);
   if (!plan.summary.empty()) {
     AtomicFile out(plan.summary);
     out.stream() << summary.dump(2) << '\n';
@@ -297,9 +312,21 @@ void run_track(const TrackOptions& o) {
   const std::vector<DatasetSequence> sequences = choose_sequences(o, spec, live, dataset);
   if (dataset && with_stereo) throw ConfigError("--right takes one sequence, not a dataset root");
 
-  json combined = json::array();
+  // Every plan is checked before the first sequence runs: clashing outputs fail at once.
+  std::vector<OutputPlan> plans;
   for (const auto& seq : sequences) {
-    const OutputPlan plan = plan_outputs(o, spec, dataset, seq.name);
+    plans.push_back(plan_outputs(o, spec, dataset, seq.name));
+    check_output_plan(plans.back(), {{"INPUT", live ? fs::path() : seq.frames},
+                                     {"--right", o.right},
+                                     {"--imu", o.imu},
+                                     {"--intrinsics", o.intrinsics},
+                                     {"--stereo-calib", o.stereo_calib}});
+  }
+
+  json combined = json::array();
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    const DatasetSequence& seq = sequences[i];
+    const OutputPlan& plan = plans[i];
     const json s = run_sequence(o, app_config, live ? spec : seq.frames.string(), seq, plan, live);
     combined.push_back(s);
     fmt::print("{}: {} frames in {:.1f} s ({:.1f} frames/s), {} tracks{}{}{}\n", seq.name, s["frames"].get<int>(),
@@ -311,16 +338,27 @@ void run_track(const TrackOptions& o) {
   if (dataset) {
     const fs::path root = o.out_dir.empty() ? fs::path("out") : fs::path(o.out_dir);
     fs::create_directories(root);
-    const json summary = combine_summaries(spec, combined);
+    json summary = combine_summaries(spec, combined);
+    summary["interrupted"] = summary["interrupted"].get<bool>() || StopRequest::requested();
     // Each shard writes its own summary, so shards sharing -o never overwrite each other's.
     const Shard shard = o.shard.empty() ? Shard{} : parse_shard(o.shard);
     const fs::path file =
         root / (shard.sharded() ? fmt::format("summary.shard-{}-of-{}.json", shard.index, shard.count) : "summary.json");
     AtomicFile out(file);
     out.stream() << summary.dump(2) << '\n';
-    out.commit();
-    fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), summary["frames"].get<long long>(),
-               summary["fps"].get<double>(), file.string());
+    if (StopRequest::requested()) {
+      out.flush();  // stays "<name>.part"
+    } else {
+      out.commit();
+      fmt::print("{} sequences, {} frames, {:.1f} frames/s -> {}\n", combined.size(), summary["frames"].get<long long>(),
+                 summary["fps"].get<double>(), file.string());
+    }
+  }
+  if (StopRequest::requested()) {
+    const int sig = StopRequest::signal_number();
+    throw RunInterrupted(sig, fmt::format("interrupted by {}: partial outputs kept under their .part names, earlier "
+                                          "outputs untouched",
+                                          sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"));
   }
 }
 
