@@ -97,6 +97,16 @@ void setup(CLI::App& app) {
   cmd->add_option("--noise", opt->config.noise_sigma, "Sensor noise std, grey levels")->capture_default_str();
   cmd->add_option("--camera-speed", opt->config.camera_speed, "Scale of the camera motion (0 = static)")
       ->capture_default_str();
+  cmd->add_option("--background", opt->config.background,
+                  "A photo as the background instead of the procedural texture (scaled to cover the view)");
+  cmd->add_option("--background-contrast", opt->config.background_contrast,
+                  "Contrast of the background around its mean, (0, 1] (small = weakly textured)")
+      ->capture_default_str();
+  cmd->add_option("--object-size-max", opt->config.object_size_max, "Largest object side, share of the frame width")
+      ->capture_default_str();
+  cmd->add_option("--object-contrast", opt->config.object_contrast,
+                  "Object texture against the background's, [0, 1] (1 = distinct colours and patterns)")
+      ->capture_default_str();
   cmd->add_option("--format", opt->format, "Frame files: png|jpg")->capture_default_str();
   cmd->add_option("--jpeg-quality", opt->jpeg_quality, "JPEG quality for --format jpg (1-100)")->capture_default_str();
   cmd->add_option("--scene", opt->scene, "2d (warped canvas) or 3d (pinhole camera in a planar 3-D world)")
@@ -125,7 +135,8 @@ void setup(CLI::App& app) {
     try {
       cfg.camera = egotrack::parse_enum<egotrack::CameraMotion>(opt->camera);
     } catch (const ConfigError&) {
-      throw ConfigError(fmt::format("--camera '{}' must be one of pan, zoom, rotate, shake, forward, mixed", opt->camera));
+      throw ConfigError(fmt::format("--camera '{}' must be one of {}", opt->camera,
+                                    egotrack::enum_choices<egotrack::CameraMotion>()));
     }
     cfg.size = parse_size(opt->size);
     if (opt->seed < 0 || opt->seed > 0xFFFFFFFFLL)
@@ -141,7 +152,10 @@ void setup(CLI::App& app) {
     } catch (const ConfigError& e) {
       std::string msg = e.what();
       for (auto [key, flag] : {std::pair{"synth.frames", "--frames"}, std::pair{"synth.objects", "--objects"},
-                               std::pair{"synth.noise_sigma", "--noise"}, std::pair{"synth.camera_speed", "--camera-speed"}}) {
+                               std::pair{"synth.noise_sigma", "--noise"}, std::pair{"synth.camera_speed", "--camera-speed"},
+                               std::pair{"synth.background_contrast", "--background-contrast"},
+                               std::pair{"synth.object_size_max", "--object-size-max"},
+                               std::pair{"synth.object_contrast", "--object-contrast"}}) {
         if (msg.rfind(key, 0) == 0) msg = flag + msg.substr(std::string(key).size());
       }
       throw ConfigError(msg);

@@ -43,6 +43,8 @@ void validate(const SynthConfig& c) {
     fail(fmt::format("synth.camera_speed ({}) must be in [0, 5]", c.camera_speed));
   if (!(c.object_contrast >= 0.0 && c.object_contrast <= 1.0))
     fail(fmt::format("synth.object_contrast ({}) must be in [0, 1]", c.object_contrast));
+  if (!(c.background_contrast > 0.0 && c.background_contrast <= 1.0))
+    fail(fmt::format("synth.background_contrast ({}) must be in (0, 1]", c.background_contrast));
 }
 
 namespace {
@@ -112,7 +114,8 @@ CameraPath similarity_path(const SynthConfig& cfg, cv::RNG& rng) {
     case CameraMotion::Mixed:
       pan_vx = rng.uniform(1.5, 2.5); pan_vy = rng.uniform(0.8, 1.6);
       zoom_rate = 0.008; rot_rate = 0.5 * kDeg; break;
-    case CameraMotion::Forward: break;
+    case CameraMotion::Forward:
+    case CameraMotion::Jump: break;
   }
   const double wx = period(90, 150), wy = period(70, 130), wz = period(70, 110), wr = period(90, 140);
   const double px = phase(), py = phase(), pz = phase(), pr = phase();
@@ -136,6 +139,49 @@ CameraPath similarity_path(const SynthConfig& cfg, cv::RNG& rng) {
     path.G.push_back(similarity(s, theta, c, fc));
   }
   return path;
+}
+
+// Big steps: each frame the view centre moves 20-40 px (times camera_speed) in a random
+// direction, turns by up to +-10 degrees and zooms by up to +-1 %. Headings point back
+// towards the start once the centre is farther than half the frame's smaller side, and the
+// turn back towards 0 once the angle exceeds 30 degrees, so the canvas stays bounded.
+CameraPath jump_path(const SynthConfig& cfg, cv::RNG& rng) {
+  const double cs = cfg.camera_speed;
+  const cv::Point2d fc((cfg.size.width - 1) * 0.5, (cfg.size.height - 1) * 0.5);
+  const double reach = 0.5 * std::min(cfg.size.width, cfg.size.height);
+  cv::Point2d c(0, 0);
+  double theta = 0, zoom = 0;
+  CameraPath path;
+  path.G.reserve(static_cast<std::size_t>(cfg.frames));
+  for (int i = 0; i < cfg.frames; ++i) {
+    if (i > 0) {
+      const double step = rng.uniform(20.0, 40.0) * cs;
+      double heading = rng.uniform(0.0, 2 * kPi);
+      if (std::hypot(c.x, c.y) > reach) heading = std::atan2(-c.y, -c.x) + rng.uniform(-kPi / 3, kPi / 3);
+      c += step * cv::Point2d(std::cos(heading), std::sin(heading));
+      double turn = rng.uniform(-10.0, 10.0) * kDeg * cs;
+      if (std::abs(theta + turn) > 30.0 * kDeg) turn = -turn;
+      theta += turn;
+      double dz = rng.uniform(-0.01, 0.01) * cs;
+      if (std::abs(zoom + dz) > 0.1) dz = -dz;
+      zoom += dz;
+    }
+    path.G.push_back(similarity(std::exp(zoom), theta, c, fc));
+  }
+  return path;
+}
+
+// The background photo, scaled to cover `size` (aspect kept, centre crop). Throws InputError
+// naming the file when it cannot be read.
+cv::Mat photo_canvas(const std::filesystem::path& file, cv::Size size) {
+  const cv::Mat photo = cv::imread(file.string(), cv::IMREAD_COLOR);
+  if (photo.empty()) throw InputError(fmt::format("{}: cannot read the background image", file.string()));
+  const double scale = std::max(static_cast<double>(size.width) / photo.cols, static_cast<double>(size.height) / photo.rows);
+  cv::Mat scaled;
+  const cv::Size to(std::max(size.width, static_cast<int>(std::ceil(photo.cols * scale))),
+                    std::max(size.height, static_cast<int>(std::ceil(photo.rows * scale))));
+  cv::resize(photo, scaled, to, 0, 0, scale < 1.0 ? cv::INTER_AREA : cv::INTER_CUBIC);
+  return scaled(cv::Rect((to.width - size.width) / 2, (to.height - size.height) / 2, size.width, size.height)).clone();
 }
 
 // A pinhole camera moving towards ONE slanted textured plane. Plane coordinates (u, v) are
@@ -564,6 +610,7 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
   const cv::Size fs = cfg.size;
 
   CameraPath path = cfg.camera == CameraMotion::Forward ? forward_path(cfg, rng_camera)
+                    : cfg.camera == CameraMotion::Jump  ? jump_path(cfg, rng_camera)
                                                         : similarity_path(cfg, rng_camera);
 
   // Canvas: the union of what every frame sees (plus a margin), so it never has to be
@@ -593,7 +640,13 @@ SynthSequence generate_synthetic(const SynthConfig& cfg) {
   for (auto& G : path.G) G = G * offset;
 
   // Perspective minifies the far part of the plane: blur a little more against aliasing.
-  const cv::Mat canvas = make_texture(canvas_size, rng_texture, path.perspective ? 1.2 : 0.6, path.perspective ? 2.0 : 1.0);
+  cv::Mat canvas = cfg.background.empty()
+                       ? make_texture(canvas_size, rng_texture, path.perspective ? 1.2 : 0.6, path.perspective ? 2.0 : 1.0)
+                       : photo_canvas(cfg.background, canvas_size);
+  if (cfg.background_contrast < 1.0) {
+    const double mean = cv::mean(canvas)[0];  // one grey for all channels keeps the hues
+    canvas.convertTo(canvas, -1, cfg.background_contrast, (1.0 - cfg.background_contrast) * mean);
+  }
 
   std::vector<ObjectPlan> plans = plan_objects(cfg, path.G, path.perspective, rng_objects);
   std::vector<ObjectLook> looks;

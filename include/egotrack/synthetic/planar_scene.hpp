@@ -29,19 +29,24 @@ enum class CameraMotion {
   Rotate,   ///< Rotation about the frame centre, <= 1 degree per frame.
   Shake,    ///< Hand-held jitter: random translation (~2 px) and small rotation (<= 0.5 deg).
   Forward,  ///< Pinhole camera moving towards a slanted plane: a true homography.
-  Mixed     ///< Pan + zoom + rotate combined smoothly.
+  Mixed,    ///< Pan + zoom + rotate combined smoothly.
+  /// Big steps between frames (a low frame rate, a jerky hand-held camera, a turning robot
+  /// head): each frame the view jumps 20-40 px in a random direction and turns by up to 10
+  /// degrees (times camera_speed), pulled back so the path stays bounded.
+  Jump
 };
 
 template <>
 struct EnumNames<CameraMotion> {
   static constexpr std::string_view what = "camera motion";
-  static constexpr std::array<std::pair<CameraMotion, std::string_view>, 6> names{
+  static constexpr std::array<std::pair<CameraMotion, std::string_view>, 7> names{
       {{CameraMotion::Pan, "pan"},
        {CameraMotion::Zoom, "zoom"},
        {CameraMotion::Rotate, "rotate"},
        {CameraMotion::Shake, "shake"},
        {CameraMotion::Forward, "forward"},
-       {CameraMotion::Mixed, "mixed"}}};
+       {CameraMotion::Mixed, "mixed"},
+       {CameraMotion::Jump, "jump"}}};
 };
 
 /// What to generate. Validated by generate_synthetic (ConfigError naming the key).
@@ -67,6 +72,13 @@ struct SynthConfig {
   /// Contrast between object and background texture, in [0, 1]: 0 = objects drawn from the
   /// same texture statistics as the background, 1 = strongly distinct colours.
   double object_contrast = 0.6;
+  /// A photo to use as the background instead of the procedural texture (empty = procedural):
+  /// scaled to cover the canvas (aspect kept, centre crop), so real image statistics (smooth
+  /// areas, edges, repeated structure) are seen through the same exact camera warps.
+  std::filesystem::path background;
+  /// Contrast of the background around its mean grey, in (0, 1]: 1 = as made (or as the
+  /// photo is); small values give a weakly textured background.
+  double background_contrast = 1.0;
 };
 
 /// A generated sequence with its ground truth.
