@@ -43,13 +43,30 @@ CorrespondenceFinder::FrameKey CorrespondenceFinder::key_of(const Frame& f) {
 }
 
 const Correspondences& CorrespondenceFinder::find(const Frame& prev, const Frame& cur) {
+  return find_impl(prev, cur, nullptr);
+}
+
+const Correspondences& CorrespondenceFinder::find(const Frame& prev, const Frame& cur, const Warp& predicted) {
+  return find_impl(prev, cur, &predicted);
+}
+
+const Correspondences& CorrespondenceFinder::track_again(const Warp& predicted) {
+  const int features = result_.features;
+  result_.clear();
+  if (config_.kind != FeatureKind::Klt || corners_.empty() || pyr_prev_.empty() || pyr_cur_.empty()) return result_;
+  result_.features = features;
+  track_klt(&predicted);
+  return result_;
+}
+
+const Correspondences& CorrespondenceFinder::find_impl(const Frame& prev, const Frame& cur, const Warp* predicted) {
   result_.clear();
   if (prev.gray.empty() || cur.gray.empty() || prev.gray.size() != cur.gray.size() ||
       prev.gray.type() != CV_8UC1 || cur.gray.type() != CV_8UC1) {
     return result_;
   }
   if (config_.kind == FeatureKind::Klt) {
-    find_klt(prev, cur);
+    find_klt(prev, cur, predicted);
   } else {
     find_descriptors(prev, cur);
   }
@@ -99,7 +116,7 @@ void CorrespondenceFinder::spread_over_grid(cv::Size image) {
   }
 }
 
-void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
+void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur, const Warp* predicted) {
   const cv::Size win(config_.klt_window, config_.klt_window);
   const FrameKey kp = key_of(prev);
   if (kp == pyr_cur_key_ && !pyr_cur_.empty()) {
@@ -144,15 +161,26 @@ void CorrespondenceFinder::find_klt(const Frame& prev, const Frame& cur) {
   }
   result_.features = static_cast<int>(corners_.size());
   if (corners_.empty()) return;
+  track_klt(predicted);
+}
 
+void CorrespondenceFinder::track_klt(const Warp* predicted) {
+  const cv::Size win(config_.klt_window, config_.klt_window);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, config_.klt_iterations, 0.01);
-  cv::calcOpticalFlowPyrLK(pyr_prev_, pyr_cur_, corners_, tracked_, status_fw_, err_, win, config_.klt_levels, crit);
+  int flags = 0;
+  if (predicted) {
+    tracked_.resize(corners_.size());
+    for (std::size_t i = 0; i < corners_.size(); ++i) tracked_[i] = cv::Point2f(predicted->map(corners_[i]));
+    flags = cv::OPTFLOW_USE_INITIAL_FLOW;
+  }
+  cv::calcOpticalFlowPyrLK(pyr_prev_, pyr_cur_, corners_, tracked_, status_fw_, err_, win, config_.klt_levels, crit,
+                           flags);
   // Forward-backward check (Kalal et al.): track back from cur and keep the points that
   // return where they started. DESIGN.md: without it two-pass errs 3.8 px on real data.
   back_ = corners_;  // initial guess for the backward pass
   cv::calcOpticalFlowPyrLK(pyr_cur_, pyr_prev_, tracked_, back_, status_bw_, err_, win, config_.klt_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  const float w = static_cast<float>(cur.gray.cols - 1), h = static_cast<float>(cur.gray.rows - 1);
+  const float w = static_cast<float>(pyr_cur_[0].cols - 1), h = static_cast<float>(pyr_cur_[0].rows - 1);
   const double max_fb2 = config_.max_fb_error * config_.max_fb_error;
   result_.prev.reserve(corners_.size());
   result_.cur.reserve(corners_.size());

@@ -80,6 +80,8 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.ransac", members<RansacConfig>()},
       {"ego.fourier_mellin", members<FourierMellinConfig>()},
       {"ego.epipolar", members<EpipolarConfig>()},
+      {"ego.hybrid", members<HybridConfig>()},
+      {"ego.verify", members<VerifyConfig>()},
       {"evidence", members<EvidenceConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},

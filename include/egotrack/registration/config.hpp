@@ -29,16 +29,17 @@ struct EnumNames<FeatureKind> {
 };
 
 /// Which estimator turns correspondences (or images) into an EgoMotion.
-enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMellin, Epipolar };
+enum class EstimatorKind : std::uint8_t { TwoPass, ThreeBest, Ransac, FourierMellin, Epipolar, Hybrid };
 template <>
 struct EnumNames<EstimatorKind> {
   static constexpr std::string_view what = "estimator";
-  static constexpr std::array<std::pair<EstimatorKind, std::string_view>, 5> names{
+  static constexpr std::array<std::pair<EstimatorKind, std::string_view>, 6> names{
       {{EstimatorKind::TwoPass, "two-pass"},
        {EstimatorKind::ThreeBest, "three-best"},
        {EstimatorKind::Ransac, "ransac"},
        {EstimatorKind::FourierMellin, "fourier-mellin"},
-       {EstimatorKind::Epipolar, "epipolar"}}};
+       {EstimatorKind::Epipolar, "epipolar"},
+       {EstimatorKind::Hybrid, "hybrid"}}};
 };
 
 /// Correspondence extraction (KLT tracking or descriptor matching).
@@ -273,6 +274,69 @@ void describe(Keys& k, EpipolarConfig& c) {
     positive());
 }
 
+/// The checks a registration passes before it is believed (registration/verification.hpp);
+/// the hybrid estimator tries its next candidate when one fails.
+struct VerifyConfig {
+  static constexpr std::string_view key_path = "ego.verify";
+  /// KLT: share of the corners that survive the forward-backward check. On a step beyond
+  /// LK's reach most tracks fail it (docs/registration.md, "Big steps").
+  double min_tracked_share = 0.3;  ///< Correspondences / features, KLT only.
+  double min_inlier_share = 0.4;  ///< Inliers / correspondences of the fit.
+  int min_inliers = 12;  ///< Inliers of the fit at least.
+  double max_disagreement = 3.0;  ///< Mean grid distance between the coarse and the fine warp, px.
+};
+
+template <class Keys>
+void describe(Keys& k, VerifyConfig& c) {
+  k(c.min_tracked_share, "min_tracked_share",
+    "KLT: a registration whose correspondences are a smaller share of the corners (forward-backward survivors) is "
+    "not believed.",
+    share());
+  k(c.min_inlier_share, "min_inlier_share", "A fit with a smaller share of inliers among its correspondences is not believed.",
+    share());
+  k(c.min_inliers, "min_inliers", "A fit with fewer inliers is not believed.", at_least(3));
+  k(c.max_disagreement, "max_disagreement",
+    "A fine warp farther than this from the coarse (Fourier-Mellin) one it started from, mean grid distance in pixels, "
+    "is not believed.",
+    positive());
+}
+
+/// The fit of the hybrid estimator's fine warp.
+enum class FineFit : std::uint8_t {
+  TwoPass,  ///< Two-pass least squares (ego.two_pass).
+  Ransac    ///< OpenCV's RANSAC (ego.ransac).
+};
+template <>
+struct EnumNames<FineFit> {
+  static constexpr std::string_view what = "fine fit";
+  static constexpr std::array<std::pair<FineFit, std::string_view>, 2> names{
+      {{FineFit::TwoPass, "two-pass"}, {FineFit::Ransac, "ransac"}}};
+};
+
+/// The hybrid coarse-to-fine estimator (registration/hybrid.hpp).
+struct HybridConfig {
+  static constexpr std::string_view key_path = "ego.hybrid";
+  FineFit fine = FineFit::TwoPass;  ///< Fit of the fine warp.
+  /// Fourier-Mellin at 160 px wide costs a fraction of 320 and is precise enough to start LK.
+  int coarse_width = 160;  ///< Working width of the coarse Fourier-Mellin, pixels.
+  bool always_coarse = false;  ///< Run Fourier-Mellin on every pair, not only when KLT alone fails.
+  bool descriptor_fallback = true;  ///< Last candidate: ORB matching + RANSAC.
+  int descriptor_features = 1000;  ///< ORB keypoints per frame of that candidate.
+};
+
+template <class Keys>
+void describe(Keys& k, HybridConfig& c) {
+  k(c.fine, "fine", "Fit of the fine warp on the KLT correspondences: two-pass or ransac.");
+  k(c.coarse_width, "coarse_width",
+    "Frames are downscaled to at most this width for the coarse Fourier-Mellin similarity, pixels.", at_least(64));
+  k(c.always_coarse, "always_coarse",
+    "Start KLT from the Fourier-Mellin prediction on every pair (false: only when KLT from no motion and from the "
+    "last pair's motion fails the checks).");
+  k(c.descriptor_fallback, "descriptor_fallback",
+    "When every KLT candidate fails the checks, try ORB matching with RANSAC before giving up (ok = false).");
+  k(c.descriptor_features, "descriptor_features", "ORB keypoints per frame of the descriptor candidate.", at_least(8));
+}
+
 /// Ego-motion estimation: which estimator, which warp model, and every estimator's settings.
 struct EstimatorConfig {
   static constexpr std::string_view key_path = "ego";
@@ -284,13 +348,16 @@ struct EstimatorConfig {
   RansacConfig ransac;
   FourierMellinConfig fourier_mellin;
   EpipolarConfig epipolar;
+  HybridConfig hybrid;
+  VerifyConfig verify;
 };
 
 template <class Keys>
 void describe(Keys& k, EstimatorConfig& c) {
   k(c.kind, "kind",
     "Ego-motion estimator: Jung & Sukhatme's two-pass least squares, the three-best-match affine, OpenCV's RANSAC, "
-    "Thoduka et al.'s Fourier-Mellin or Jung et al.'s epipolar split (docs/methods.md).");
+    "Thoduka et al.'s Fourier-Mellin, Jung et al.'s epipolar split or the hybrid coarse-to-fine (Fourier-Mellin "
+    "seeding KLT, checked, with fallbacks; docs/registration.md).");
   k(c.model, "model", "Warp model (affine, bilinear, pseudo-perspective: Jung & Sukhatme's Eq. 1-3).");
   k.rule(c.kind != EstimatorKind::ThreeBest || c.model == WarpModelKind::Affine, "model",
          "be affine for the three-best estimator");
@@ -301,6 +368,8 @@ void describe(Keys& k, EstimatorConfig& c) {
   k.section(c.fourier_mellin, "fourier_mellin", "Thoduka et al.'s Fourier-Mellin similarity registration.");
   k.section(c.epipolar, "epipolar",
             "Jung et al.'s epipolar background split: Harris corners + descriptors, F, split by epipolar distance.");
+  k.section(c.hybrid, "hybrid", "Coarse-to-fine: Fourier-Mellin predicts where KLT features land, the fine fit follows.");
+  k.section(c.verify, "verify", "The checks a registration passes before it is believed (the hybrid estimator).");
 }
 
 /// Throw ConfigError naming the first bad key (its full key, e.g. "ego.features.klt_window").

@@ -43,6 +43,15 @@ class CorrespondenceFinder {
   /// the same size (otherwise the result is empty). A featureless frame gives an empty
   /// result, never an exception. The reference stays valid until the next call.
   const Correspondences& find(const Frame& prev, const Frame& cur);
+  /// The same, with each KLT track started where `predicted` (a coarse warp prev -> cur, e.g.
+  /// from Fourier-Mellin or the last pair's motion) maps its corner instead of where the corner
+  /// was: LK then only corrects the prediction, so steps far beyond its pyramid's reach (tens of
+  /// pixels, degrees of rotation) still track. Descriptor matching ignores the prediction.
+  const Correspondences& find(const Frame& prev, const Frame& cur, const Warp& predicted);
+  /// KLT only: tracks the corners of the last find() again, on the same two frames, from
+  /// `predicted` (no new detection or pyramids). Precondition: the last find() was KLT and
+  /// found corners; otherwise the result is empty.
+  const Correspondences& track_again(const Warp& predicted);
 
   /// Regions of the previous frame (pixels) to take no features from, e.g. the boxes of
   /// objects known to move on their own; they apply to every later call until replaced (an
@@ -63,7 +72,11 @@ class CorrespondenceFinder {
   };
   static FrameKey key_of(const Frame& f);
 
-  void find_klt(const Frame& prev, const Frame& cur);
+  const Correspondences& find_impl(const Frame& prev, const Frame& cur, const Warp* predicted);
+  void find_klt(const Frame& prev, const Frame& cur, const Warp* predicted);
+  // LK from corners_ on pyr_prev_ to pyr_cur_ (started at `predicted`'s map when given), with
+  // the forward-backward check, into result_.
+  void track_klt(const Warp* predicted);
   // FeatureConfig::grid: corners_ from candidates_ (quality order), each cell's quota first.
   void spread_over_grid(cv::Size image);
   /// Whether the excluded regions apply to a frame of this size (not too much of it).
