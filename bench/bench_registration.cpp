@@ -181,6 +181,16 @@ int main(int argc, char** argv) {
       add(EstimatorKind::ThreeBest, WarpModelKind::Affine, FeatureKind::Orb);
       add(EstimatorKind::ThreeBest, WarpModelKind::Affine, FeatureKind::Sift);
       for (auto m : models) add(EstimatorKind::Ransac, m, FeatureKind::Klt);
+      add(EstimatorKind::Hybrid, WarpModelKind::Affine, FeatureKind::Klt);
+    }
+    // Big steps (issue 15): the hybrid's bound is 1.5x two-pass per pair.
+    for (EstimatorKind k : {EstimatorKind::TwoPass, EstimatorKind::Hybrid}) {
+      EstimatorConfig c;
+      c.kind = k;
+      benchmark::RegisterBenchmark(
+          fmt::format("Estimate/{}/affine/klt/{}/{}", to_string(k), size_name(size), to_string(CameraMotion::Jump)).c_str(),
+          estimate, c, size, CameraMotion::Jump)
+          ->Unit(benchmark::kMillisecond);
     }
     for (auto f : {FeatureKind::Klt, FeatureKind::Orb, FeatureKind::Sift}) {
       FeatureConfig fc;

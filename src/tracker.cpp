@@ -1,5 +1,7 @@
 #include "egotrack/tracker.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include <fmt/format.h>
@@ -151,7 +153,23 @@ struct Tracker::Impl {
     auto& r = result;
     r.evidence = &evidence;
     auto t0 = Clock::now();
-    if (!filter) filter.emplace(make_default_filter(config.filter));
+    if (!filter) {
+      // The motion model and the gates are per processed frame in pixels: at a stride (or a
+      // source that drops frames) objects move `step` frames' worth between two of them.
+      // Velocity noise and gate scale with the step, position noise as a random walk
+      // (sqrt); measured from the first pair's frame numbers (docs/tracking.md, "Big steps").
+      const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
+      ParticleFilterConfig fc = config.filter;
+      if (step > 1.0) {
+        fc.position_noise *= std::sqrt(step);
+        fc.velocity_noise *= step;
+        fc.bin_velocity *= step;
+        TrackManagerConfig tc = config.tracks;
+        tc.gate *= step;
+        track_manager = TrackManager(tc);
+      }
+      filter.emplace(make_default_filter(fc));
+    }
     filter->step(r.ego, evidence);
     to_particles(*filter, r.particles);
     r.times.filter = ms_since(t0);
