@@ -2,6 +2,7 @@
 
 #include "core/config_walk.hpp"
 #include "egotrack/evidence/compensation.hpp"
+#include "egotrack/evidence/flow_evidence.hpp"
 
 namespace egotrack {
 
@@ -12,6 +13,7 @@ std::unique_ptr<EvidenceModel> make_evidence_model(const EvidenceConfig& evidenc
   validate(evidence);
   switch (evidence.kind) {
     case EvidenceKind::Difference: return std::make_unique<Compensator>(compensation);
+    case EvidenceKind::Flow: return std::make_unique<FlowEvidence>(evidence.flow, compensation);
   }
   throw ConfigError("evidence.kind: unknown model", "evidence.kind");
 }

@@ -105,7 +105,7 @@ struct ResidualFlow::Impl {
   EgoMotion ego_2d;
   MotionEvidence evidence;
 
-  Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k) {}
+  Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k) { evidence.model = "residual-flow"; }
 
   void set_texture(const cv::Mat& gray) {
     if (gray.type() != CV_8UC1) throw InputError("residual flow: the texture frame must be 8-bit grey");

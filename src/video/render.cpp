@@ -11,6 +11,12 @@
 namespace egotrack {
 namespace {
 
+// The middle panel's title: which evidence the filter weighed its particles by.
+std::string evidence_label(const MotionEvidence* ev, bool untrusted) {
+  std::string label = !ev || ev->model == "difference" ? "compensated difference" : "evidence: " + std::string(ev->model);
+  return untrusted ? label + " (untrusted)" : label;
+}
+
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 const cv::Scalar kHeaderBackground(34, 30, 28);
 const cv::Scalar kHeaderText(235, 235, 235);
@@ -474,7 +480,7 @@ void Renderer::draw_header(const RenderInput& in) {
       const int legend_left = i < 2 ? draw_legend(right_top, x, diff_lut_, "0", max_label.c_str())
                                     : draw_legend(right_top, x, particle_lut_, "weight: low", "high");
       std::string label = i == 0 ? "uncompensated difference"
-                          : i == 1 ? (untrusted ? "compensated difference (untrusted)" : "compensated difference")
+                          : i == 1 ? evidence_label(in.evidence, untrusted)
                                    : "particles";
       fit_text(label, legend_left - x - 3 * pad, L.font, L.thickness);
       cv::putText(canvas_, label, {x + pad, text_y(1)}, kFont, L.font, (i == 1 && untrusted) ? kWarnText : kHeaderText,

@@ -111,6 +111,7 @@ struct MotionEvidence {
   cv::Mat integral;         ///< Integral image of diff, CV_64F, (rows+1) x (cols+1).
   cv::Mat raw_diff;         ///< |cur - prev| without compensation, CV_32F in [0, 1].
   cv::Mat warped_prev;      ///< prev warped onto cur, CV_8U.
+  std::string_view model = "difference";  ///< The evidence model that made it (EvidenceModel::name()).
 
   [[nodiscard]] cv::Size size() const { return diff.size(); }
   /// Mean of `diff` over the window [x0, x1) x [y0, y1), clipped to the image; 0 when the

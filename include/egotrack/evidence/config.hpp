@@ -10,6 +10,7 @@
 
 #include "egotrack/core/config_keys.hpp"
 #include "egotrack/core/enum_names.hpp"
+#include "egotrack/evidence/dense_flow.hpp"
 
 namespace egotrack {
 
@@ -35,6 +36,42 @@ void describe(Keys& k, CompensationConfig& c) {
     "Damp differences at strong gradients of the warped frame: d * g0 / (g0 + |grad|) with g0 this value (0 = off).",
     non_negative());
   k(c.keep_raw_diff, "keep_raw_diff", "Also compute the uncompensated difference (for panels).");
+}
+
+/// The mono residual-flow evidence (flow_evidence.hpp): dense DIS flow from the ego-warped
+/// previous frame to the current one, its magnitude against the flow's own noise level, where
+/// the flow is reliable. A rigidly moving body has residual flow over its whole surface, where
+/// the difference lights only its edges (NOTES.md: 72-92 % of object pixels against 19-40 %).
+struct FlowEvidenceConfig {
+  static constexpr std::string_view key_path = "evidence.flow";
+  DisPreset preset = DisPreset::Ultrafast;  ///< DIS preset (time against refinement).
+  double noise_quantile = 0.5;  ///< Quantile of |flow| over R taken as the registration noise.
+  double noise_factor = 2.0;  ///< Flow counts above noise_factor * that noise (at least min_noise).
+  double min_noise = 0.25;  ///< Lowest noise level, pixels (a perfect registration still has DIS noise).
+  double scale = 1.0;  ///< Evidence = e / (e + scale), e the flow above the noise, pixels.
+  bool check_consistency = true;  ///< Drop pixels whose forward-backward error is too large.
+  double consistency = 1.0;  ///< Largest forward-backward error, pixels, ...
+  double consistency_relative = 0.5;  ///< ... plus this share of |flow|.
+  double min_texture = 1.0;  ///< Mean gradient over a DIS patch, grey levels per pixel; below: unreliable.
+  int texture_window = 8;  ///< Side of the patch the texture is averaged over, pixels.
+};
+
+template <class Keys>
+void describe(Keys& k, FlowEvidenceConfig& c) {
+  k(c.preset, "preset", "DIS preset of the dense flow (ultrafast, fast, medium).");
+  k(c.noise_quantile, "noise_quantile", "Quantile of |flow| over the valid region taken as the registration noise.",
+    in_open(0, 1));
+  k(c.noise_factor, "noise_factor", "Flow counts only above this multiple of that noise level.", in(1, 20));
+  k(c.min_noise, "min_noise", "Lowest noise level, pixels.", in(0.01, 10));
+  k(c.scale, "scale", "Evidence = e / (e + scale) with e the flow above the noise, pixels.", in(0.05, 50));
+  k(c.check_consistency, "check_consistency", "Drop pixels whose forward-backward flow error is too large (costs a second flow).");
+  k(c.consistency, "consistency", "Largest forward-backward error, pixels (plus consistency_relative * |flow|).",
+    in(0.05, 50));
+  k(c.consistency_relative, "consistency_relative", "Share of |flow| added to the forward-backward tolerance.", in(0, 5));
+  k(c.min_texture, "min_texture",
+    "Mean gradient over a texture_window patch below which the flow is unreliable, grey levels per pixel (0 = off).",
+    in(0, 255));
+  k(c.texture_window, "texture_window", "Side of the patch the texture is averaged over, pixels.", in(1, 64));
 }
 
 /// Where the threshold detector's edge mask finds its straight edges.
@@ -120,5 +157,6 @@ void describe(Keys& k, DetectionConfig& c) {
 /// Throw ConfigError naming the first bad key.
 void validate(const CompensationConfig& c);
 void validate(const DetectionConfig& c);
+void validate(const FlowEvidenceConfig& c);
 
 }  // namespace egotrack

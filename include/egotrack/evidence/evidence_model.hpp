@@ -20,23 +20,28 @@ namespace egotrack {
 /// Which measurement model turns a frame pair and its ego-motion into MotionEvidence.
 enum class EvidenceKind : std::uint8_t {
   Difference,  ///< |cur - warp(prev)|, Jung & Sukhatme's Eq. 6 (compensation.hpp).
+  Flow,        ///< Dense residual flow after ego-compensation (flow_evidence.hpp).
 };
 template <>
 struct EnumNames<EvidenceKind> {
   static constexpr std::string_view what = "evidence";
-  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 1> names{
-      {{EvidenceKind::Difference, "difference"}}};
+  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 2> names{
+      {{EvidenceKind::Difference, "difference"}, {EvidenceKind::Flow, "flow"}}};
 };
 
 /// Which measurement model the pipeline runs (each model's own settings are its section).
 struct EvidenceConfig {
   static constexpr std::string_view key_path = "evidence";
   EvidenceKind kind = EvidenceKind::Difference;
+  FlowEvidenceConfig flow;  ///< The residual-flow model's settings.
 };
 
 template <class Keys>
 void describe(Keys& k, EvidenceConfig& c) {
-  k(c.kind, "kind", "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*).");
+  k(c.kind, "kind",
+    "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*) or the dense "
+    "residual flow (evidence.flow.*).");
+  k.section(c.flow, "flow", "Dense residual flow after ego-compensation, against its own noise, where it is reliable.");
 }
 
 /// Throws ConfigError naming the first bad key.
