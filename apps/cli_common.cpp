@@ -32,11 +32,17 @@ FrameSequenceOptions SequenceOptions::frame_options(bool force_strict) const {
   return f;
 }
 
+FrameSequenceOptions SequenceOptions::frame_options(const TrackerConfig& config, bool force_strict) const {
+  FrameSequenceOptions f = frame_options(force_strict);
+  f.max_width = config.working_width;  // --resize, when given, wins (FrameSequence)
+  return f;
+}
+
 void add_sequence_options(CLI::App& cmd, SequenceOptions& o) {
   cmd.add_option("--stride", o.stride, "Use every Nth frame (PARSE-27k: 15)")->capture_default_str();
   cmd.add_option("--first", o.first, "First frame to use (1-based position in the input)")->capture_default_str();
   cmd.add_option("--last", o.last, "Last frame to use (0 = to the end)")->capture_default_str();
-  cmd.add_option("--resize", o.resize, "Resize frames to WxH before processing");
+  cmd.add_option("--resize", o.resize, "Resize frames to WxH before processing (overrides working_width)");
   cmd.add_flag("--strict", o.strict, "An unreadable frame is an error (default: skipped with a warning)");
 }
 

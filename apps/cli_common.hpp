@@ -26,6 +26,8 @@ struct SequenceOptions {
   bool strict = false;  ///< An unreadable frame is an error.
   /// The reading options; `force_strict` for commands that never skip a frame.
   [[nodiscard]] FrameSequenceOptions frame_options(bool force_strict = false) const;
+  /// As above, with the pipeline's working size (working_width) unless --resize is given.
+  [[nodiscard]] FrameSequenceOptions frame_options(const TrackerConfig& config, bool force_strict = false) const;
 };
 void add_sequence_options(CLI::App& cmd, SequenceOptions& o);
 

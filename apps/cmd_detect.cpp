@@ -51,7 +51,7 @@ void run_detect(const DetectOptions& o) {
 
   const fs::path input(o.input);
   if (!fs::exists(input)) throw InputError(fmt::format("{}: no such file or folder", input.string()));
-  FrameSequence frames(input, o.sequence.frame_options());
+  FrameSequence frames(input, o.sequence.frame_options(config));
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));

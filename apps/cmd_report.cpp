@@ -36,7 +36,7 @@ void run_report(const ReportArgs& a) {
   StopRequest::install();
   ReportOptions options;
   options.tracker = a.overrides.apply();
-  options.frames = a.sequence.frame_options();
+  options.frames = a.sequence.frame_options(options.tracker);
   options.evaluation.iou = a.iou;
   options.grid_step = a.grid_step;
   const auto methods = a.methods.empty() ? all_report_methods() : parse_report_methods(a.methods);

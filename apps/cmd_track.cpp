@@ -117,7 +117,7 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
 /// Runs one sequence; returns its summary (also written to plan.summary).
 json run_sequence(const TrackOptions& o, const Config& config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
-  FrameSequence frames(input, o.sequence.frame_options());
+  FrameSequence frames(input, o.sequence.frame_options(config));
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
@@ -130,7 +130,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
-    right_frames.emplace(right, o.sequence.frame_options());
+    right_frames.emplace(right, o.sequence.frame_options(config));
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),

@@ -38,6 +38,9 @@ struct TrackerConfig {
   bool exclude_tracked = false;
   double exclude_margin = 0.1;
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
+  /// The working size: frame sources scale wider input down to this width (io's
+  /// FrameSequenceOptions::max_width; outputs stay in the input's pixels); 0 = input size.
+  int working_width = 0;
   DetectionConfig detection;  ///< Thoduka et al.'s threshold detector (the detect path).
   StereoConfig stereo;        ///< Min & Huang's stereo residual flow (the stereo path).
 };
@@ -53,6 +56,10 @@ void describe(Keys& k, TrackerConfig& c) {
   k(c.exclude_tracked, "exclude_tracked", "Take no ego-motion features inside the confirmed tracks of the previous frame.");
   k(c.exclude_margin, "exclude_margin", "Grow each excluded track box by this share of its size on every side.", share());
   k(c.threads, "threads", "Worker threads; 0 = all cores. Results do not depend on it.", non_negative());
+  k(c.working_width, "working_width",
+    "Wider input is processed scaled down to this width (outputs in the input's pixels; --resize overrides); 0 = input "
+    "size.",
+    in(16, 16384).or_zero());
   k.section(c.detection, "detection",
             "Thoduka et al.'s threshold detection over the compensated difference: threshold, edge mask, morphology, "
             "blobs.");

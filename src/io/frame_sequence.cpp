@@ -24,6 +24,8 @@ void validate(const FrameSequenceOptions& o) {
   if (o.last != 0 && o.last < o.first)
     throw ConfigError(fmt::format("frames.last ({}) must be 0 (to the end) or >= frames.first ({})", o.last, o.first));
   const bool keep = o.resize.width == 0 && o.resize.height == 0;
+  if (o.max_width != 0 && (o.max_width < 16 || o.max_width > 16384))
+    throw ConfigError(fmt::format("frames.max_width ({}) must be 0 (keep) or in [16, 16384]", o.max_width));
   if (!keep && (o.resize.width < 8 || o.resize.height < 8 || o.resize.width > 16384 || o.resize.height > 16384))
     throw ConfigError(fmt::format("frames.resize ({}x{}) must be 0x0 (keep) or each side in [8, 16384]",
                                   o.resize.width, o.resize.height));
@@ -149,6 +151,17 @@ struct FrameSequence::Impl {
     if (expected.empty()) {
       expected = color.size();
       expected_from = source;
+      // The working size, fixed by the first frame: wide input is scaled to max_width.
+      if (options.resize.empty() && options.max_width > 0 && color.cols > options.max_width) {
+        options.resize = {options.max_width,
+                          std::max(8, static_cast<int>(std::lround(static_cast<double>(color.rows) * options.max_width /
+                                                                   color.cols)))};
+        if (color.data == f.color.data) {  // a video decoded into f.color: resize from a copy
+          color.copyTo(raw);
+          make_frame(raw, index, source, f);
+          return;
+        }
+      }
     } else if (color.size() != expected) {
       throw InputError(fmt::format("{}: frame size {} differs from {} of {}", source, size_text(color.size()),
                                    size_text(expected), expected_from.string()));

@@ -228,6 +228,28 @@ TEST(Frames, ChangingSizeNamesTheFileAndBothSizes) {
   EXPECT_THROW((void)resized.next(), InputError);
 }
 
+// The working size (TrackerConfig::working_width): wide input is scaled to max_width with
+// its aspect, points carried back by to_input_scale(); --resize wins; narrow input is kept.
+TEST(Frames, MaxWidthScalesWideInputDownOnly) {
+  const auto dir = test::scratch("frames_max_width");
+  for (int i = 1; i <= 2; ++i) write_image(dir / numbered("f", i, ".png"), 10 * i, {200, 100});
+  FrameSequence wide(dir, {.max_width = 80});
+  const auto f = wide.next();
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->color.size(), cv::Size(80, 40));
+  EXPECT_EQ(f->gray.size(), cv::Size(80, 40));
+  EXPECT_EQ(wide.input_size(), cv::Size(200, 100));
+  EXPECT_EQ(wide.to_input_scale(), cv::Point2d(2.5, 2.5));
+  ASSERT_TRUE(wide.next());
+  FrameSequence narrow(dir, {.max_width = 400});
+  EXPECT_EQ(narrow.next()->color.size(), cv::Size(200, 100));
+  EXPECT_EQ(narrow.to_input_scale(), cv::Point2d(1, 1));
+  FrameSequence both(dir, {.resize = {50, 50}, .max_width = 80});
+  EXPECT_EQ(both.next()->color.size(), cv::Size(50, 50));
+  const std::string e = error_of([&] { FrameSequence s(dir, {.max_width = 3}); });
+  EXPECT_NE(e.find("frames.max_width"), std::string::npos) << e;
+}
+
 TEST(Frames, VideoThatCannotBeOpened) {
 #if defined(__SANITIZE_ADDRESS__)
   // OpenCV probes its capture backends here; the USB probe leaks libusb's context from a
@@ -303,6 +325,15 @@ TEST(Frames, MjpgVideoReadsBackWithTheRightCount) {
   FrameSequence window(file, {.first = 4, .last = 6});
   EXPECT_EQ(window.size(), 3);
   EXPECT_EQ(indices(window), (std::vector<int>{4, 5, 6}));
+
+  // The working size on a video (decoded into the caller's frame, then scaled).
+  FrameSequence small(file, {.max_width = 32});
+  Frame g;
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(small.next(g));
+    EXPECT_EQ(g.color.size(), cv::Size(32, 24));
+    EXPECT_NEAR(g.color.at<cv::Vec3b>(1, 1)[0], 20 * (g.index - 1), 8);
+  }
 }
 
 // The real sequences of the shared data (research only, never bundled): folder layouts of

@@ -23,6 +23,9 @@ struct FrameSequenceOptions {
   int first = 1;        ///< First frame (1-based position in the input), >= 1.
   int last = 0;         ///< Last frame, inclusive; 0 = to the end; else >= first.
   cv::Size resize{};    ///< Resize every frame to this (0x0 = keep the input size).
+  /// Without `resize`: input wider than this is scaled down to this width, the aspect kept
+  /// (the working size, TrackerConfig::working_width); 0 = keep the input size.
+  int max_width = 0;
   bool strict = false;  ///< An unreadable image is an InputError instead of a skipped frame.
 };
 
@@ -71,7 +74,7 @@ class FrameSequence {
   /// The size of the input frames before any resize; empty until the first frame is read.
   [[nodiscard]] cv::Size input_size() const;
   /// Factors (x, y) that carry a point of the delivered (resized) frames back to the input's
-  /// pixels: (1, 1) without resize or before the first frame.
+  /// pixels: (1, 1) without resize (or max_width scaling) or before the first frame.
   [[nodiscard]] cv::Point2d to_input_scale() const;
   /// Where warnings (skipped images, a video shorter than its header said) go.
   void set_warning_handler(std::function<void(const std::string&)> handler);
