@@ -1,0 +1,111 @@
+// The camel case (issue 13): an object several times larger than its moving edges. A large,
+// weakly textured body walks across a panned, textured scene; the frame difference lights
+// only its outline, so its track must come from evidence that fills the body. The bar: one
+// track whose box covers >= 70 % of the object on >= 80 % of its frames.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "egotrack/tracker.hpp"
+
+using namespace egotrack;
+
+namespace {
+
+cv::Mat smooth_texture(cv::Size size, unsigned seed, double sigma, double lo, double hi) {
+  cv::Mat noise(size, CV_8U), out;
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(noise, out, {0, 0}, sigma);
+  cv::normalize(out, out, lo, hi, cv::NORM_MINMAX);
+  return out;
+}
+
+struct Camel {
+  std::vector<Frame> frames;
+  std::vector<cv::Rect> body;  // per frame, in frame pixels
+};
+
+// 320x240, 40 frames; the camera pans by (1.5, 0.5) px per frame, the 120x64 body moves by
+// (2.5, 0) px per frame against the scene (elliptic, weak coarse texture, sensor noise).
+Camel camel() {
+  const cv::Size size(320, 240);
+  const cv::Mat world = smooth_texture({480, 320}, 11, 1.5, 20, 230);
+  const cv::Mat skin = smooth_texture({120, 64}, 12, 5.0, 120, 160);
+  cv::Mat shape(skin.size(), CV_8U, cv::Scalar(0));
+  cv::ellipse(shape, {60, 32}, {59, 31}, 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  cv::RNG rng(13);
+  Camel c;
+  for (int i = 0; i < 40; ++i) {
+    const double cam_x = 20 + 1.5 * i, cam_y = 20 + 0.5 * i;
+    const cv::Matx23d view(1, 0, -cam_x, 0, 1, -cam_y);
+    cv::Mat img;
+    cv::warpAffine(world, img, view, size, cv::INTER_LINEAR, cv::BORDER_REFLECT);
+    const int bx = 40 + static_cast<int>(2.5 * i) - static_cast<int>(1.5 * i), by = 100 - static_cast<int>(0.5 * i);
+    const cv::Rect r(bx, by, skin.cols, skin.rows);
+    skin.copyTo(img(r), shape);
+    cv::Mat noise(size, CV_16S);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 1.5);
+    cv::Mat noisy;
+    img.convertTo(noisy, CV_16S);
+    noisy += noise;
+    noisy.convertTo(img, CV_8U);
+    Frame f;
+    f.index = i + 1;
+    f.gray = img;
+    cv::cvtColor(img, f.color, cv::COLOR_GRAY2BGR);
+    c.frames.push_back(f);
+    c.body.push_back(r);
+  }
+  return c;
+}
+
+struct Coverage {
+  double share_covered = 0;  // frames whose best track covers >= 70 % of the body
+  int tracks_on_body = 0;    // confirmed ids that ever overlap the body by >= 30 % of their box
+};
+
+Coverage run(const TrackerConfig& config) {
+  const Camel c = camel();
+  Tracker tracker(config);
+  std::map<int, int> covering;  // id -> frames it covers >= 70 % of the body
+  std::map<int, bool> on_body;
+  int frames = 0;
+  for (std::size_t i = 0; i < c.frames.size(); ++i) {
+    const auto& r = tracker.process(c.frames[i]);
+    if (i < 3) continue;  // a track needs a few frames to be confirmed
+    ++frames;
+    const cv::Rect2d body(c.body[i]);
+    for (const Track& t : r.confirmed()) {
+      const double inter = (t.box & body).area();
+      if (inter >= 0.3 * t.box.area()) on_body[t.id] = true;
+      if (inter >= 0.7 * body.area()) ++covering[t.id];
+    }
+  }
+  Coverage out;
+  for (const auto& [id, n] : covering) out.share_covered = std::max(out.share_covered, static_cast<double>(n) / frames);
+  out.tracks_on_body = static_cast<int>(on_body.size());
+  return out;
+}
+
+}  // namespace
+
+TEST(WholeObject, ResidualFlowGivesOneTrackCoveringALargeWeaklyTexturedBody) {
+  TrackerConfig config;
+  config.evidence.kind = EvidenceKind::Flow;
+  config.threads = 1;
+  const Coverage flow = run(config);
+  EXPECT_GE(flow.share_covered, 0.8);
+  EXPECT_EQ(flow.tracks_on_body, 1);
+  // The plain difference, for the record (it outlines the body; not asserted).
+  config.evidence.kind = EvidenceKind::Difference;
+  const Coverage diff = run(config);
+  RecordProperty("difference_share_covered", std::to_string(diff.share_covered));
+  std::printf("camel: flow covers %.2f of frames with %d track(s); difference %.2f with %d\n", flow.share_covered,
+              flow.tracks_on_body, diff.share_covered, diff.tracks_on_body);
+}
