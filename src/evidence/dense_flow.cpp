@@ -16,13 +16,14 @@ struct DenseFlow::Impl {
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Mat forward, backward;
 
-  explicit Impl(DisPreset preset) {
+  Impl(DisPreset preset, int finest_scale) {
     switch (preset) {
       case DisPreset::Ultrafast: dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST); break;
       case DisPreset::Fast: dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST); break;
       case DisPreset::Medium: dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM); break;
     }
     if (!dis) throw ConfigError("evidence.flow.preset: unknown DIS preset", "evidence.flow.preset");
+    if (finest_scale >= 0) dis->setFinestScale(finest_scale);
   }
 
   void run(const cv::Mat& a, const cv::Mat& b, cv::Mat& flow) {
@@ -33,7 +34,7 @@ struct DenseFlow::Impl {
   }
 };
 
-DenseFlow::DenseFlow(DisPreset preset) : impl_(std::make_unique<Impl>(preset)) {}
+DenseFlow::DenseFlow(DisPreset preset, int finest_scale) : impl_(std::make_unique<Impl>(preset, finest_scale)) {}
 DenseFlow::~DenseFlow() = default;
 DenseFlow::DenseFlow(DenseFlow&&) noexcept = default;
 DenseFlow& DenseFlow::operator=(DenseFlow&&) noexcept = default;

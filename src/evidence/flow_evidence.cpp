@@ -22,7 +22,7 @@ struct FlowEvidence::Impl {
   double noise = 0.0;
 
   Impl(const FlowEvidenceConfig& c, const CompensationConfig& comp)
-      : config((validate(c), c)), compensation((validate(comp), comp)), dense(config.preset) {
+      : config((validate(c), c)), compensation((validate(comp), comp)), dense(config.preset, config.finest_scale) {
     if (compensation.margin > 0) {
       const int side = 2 * compensation.margin + 1;
       erode_kernel = cv::getStructuringElement(cv::MORPH_RECT, {side, side});

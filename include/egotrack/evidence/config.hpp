@@ -45,6 +45,9 @@ void describe(Keys& k, CompensationConfig& c) {
 struct FlowEvidenceConfig {
   static constexpr std::string_view key_path = "evidence.flow";
   DisPreset preset = DisPreset::Ultrafast;  ///< DIS preset (time against refinement).
+  /// The presets stop at pyramid level 2 (fast, ultrafast): a quarter of the frame's
+  /// resolution, which smears a 30 px object's flow over its surroundings.
+  int finest_scale = -1;  ///< Finest DIS pyramid level (0 = full resolution); -1 = the preset's.
   double noise_quantile = 0.5;  ///< Quantile of |flow| over R taken as the registration noise.
   double noise_factor = 2.0;  ///< Flow counts above noise_factor * that noise (at least min_noise).
   double min_noise = 0.25;  ///< Lowest noise level, pixels (a perfect registration still has DIS noise).
@@ -59,6 +62,8 @@ struct FlowEvidenceConfig {
 template <class Keys>
 void describe(Keys& k, FlowEvidenceConfig& c) {
   k(c.preset, "preset", "DIS preset of the dense flow (ultrafast, fast, medium).");
+  k(c.finest_scale, "finest_scale", "Finest DIS pyramid level, 0 = full resolution; -1 = the preset's (2, or 1 for medium).",
+    in(-1, 6));
   k(c.noise_quantile, "noise_quantile", "Quantile of |flow| over the valid region taken as the registration noise.",
     in_open(0, 1));
   k(c.noise_factor, "noise_factor", "Flow counts only above this multiple of that noise level.", in(1, 20));

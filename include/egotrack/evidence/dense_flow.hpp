@@ -36,7 +36,8 @@ struct EnumNames<DisPreset> {
 /// Not thread-safe; one instance per stream.
 class DenseFlow {
  public:
-  explicit DenseFlow(DisPreset preset = DisPreset::Ultrafast);
+  /// `finest_scale` >= 0 overrides the preset's finest pyramid level (0 = full resolution).
+  explicit DenseFlow(DisPreset preset = DisPreset::Ultrafast, int finest_scale = -1);
   ~DenseFlow();
   DenseFlow(DenseFlow&&) noexcept;
   DenseFlow& operator=(DenseFlow&&) noexcept;
