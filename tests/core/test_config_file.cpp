@@ -81,6 +81,7 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.fourier_mellin", members<FourierMellinConfig>()},
       {"ego.epipolar", members<EpipolarConfig>()},
       {"evidence", members<EvidenceConfig>()},
+      {"evidence.flow", members<FlowEvidenceConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},
       {"cluster", members<ClusterConfig>()},
@@ -109,7 +110,12 @@ std::vector<std::string> lines_of(const std::string& text) {
 std::string other_value(const ConfigKey& k, const std::string& current) {
   switch (k.kind) {
     case ValueKind::Integer:
-    case ValueKind::Unsigned: return std::to_string(std::stoll(current) + 2);  // +2 keeps odd sizes odd
+    case ValueKind::Unsigned: {
+      // "0 = off" keys whose range starts higher (working_width: 0 or [16, ...]) go to that start.
+      const auto range = k.bounds.find("0 or in [");
+      if (current == "0" && range != std::string::npos) return k.bounds.substr(range + 9, k.bounds.find(',', range) - range - 9);
+      return std::to_string(std::stoll(current) + 2);  // +2 keeps odd sizes odd
+    }
     case ValueKind::Number: {
       const double v = std::stod(current);
       return fmt::format("{}", v == 0.0 ? 0.25 : v * 0.5);  // halving keeps shares and bounds valid

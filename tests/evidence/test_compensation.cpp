@@ -7,8 +7,10 @@
 
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/core/error.hpp"
+#include "evidence_fixture.hpp"
 
 using namespace egotrack;
+using egotrack::test::shift;
 
 namespace {
 
@@ -21,15 +23,6 @@ Frame random_frame(cv::Size size, int index, unsigned seed) {
   cv::GaussianBlur(f.gray, f.gray, {5, 5}, 1.5);  // texture with edges of every strength
   cv::cvtColor(f.gray, f.color, cv::COLOR_GRAY2BGR);
   return f;
-}
-
-EgoMotion shift(double dx, double dy) {
-  EgoMotion e;
-  e.ok = true;
-  e.warp.model = WarpModelKind::Affine;
-  e.warp.params = {1, 0, dx, 0, 1, dy, 0, 0, 0, 0};
-  e.warp.H_cur_prev = cv::Matx33d(1, 0, dx, 0, 1, dy, 0, 0, 1);
-  return e;
 }
 
 // I_d as separate OpenCV passes, from the stage's own warped frame and mask.

@@ -6,20 +6,12 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/dense_flow.hpp"
+#include "evidence_fixture.hpp"
 
 namespace egotrack {
 namespace {
 
-// Smooth random texture, fixed seed.
-cv::Mat texture(cv::Size size, unsigned seed) {
-  cv::Mat noise(size, CV_8U);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
-  cv::Mat out;
-  cv::GaussianBlur(noise, out, {0, 0}, 2.0);
-  cv::normalize(out, out, 0, 255, cv::NORM_MINMAX);
-  return out;
-}
+cv::Mat texture(cv::Size size, unsigned seed) { return test::smooth_texture(size, seed, 2.0, 0, 255); }
 
 cv::Mat shifted(const cv::Mat& img, double dx, double dy) {
   cv::Mat out;

@@ -7,19 +7,13 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/evidence/flow_evidence.hpp"
+#include "evidence_fixture.hpp"
 
 using namespace egotrack;
+using egotrack::test::shift;
+using egotrack::test::smooth_texture;
 
 namespace {
-
-cv::Mat smooth_texture(cv::Size size, unsigned seed, double sigma, double lo, double hi) {
-  cv::Mat noise(size, CV_8U), out;
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(noise, out, {0, 0}, sigma);
-  cv::normalize(out, out, lo, hi, cv::NORM_MINMAX);
-  return out;
-}
 
 Frame frame_of(const cv::Mat& gray, int index) {
   Frame f;
@@ -27,15 +21,6 @@ Frame frame_of(const cv::Mat& gray, int index) {
   f.gray = gray.clone();
   cv::cvtColor(f.gray, f.color, cv::COLOR_GRAY2BGR);
   return f;
-}
-
-EgoMotion shift(double dx, double dy) {
-  EgoMotion e;
-  e.ok = true;
-  e.warp.model = WarpModelKind::Affine;
-  e.warp.params = {1, 0, dx, 0, 1, dy, 0, 0, 0, 0};
-  e.warp.H_cur_prev = cv::Matx33d(1, 0, dx, 0, 1, dy, 0, 0, 1);
-  return e;
 }
 
 // A scene panned by (2, 1) px with a large, weakly textured body moving 3 px to the right on

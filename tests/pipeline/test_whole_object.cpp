@@ -12,19 +12,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/tracker.hpp"
+#include "evidence_fixture.hpp"
 
 using namespace egotrack;
+using egotrack::test::smooth_texture;
 
 namespace {
-
-cv::Mat smooth_texture(cv::Size size, unsigned seed, double sigma, double lo, double hi) {
-  cv::Mat noise(size, CV_8U), out;
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(noise, out, {0, 0}, sigma);
-  cv::normalize(out, out, lo, hi, cv::NORM_MINMAX);
-  return out;
-}
 
 struct Camel {
   std::vector<Frame> frames;
