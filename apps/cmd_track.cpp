@@ -197,7 +197,9 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
       result = &tracker.process(*frame);
     }
     const TrackerResult& r = *result;
-    if (processed == 0 && !seq.size.empty() && frame_options.resize.empty() && frame->size() != seq.size) {
+    // Under --resize or the working size (working_width) the frames are scaled on purpose.
+    if (processed == 0 && !seq.size.empty() && frames.to_input_scale() == cv::Point2d(1.0, 1.0) &&
+        frame->size() != seq.size) {
       throw InputError(fmt::format("{}: frame size {}x{} differs from {}x{} of the sequence's seqinfo.ini",
                                    frame->source, frame->size().width, frame->size().height, seq.size.width,
                                    seq.size.height));
