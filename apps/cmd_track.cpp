@@ -145,7 +145,7 @@ struct LiveStats {
 json run_sequence(const TrackOptions& o, const Config& config, const std::string& spec, const DatasetSequence& seq,
                   const OutputPlan& plan, bool live) {
   const std::string& name = seq.name;
-  FrameSequenceOptions frame_options = o.sequence.frame_options();
+  FrameSequenceOptions frame_options = o.sequence.frame_options(config);
   frame_options.fps = seq.fps;
   const std::unique_ptr<FrameSource> source = make_frame_source(spec, frame_options, live, o.timeout);
   FrameSource& frames = *source;
@@ -162,7 +162,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
-    right_frames.emplace(right, o.sequence.frame_options());
+    right_frames.emplace(right, o.sequence.frame_options(config));
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
@@ -199,7 +199,9 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
       result = &tracker.process(*frame);
     }
     const TrackerResult& r = *result;
-    if (processed == 0 && !seq.size.empty() && frame_options.resize.empty() && frame->size() != seq.size) {
+    // Under --resize or the working size (working_width) the frames are scaled on purpose.
+    if (processed == 0 && !seq.size.empty() && frames.to_input_scale() == cv::Point2d(1.0, 1.0) &&
+        frame->size() != seq.size) {
       throw InputError(fmt::format("{}: frame size {}x{} differs from {}x{} of the sequence's seqinfo.ini",
                                    frame->source, frame->size().width, frame->size().height, seq.size.width,
                                    seq.size.height));
