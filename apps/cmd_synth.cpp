@@ -24,6 +24,8 @@ struct SynthOptions {
   // --scene 3d (egotrack/scene3d.hpp): pinhole camera through a planar 3-D world.
   std::string scene = "2d";
   std::string path = "forward";
+  std::string layout = "blocks";
+  double speed = 0.4, yaw_amplitude = 3.0, yaw_rate = 1.0;
   double coverage = 0.2;
   double imu_rotation_noise = 0.0;
   double imu_translation_noise = 0.0;
@@ -48,6 +50,15 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
     throw ConfigError(fmt::format("--path '{}' must be one of forward, turning, lateral", opt.path));
   }
   c.object_coverage = opt.coverage;
+  try {
+    c.layout = egotrack::parse_enum<egotrack::SceneLayout>(opt.layout);
+  } catch (const ConfigError&) {
+    throw ConfigError(fmt::format("--layout '{}' must be one of {}", opt.layout,
+                                  egotrack::enum_choices<egotrack::SceneLayout>()));
+  }
+  c.speed = opt.speed;
+  c.yaw_amplitude_deg = opt.yaw_amplitude;
+  c.yaw_rate_deg = opt.yaw_rate;
   c.imu_rotation_noise_deg = opt.imu_rotation_noise;
   c.imu_translation_noise = opt.imu_translation_noise;
   c.stereo = opt.stereo;
@@ -60,7 +71,9 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
                              std::pair{"scene3d.noise_sigma", "--noise"}, std::pair{"scene3d.object_coverage", "--coverage"},
                              std::pair{"scene3d.imu_rotation_noise_deg", "--imu-rotation-noise"},
                              std::pair{"scene3d.imu_translation_noise", "--imu-translation-noise"},
-                             std::pair{"scene3d.stereo_baseline", "--baseline"}}) {
+                             std::pair{"scene3d.stereo_baseline", "--baseline"}, std::pair{"scene3d.speed", "--speed"},
+                             std::pair{"scene3d.yaw_amplitude_deg", "--yaw-amplitude"},
+                             std::pair{"scene3d.yaw_rate_deg", "--yaw-rate"}}) {
       if (msg.rfind(key, 0) == 0) msg = flag + msg.substr(std::string(key).size());
     }
     throw ConfigError(msg);
@@ -68,9 +81,10 @@ void run_scene3d(const SynthOptions& opt, const CLI::App& cmd) {
   const auto seq = egotrack::generate_scene3d(c);
   egotrack::write_scene3d(seq, opt.outdir);
   if (!egotrack::cli::global_options().quiet) {
-    std::printf("wrote %zu frames (%dx%d, 3-D scene, path %s, seed %u) with masks/, gt.txt (%zu boxes), "
+    std::printf("wrote %zu frames (%dx%d, 3-D %s scene, path %s, seed %u) with masks/, gt.txt (%zu boxes), "
                 "camera_gt.csv, K.yaml%s and imu.csv to %s\n",
-                seq.frames.size(), c.size.width, c.size.height, std::string(egotrack::to_string(c.path)).c_str(), c.seed,
+                seq.frames.size(), c.size.width, c.size.height, std::string(egotrack::to_string(c.layout)).c_str(),
+                std::string(egotrack::to_string(c.path)).c_str(), c.seed,
                 seq.ground_truth.size(), c.stereo ? ", right/, disparity/, calib.yaml" : "", opt.outdir.c_str());
   }
 }
@@ -102,6 +116,15 @@ void setup(CLI::App& app) {
   cmd->add_option("--scene", opt->scene, "2d (warped canvas) or 3d (pinhole camera in a planar 3-D world)")
       ->capture_default_str();
   cmd->add_option("--path", opt->path, fmt::format("3d: camera path, {}", egotrack::enum_choices<egotrack::CameraPath>()))->capture_default_str();
+  cmd->add_option("--layout", opt->layout,
+                  fmt::format("3d: the static world, {} (street: walkers on sidewalks and crossing, parked vehicles; "
+                              "--objects walkers)",
+                              egotrack::enum_choices<egotrack::SceneLayout>()))
+      ->capture_default_str();
+  cmd->add_option("--speed", opt->speed, "3d: camera speed, metres per frame")->capture_default_str();
+  cmd->add_option("--yaw-amplitude", opt->yaw_amplitude, "3d forward path: amplitude of the sinusoidal yaw, degrees")
+      ->capture_default_str();
+  cmd->add_option("--yaw-rate", opt->yaw_rate, "3d turning path: yaw per frame, degrees")->capture_default_str();
   cmd->add_option("--coverage", opt->coverage, "3d: share of the image the objects cover (0-0.8)")
       ->capture_default_str();
   cmd->add_option("--imu-rotation-noise", opt->imu_rotation_noise, "3d: IMU rotation noise per frame, degrees")

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -104,11 +105,14 @@ bool stereo_requested(const TrackOptions& o, Config& config) {
 /// What the rig gives besides the left frames, read from --imu, --intrinsics, --stereo-calib.
 Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
   Sensors sensors;
-  if (!o.imu.empty() || !o.intrinsics.empty()) {
-    if (o.imu.empty() || o.intrinsics.empty()) throw ConfigError("--imu and --intrinsics go together");
-    if (config.ego.kind != EstimatorKind::Epipolar) throw ConfigError("--imu needs --estimator epipolar");
+  // --intrinsics alone: the essential-matrix path; --imu adds its motion prior and needs K.
+  if (!o.imu.empty() && o.intrinsics.empty()) throw ConfigError("--imu needs --intrinsics (K turns its motion into F)");
+  if (!o.intrinsics.empty()) {
+    if (config.ego.kind != EstimatorKind::Epipolar) {
+      throw ConfigError(fmt::format("{} needs --estimator epipolar", o.imu.empty() ? "--intrinsics" : "--imu"));
+    }
     sensors.intrinsics = read_intrinsics(o.intrinsics);
-    sensors.imu = read_imu_csv(o.imu);
+    if (!o.imu.empty()) sensors.imu = read_imu_csv(o.imu);
   }
   if (!o.right.empty()) sensors.stereo = read_stereo_calib(o.stereo_calib);
   return sensors;
@@ -146,6 +150,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
   const auto start = Clock::now();
   StageStats stats;
   int processed = 0, ego_failures = 0;
+  std::map<std::string, int> evidence_models;  // frames per way the evidence was made (auto, fallbacks)
   double fps_smoothed = 0.0;
   bool interrupted = false;
   while (auto frame = frames.next()) {
@@ -164,6 +169,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
     ++processed;
     stats.add(r);
     if (!r.first && !r.ego.ok) ++ego_failures;
+    if (r.evidence && !r.evidence->model.empty()) ++evidence_models[r.evidence->model];
     outputs.write(*frame, r, frames.to_input_scale(), fps_smoothed);
     const double ms = ms_since(t_frame);
     const double fps_now = ms > 0 ? 1000.0 / ms : 0.0;
@@ -185,6 +191,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const fs::path& i
                {"fps", seconds > 0 ? processed / seconds : 0.0},
                {"stages", stats.to_json()},
                {"evidence", tracker.stereo() ? kStereoEvidence : to_string(config.evidence.kind)},
+               {"evidence_frames", evidence_models},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted},
@@ -270,8 +277,8 @@ void setup(CLI::App& app) {
   cmd->add_flag("--no-video", o->no_video, "Do not render the overlay video");
   cmd->add_flag("--panels", o->panels, "Render uncompensated difference | compensated difference | particles");
   cmd->add_option("--frames-dir", o->frames_dir, "Also write the rendered frames as PNG into this folder");
-  cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar");
-  cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar");
+  cmd->add_option("--imu", o->imu, "IMU log (frame,qw,qx,qy,qz,tx,ty,tz) for --estimator epipolar; needs --intrinsics");
+  cmd->add_option("--intrinsics", o->intrinsics, "Camera intrinsics K (OpenCV YAML) for --estimator epipolar: the essential matrix instead of F");
   cmd->add_option("--right", o->right,
                   "Right camera's frames (folder or video, rectified) for Min & Huang's stereo residual flow");
   cmd->add_option("--stereo-calib", o->stereo_calib, "Stereo calibration (OpenCV YAML: K, baseline in metres)");

@@ -28,6 +28,23 @@ std::vector<Track> TrackerResult::confirmed() const {
   return out;
 }
 
+namespace {
+
+/// K must be the intrinsics of the frames as processed: a principal point outside the frame
+/// (K of another image size, or of the frames before a resize) would make every epipolar line
+/// wrong without any error.
+void check_intrinsics(const cv::Matx33d& K, const Frame& frame) {
+  const double w = frame.size().width, h = frame.size().height;
+  if (!(K(0, 0) > 0) || !(K(1, 1) > 0) || !(K(0, 2) > 0) || !(K(0, 2) < w) || !(K(1, 2) > 0) || !(K(1, 2) < h)) {
+    throw InputError(fmt::format("{}: the intrinsics (fx {:.1f}, fy {:.1f}, cx {:.1f}, cy {:.1f}) do not fit the "
+                                 "{}x{} frames (K of another image size?)",
+                                 frame.source, K(0, 0), K(1, 1), K(0, 2), K(1, 2), frame.size().width,
+                                 frame.size().height));
+  }
+}
+
+}  // namespace
+
 struct Tracker::Impl {
   TrackerConfig config;
   std::optional<tbb::global_control> thread_limit;
@@ -60,14 +77,14 @@ struct Tracker::Impl {
     }
   }
 
-  // The estimator the configuration names; with an IMU log and intrinsics, the epipolar one
-  // with their prior.
+  // The estimator the configuration names; with intrinsics (and an IMU log), the epipolar one
+  // with the essential matrix (and the IMU's prior).
   std::unique_ptr<EgoMotionEstimator> make_mono_estimator() const {
     if (sensors.imu.empty() && !sensors.intrinsics) return make_estimator(config.ego);
     if (!sensors.intrinsics) throw ConfigError("Sensors: an IMU log needs the camera's intrinsics");
-    if (sensors.imu.empty()) throw ConfigError("Sensors: intrinsics without an IMU log are not used yet");
     if (config.ego.kind != EstimatorKind::Epipolar) {
-      throw ConfigError(fmt::format("ego.kind ({}) must be epipolar to use an IMU log", to_string(config.ego.kind)));
+      throw ConfigError(fmt::format("ego.kind ({}) must be epipolar to use {}", to_string(config.ego.kind),
+                                    sensors.imu.empty() ? "the intrinsics" : "an IMU log"));
     }
     return make_epipolar_estimator(config.ego, sensors.intrinsics, sensors.imu);
   }
@@ -95,6 +112,7 @@ struct Tracker::Impl {
     r.times = {};
     r.clusters.clear();
     if (prev.empty()) {
+      if (sensors.intrinsics) check_intrinsics(*sensors.intrinsics, frame);
       r.tracks.clear();
       r.first = true;
       r.ego = EgoMotion{};

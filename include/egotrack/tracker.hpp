@@ -72,8 +72,8 @@ struct StageTimes {
 
 /// What a camera rig gives besides the frames; every part is optional.
 struct Sensors {
-  /// The camera's intrinsics K. With `imu`: Jung et al.'s epipolar estimator uses the IMU's
-  /// motion for its fundamental-matrix prior (ego.kind must be epipolar).
+  /// The camera's intrinsics K (ego.kind must be epipolar): the epipolar estimator fits the
+  /// essential matrix and hands on R, t; with `imu` it starts from the IMU's motion.
   std::optional<cv::Matx33d> intrinsics;
   /// Per-frame camera motion (io/imu_log.hpp reads it), for the epipolar prior; needs `intrinsics`.
   std::vector<ImuSample> imu;

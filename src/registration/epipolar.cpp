@@ -213,7 +213,102 @@ EpipolarSplit split_by_displacement(const std::vector<cv::Point2f>& prev, const 
   return s;
 }
 
+EpipolarSplit split_by_rotation(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
+                                const cv::Matx33d& H_cur_prev, const EpipolarConfig& cfg) {
+  if (prev.size() != cur.size()) throw std::invalid_argument("split_by_rotation: prev and cur differ in size");
+  EpipolarSplit s;
+  s.pure_rotation = true;
+  const std::size_t n = prev.size();
+  s.distance.resize(n);
+  s.foreground.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Vec3d q = H_cur_prev * cv::Vec3d(prev[i].x, prev[i].y, 1.0);
+    const double d = q[2] > 1e-12 ? std::hypot(q[0] / q[2] - cur[i].x, q[1] / q[2] - cur[i].y)
+                                  : std::numeric_limits<double>::infinity();
+    s.distance[i] = static_cast<float>(d);
+    s.foreground[i] = d > cfg.static_displacement ? 1 : 0;
+    s.background_count += s.foreground[i] ? 0 : 1;
+  }
+  if (s.background_count < cfg.min_background) {
+    return failed(s, fmt::format("{} features follow the rotation, need {}", s.background_count, cfg.min_background));
+  }
+  s.ok = true;
+  return s;
+}
+
 namespace {
+
+/// Median transfer error of the background matches under H, pixels.
+double median_transfer(const cv::Matx33d& H, const std::vector<cv::Point2f>& bp, const std::vector<cv::Point2f>& bc,
+                       std::vector<double>& r) {
+  r.resize(bp.size());
+  for (std::size_t i = 0; i < bp.size(); ++i) {
+    const cv::Vec3d q = H * cv::Vec3d(bp[i].x, bp[i].y, 1.0);
+    r[i] = std::abs(q[2]) > 1e-12 ? std::hypot(q[0] / q[2] - bc[i].x, q[1] / q[2] - bc[i].y) : 1e9;
+  }
+  if (r.empty()) return 0.0;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
+
+/// The geometry handed on in EgoMotion::epipolar: F of the split, and with K the rotation
+/// and translation (from the IMU when it gave them, else decomposed from E = K^T F K on the
+/// background); the background's median residual after the best homography (how much depth
+/// the scene shows). `pure_rotation` when the rotation-only homography K R K^-1 (without K:
+/// the best homography) explains the background within kRotationResidual: then the
+/// translation, hence F, is not measurable and the 2-D warp is the model of the static world.
+EpipolarGeometry geometry(const EpipolarSplit& s, const FeatureMatches& m, const std::optional<RelativeMotion>& motion,
+                          const std::optional<cv::Matx33d>& K, std::vector<cv::Point2f>& bp,
+                          std::vector<cv::Point2f>& bc, std::vector<double>& scratch) {
+  constexpr double kRotationResidual = 0.3;  // pixels; the KLT/SIFT match noise is ~0.1-0.2
+  EpipolarGeometry g;
+  g.ok = true;
+  g.points_cur = m.cur;
+  if (K) g.K = *K;
+  g.calibrated = K.has_value();
+  if (s.static_camera || s.pure_rotation) {
+    g.pure_rotation = true;
+    g.source = s.static_camera ? "still" : "rotation";
+    if (motion) g.R_cur_prev = motion->R_cur_prev;
+    return g;
+  }
+  g.F_cur_prev = s.F_cur_prev;
+  gather(m.prev, m.cur, s.foreground, bp, bc);
+  if (bp.size() >= 8) {
+    const cv::Mat H = cv::findHomography(bp, bc, cv::LMEDS);
+    if (H.rows == 3 && H.cols == 3) {
+      cv::Matx33d Hm;
+      H.convertTo(cv::Mat(3, 3, CV_64F, Hm.val), CV_64F);
+      g.homography_residual = median_transfer(Hm, bp, bc, scratch);
+    }
+  }
+  if (motion) {
+    g.R_cur_prev = motion->R_cur_prev;
+    g.t_cur_prev = motion->t_cur_prev;
+    g.metric = true;
+    g.source = "imu";
+  } else if (K && bp.size() >= 5) {
+    const cv::Matx33d E = K->t() * s.F_cur_prev * *K;
+    cv::Mat R, t;
+    if (cv::recoverPose(cv::Mat(E), bp, bc, cv::Mat(*K), R, t) > 0) {
+      R.convertTo(cv::Mat(3, 3, CV_64F, g.R_cur_prev.val), CV_64F);
+      t.convertTo(cv::Mat(3, 1, CV_64F, g.t_cur_prev.val), CV_64F);
+      g.source = "essential";
+    } else {
+      g.calibrated = false;
+    }
+  } else {
+    g.calibrated = false;
+  }
+  if (g.source.empty()) g.source = "fundamental";
+  const double rotation_residual =
+      g.calibrated ? median_transfer(*K * g.R_cur_prev * K->inv(), bp, bc, scratch) : g.homography_residual;
+  if (bp.size() >= 8 && rotation_residual < kRotationResidual) {
+    g.pure_rotation = true;
+    g.source = "rotation";
+  }
+  return g;
+}
 
 /// Harris corners and their descriptors for one image, remembered for the next pair.
 struct Described {
@@ -239,18 +334,55 @@ struct EpipolarEstimator::Impl {
   std::vector<std::uint8_t> use;
   std::vector<uchar> status;
   std::vector<float> lk_error;
+  std::vector<cv::Point2f> tracked, tracked_back;
+  std::vector<uchar> status_back;
+  std::vector<double> scratch;
+  std::vector<cv::Mat> pyr_prev, pyr_cur;
   bool sift = true;
+  bool klt = false;
   float keypoint_size = 4.0f;
 
   explicit Impl(const EpipolarConfig& cfg)
       : matcher(cfg.descriptor == FeatureKind::Orb ? cv::NORM_HAMMING : cv::NORM_L2, false),
-        sift(cfg.descriptor != FeatureKind::Orb) {
+        sift(cfg.descriptor == FeatureKind::Sift),
+        klt(cfg.descriptor == FeatureKind::Klt) {
     keypoint_size = cfg.descriptor_size > 0 ? static_cast<float>(cfg.descriptor_size) : sift ? 4.0f : 31.0f;
     if (sift) {
       descriptor = cv::SIFT::create();
-    } else {
+    } else if (!klt) {
       descriptor = cv::ORB::create(cfg.max_corners);
     }
+  }
+
+  /// descriptor = klt: the Harris corners of prev tracked into cur by pyramidal Lucas-Kanade
+  /// (window 21, 3 levels), kept when tracking back lands within 0.5 px of the start.
+  void track(const Frame& prev, const Frame& cur, const Described& a, FeatureMatches& out) {
+    out.prev.clear();
+    out.cur.clear();
+    out.features_prev = static_cast<int>(a.keypoints.size());
+    out.features_cur = 0;
+    if (a.keypoints.empty()) return;
+    corners.clear();
+    for (const auto& k : a.keypoints) corners.push_back(k.pt);
+    const cv::Size win(21, 21);
+    constexpr int kLevels = 3;
+    cv::buildOpticalFlowPyramid(prev.gray, pyr_prev, win, kLevels);
+    cv::buildOpticalFlowPyramid(cur.gray, pyr_cur, win, kLevels);
+    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.01);
+    cv::calcOpticalFlowPyrLK(pyr_prev, pyr_cur, corners, tracked, status, lk_error, win, kLevels, term);
+    tracked_back = corners;
+    cv::calcOpticalFlowPyrLK(pyr_cur, pyr_prev, tracked, tracked_back, status_back, lk_error, win, kLevels, term,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    const float w = static_cast<float>(cur.gray.cols - 1), h = static_cast<float>(cur.gray.rows - 1);
+    for (std::size_t i = 0; i < corners.size(); ++i) {
+      const cv::Point2f& q = tracked[i];
+      if (!status[i] || !status_back[i] || q.x < 0 || q.y < 0 || q.x > w || q.y > h) continue;
+      const float dx = tracked_back[i].x - corners[i].x, dy = tracked_back[i].y - corners[i].y;
+      if (dx * dx + dy * dy > 0.25f) continue;
+      out.prev.push_back(corners[i]);
+      out.cur.push_back(q);
+    }
+    out.features_cur = static_cast<int>(out.cur.size());
   }
 
   /// The features of `f`, computed or remembered; never evicts `keep`.
@@ -290,7 +422,7 @@ struct EpipolarEstimator::Impl {
     d.keypoints.clear();
     for (const auto& c : corners) d.keypoints.emplace_back(c, keypoint_size, 0.0f, 0.0f, 0);
     d.descriptors.release();
-    if (!d.keypoints.empty()) descriptor->compute(f.gray, d.keypoints, d.descriptors);
+    if (!d.keypoints.empty() && descriptor) descriptor->compute(f.gray, d.keypoints, d.descriptors);
     return d;
   }
 
@@ -361,9 +493,13 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
     return ego;
   }
   const Described& a = impl_->describe(prev, cfg, nullptr);
-  const Described& b = impl_->describe(cur, cfg, &a);
-  impl_->match(a, b, cfg.ratio, matches_);
-  if (cfg.refine_window > 0 && !matches_.prev.empty()) impl_->refine(prev.gray, cur.gray, cfg, matches_);
+  if (impl_->klt) {
+    impl_->track(prev, cur, a, matches_);
+  } else {
+    const Described& b = impl_->describe(cur, cfg, &a);
+    impl_->match(a, b, cfg.ratio, matches_);
+    if (cfg.refine_window > 0 && !matches_.prev.empty()) impl_->refine(prev.gray, cur.gray, cfg, matches_);
+  }
   ego.features = matches_.features_prev;
   ego.matches = static_cast<int>(matches_.prev.size());
   const int need = std::max(cfg.min_background, config_.features.min_correspondences);
@@ -374,13 +510,38 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
 
   std::optional<RelativeMotion> motion;
   if (K_ && !imu_.empty()) motion = imu_motion(imu_, prev.index, cur.index);
-  if (motion && rotation_angle(motion->R_cur_prev) * 180.0 / CV_PI < cfg.static_rotation_deg &&
-      cv::norm(motion->t_cur_prev) < cfg.static_translation) {
+  const bool imu_still = motion && cv::norm(motion->t_cur_prev) < cfg.static_translation;
+  if (imu_still && rotation_angle(motion->R_cur_prev) * 180.0 / CV_PI < cfg.static_rotation_deg) {
     split_ = split_by_displacement(matches_.prev, matches_.cur, cfg);
+  } else if (imu_still) {
+    // A rotating camera that does not translate has no epipolar geometry: a static point
+    // moves by the rotation-only homography K R K^-1, whatever its depth. Split by the
+    // distance from it (as the static branch does by displacement).
+    split_ = split_by_rotation(matches_.prev, matches_.cur, *K_ * motion->R_cur_prev * K_->inv(), cfg);
   } else {
+    EpipolarConfig start = cfg;
     std::optional<cv::Matx33d> F0;
-    if (motion) F0 = fundamental_from_motion(*K_, *motion);
-    split_ = split_by_epipolar(matches_.prev, matches_.cur, F0, cfg);
+    if (motion) {
+      F0 = fundamental_from_motion(*K_, *motion);
+    } else if (K_) {
+      // Intrinsics without an IMU: the essential matrix from RANSAC on normalised points (five
+      // points per sample: better posed than the fundamental matrix's eight), as the start.
+      const cv::Mat E = cv::findEssentialMat(matches_.prev, matches_.cur, cv::Mat(*K_), cv::RANSAC,
+                                             cfg.ransac_confidence, cfg.threshold);
+      if (E.rows == 3 && E.cols == 3) {
+        cv::Matx33d Em;
+        E.convertTo(cv::Mat(3, 3, CV_64F, Em.val), CV_64F);
+        const cv::Matx33d Kinv = K_->inv();
+        cv::Matx33d F = Kinv.t() * Em * Kinv;
+        const double n = cv::norm(F);
+        if (n > 0 && std::isfinite(n)) {
+          F0 = F * (1.0 / n);
+          start.prior_threshold = cfg.threshold;  // a fit to these matches, not a noisy sensor
+        }
+      }
+    }
+    split_ = split_by_epipolar(matches_.prev, matches_.cur, F0, start);
+    split_.used_prior = split_.used_prior && motion.has_value();
   }
   ego.points_prev = matches_.prev;
   ego.foreground = split_.foreground;
@@ -388,6 +549,7 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
     ego.message = split_.message;
     return ego;
   }
+  ego.epipolar = geometry(split_, matches_, motion, K_, impl_->bp, impl_->bc, impl_->scratch);
 
   // The registration warp, on background features only.
   auto& bp = impl_->bp;

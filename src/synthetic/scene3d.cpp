@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <deque>
 #include <cmath>
 #include <random>
 
@@ -51,6 +52,16 @@ void validate(const Scene3dConfig& c) {
   require(c.imu_rotation_noise_deg >= 0, "imu_rotation_noise_deg", c.imu_rotation_noise_deg, "not be negative");
   require(c.imu_translation_noise >= 0, "imu_translation_noise", c.imu_translation_noise, "not be negative");
   require(c.stereo_baseline > 0 && c.stereo_baseline <= 5, "stereo_baseline", c.stereo_baseline, "lie in (0, 5]");
+  require(c.street_half_width >= 3 && c.street_half_width <= 30, "street_half_width", c.street_half_width,
+          "lie in [3, 30] metres");
+  require(c.parked_share >= 0 && c.parked_share <= 1, "parked_share", c.parked_share, "lie in [0, 1]");
+  require(c.along_share >= 0 && c.along_share <= 1, "along_share", c.along_share, "lie in [0, 1]");
+  require(c.walker_depth[0] >= 1 && c.walker_depth[1] >= c.walker_depth[0] && c.walker_depth[1] <= 200,
+          "walker_depth", fmt::format("{}, {}", c.walker_depth[0], c.walker_depth[1]),
+          "be a range within [1, 200] metres");
+  require(c.walker_speed[0] >= 0 && c.walker_speed[1] >= c.walker_speed[0] && c.walker_speed[1] <= 10,
+          "walker_speed", fmt::format("{}, {}", c.walker_speed[0], c.walker_speed[1]),
+          "be a range within [0, 10] metres per second");
 }
 
 namespace {
@@ -220,13 +231,12 @@ cv::Matx33d yaw_matrix(double yaw) {
 
 /// The static world: ground, enclosing walls and sky, facades at several depths.
 struct World {
-  std::vector<cv::Mat> textures;  // owned; planes point into it (reserved up front)
+  std::deque<cv::Mat> textures;  // owned; planes point into it (a deque never moves its elements)
   std::vector<Plane> planes;
 };
 
 World build_world(const Scene3dConfig& cfg, std::mt19937& rng) {
   World w;
-  w.textures.reserve(64);
   const double h = cfg.camera_height;
   auto add = [&](cv::Vec3d origin, cv::Vec3d u, cv::Vec3d v, double width, double height, double texel,
                  cv::Size tex_size, bool tiled, double contrast) {
@@ -372,6 +382,302 @@ std::vector<CameraPose> camera_path(const Scene3dConfig& cfg) {
   return poses;
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// The street layout.
+
+/// The street's centre line, arc length s from the camera's start: heading theta(s) =
+/// theta0 + kappa s (yaw about y), tangent (sin, 0, cos), right (cos, 0, -sin).
+struct Centreline {
+  cv::Vec3d origin;
+  double theta0 = 0, kappa = 0;
+  [[nodiscard]] double heading(double s) const { return theta0 + kappa * s; }
+  [[nodiscard]] cv::Vec3d tangent(double s) const { return {std::sin(heading(s)), 0, std::cos(heading(s))}; }
+  [[nodiscard]] cv::Vec3d right(double s) const { return {std::cos(heading(s)), 0, -std::sin(heading(s))}; }
+  [[nodiscard]] cv::Vec3d point(double s) const {
+    if (std::abs(kappa) < 1e-9) return origin + tangent(0) * s;
+    const double a = theta0, b = heading(s);
+    return origin + cv::Vec3d(std::cos(a) - std::cos(b), 0, std::sin(b) - std::sin(a)) * (1.0 / kappa);
+  }
+  /// (point on the line, lateral offset n along right) -> world, at height y.
+  [[nodiscard]] cv::Vec3d at(double s, double n, double y) const {
+    cv::Vec3d p = point(s) + right(s) * n;
+    p[1] = y;
+    return p;
+  }
+};
+
+/// A walker: a billboard (torso and legs, head) standing on the ground, walking in a straight
+/// line at constant speed in the world.
+struct Walker {
+  cv::Vec3d foot_mid;   // world position of the foot centre at the middle frame
+  cv::Vec3d velocity;   // metres per frame
+  cv::Vec3d facing_u;   // unit, horizontal: the billboard's width axis
+  double width = 0.5, height = 1.75;
+  double t_mid = 0;
+  cv::Mat texture, head_texture;
+  int label = 0;
+};
+
+/// Where the camera's path runs: forward and lateral along a straight street, turning along a
+/// curve concentric with the camera's; the lateral camera moves along the street looking
+/// across it from its right side.
+Centreline street_centreline(const Scene3dConfig& cfg) {
+  constexpr double kCameraOffset = 0.5;  // metres right of the centre line
+  Centreline c;
+  const cv::Vec3d ex(1, 0, 0), ez(0, 0, 1);
+  switch (cfg.path) {
+    // The parked vehicles take 1.2-2.95 m from the centre line (street_half_width 5): the
+    // camera drives 0.5 m right of it, clear of them.
+    case CameraPath::Forward: c.origin = -ex * kCameraOffset; break;
+    case CameraPath::Turning: {
+      const double rate = cfg.yaw_rate_deg * kDeg;
+      const double r_cam = std::abs(rate) > 1e-9 && cfg.speed > 0 ? cfg.speed / rate : 0.0;
+      c.origin = -ex * kCameraOffset;
+      // The camera runs right of the centre line, on the inner side of a right turn.
+      if (r_cam != 0) c.kappa = 1.0 / (r_cam + (r_cam > 0 ? kCameraOffset : -kCameraOffset));
+      break;
+    }
+    case CameraPath::Lateral:
+      // Along x, right of it is -z: the camera drives 1 m right of the centre, looking across
+      // the street (+z) at the parked vehicles, the sidewalk and the facades of the left side.
+      c.theta0 = CV_PI / 2;
+      c.origin = ez * 1.0;
+      break;
+  }
+  return c;
+}
+
+void build_street(const Scene3dConfig& cfg, const Centreline& line, double s_end, World& w, std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double h = cfg.camera_height, hw = cfg.street_half_width;
+  const cv::Vec3d ey(0, 1, 0);
+  auto add = [&](cv::Vec3d origin, cv::Vec3d u, cv::Vec3d v, double width, double height, double texel, bool tiled,
+                 double contrast, cv::Size tex_size = {}) {
+    if (tex_size.empty()) {
+      tex_size = cv::Size(std::clamp(static_cast<int>(width / texel), 8, 2048),
+                          std::clamp(static_cast<int>(height / texel), 8, 2048));
+    }
+    w.textures.push_back(make_texture(tex_size, rng, contrast, false));
+    Plane p;
+    p.origin = origin, p.u_axis = u, p.v_axis = v, p.width = width, p.height = height;
+    p.texel = texel, p.texture = &w.textures.back(), p.tiled = tiled;
+    w.planes.push_back(p);
+  };
+  // A vertical face from (s0, n0) to (s1, n1) (a chord on a curved street), from height y_top
+  // down to y_bottom (y down).
+  auto wall = [&](double s0, double n0, double s1, double n1, double y_top, double y_bottom, double texel,
+                  double contrast) {
+    const cv::Vec3d a = line.at(s0, n0, y_top), b = line.at(s1, n1, y_top);
+    const double len = cv::norm(b - a);
+    if (len < 0.05) return;
+    add(a, (b - a) * (1.0 / len), ey, len, y_bottom - y_top, texel, false, contrast);
+  };
+  // The curved street wraps round: keep its far end within a half turn.
+  const double s_max = std::abs(line.kappa) > 1e-9 ? std::min(s_end + 150.0, s_end + 0.5 * CV_PI / std::abs(line.kappa))
+                                                   : s_end + 150.0;
+  const double s_min = -25.0;
+  // Sidewalks: raised 12 cm, from the kerb (hw - 1.8 m) to the facades, in 8 m pieces with a
+  // kerb face each.
+  const double kerb = hw - 1.8, curb_h = 0.12;
+  for (int side : {-1, 1}) {
+    for (double s = s_min; s < std::min(s_max, s_end + 80.0); s += 8.0) {
+      const double s1 = s + 8.0;
+      const double r_in = side * kerb, r_out = side * (hw + 1.6);
+      if (std::abs(line.kappa) > 1e-9 && (1.0 - line.kappa * r_out) <= 0.05) continue;  // past the centre of a tight turn
+      const cv::Vec3d a = line.at(s, r_in, h - curb_h), b = line.at(s1, r_in, h - curb_h);
+      const cv::Vec3d c = line.at(s, r_out, h - curb_h);
+      const double len = cv::norm(b - a), depth = cv::norm(c - a);
+      add(a, (b - a) * (1.0 / len), (c - a) * (1.0 / depth), len, depth, 0.03, true, 0.6, {512, 512});
+      wall(s, r_in, s1, r_in, h - curb_h, h, 0.01, 0.5);
+    }
+  }
+  // Lane markings: white dashes 3 m long every 9 m on the centre line, 2 mm above the road.
+  static const cv::Mat kWhite(8, 8, CV_8UC3, cv::Scalar(225, 225, 225));
+  for (double s = s_min; s < std::min(s_max, s_end + 80.0); s += 9.0) {
+    const cv::Vec3d a = line.at(s, -0.06, h - 0.002), b = line.at(s + 3.0, -0.06, h - 0.002);
+    const cv::Vec3d c = line.at(s, 0.06, h - 0.002);
+    Plane p;
+    p.origin = a, p.u_axis = (b - a) * (1.0 / cv::norm(b - a)), p.v_axis = (c - a) * (1.0 / cv::norm(c - a));
+    p.width = cv::norm(b - a), p.height = cv::norm(c - a);
+    p.texel = p.width / 8, p.texture = &kWhite;
+    w.planes.push_back(p);
+  }
+  // Facades in segments with setbacks; gaps (side streets, yards) open onto a second row.
+  for (int side : {-1, 1}) {
+    double s = s_min;
+    while (s < s_max) {
+      const double len = 6 + 12 * U(rng), height = 6 + 14 * U(rng), setback = 1.5 * U(rng) * U(rng);
+      const double n = side * (hw + setback);
+      if (std::abs(line.kappa) > 1e-9 && (1.0 - line.kappa * n) <= 0.05) break;
+      // Pieces of 4 m or less, so the chords of a curved street stay near its arc.
+      const int pieces = std::max(1, static_cast<int>(std::ceil(len / 4.0)));
+      const double step = len / pieces;
+      for (int k = 0; k < pieces; ++k) wall(s + k * step, n, s + (k + 1) * step, n, h - height, h, 0.03, 0.9);
+      // The segment's ends, back to the second row, so a gap shows depth, not a hole.
+      wall(s, n, s, side * (hw + 14), h - height, h, 0.03, 0.8);
+      wall(s + len, side * (hw + 14), s + len, n, h - height, h, 0.03, 0.8);
+      s += len;
+      if (U(rng) < 0.35) {
+        const double gap = 2 + 6 * U(rng);
+        const double back = side * (hw + 10 + 4 * U(rng));
+        if (!(std::abs(line.kappa) > 1e-9 && (1.0 - line.kappa * back) <= 0.05)) {
+          wall(s, back, s + gap, back, h - (8 + 12 * U(rng)), h, 0.03, 0.8);
+        }
+        s += gap;
+      }
+    }
+  }
+  // A building across the far end of a straight street.
+  if (std::abs(line.kappa) < 1e-9) {
+    const double s_far = s_max;
+    wall(s_far, -hw - 20, s_far, hw + 20, h - 25, h, 0.06, 0.5);
+  }
+  // Parked vehicles along both kerbs: boxes (four sides and a roof), cars and a few vans.
+  for (int side : {-1, 1}) {
+    double s = s_min + 10 * U(rng);
+    const double s_stop = std::min(s_max, s_end + 60.0);
+    while (s < s_stop) {
+      const bool van = U(rng) < 0.2;
+      const double len = van ? 5.0 + U(rng) : 3.8 + 0.9 * U(rng), width = van ? 2.0 : 1.75;
+      const double height = van ? 2.1 + 0.4 * U(rng) : 1.4 + 0.15 * U(rng);
+      if (U(rng) < cfg.parked_share) {
+        const double n_in = side * (kerb - 0.25 - width), n_out = side * (kerb - 0.25);
+        const double y_top = h - height, y_low = h - 0.25;  // 25 cm of ground clearance
+        const double texel = 0.01;
+        wall(s, n_in, s + len, n_in, y_top, y_low, texel, 0.9);          // street side
+        wall(s, n_out, s + len, n_out, y_top, y_low, texel, 0.9);        // kerb side
+        wall(s, n_in, s, n_out, y_top, y_low, texel, 0.9);               // back
+        wall(s + len, n_in, s + len, n_out, y_top, y_low, texel, 0.9);   // front
+        const cv::Vec3d a = line.at(s, n_in, y_top), b = line.at(s + len, n_in, y_top), c = line.at(s, n_out, y_top);
+        add(a, (b - a) * (1.0 / cv::norm(b - a)), (c - a) * (1.0 / cv::norm(c - a)), cv::norm(b - a),
+            cv::norm(c - a), texel, false, 0.7);                            // roof
+        // Dark wheels under the body, at the street side.
+        for (double ws : {s + 0.7, s + len - 1.3}) wall(ws, n_in, ws + 0.6, n_in, y_low, h, 0.01, 0.2);
+      }
+      s += len + 0.8 + 3 * U(rng);
+    }
+  }
+  // Far surroundings: a hazy box around everything, so every ray hits something.
+  const double far = 400, haze = cfg.far_contrast;
+  const cv::Vec3d ex(1, 0, 0), ez(0, 0, 1), mid = line.point(0.5 * s_end);
+  const double top = -80;
+  add({mid[0] - far, h + 0.01, mid[2] - far}, ex, ez, 2 * far, 2 * far, 0.05, true, 0.8, {1024, 1024});  // ground
+  add({mid[0] - far, top, mid[2] - far}, ex, ez, 2 * far, 2 * far, 0.5, true, 0.5 * haze, {512, 512});  // sky
+  add({mid[0] - far, top, mid[2] + far}, ex, ey, 2 * far, h - top, 0.25, true, haze, {1024, 512});
+  add({mid[0] - far, top, mid[2] - far}, ex, ey, 2 * far, h - top, 0.25, true, haze, {1024, 512});
+  add({mid[0] - far, top, mid[2] - far}, ez, ey, 2 * far, h - top, 0.25, true, haze, {1024, 512});
+  add({mid[0] + far, top, mid[2] - far}, ez, ey, 2 * far, h - top, 0.25, true, haze, {1024, 512});
+}
+
+/// Walkers in the view of the middle frame's camera, at cfg.walker_depth, on the sidewalks
+/// (walking along) or on the road (crossing).
+std::vector<Walker> build_walkers(const Scene3dConfig& cfg, const Centreline& line, const std::vector<CameraPose>& poses,
+                                  const cv::Matx33d& K, std::mt19937& rng) {
+  std::vector<Walker> walkers;
+  if (cfg.objects == 0) return walkers;
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const int mid = static_cast<int>(poses.size()) / 2;
+  const CameraPose& anchor = poses[static_cast<std::size_t>(mid)];
+  const double hw = cfg.street_half_width, kerb = hw - 1.8, h = cfg.camera_height;
+  // Arc length of the anchor camera along the centre line (its path is parallel to it).
+  double s_cam = 0;
+  {
+    double best = 1e18;
+    for (double s = -30; s < 400; s += 0.05) {
+      const cv::Vec3d d = line.point(s) - anchor.centre;
+      const double dd = d[0] * d[0] + d[2] * d[2];
+      if (dd < best) best = dd, s_cam = s;
+    }
+  }
+  for (int i = 0; i < cfg.objects; ++i) {
+    Walker wk;
+    wk.label = i + 1;
+    wk.t_mid = mid;
+    const bool along = U(rng) < cfg.along_share;
+    wk.width = 0.42 + 0.18 * U(rng);
+    wk.height = 1.55 + 0.35 * U(rng);
+    const double speed = (cfg.walker_speed[0] + (cfg.walker_speed[1] - cfg.walker_speed[0]) * U(rng)) / cfg.fps;
+    const double sign = U(rng) < 0.5 ? -1.0 : 1.0;
+    // Rejection sampling of a place in the street that the anchor camera sees at the wanted depth.
+    for (int attempt = 0; attempt < 400; ++attempt) {
+      const double z = cfg.walker_depth[0] + (cfg.walker_depth[1] - cfg.walker_depth[0]) * U(rng);
+      const double u = (0.1 + 0.8 * U(rng)) * (cfg.size.width - 1);
+      const cv::Vec3d X_cam((u - K(0, 2)) / K(0, 0) * z, 0, z);
+      const cv::Vec3d X = anchor.R_world_cam * X_cam + anchor.centre;
+      // Its street coordinates (s, n): search s near the camera's.
+      double s_best = s_cam, best = 1e18;
+      for (double s = s_cam - 40; s < s_cam + 220; s += 0.1) {
+        const cv::Vec3d d = line.point(s) - X;
+        const double along_dist = std::abs(d[0] * line.tangent(s)[0] + d[2] * line.tangent(s)[2]);
+        if (along_dist < best) best = along_dist, s_best = s;
+      }
+      const cv::Vec3d d = X - line.point(s_best);
+      const double n = d[0] * line.right(s_best)[0] + d[2] * line.right(s_best)[2];
+      const double an = std::abs(n);
+      const bool ok = along ? (an > kerb + 0.3 && an < hw - 0.3) : (an < kerb - 0.3);
+      if (!ok && attempt < 399) continue;
+      const double ground = along ? h - 0.12 : h;
+      wk.foot_mid = {X[0], ground, X[2]};
+      wk.velocity = (along ? line.tangent(s_best) : line.right(s_best)) * (sign * speed);
+      break;
+    }
+    // The billboard faces the anchor camera.
+    cv::Vec3d ray = wk.foot_mid - anchor.centre;
+    ray[1] = 0;
+    ray *= 1.0 / std::max(1e-9, cv::norm(ray));
+    wk.facing_u = {ray[2], 0, -ray[0]};
+    const int tw = 48, th = static_cast<int>(tw * wk.height / wk.width);
+    wk.texture = make_texture(cv::Size(tw, th), rng, 0.9, U(rng) < 0.4);
+    wk.head_texture = make_texture(cv::Size(16, 16), rng, 0.6, false);
+    walkers.push_back(std::move(wk));
+  }
+  return walkers;
+}
+
+/// The walker's two planes (body, head) at frame index t (0-based).
+std::array<Plane, 2> walker_planes(const Walker& wk, double t) {
+  const cv::Vec3d foot = wk.foot_mid + wk.velocity * (t - wk.t_mid);
+  const cv::Vec3d ey(0, 1, 0);
+  const double body = 0.87 * wk.height, head_w = 0.4 * wk.width;
+  std::array<Plane, 2> p;
+  p[0].origin = foot - wk.facing_u * (wk.width / 2) - ey * body;
+  p[0].u_axis = wk.facing_u, p[0].v_axis = ey;
+  p[0].width = wk.width, p[0].height = body;
+  p[0].texel = wk.width / wk.texture.cols, p[0].texture = &wk.texture;
+  p[0].label = wk.label;
+  p[1].origin = foot - wk.facing_u * (head_w / 2) - ey * wk.height;
+  p[1].u_axis = wk.facing_u, p[1].v_axis = ey;
+  p[1].width = head_w, p[1].height = wk.height - body;
+  p[1].texel = head_w / wk.head_texture.cols, p[1].texture = &wk.head_texture;
+  p[1].label = wk.label;
+  return p;
+}
+
+/// Pixels the walker would cover inside the image if nothing hid it (its body and head quads
+/// clipped to the image; 0 when any corner is behind the camera).
+double walker_image_area(const Walker& wk, double t, const CameraPose& pose, const cv::Matx33d& K, cv::Size size) {
+  const cv::Matx33d R_cam_world = pose.R_world_cam.t();
+  const std::vector<cv::Point2f> image{{-0.5f, -0.5f},
+                                       {size.width - 0.5f, -0.5f},
+                                       {size.width - 0.5f, size.height - 0.5f},
+                                       {-0.5f, size.height - 0.5f}};
+  double area = 0;
+  for (const Plane& p : walker_planes(wk, t)) {
+    std::vector<cv::Point2f> quad;
+    for (const cv::Vec3d& X : {p.origin, p.origin + p.u_axis * p.width, p.origin + p.u_axis * p.width + p.v_axis * p.height,
+                               p.origin + p.v_axis * p.height}) {
+      const cv::Vec3d x = K * (R_cam_world * (X - pose.centre));
+      if (x[2] <= 0.05) return 0.0;
+      quad.emplace_back(static_cast<float>(x[0] / x[2]), static_cast<float>(x[1] / x[2]));
+    }
+    // One orientation for both polygons (the image's has a positive signed area).
+    if (cv::contourArea(quad, true) < 0) std::reverse(quad.begin(), quad.end());
+    std::vector<cv::Point2f> inside;
+    area += cv::intersectConvexConvex(quad, image, inside, true);
+  }
+  return area;
+}
 }  // namespace
 
 Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
@@ -380,9 +686,18 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
   const double f = (cfg.size.width / 2.0) / std::tan(cfg.fov_deg * kDeg / 2.0);
   seq.K = cv::Matx33d(f, 0, (cfg.size.width - 1) / 2.0, 0, f, (cfg.size.height - 1) / 2.0, 0, 0, 1);
   std::mt19937 rng(cfg.seed);
-  const World world = build_world(cfg, rng);
-  const std::vector<Object> objects = build_objects(cfg, seq.K, rng);
   seq.poses = camera_path(cfg);
+  World world;
+  std::vector<Object> objects;
+  std::vector<Walker> walkers;
+  if (cfg.layout == SceneLayout::Street) {
+    const Centreline line = street_centreline(cfg);
+    build_street(cfg, line, cfg.speed * cfg.frames, world, rng);
+    walkers = build_walkers(cfg, line, seq.poses, seq.K, rng);
+  } else {
+    world = build_world(cfg, rng);
+    objects = build_objects(cfg, seq.K, rng);
+  }
   if (cfg.stereo) seq.stereo_baseline = cfg.stereo_baseline;
 
   // Render at `supersample` times the resolution and average down (INTER_AREA): a camera
@@ -407,6 +722,9 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
     view.label.setTo(0);
     for (const auto& pl : world.planes) render_plane(pl, K_big, pose, view);
     for (const auto& o : objects) render_plane(object_plane(o, t, anchor), K_big, pose, view);
+    for (const auto& wk : walkers) {
+      for (const Plane& p : walker_planes(wk, t)) render_plane(p, K_big, pose, view);
+    }
     if (ss > 1) {
       cv::resize(view.color, color, cfg.size, 0, 0, cv::INTER_AREA);
       // The mean inverse depth of a pixel is its centre's when the pixel lies on one plane.
@@ -448,7 +766,7 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
       seq.depth.push_back(depth);
     }
     // Visible box of each object.
-    std::vector<std::array<int, 5>> ext(objects.size() + 1, {INT32_MAX, INT32_MAX, -1, -1, 0});
+    std::vector<std::array<int, 5>> ext(objects.size() + walkers.size() + 1, {INT32_MAX, INT32_MAX, -1, -1, 0});
     for (int y = 0; y < cfg.size.height; ++y) {
       const uchar* lb = label.ptr<uchar>(y);
       for (int x = 0; x < cfg.size.width; ++x) {
@@ -460,12 +778,22 @@ Scene3dSequence generate_scene3d(const Scene3dConfig& cfg) {
     }
     for (std::size_t k = 1; k < ext.size(); ++k) {
       const auto& e = ext[k];
-      if (e[4] < 50) continue;  // (almost) hidden or out of view
+      double confidence = 1.0;
+      if (walkers.empty()) {
+        if (e[4] < 50) continue;  // (almost) hidden or out of view
+      } else {
+        // Walkers: at least 12 pixels at 320x240 (scaled with the image area); one with less
+        // than a quarter of its body in view (behind a parked car, at the border) is an ignore
+        // region (MOT ground truth's flag 0): finding it is neither a hit nor a false alarm.
+        if (e[4] < 12.0 * image_area / (320.0 * 240.0)) continue;
+        const double unoccluded = walker_image_area(walkers[k - 1], t, pose, seq.K, cfg.size);
+        if (e[4] < 0.25 * unoccluded) confidence = 0.0;
+      }
       BoxRecord r;
       r.frame = frame.index;
       r.id = static_cast<int>(k);
       r.box = cv::Rect2d(e[0], e[1], e[2] - e[0] + 1, e[3] - e[1] + 1);
-      r.confidence = 1.0;
+      r.confidence = confidence;
       r.object_class = 1;
       seq.ground_truth.push_back(r);
     }

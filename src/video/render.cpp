@@ -473,8 +473,12 @@ void Renderer::draw_header(const RenderInput& in) {
       const cv::Point right_top(x + L.panel.width - 3 * pad, L.line_height);  // clear of the next label
       const int legend_left = i < 2 ? draw_legend(right_top, x, diff_lut_, "0", max_label.c_str())
                                     : draw_legend(right_top, x, particle_lut_, "weight: low", "high");
+      // The middle panel names the evidence when its model says how it was made (auto, the
+      // epipolar evidence's fallbacks).
+      const std::string evidence_name =
+          in.evidence && !in.evidence->model.empty() ? in.evidence->model : std::string("compensated difference");
       std::string label = i == 0 ? "uncompensated difference"
-                          : i == 1 ? (untrusted ? "compensated difference (untrusted)" : "compensated difference")
+                          : i == 1 ? (untrusted ? evidence_name + " (untrusted)" : evidence_name)
                                    : "particles";
       fit_text(label, legend_left - x - 3 * pad, L.font, L.thickness);
       cv::putText(canvas_, label, {x + pad, text_y(1)}, kFont, L.font, (i == 1 && untrusted) ? kWarnText : kHeaderText,

@@ -144,12 +144,42 @@ TEST(CliEpipolar, BadIntrinsicsNameFileAndLine) {
   write_file(dir / "nok.yaml", "%YAML:1.0\n---\nwidth: 320\n");
   expect_one_line_error(track(scene, dir / "out2", scene / "imu.csv", dir / "nok.yaml"),
                         (dir / "nok.yaml").string() + ": no key 'K'");
-  // The IMU needs the intrinsics (and the epipolar estimator).
+  // The IMU needs the intrinsics (and the epipolar estimator); the intrinsics alone do not.
   expect_one_line_error(capture(cli() + " -q track " + scene.string() + " -o " + (dir / "out3").string() +
                                 " --no-video --estimator epipolar --imu " + (scene / "imu.csv").string()),
-                        "--imu and --intrinsics go together");
+                        "--imu needs --intrinsics (K turns its motion into F)");
+  expect_one_line_error(capture(cli() + " -q track " + scene.string() + " -o " + (dir / "out5").string() +
+                                " --no-video --intrinsics " + (scene / "K.yaml").string()),
+                        "--intrinsics needs --estimator epipolar");
   expect_one_line_error(capture(cli() + " -q track " + scene.string() + " -o " + (dir / "out4").string() +
                                 " --no-video --imu " + (scene / "imu.csv").string() + " --intrinsics " +
                                 (scene / "K.yaml").string()),
                         "--imu needs --estimator epipolar");
+}
+
+TEST(CliEpipolar, IntrinsicsWithoutImuRunTheEssentialMatrixPath) {
+  if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
+  const auto scene = make_scene("intrinsics_only");
+  const auto out = test::scratch("cli_epipolar/intrinsics_only/out");
+  const auto r = capture(cli() + " -q track " + scene.string() + " -o " + out.string() +
+                         " --no-video --estimator epipolar --intrinsics " + (scene / "K.yaml").string());
+  ASSERT_EQ(r.status, 0) << r.text;
+  const auto ego = read_ego_csv(out / "ego.csv");
+  ASSERT_EQ(ego.size(), 7u);
+  int ok = 0;
+  for (const auto& e : ego) ok += e.ok ? 1 : 0;
+  EXPECT_GE(ok, 6) << ok << " of 7 pairs ok";
+}
+
+TEST(CliEpipolar, IntrinsicsOfAnotherFrameSizeAreRefused) {
+  if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
+  const auto scene = make_scene("wrong_size");
+  const auto dir = test::scratch("cli_epipolar/wrong_size/files");
+  // K of a 640x480 camera on the 320x240 frames: the principal point lies outside them.
+  write_file(dir / "K640.yaml",
+             "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+             "   data: [ 500., 0., 419.5, 0., 500., 279.5, 0., 0., 1. ]\n");
+  expect_one_line_error(capture(cli() + " -q track " + scene.string() + " -o " + (dir / "out").string() +
+                                " --no-video --estimator epipolar --intrinsics " + (dir / "K640.yaml").string()),
+                        "do not fit the 320x240 frames");
 }

@@ -81,6 +81,7 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.fourier_mellin", members<FourierMellinConfig>()},
       {"ego.epipolar", members<EpipolarConfig>()},
       {"evidence", members<EvidenceConfig>()},
+      {"evidence.epipolar", members<EpipolarEvidenceConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},
       {"cluster", members<ClusterConfig>()},

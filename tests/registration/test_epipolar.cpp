@@ -417,8 +417,8 @@ TEST(EpipolarEstimator, BadConfigNamesTheKey) {
   c.epipolar.threshold = 0;
   expect_key(c, "epipolar.threshold");
   c = epipolar_config();
-  c.epipolar.descriptor = FeatureKind::Klt;
-  expect_key(c, "epipolar.descriptor");
+  c.epipolar.max_corners = 2;
+  expect_key(c, "epipolar.max_corners");
   c = epipolar_config();
   c.epipolar.iterations = 0;
   expect_key(c, "epipolar.iterations");

@@ -1,7 +1,9 @@
 // 3-D synthetic scenes: geometry (poses, K, IMU, depth) agrees with the pixels, masks and
 // boxes agree with each other, coverage hits its target, files round-trip, bad configs name
 // their key.
+#include <algorithm>
 #include <fstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -276,4 +278,36 @@ TEST(Scene3d, BadConfigNamesTheKey) {
   expect_key(c, "scene3d.imu_rotation_noise_deg");
   EXPECT_THROW((void)parse_enum<CameraPath>("sideways"), ConfigError);
   EXPECT_EQ(parse_enum<CameraPath>("turning"), CameraPath::Turning);
+}
+
+TEST(Scene3d, StreetHasPedestrianSizedWalkersThatMoveOnTheirOwn) {
+  for (CameraPath path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
+    Scene3dConfig c;
+    c.layout = SceneLayout::Street;
+    c.path = path;
+    c.size = {320, 240};
+    c.frames = 4;
+    c.speed = 0.1;
+    c.objects = 4;
+    c.seed = 2;
+    const auto s = generate_scene3d(c);
+    ASSERT_EQ(s.frames.size(), 4u);
+    int considered = 0;
+    std::vector<double> aspect;
+    for (const auto& r : s.ground_truth) {
+      // Each box is the tight extent of its walker's visible pixels.
+      const cv::Mat obj = s.labels[static_cast<std::size_t>(r.frame - 1)] == r.id;
+      EXPECT_EQ(cv::boundingRect(obj), cv::Rect(r.box)) << to_string(path) << " frame " << r.frame << " id " << r.id;
+      if (r.confidence == 0) continue;  // mostly hidden: an ignore region
+      ++considered;
+      EXPECT_LE(r.box.width, 40) << to_string(path);
+      aspect.push_back(r.box.height / r.box.width);
+    }
+    EXPECT_GE(considered, 4) << to_string(path) << ": walkers in view";
+    // Walkers are taller than wide (one half hidden or cut by the border need not be).
+    std::nth_element(aspect.begin(), aspect.begin() + static_cast<std::ptrdiff_t>(aspect.size() / 2), aspect.end());
+    if (!aspect.empty()) EXPECT_GT(aspect[aspect.size() / 2], 1.5) << to_string(path);
+    // The walkers' pixels change from frame to frame.
+    EXPECT_GT(cv::countNonZero(s.masks[0] != s.masks[3]), 0) << to_string(path);
+  }
 }

@@ -78,6 +78,29 @@ struct Warp {
   [[nodiscard]] cv::Point2d map(cv::Point2d p_prev) const;
 };
 
+/// The two-view geometry of a frame pair, as an estimator that fits one found it (the epipolar
+/// estimator). A parallax-aware evidence model needs it beyond the 2-D warp: a static point's
+/// match lies on its epipolar line whatever its depth, and with K and the camera's rotation
+/// and translation its place along the line follows from its depth.
+struct EpipolarGeometry {
+  bool ok = false;                        ///< F (and, when calibrated, R and t) are valid.
+  cv::Matx33d F_cur_prev = cv::Matx33d::zeros();  ///< x_cur^T F x_prev = 0, pixels, unit norm.
+  bool calibrated = false;                ///< K known: R, t (and E = [t]x R) valid.
+  cv::Matx33d K = cv::Matx33d::eye();     ///< Intrinsics of both frames.
+  cv::Matx33d R_cur_prev = cv::Matx33d::eye();  ///< X_cur = R X_prev + t (camera coordinates).
+  cv::Vec3d t_cur_prev{0, 0, 0};          ///< Metres when `metric` (the IMU's), else unit length.
+  bool metric = false;                    ///< t is in metres (an IMU gave its length).
+  /// The translation is too small for epipolar geometry (a rotating or still camera): only
+  /// the rotation-only homography K R K^-1 (or the 2-D warp without K) describes the pair.
+  bool pure_rotation = false;
+  /// Median residual of the background matches after the best homography, pixels: the
+  /// parallax a 2-D warp leaves (how much depth the scene shows).
+  double homography_residual = 0.0;
+  std::string source;  ///< "imu", "essential", "fundamental", "rotation" or "still".
+  /// The matches the fit used, in cur, aligned with EgoMotion::points_prev / foreground.
+  std::vector<cv::Point2f> points_cur;
+};
+
 /// The camera's motion between two frames, as one estimator saw it.
 ///
 /// Invariant: when `ok` is false, `warp` is the identity and must not be trusted; `message`
@@ -96,6 +119,8 @@ struct EgoMotion {
   /// whether each was classified as foreground (moving). Empty for most estimators.
   std::vector<cv::Point2f> points_prev;
   std::vector<std::uint8_t> foreground;
+  /// The pair's epipolar geometry, when the estimator fits one (ok = false otherwise).
+  EpipolarGeometry epipolar;
 };
 
 /// The motion evidence of one frame: the ego-motion-compensated difference image.
@@ -111,6 +136,9 @@ struct MotionEvidence {
   cv::Mat integral;         ///< Integral image of diff, CV_64F, (rows+1) x (cols+1).
   cv::Mat raw_diff;         ///< |cur - prev| without compensation, CV_32F in [0, 1].
   cv::Mat warped_prev;      ///< prev warped onto cur, CV_8U.
+  /// How the model made it when it has several ways (the epipolar evidence's fallbacks);
+  /// empty otherwise.
+  std::string model;
 
   [[nodiscard]] cv::Size size() const { return diff.size(); }
   /// Mean of `diff` over the window [x0, x1) x [y0, y1), clipped to the image; 0 when the

@@ -37,6 +37,59 @@ void describe(Keys& k, CompensationConfig& c) {
   k(c.keep_raw_diff, "keep_raw_diff", "Also compute the uncompensated difference (for panels).");
 }
 
+/// Preset of the dense flow (cv::DISOpticalFlow) a flow-based evidence model computes.
+enum class DenseFlowPreset : std::uint8_t {
+  Ultrafast,  ///< PRESET_ULTRAFAST (1.4-2.2 ms at 427x240, docs NOTES).
+  Fast,       ///< PRESET_FAST (2.6-2.9 ms).
+  Medium,     ///< PRESET_MEDIUM (12-13 ms).
+};
+template <>
+struct EnumNames<DenseFlowPreset> {
+  static constexpr std::string_view what = "flow preset";
+  static constexpr std::array<std::pair<DenseFlowPreset, std::string_view>, 3> names{
+      {{DenseFlowPreset::Ultrafast, "ultrafast"}, {DenseFlowPreset::Fast, "fast"}, {DenseFlowPreset::Medium, "medium"}}};
+};
+
+/// The epipolar residual-flow evidence (evidence/epipolar_evidence.hpp): how far each pixel's
+/// dense flow lands from where a static point could go (its epipolar line, between the image
+/// of infinite depth and that of the nearest plausible depth, Kundu et al. 2009).
+struct EpipolarEvidenceConfig {
+  static constexpr std::string_view key_path = "evidence.epipolar";
+  DenseFlowPreset flow = DenseFlowPreset::Fast;  ///< DIS preset of the dense flow.
+  double flow_noise = 0.5;  ///< Distances up to this are flow noise (no evidence), pixels.
+  double saturation = 2.0;  ///< Distance beyond the noise at which the evidence reaches 1, pixels.
+  double fb_tolerance = 1.0;  ///< Forward-backward flow disagreement above this: unreliable, pixels.
+  /// Dense flow errs more where it is large (near surfaces, occlusion edges): this share of
+  /// the flow's parallax part (its distance from the infinite-depth image) adds to flow_noise.
+  double relative_noise = 0.15;
+  /// Parked cars pass 0.7 m beside a car's camera: nearer than 1 m is common in a street.
+  double min_depth = 0.5;  ///< Nearest plausible static depth with a metric (IMU) translation, metres.
+  double min_depth_steps = 5.0;  ///< The same without a metric translation, in camera steps.
+  int margin = 4;  ///< Border of the valid region, pixels.
+};
+
+template <class Keys>
+void describe(Keys& k, EpipolarEvidenceConfig& c) {
+  k(c.flow, "flow", "DIS preset of the dense flow between consecutive frames.");
+  k(c.flow_noise, "flow_noise", "Distances from the static range up to this are flow noise (no evidence), pixels.",
+    in(0.05, 10));
+  k(c.saturation, "saturation", "Distance beyond flow_noise at which the evidence reaches 1, pixels.", in(0.1, 50));
+  k(c.fb_tolerance, "fb_tolerance",
+    "Pixels whose forward and backward flow disagree by more than this carry no evidence, pixels.", in(0.1, 20));
+  k(c.relative_noise, "relative_noise",
+    "Share of a pixel's parallax flow (its distance from the infinite-depth image) added to flow_noise: dense flow "
+    "errs more where it is large.",
+    in(0, 1));
+  k(c.min_depth, "min_depth",
+    "Nearest plausible depth of a static point when the translation is metric (IMU), metres: bounds its flow along "
+    "the epipolar line.",
+    in(0.1, 1000));
+  k(c.min_depth_steps, "min_depth_steps",
+    "Nearest plausible depth of a static point without a metric translation, in lengths of the camera's step.",
+    in(1, 10000));
+  k(c.margin, "margin", "Border of the valid region, pixels.", in(0, 64));
+}
+
 /// Where the threshold detector's edge mask finds its straight edges.
 enum class EdgeMaskSource : std::uint8_t {
   Frame,      ///< Canny on the current frame, kept where the warped previous frame has an edge
@@ -119,6 +172,7 @@ void describe(Keys& k, DetectionConfig& c) {
 
 /// Throw ConfigError naming the first bad key.
 void validate(const CompensationConfig& c);
+void validate(const EpipolarEvidenceConfig& c);
 void validate(const DetectionConfig& c);
 
 }  // namespace egotrack

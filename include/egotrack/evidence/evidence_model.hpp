@@ -20,23 +20,41 @@ namespace egotrack {
 /// Which measurement model turns a frame pair and its ego-motion into MotionEvidence.
 enum class EvidenceKind : std::uint8_t {
   Difference,  ///< |cur - warp(prev)|, Jung & Sukhatme's Eq. 6 (compensation.hpp).
+  Epipolar,    ///< Dense flow against the epipolar geometry (epipolar_evidence.hpp).
+  /// Per segment of the sequence: epipolar where the scene shows depth (the background's
+  /// residual after the best homography, EpipolarGeometry::homography_residual, above
+  /// evidence.auto_residual), else difference. Needs an estimator that reports the geometry
+  /// (ego.kind epipolar); without it, always difference.
+  Auto,
 };
 template <>
 struct EnumNames<EvidenceKind> {
   static constexpr std::string_view what = "evidence";
-  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 1> names{
-      {{EvidenceKind::Difference, "difference"}}};
+  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 3> names{
+      {{EvidenceKind::Difference, "difference"}, {EvidenceKind::Epipolar, "epipolar"}, {EvidenceKind::Auto, "auto"}}};
 };
 
 /// Which measurement model the pipeline runs (each model's own settings are its section).
 struct EvidenceConfig {
   static constexpr std::string_view key_path = "evidence";
   EvidenceKind kind = EvidenceKind::Difference;
+  EpipolarEvidenceConfig epipolar;  ///< Settings of kind = epipolar.
+  /// kind = auto: the scene has depth when the smoothed homography residual of the
+  /// background exceeds this (back to difference below 0.7 of it), pixels (docs/parallax.md).
+  double auto_residual = 0.35;
 };
 
 template <class Keys>
 void describe(Keys& k, EvidenceConfig& c) {
-  k(c.kind, "kind", "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*).");
+  k(c.kind, "kind",
+    "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*), or dense flow "
+    "against the epipolar geometry (evidence.epipolar.*; needs ego.kind epipolar), or auto: per segment, epipolar "
+    "where the scene shows depth.");
+  k.section(c.epipolar, "epipolar", "The epipolar residual-flow evidence (docs/parallax.md).");
+  k(c.auto_residual, "auto_residual",
+    "kind auto: epipolar evidence while the background's smoothed residual after the best homography exceeds this "
+    "(difference again below 0.7 of it), pixels.",
+    in(0.05, 20));
 }
 
 /// Throws ConfigError naming the first bad key.

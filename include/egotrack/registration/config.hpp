@@ -201,7 +201,9 @@ void describe(Keys& k, FourierMellinConfig& c) {
 /// background points.
 struct EpipolarConfig {
   static constexpr std::string_view key_path = "ego.epipolar";
-  FeatureKind descriptor = FeatureKind::Sift;  ///< sift or orb (klt is not a descriptor).
+  /// sift or orb descriptors matched; klt: the corners tracked by pyramidal Lucas-Kanade with
+  /// a forward-backward check instead (no descriptor; several times faster, small steps only).
+  FeatureKind descriptor = FeatureKind::Sift;
   int max_corners = 1000;  ///< Harris corners per frame.
   double harris_quality = 0.001;  ///< Corner response threshold relative to the strongest.
   double harris_k = 0.04;  ///< Harris detector free parameter.
@@ -236,8 +238,9 @@ struct EpipolarConfig {
 
 template <class Keys>
 void describe(Keys& k, EpipolarConfig& c) {
-  k(c.descriptor, "descriptor", "Descriptor of the Harris corners (klt is not a descriptor).");
-  k.rule(c.descriptor != FeatureKind::Klt, "descriptor", "be sift or orb");
+  k(c.descriptor, "descriptor",
+    "How Harris corners are matched: sift or orb descriptors, or klt (tracked by pyramidal Lucas-Kanade, "
+    "forward-backward checked; faster, for small steps).");
   k(c.max_corners, "max_corners", "Harris corners per frame.", at_least(8));
   k(c.harris_quality, "harris_quality", "Corner response threshold relative to the strongest.", in_open(0, 1));
   k(c.harris_k, "harris_k", "Harris detector free parameter.", in_open(0, 0.25));

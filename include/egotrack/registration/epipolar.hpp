@@ -36,6 +36,7 @@ struct EpipolarSplit {
   int iterations = 0;                  ///< Eight-point refits done.
   bool used_prior = false;             ///< Started from the given F (IMU) rather than RANSAC.
   bool static_camera = false;          ///< Split by displacement (static-camera branch).
+  bool pure_rotation = false;          ///< Split by the rotation-only homography (split_by_rotation).
 };
 
 /// Distance of `cur` from the epipolar line F * prev in the current image (Jung et al. Eq. 7).
@@ -60,6 +61,12 @@ struct EpipolarSplit {
                                                   const std::vector<cv::Point2f>& cur,
                                                   const EpipolarConfig& config);
 
+/// The rotating-camera branch (the IMU rotates but does not translate): a static point moves
+/// by H = K R K^-1 whatever its depth; foreground = transfer error > config.static_displacement.
+[[nodiscard]] EpipolarSplit split_by_rotation(const std::vector<cv::Point2f>& prev,
+                                              const std::vector<cv::Point2f>& cur, const cv::Matx33d& H_cur_prev,
+                                              const EpipolarConfig& config);
+
 /// Harris corners (sub-pixel) with SIFT or ORB descriptors, matched between two grey images
 /// with the ratio test and a mutual-nearest check.
 struct FeatureMatches {
@@ -70,8 +77,9 @@ struct FeatureMatches {
 /// The epipolar estimator (`--estimator epipolar`).
 ///
 /// K is needed with an IMU log (it turns R, t into F) and must be the intrinsics of the frames
-/// as given (after any resize). Without samples for a pair, the F of that pair comes from
-/// RANSAC. The warp model is config.model (any WarpModelKind), fitted by least squares
+/// as given (after any resize). With K but without IMU samples for a pair, F starts from the
+/// essential matrix (five-point RANSAC); with neither, from RANSAC on F (weaker: eight
+/// unknowns, no positive-depth constraint). EgoMotion::epipolar carries the pair's geometry. The warp model is config.model (any WarpModelKind), fitted by least squares
 /// (fit_warp) on the background features, or on the inliers of a RANSAC homography among them
 /// with epipolar.robust_warp.
 class EpipolarEstimator final : public EgoMotionEstimator {

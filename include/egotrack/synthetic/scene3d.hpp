@@ -34,6 +34,22 @@ struct EnumNames<CameraPath> {
       {{CameraPath::Forward, "forward"}, {CameraPath::Turning, "turning"}, {CameraPath::Lateral, "lateral"}}};
 };
 
+/// What the static world is made of.
+enum class SceneLayout : std::uint8_t {
+  Blocks,  ///< Facades at 6-12 m to each side and frontal buildings at 30-85 m; objects
+           ///< anchored to the camera (a fifth of the image, docs/epipolar.md).
+  Street,  ///< A street along the camera's path (curved for the turning path; seen from the
+           ///< side for the lateral one): facades with setbacks and gaps onto a second row,
+           ///< raised sidewalks, parked vehicles along the kerbs, and pedestrian-sized walkers
+           ///< on the ground walking along it or across it (docs/parallax.md).
+};
+template <>
+struct EnumNames<SceneLayout> {
+  static constexpr std::string_view what = "scene layout";
+  static constexpr std::array<std::pair<SceneLayout, std::string_view>, 2> names{
+      {{SceneLayout::Blocks, "blocks"}, {SceneLayout::Street, "street"}}};
+};
+
 /// Everything that shapes a 3-D scene. validate(const Scene3dConfig&) throws ConfigError
 /// naming the key (scene3d.<field>).
 struct Scene3dConfig {
@@ -41,6 +57,7 @@ struct Scene3dConfig {
   cv::Size size{640, 480};
   double fov_deg = 65.0;          ///< Horizontal field of view; fx = fy = (w/2) / tan(fov/2).
   CameraPath path = CameraPath::Forward;
+  SceneLayout layout = SceneLayout::Blocks;
   double speed = 0.4;             ///< Camera speed, metres per frame (lateral: sideways).
   double yaw_amplitude_deg = 3.0; ///< Forward: amplitude of the sinusoidal yaw.
   double yaw_rate_deg = 1.0;      ///< Turning: yaw per frame.
@@ -57,6 +74,15 @@ struct Scene3dConfig {
   /// the relative change of size are about the same for near and far objects).
   cv::Vec3d object_speed{0.25, 0.2, 0.1};
   cv::Vec3d object_range{1.5, 0.8, 1.5};
+  /// Street layout: `objects` is the number of walkers, and these shape the street.
+  double street_half_width = 5.0;  ///< Facades this far from the centre line (plus a 0-1.5 m setback), metres.
+  double parked_share = 0.5;       ///< Share of each kerb taken by parked vehicles, in [0, 1].
+  double along_share = 0.5;        ///< Share of the walkers walking along the street (the rest cross it).
+  /// Depth of the walkers from the camera at the middle frame, metres. At the horizontal field
+  /// of view of 65 deg a 0.42-0.6 m wide walker is then 4-35 px wide at 320x240 (twice that at
+  /// 640x480): the size is set in metres, so both resolutions see the same street.
+  cv::Vec2d walker_depth{5.0, 24.0};
+  cv::Vec2d walker_speed{0.9, 1.6};  ///< Range of the walkers' speeds, metres per second (fps converts).
   unsigned seed = 1;
   /// Texture contrast of the distant walls (110 m) and the sky, relative to the near surfaces'
   /// 0.9: aerial haze. High values put strong texture behind every facade edge, and the
