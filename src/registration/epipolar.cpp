@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -192,37 +193,16 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
   return s;
 }
 
-EpipolarSplit split_by_displacement(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
-                                    const EpipolarConfig& cfg) {
-  if (prev.size() != cur.size()) throw std::invalid_argument("split_by_displacement: prev and cur differ in size");
-  EpipolarSplit s;
-  s.static_camera = true;
-  const std::size_t n = prev.size();
-  s.distance.resize(n);
-  s.foreground.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double d = std::hypot(cur[i].x - prev[i].x, cur[i].y - prev[i].y);
-    s.distance[i] = static_cast<float>(d);
-    s.foreground[i] = d > cfg.static_displacement ? 1 : 0;
-    s.background_count += s.foreground[i] ? 0 : 1;
-  }
-  if (s.background_count < cfg.min_background) {
-    return failed(s, fmt::format("{} still features, need {}", s.background_count, cfg.min_background));
-  }
-  s.ok = true;
-  return s;
-}
+namespace {
 
-EpipolarSplit split_by_rotation(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
-                                const cv::Matx33d& H_cur_prev, const EpipolarConfig& cfg) {
-  if (prev.size() != cur.size()) throw std::invalid_argument("split_by_rotation: prev and cur differ in size");
-  EpipolarSplit s;
-  s.pure_rotation = true;
+/// Foreground = transfer error under H above config.static_displacement (H = I: displacement).
+EpipolarSplit split_by_transfer(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
+                                const cv::Matx33d& H, const EpipolarConfig& cfg, EpipolarSplit s, const char* what) {
   const std::size_t n = prev.size();
   s.distance.resize(n);
   s.foreground.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const cv::Vec3d q = H_cur_prev * cv::Vec3d(prev[i].x, prev[i].y, 1.0);
+    const cv::Vec3d q = H * cv::Vec3d(prev[i].x, prev[i].y, 1.0);
     const double d = q[2] > 1e-12 ? std::hypot(q[0] / q[2] - cur[i].x, q[1] / q[2] - cur[i].y)
                                   : std::numeric_limits<double>::infinity();
     s.distance[i] = static_cast<float>(d);
@@ -230,10 +210,28 @@ EpipolarSplit split_by_rotation(const std::vector<cv::Point2f>& prev, const std:
     s.background_count += s.foreground[i] ? 0 : 1;
   }
   if (s.background_count < cfg.min_background) {
-    return failed(s, fmt::format("{} features follow the rotation, need {}", s.background_count, cfg.min_background));
+    return failed(s, fmt::format("{} {}, need {}", s.background_count, what, cfg.min_background));
   }
   s.ok = true;
   return s;
+}
+
+}  // namespace
+
+EpipolarSplit split_by_displacement(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
+                                    const EpipolarConfig& cfg) {
+  if (prev.size() != cur.size()) throw std::invalid_argument("split_by_displacement: prev and cur differ in size");
+  EpipolarSplit s;
+  s.static_camera = true;
+  return split_by_transfer(prev, cur, cv::Matx33d::eye(), cfg, std::move(s), "still features");
+}
+
+EpipolarSplit split_by_rotation(const std::vector<cv::Point2f>& prev, const std::vector<cv::Point2f>& cur,
+                                const cv::Matx33d& H_cur_prev, const EpipolarConfig& cfg) {
+  if (prev.size() != cur.size()) throw std::invalid_argument("split_by_rotation: prev and cur differ in size");
+  EpipolarSplit s;
+  s.pure_rotation = true;
+  return split_by_transfer(prev, cur, H_cur_prev, cfg, std::move(s), "features follow the rotation");
 }
 
 namespace {
@@ -526,8 +524,10 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
     } else if (K_) {
       // Intrinsics without an IMU: the essential matrix from RANSAC on normalised points (five
       // points per sample: better posed than the fundamental matrix's eight), as the start.
+      // At ransac_threshold, as RANSAC on F: at 1 px an E that also explains part of an object
+      // wins often (split accuracy 0.75 instead of 0.9+ on EpipolarScene.WorksWithoutImu).
       const cv::Mat E = cv::findEssentialMat(matches_.prev, matches_.cur, cv::Mat(*K_), cv::RANSAC,
-                                             cfg.ransac_confidence, cfg.threshold);
+                                             cfg.ransac_confidence, cfg.ransac_threshold);
       if (E.rows == 3 && E.cols == 3) {
         cv::Matx33d Em;
         E.convertTo(cv::Mat(3, 3, CV_64F, Em.val), CV_64F);
