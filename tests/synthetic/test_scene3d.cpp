@@ -305,8 +305,9 @@ TEST(Scene3d, StreetHasPedestrianSizedWalkersThatMoveOnTheirOwn) {
     }
     EXPECT_GE(considered, 4) << to_string(path) << ": walkers in view";
     // Walkers are taller than wide (one half hidden or cut by the border need not be).
+    ASSERT_FALSE(aspect.empty());
     std::nth_element(aspect.begin(), aspect.begin() + static_cast<std::ptrdiff_t>(aspect.size() / 2), aspect.end());
-    if (!aspect.empty()) EXPECT_GT(aspect[aspect.size() / 2], 1.5) << to_string(path);
+    EXPECT_GT(aspect[aspect.size() / 2], 1.5) << to_string(path);
     // The walkers' pixels change from frame to frame.
     EXPECT_GT(cv::countNonZero(s.masks[0] != s.masks[3]), 0) << to_string(path);
   }
