@@ -108,7 +108,7 @@ void TrackOutputs::write(const Frame& frame, const TrackerResult& r, cv::Point2d
       stereo_motion_->flush();
     }
   }
-  json line{{"frame", r.frame}};
+  json line{{"frame", r.frame}, {"time", frame.timestamp}};
   if (!r.first) {
     line["ego"] = {{"ok", r.ego.ok}, {"model", to_string(r.ego.warp.model)}, {"inliers", r.ego.inliers}, {"rms", r.ego.rms}};
   }

@@ -1,6 +1,7 @@
 #include "egotrack/tracker.hpp"
 
 #include <optional>
+#include <utility>
 
 #include <fmt/format.h>
 #include <tbb/global_control.h>
@@ -41,6 +42,7 @@ struct Tracker::Impl {
   Frame prev;
   TrackerResult result;
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
+  std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -63,9 +65,10 @@ struct Tracker::Impl {
   // The estimator the configuration names; with an IMU log and intrinsics, the epipolar one
   // with their prior.
   std::unique_ptr<EgoMotionEstimator> make_mono_estimator() const {
-    if (sensors.imu.empty() && !sensors.intrinsics) return make_estimator(config.ego);
+    const bool imu = !sensors.imu.empty() || sensors.imu_per_frame;
+    if (!imu && !sensors.intrinsics) return make_estimator(config.ego);
     if (!sensors.intrinsics) throw ConfigError("Sensors: an IMU log needs the camera's intrinsics");
-    if (sensors.imu.empty()) throw ConfigError("Sensors: intrinsics without an IMU log are not used yet");
+    if (!imu) throw ConfigError("Sensors: intrinsics without an IMU log are not used yet");
     if (config.ego.kind != EstimatorKind::Epipolar) {
       throw ConfigError(fmt::format("ego.kind ({}) must be epipolar to use an IMU log", to_string(config.ego.kind)));
     }
@@ -100,6 +103,7 @@ struct Tracker::Impl {
       r.ego = EgoMotion{};
       r.evidence = nullptr;
       r.particles.clear();
+      prior.reset();  // no pair yet: a prior given before the first frame is meaningless
       prev = frame;
       return r;
     }
@@ -117,6 +121,7 @@ struct Tracker::Impl {
       }
       estimator->set_excluded_regions(excluded);
     }
+    if (sensors.imu_per_frame) estimator->set_motion_prior(std::exchange(prior, std::nullopt));
     r.ego = estimator->estimate(prev, frame);
     r.times.ego = ms_since(t0);
 
@@ -179,6 +184,10 @@ const TrackerResult& Tracker::process(const Frame& frame) { return impl_->proces
 const TrackerResult& Tracker::process(const Frame& left, const Frame& right) { return impl_->process(left, right); }
 const TrackerResult& Tracker::process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence) {
   return impl_->process(frame, ego_cur_prev, evidence);
+}
+
+void Tracker::set_motion_prior(const std::optional<MotionPrior>& prior) {
+  if (impl_->sensors.imu_per_frame) impl_->prior = prior;
 }
 
 void Tracker::reset() {

@@ -77,6 +77,9 @@ struct Sensors {
   std::optional<cv::Matx33d> intrinsics;
   /// Per-frame camera motion (io/imu_log.hpp reads it), for the epipolar prior; needs `intrinsics`.
   std::vector<ImuSample> imu;
+  /// The IMU's motion comes frame by frame through Tracker::set_motion_prior (a live IMU, as in
+  /// the ROS node) instead of as a log; needs `intrinsics` and ego.kind epipolar.
+  bool imu_per_frame = false;
   /// A rectified right camera: Min & Huang's stereo residual flow becomes the motion evidence
   /// (Tracker::process(left, right)).
   std::optional<StereoCalib> stereo;
@@ -135,6 +138,12 @@ class Tracker {
   /// (result.first is false). Throws InputError when the evidence's size differs from the
   /// frame's.
   const TrackerResult& process(const Frame& frame, const EgoMotion& ego_cur_prev, const MotionEvidence& evidence);
+
+  /// The camera's motion from the previous processed frame to the next one given to
+  /// process(frame), as a live IMU measured it (Sensors::imu_per_frame); it holds for that one
+  /// call. Without it (or with nullopt) the epipolar estimator starts from RANSAC for that pair.
+  /// Ignored unless the Tracker was built with Sensors::imu_per_frame.
+  void set_motion_prior(const std::optional<MotionPrior>& prior);
 
   /// Forgets all state; the next frame is treated as the first.
   void reset();

@@ -133,6 +133,10 @@ struct FrameSequence::Impl {
   std::vector<int> positions;
   std::size_t cursor = 0;
 
+  // A ImageSource (positions counted like a video's).
+  std::unique_ptr<ImageSource> custom;
+  SourceImage image;  // reused
+
   // Video.
   cv::VideoCapture capture;
   int video_count = 0;  // CAP_PROP_FRAME_COUNT, 0 when unknown
@@ -145,7 +149,8 @@ struct FrameSequence::Impl {
   fs::path expected_from;
 
   // Fills `f` from `color` (the decoded input image), reusing f's buffers where it can.
-  void make_frame(const cv::Mat& color, int index, const std::string& source, Frame& f) {
+  void make_frame(const cv::Mat& color, int index, const std::string& source, Frame& f,
+                  std::optional<double> stamp = std::nullopt) {
     if (expected.empty()) {
       expected = color.size();
       expected_from = source;
@@ -154,7 +159,7 @@ struct FrameSequence::Impl {
                                    size_text(expected), expected_from.string()));
     }
     f.index = index;
-    f.timestamp = index / fps;
+    f.timestamp = stamp ? *stamp : index / fps;
     f.source = source;
     if (!options.resize.empty() && options.resize != color.size()) {
       const bool shrink = options.resize.area() < color.size().area();
@@ -184,16 +189,46 @@ struct FrameSequence::Impl {
     return false;
   }
 
-  bool next_video(Frame& f) {
-    if (video_done) return false;
-    // The next wanted position: first, first + stride, ...
+  // The next wanted position of a video or an ImageSource (first, first + stride, ...), or 0
+  // past `last`.
+  int next_wanted() {
     const int want = video_pos < options.first
                          ? options.first
                          : options.first + ((video_pos - options.first) / options.stride + 1) * options.stride;
     if (options.last != 0 && want > options.last) {
       video_done = true;
-      return false;
+      return 0;
     }
+    return want;
+  }
+
+  bool next_custom(Frame& f) {
+    while (!video_done) {
+      const int want = next_wanted();
+      if (want == 0) return false;
+      while (video_pos < want - 1) {
+        if (!custom->skip()) return end_of_video();
+        ++video_pos;
+      }
+      if (!custom->read(image)) return end_of_video();
+      ++video_pos;
+      if (image.color.empty()) {
+        const std::string msg = fmt::format("{}: {}", image.source, image.problem.empty() ? "unreadable image" : image.problem);
+        if (options.strict) throw InputError(msg);
+        warn(msg + ", skipped");
+        continue;
+      }
+      if (image.color.channels() == 1) cv::cvtColor(image.color.clone(), image.color, cv::COLOR_GRAY2BGR);
+      make_frame(image.color, want, image.source, f, image.stamp);
+      return true;
+    }
+    return false;
+  }
+
+  bool next_video(Frame& f) {
+    if (video_done) return false;
+    const int want = next_wanted();
+    if (want == 0) return false;
     // Skip without decoding (grab), then decode the wanted frame.
     while (video_pos < want - 1) {
       if (!capture.grab()) return end_of_video();
@@ -256,11 +291,28 @@ FrameSequence::FrameSequence(const fs::path& input, FrameSequenceOptions options
   }
 }
 
+FrameSequence::FrameSequence(std::unique_ptr<ImageSource> source, const fs::path& name, FrameSequenceOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  validate(options);
+  if (!source) throw InputError(fmt::format("{}: no frame source", name.string()));
+  auto& d = *impl_;
+  d.input = name;
+  d.options = options;
+  d.video = true;  // counted, skipped and ended like a video
+  d.video_count = source->count();
+  const double fps = source->fps();
+  if (std::isfinite(fps) && fps > 0 && fps < 1000) d.fps = fps;
+  d.custom = std::move(source);
+}
+
 FrameSequence::~FrameSequence() = default;
 FrameSequence::FrameSequence(FrameSequence&&) noexcept = default;
 FrameSequence& FrameSequence::operator=(FrameSequence&&) noexcept = default;
 
-bool FrameSequence::next(Frame& frame) { return impl_->video ? impl_->next_video(frame) : impl_->next_image(frame); }
+bool FrameSequence::next(Frame& frame) {
+  if (impl_->custom) return impl_->next_custom(frame);
+  return impl_->video ? impl_->next_video(frame) : impl_->next_image(frame);
+}
 
 std::optional<Frame> FrameSequence::next() {
   Frame f;
@@ -277,7 +329,7 @@ int FrameSequence::size() const {
   return (last - d.options.first) / d.options.stride + 1;
 }
 
-bool FrameSequence::is_video() const { return impl_->video; }
+bool FrameSequence::is_video() const { return impl_->video && !impl_->custom; }
 const fs::path& FrameSequence::path() const { return impl_->input; }
 cv::Size FrameSequence::input_size() const { return impl_->expected; }
 

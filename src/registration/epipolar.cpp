@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -350,6 +351,7 @@ EpipolarEstimator::~EpipolarEstimator() = default;
 
 EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
   const EpipolarConfig& cfg = config_.epipolar;
+  const std::optional<MotionPrior> prior = std::exchange(prior_, std::nullopt);
   EgoMotion ego;
   ego.estimator = "epipolar";
   ego.warp = Warp::identity(config_.model);
@@ -373,8 +375,22 @@ EgoMotion EpipolarEstimator::estimate(const Frame& prev, const Frame& cur) {
   }
 
   std::optional<RelativeMotion> motion;
-  if (K_ && !imu_.empty()) motion = imu_motion(imu_, prev.index, cur.index);
-  if (motion && rotation_angle(motion->R_cur_prev) * 180.0 / CV_PI < cfg.static_rotation_deg &&
+  bool translation_known = true;
+  if (K_ && prior) {
+    motion = prior->motion;
+    translation_known = prior->translation_known;
+  } else if (K_ && !imu_.empty()) {
+    motion = imu_motion(imu_, prev.index, cur.index);
+  }
+  if (motion && !translation_known) {
+    // A gyroscope's rotation alone: the translation's direction from the matches (two
+    // unknowns instead of the seven of a free F).
+    const auto t = translation_given_rotation(*K_, motion->R_cur_prev, matches_.prev, matches_.cur,
+                                              cfg.prior_threshold);
+    if (t) motion->t_cur_prev = *t;
+    else motion.reset();
+  }
+  if (motion && translation_known && rotation_angle(motion->R_cur_prev) * 180.0 / CV_PI < cfg.static_rotation_deg &&
       cv::norm(motion->t_cur_prev) < cfg.static_translation) {
     split_ = split_by_displacement(matches_.prev, matches_.cur, cfg);
   } else {

@@ -269,6 +269,53 @@ TEST(EpipolarScene, AccuracyAt50PercentWithImu) {
   }
 }
 
+// A live gyroscope gives the rotation only (Tracker::set_motion_prior with translation_known =
+// false, as the ROS node integrates sensor_msgs/Imu): the translation's direction is fitted to
+// the matches under that rotation. Measured at 50 % coverage (forward / turning / lateral):
+// accuracy 0.39 / 0.47 / 0.36 with the gyroscope, 0.17 / 0.15 / 0.16 with no prior, against a
+// full IMU prior's >= 0.90 (AccuracyAt50PercentWithImu). Likely why it stays far below: a mover
+// that only translates obeys the same rotation with another translation, so the two unknowns
+// left cannot tell it from the background when it covers as much. Checked: never worse than
+// no prior on the same scenes.
+TEST(EpipolarScene, GyroRotationAloneIsNoWorseThanNoPrior) {
+  for (auto path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
+    const auto& s = cached_scene(scene(path, 0.5, kFrames));
+    EpipolarEstimator est(epipolar_config(), s.K, {});
+    Score sc;
+    for (std::size_t k = 1; k < s.frames.size(); ++k) {
+      const auto truth = imu_motion(s.imu, s.frames[k - 1].index, s.frames[k].index);
+      ASSERT_TRUE(truth);
+      MotionPrior prior{RelativeMotion{truth->R_cur_prev, cv::Vec3d(0, 0, 0)}, false};
+      est.set_motion_prior(prior);
+      const EgoMotion e = est.estimate(s.frames[k - 1], s.frames[k]);
+      if (!e.ok) {
+        ++sc.failed;
+        continue;
+      }
+      EXPECT_TRUE(est.last_split().used_prior);
+      score_pair(s, static_cast<int>(k) + 1, e.points_prev, est.last_matches().cur, e.foreground, e.warp, sc);
+    }
+    const Score none = run_epipolar(s, false);
+    EXPECT_EQ(sc.failed, 0) << to_string(path);
+    EXPECT_GE(sc.accuracy(), none.accuracy()) << to_string(path) << ": " << describe(sc) << " vs " << describe(none);
+    std::printf("50%% coverage, %s: gyro only %s; no prior %s\n", std::string(to_string(path)).c_str(),
+                describe(sc).c_str(), describe(none).c_str());
+  }
+}
+
+// The prior holds for one estimate() only: the next pair without one starts from RANSAC.
+TEST(EpipolarEstimator, MotionPriorHoldsForOneCall) {
+  const auto& s = cached_scene(scene(CameraPath::Turning, 0.2, 3));
+  EpipolarEstimator est(epipolar_config(), s.K, {});
+  const auto truth = imu_motion(s.imu, 1, 2);
+  ASSERT_TRUE(truth);
+  est.set_motion_prior(MotionPrior{*truth, true});
+  (void)est.estimate(s.frames[0], s.frames[1]);
+  EXPECT_TRUE(est.last_split().used_prior);
+  (void)est.estimate(s.frames[1], s.frames[2]);
+  EXPECT_FALSE(est.last_split().used_prior);
+}
+
 // Issue 7: IMU noise at realistic levels costs < 2 points of accuracy, at 20% and at 50%
 // coverage (where movers are most of the features and the refits must not follow those near
 // their epipolar lines: epipolar.robust_refit). Realistic for a calibrated IMU between frames

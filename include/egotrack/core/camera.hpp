@@ -30,6 +30,15 @@ struct RelativeMotion {
   cv::Vec3d t_cur_prev{0, 0, 0};
 };
 
+/// The camera motion between two processed frames as a live IMU measured it (Tracker::
+/// set_motion_prior). A gyroscope alone gives the rotation but not the translation: then
+/// `translation_known` is false, t_cur_prev is ignored and the epipolar estimator fits the
+/// translation's direction to the matches under the known rotation.
+struct MotionPrior {
+  RelativeMotion motion;
+  bool translation_known = true;
+};
+
 /// One camera pose: X_world = R_world_cam * X_cam + centre.
 struct CameraPose {
   int frame = 0;

@@ -1,7 +1,8 @@
 #pragma once
 /// @file frame_sequence.hpp
 /// Frame sources: a folder of images (natural sort: img_2.png before img_10.png), a single
-/// image file, or a video file (cv::VideoCapture).
+/// image file, a video file (cv::VideoCapture), or any ImageSource (io/image_source.hpp: a
+/// rosbag's image topic through the ROS build's ros/bag_source.hpp).
 
 #include <filesystem>
 #include <functional>
@@ -13,6 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "egotrack/core/types.hpp"
+#include "egotrack/io/image_source.hpp"
 
 namespace egotrack {
 
@@ -46,12 +48,17 @@ class FrameSequence {
   /// Opens a folder of images, an image file or a video file. Throws InputError (bad input)
   /// or ConfigError (bad options, or `first` beyond the end of a folder).
   explicit FrameSequence(const std::filesystem::path& input, FrameSequenceOptions options = {});
+  /// Reads `source` (not null) with the same options and checks; `name` is what path() says.
+  /// Frame::timestamp is the source's stamp where it has one.
+  FrameSequence(std::unique_ptr<ImageSource> source, const std::filesystem::path& name,
+                FrameSequenceOptions options = {});
   ~FrameSequence();
   FrameSequence(FrameSequence&&) noexcept;
   FrameSequence& operator=(FrameSequence&&) noexcept;
 
   /// The next frame (color CV_8UC3 BGR and gray CV_8UC1, resized if asked), or nullopt at
-  /// the end. Frame::timestamp = index / fps(); Frame::source = the image file or the video.
+  /// the end. Frame::timestamp = index / fps() (or the source's stamp); Frame::source = the
+  /// image file, the video, or what the ImageSource names.
   [[nodiscard]] std::optional<Frame> next();
   /// Like next(), but fills `frame` reusing its color/gray buffers when the size matches
   /// (a video decodes straight into them): no fresh memory per frame. Returns false at the

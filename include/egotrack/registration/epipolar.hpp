@@ -81,6 +81,10 @@ class EpipolarEstimator final : public EgoMotionEstimator {
   ~EpipolarEstimator() override;
 
   [[nodiscard]] EgoMotion estimate(const Frame& prev, const Frame& cur) override;
+  /// A live IMU's motion for the next estimate(), in place of the log's (needs K). Without its
+  /// translation (a gyroscope only), the translation's direction is fitted to the matches under
+  /// the IMU's rotation (translation_given_rotation), and the static-camera branch is not taken.
+  void set_motion_prior(const std::optional<MotionPrior>& prior) override { prior_ = prior; }
   [[nodiscard]] std::string_view name() const override { return "epipolar"; }
 
   /// The split of the last estimate() (F, distances, branch taken).
@@ -93,6 +97,7 @@ class EpipolarEstimator final : public EgoMotionEstimator {
   EstimatorConfig config_;
   std::optional<cv::Matx33d> K_;
   std::vector<ImuSample> imu_;
+  std::optional<MotionPrior> prior_;  // for the next estimate() only
   std::unique_ptr<Impl> impl_;
   EpipolarSplit split_;
   FeatureMatches matches_;

@@ -5,12 +5,14 @@
 /// correspondence_estimator.hpp); this header holds the interface they share and the factory.
 
 #include <memory>
+#include <optional>
 #include <span>
 #include <string_view>
 
 #include <opencv2/core.hpp>
 
 #include "egotrack/registration/config.hpp"
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -32,6 +34,10 @@ class EgoMotionEstimator {
   /// replaced; an empty span clears them. The default ignores them (estimators without
   /// features, such as Fourier-Mellin).
   virtual void set_excluded_regions(std::span<const cv::Rect2d> regions_prev) { (void)regions_prev; }
+  /// The camera's motion from the next call's `prev` to its `cur`, from a live IMU (a log goes
+  /// to the estimator's constructor instead). Holds for the next estimate() only; nullopt
+  /// clears it. The default ignores it (estimators without an epipolar model).
+  virtual void set_motion_prior(const std::optional<MotionPrior>& prior) { (void)prior; }
   /// The command-line name ("two-pass", "three-best", "ransac", ...).
   [[nodiscard]] virtual std::string_view name() const = 0;
 };
