@@ -17,6 +17,12 @@ target_include_directories(egotrack_appcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(egotrack_appcore PUBLIC egotrack::egotrack fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp egotrack_warnings)
 
+# The ROS build reads rosbags too (egotrack track BAG --topic T): ros/'s bag source.
+if(EGOTRACK_BUILD_ROS)
+  target_link_libraries(egotrack_appcore PRIVATE egotrack_ros)
+  target_compile_definitions(egotrack_appcore PRIVATE EGOTRACK_WITH_ROS=1)
+endif()
+
 add_executable(egotrack-cli ${EGOTRACK_APP_SOURCES})
 set_target_properties(egotrack-cli PROPERTIES OUTPUT_NAME egotrack)
 target_link_libraries(egotrack-cli PRIVATE egotrack_appcore egotrack::egotrack CLI11::CLI11 nlohmann_json::nlohmann_json

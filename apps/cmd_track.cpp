@@ -21,6 +21,7 @@
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/imu_log.hpp"
 #include "egotrack/tracker.hpp"
+#include "frame_input.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
 #include "track_outputs.hpp"
@@ -31,6 +32,7 @@ namespace {
 /// What `egotrack track` is given: input, sensors, outputs and rendering.
 struct TrackOptions {
   std::string input;
+  std::string topic;               // --topic: a rosbag's image topic (ROS build)
   std::string out_dir;             // -o: the output folder (single input) or root (dataset)
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
@@ -117,7 +119,7 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
 /// Runs one sequence; returns its summary (also written to plan.summary).
 json run_sequence(const TrackOptions& o, const Config& config, const fs::path& input, const OutputPlan& plan,
                   const std::string& name) {
-  FrameSequence frames(input, o.sequence.frame_options());
+  FrameSequence frames = open_frames(input, o.topic, o.sequence.frame_options());
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
@@ -261,6 +263,8 @@ void setup(CLI::App& app) {
   cmd->add_option("INPUT", o->input,
                   "Folder of frames, video file, or dataset root holding one folder of frames per sequence")
       ->required();
+  cmd->add_option("--topic", o->topic,
+                  "INPUT is a rosbag: read this sensor_msgs/Image topic, with its time stamps (ROS build only)");
   cmd->add_option("-o,--output", o->out_dir,
                   "Output folder (default out/<input name>/; for a dataset root, DIR/<sequence>/)");
   cmd->add_option("--ego", o->ego, "Write the ego-motion CSV here");
