@@ -81,7 +81,7 @@ struct Node::Impl {
   cv::Size size;
   ros::Time previous_stamp;
   cv::Mat bgr;  // the converted image, reused
-  std::string info_problem;
+  std::optional<std::string> info_problem;  // what the last camera_info check said ("" = fits)
   egotrack_msgs::Detection2DArray tracks_msg;
   egotrack_msgs::EgoMotion ego_msg;
   visualization_msgs::MarkerArray markers_msg;

@@ -8,6 +8,8 @@
 #include "node.hpp"
 
 int main(int argc, char** argv) {
+  // Line-buffered even into a file (roslaunch's log, a test's): an INFO line shows when said.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   ros::init(argc, argv, "egotrack_node");
   ros::NodeHandle nh;
   ros::NodeHandle private_nh("~");

@@ -14,6 +14,8 @@
 #include <egotrack_msgs/EgoMotion.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Imu.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include "ros_fixture.hpp"
 
@@ -358,6 +360,99 @@ TEST(EgotrackNode, BadParameterIsRefusedWithTheCliMessage) {
         << "CLI: " << message << "\nnode: " << node->output();
     ros::param::del("/egotrack_bad_param_" + std::to_string(k - 1));
   }
+}
+
+TEST(EgotrackNode, OverlayAndMarkersComeWhenSubscribed) {
+  const Reference& ref = reference();
+  auto node = start_node("egotrack_overlay");
+  Listener listen;
+  ros::NodeHandle nh;
+  std::mutex m;
+  std::vector<sensor_msgs::Image> overlays;
+  std::vector<visualization_msgs::MarkerArray> markers;
+  ros::Subscriber overlay_sub = nh.subscribe<sensor_msgs::Image>("/overlay", 50, [&](const sensor_msgs::Image::ConstPtr& msg) {
+    std::lock_guard lock(m);
+    overlays.push_back(*msg);
+  });
+  ros::Subscriber marker_sub =
+      nh.subscribe<visualization_msgs::MarkerArray>("/markers", 50, [&](const visualization_msgs::MarkerArray::ConstPtr& msg) {
+        std::lock_guard lock(m);
+        markers.push_back(*msg);
+      });
+  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 30);
+  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  ASSERT_TRUE(wait_connected(pub, overlay_sub, *node)) << node->output();
+  ASSERT_TRUE(wait_connected(pub, marker_sub, *node)) << node->output();
+  std::size_t confirmed = 0;
+  for (std::size_t i = 0; i < ref.frames.size(); ++i) {
+    pub.publish(image_message(ref.frames[i], stamp_of(i), "camera_optical"));
+    const auto msg = listen.wait_tracks(stamp_of(i));
+    ASSERT_TRUE(msg) << node->output();
+    confirmed += msg->detections.size();
+  }
+  ASSERT_GT(confirmed, 0U);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < end) {
+    {
+      std::lock_guard lock(m);
+      if (overlays.size() == ref.frames.size() && markers.size() == ref.frames.size()) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::lock_guard lock(m);
+  ASSERT_EQ(overlays.size(), ref.frames.size());
+  ASSERT_EQ(markers.size(), ref.frames.size());
+  std::size_t boxes = 0;
+  for (std::size_t i = 0; i < ref.frames.size(); ++i) {
+    EXPECT_EQ(overlays[i].header.stamp, stamp_of(i));
+    EXPECT_EQ(overlays[i].header.frame_id, "camera_optical");
+    EXPECT_EQ(overlays[i].encoding, "bgr8");
+    EXPECT_GE(overlays[i].width, 320U);
+    EXPECT_EQ(overlays[i].data.size(), static_cast<std::size_t>(overlays[i].step) * overlays[i].height);
+    ASSERT_FALSE(markers[i].markers.empty());
+    EXPECT_EQ(markers[i].markers[0].action, visualization_msgs::Marker::DELETEALL);
+    for (const auto& mk : markers[i].markers) {
+      EXPECT_EQ(mk.header.frame_id, "camera_optical");
+      if (mk.type == visualization_msgs::Marker::LINE_STRIP) ++boxes;
+    }
+  }
+  EXPECT_EQ(boxes, confirmed);  // one box per confirmed track
+}
+
+TEST(EgotrackNode, EpipolarWithCameraInfoAndImuKeepsAnswering) {
+  const Reference& ref = reference();
+  auto node = start_node("egotrack_epipolar", {{"ego/kind", XmlRpc::XmlRpcValue(std::string("epipolar"))}});
+  Listener listen;
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 30);
+  ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>("/camera_info", 10, true);
+  ros::Publisher imu_pub = nh.advertise<sensor_msgs::Imu>("/imu", 1000);
+  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  while (info_pub.getNumSubscribers() == 0 || imu_pub.getNumSubscribers() == 0) {
+    ASSERT_TRUE(node->running()) << node->output();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  sensor_msgs::CameraInfo info;
+  info.width = 320;
+  info.height = 240;
+  info.K = {300, 0, 160, 0, 300, 120, 0, 0, 1};
+  info_pub.publish(info);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (std::size_t i = 0; i < 10; ++i) {
+    // A still gyroscope at 300 Hz up to this frame's stamp.
+    for (int k = 0; k < 10; ++k) {
+      sensor_msgs::Imu imu;
+      imu.header.stamp = stamp_of(i) - ros::Duration((10 - k) / 300.0);
+      imu_pub.publish(imu);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    pub.publish(image_message(ref.frames[i], stamp_of(i), "camera"));
+    ASSERT_TRUE(listen.wait_tracks(stamp_of(i))) << node->output();
+  }
+  EXPECT_TRUE(wait_output(*node, "/camera_info fits the images (fx 300.0, fy 300.0)")) << node->output();
+  EXPECT_EQ(node->output().find("ERROR"), std::string::npos) << node->output();
+  EXPECT_NE(node->output().find("estimator epipolar"), std::string::npos) << node->output();
+  EXPECT_TRUE(node->running());
 }
 
 TEST(RosbagSource, ABagReadBackGivesTheCliTracks) {

@@ -335,3 +335,71 @@ TEST(Frames, SharedRealSequences) {
     EXPECT_THROW(FrameSequence{mot}, InputError);
   }
 }
+
+namespace {
+
+// Images 1..n in memory with stamps 10 + k/4 s; `broken` is unreadable (the ROS build's bag
+// source reports an encoding it cannot read this way).
+class MemorySource final : public ImageSource {
+ public:
+  MemorySource(int n, int broken) : n_(n), broken_(broken) {}
+  bool read(SourceImage& out) override {
+    if (k_ == n_) return false;
+    ++k_;
+    out.source = "memory #" + std::to_string(k_);
+    out.stamp = 10.0 + k_ / 4.0;
+    out.problem = k_ == broken_ ? "image encoding '16UC1' cannot be read" : "";
+    if (k_ == broken_) out.color.release();
+    else image(k_).copyTo(out.color);
+    return true;
+  }
+  bool skip() override {
+    if (k_ == n_) return false;
+    ++k_;
+    ++skipped;
+    return true;
+  }
+  [[nodiscard]] int count() const override { return n_; }
+  [[nodiscard]] double fps() const override { return 4.0; }
+  int skipped = 0;
+
+ private:
+  int n_, broken_, k_ = 0;
+};
+
+}  // namespace
+
+TEST(FrameSequenceImageSource, StrideStampsAndUnreadableImagesAsForAVideo) {
+  auto owned = std::make_unique<MemorySource>(9, 5);
+  MemorySource* source = owned.get();
+  FrameSequenceOptions o;
+  o.first = 3;
+  o.stride = 2;
+  FrameSequence seq(std::move(owned), "memory", o);
+  EXPECT_FALSE(seq.is_video());
+  EXPECT_DOUBLE_EQ(seq.fps(), 4.0);
+  EXPECT_EQ(seq.size(), 4);  // 3, 5, 7, 9
+  std::vector<std::string> warnings;
+  seq.set_warning_handler([&](const std::string& w) { warnings.push_back(w); });
+  std::vector<int> indices;
+  std::vector<double> stamps;
+  while (auto f = seq.next()) {
+    indices.push_back(f->index);
+    stamps.push_back(f->timestamp);
+    EXPECT_EQ(f->color.type(), CV_8UC3);
+    EXPECT_EQ(f->gray.type(), CV_8UC1);
+  }
+  EXPECT_EQ(indices, (std::vector<int>{3, 7, 9}));  // 5 unreadable: skipped
+  EXPECT_EQ(stamps, (std::vector<double>{10.75, 11.75, 12.25}));
+  ASSERT_EQ(warnings.size(), 1U);
+  EXPECT_NE(warnings[0].find("memory #5: image encoding '16UC1' cannot be read"), std::string::npos) << warnings[0];
+  EXPECT_EQ(source->skipped, 5);  // 1, 2, 4, 6 and 8 passed over without decoding
+}
+
+TEST(FrameSequenceImageSource, StrictMakesAnUnreadableImageAnError) {
+  FrameSequenceOptions o;
+  o.strict = true;
+  FrameSequence seq(std::make_unique<MemorySource>(3, 2), "memory", o);
+  EXPECT_TRUE(seq.next());
+  EXPECT_THROW((void)seq.next(), InputError);
+}
