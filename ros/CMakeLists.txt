@@ -79,6 +79,9 @@ set_target_properties(egotrack_node PROPERTIES CXX_STANDARD 17 RUNTIME_OUTPUT_DI
 # A package view for roslaunch in the build tree: ROS_PACKAGE_PATH=<build>/share (docs/ros.md).
 configure_file(package.xml ${CMAKE_BINARY_DIR}/share/egotrack/package.xml COPYONLY)
 configure_file(launch/egotrack.launch ${CMAKE_BINARY_DIR}/share/egotrack/launch/egotrack.launch COPYONLY)
+# roslaunch finds a node inside its package's folder (rospack's path) or in a catkin prefix's
+# lib/<package>/; a link in the package view serves the build tree without a catkin workspace.
+file(CREATE_LINK ../../lib/egotrack/egotrack_node ${CMAKE_BINARY_DIR}/share/egotrack/egotrack_node SYMBOLIC)
 install(TARGETS egotrack_node RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/egotrack)
 install(FILES package.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/egotrack)
 install(DIRECTORY launch DESTINATION ${CMAKE_INSTALL_DATADIR}/egotrack)

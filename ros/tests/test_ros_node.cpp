@@ -169,6 +169,20 @@ bool wait_connected(const ros::Publisher& pub, const ros::Subscriber& sub, Child
   return true;
 }
 
+// A node under `name` (private parameters `params`), what comes back from it, and an image
+// publisher (`queue` deep).
+struct Session {
+  std::unique_ptr<Child> node;
+  Listener listen;
+  ros::NodeHandle nh;
+  ros::Publisher pub;
+  Session(const std::string& name, const std::vector<std::pair<std::string, XmlRpc::XmlRpcValue>>& params, int queue)
+      : node(start_node(name, params)), pub(nh.advertise<sensor_msgs::Image>("/image", queue)) {}
+  // Waits until the node has subscribed to the images and the listener hears its tracks.
+  bool connected() { return wait_connected(pub, listen.tracks_sub, *node); }
+};
+
+
 bool wait_output(Child& node, const std::string& text, double timeout = 20.0) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   while (std::chrono::steady_clock::now() < end) {
@@ -176,6 +190,16 @@ bool wait_output(Child& node, const std::string& text, double timeout = 20.0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return false;
+}
+
+// A camera_info for width x height images with focal length f, centred; latched, given time to arrive.
+void publish_camera_info(const ros::Publisher& pub, unsigned width, unsigned height, double f) {
+  sensor_msgs::CameraInfo info;
+  info.width = width;
+  info.height = height;
+  info.K = {f, 0, width / 2.0, 0, f, height / 2.0, 0, 0, 1};
+  pub.publish(info);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
 }
 
 ros::Time stamp_of(std::size_t i) { return ros::Time(1000.0 + static_cast<double>(i) / 30.0); }
@@ -208,11 +232,9 @@ TEST(EgotrackNode, TracksEqualTheCliWhenNothingIsDropped) {
   ASSERT_EQ(ref.frames.size(), 30U);
   ASSERT_FALSE(ref.boxes.empty()) << "the sequence must give confirmed tracks for the comparison to mean anything";
 
-  auto node = start_node("egotrack_equal");
-  Listener listen;
-  ros::NodeHandle nh;
-  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 30);
-  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  Session session("egotrack_equal", {}, 30);
+  auto& [node, listen, nh, pub] = session;
+  ASSERT_TRUE(session.connected()) << node->output();
 
   std::vector<Box> got;
   for (std::size_t i = 0; i < ref.frames.size(); ++i) {
@@ -241,11 +263,9 @@ TEST(EgotrackNode, TracksEqualTheCliWhenNothingIsDropped) {
 
 TEST(EgotrackNode, ReportsDropsWhenImagesComeFasterThanItWorks) {
   const Reference& ref = reference();
-  auto node = start_node("egotrack_drops");
-  Listener listen;
-  ros::NodeHandle nh;
-  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 100);
-  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  Session session("egotrack_drops", {}, 100);
+  auto& [node, listen, nh, pub] = session;
+  ASSERT_TRUE(session.connected()) << node->output();
   // Everything at once: the node keeps the newest waiting image and counts the others.
   for (int round = 0; round < 3; ++round) {
     for (std::size_t i = 0; i < ref.frames.size(); ++i) {
@@ -272,12 +292,10 @@ TEST(EgotrackNode, ReportsDropsWhenImagesComeFasterThanItWorks) {
 
 TEST(EgotrackNode, BadInputIsNamedAndTheNodeKeepsRunning) {
   const Reference& ref = reference();
-  auto node = start_node("egotrack_bad_input");
-  Listener listen;
-  ros::NodeHandle nh;
-  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 10);
+  Session session("egotrack_bad_input", {}, 10);
+  auto& [node, listen, nh, pub] = session;
   ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>("/camera_info", 10, true);
-  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  ASSERT_TRUE(session.connected()) << node->output();
   std::size_t n = 0;
   auto send_good = [&](std::size_t frame) {
     const ros::Time t = stamp_of(n++);
@@ -320,12 +338,7 @@ TEST(EgotrackNode, BadInputIsNamedAndTheNodeKeepsRunning) {
   EXPECT_TRUE(send_good(5)) << node->output();  // and back: another reset, still answering
 
   // A camera_info for other images: ignored, named.
-  sensor_msgs::CameraInfo info;
-  info.width = 640;
-  info.height = 480;
-  info.K = {500, 0, 320, 0, 500, 240, 0, 0, 1};
-  info_pub.publish(info);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_camera_info(info_pub, 640, 480, 500);
   EXPECT_TRUE(send_good(6)) << node->output();
   EXPECT_TRUE(wait_output(*node, "camera_info is for 640x480 images, but /image is 320x240")) << node->output();
   EXPECT_TRUE(send_good(7)) << node->output();
@@ -364,9 +377,8 @@ TEST(EgotrackNode, BadParameterIsRefusedWithTheCliMessage) {
 
 TEST(EgotrackNode, OverlayAndMarkersComeWhenSubscribed) {
   const Reference& ref = reference();
-  auto node = start_node("egotrack_overlay");
-  Listener listen;
-  ros::NodeHandle nh;
+  Session session("egotrack_overlay", {}, 30);
+  auto& [node, listen, nh, pub] = session;
   std::mutex m;
   std::vector<sensor_msgs::Image> overlays;
   std::vector<visualization_msgs::MarkerArray> markers;
@@ -379,8 +391,7 @@ TEST(EgotrackNode, OverlayAndMarkersComeWhenSubscribed) {
         std::lock_guard lock(m);
         markers.push_back(*msg);
       });
-  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 30);
-  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  ASSERT_TRUE(session.connected()) << node->output();
   ASSERT_TRUE(wait_connected(pub, overlay_sub, *node)) << node->output();
   ASSERT_TRUE(wait_connected(pub, marker_sub, *node)) << node->output();
   std::size_t confirmed = 0;
@@ -421,23 +432,16 @@ TEST(EgotrackNode, OverlayAndMarkersComeWhenSubscribed) {
 
 TEST(EgotrackNode, EpipolarWithCameraInfoAndImuKeepsAnswering) {
   const Reference& ref = reference();
-  auto node = start_node("egotrack_epipolar", {{"ego/kind", XmlRpc::XmlRpcValue(std::string("epipolar"))}});
-  Listener listen;
-  ros::NodeHandle nh;
-  ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/image", 30);
+  Session session("egotrack_epipolar", {{"ego/kind", XmlRpc::XmlRpcValue(std::string("epipolar"))}}, 30);
+  auto& [node, listen, nh, pub] = session;
   ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>("/camera_info", 10, true);
   ros::Publisher imu_pub = nh.advertise<sensor_msgs::Imu>("/imu", 1000);
-  ASSERT_TRUE(wait_connected(pub, listen.tracks_sub, *node)) << node->output();
+  ASSERT_TRUE(session.connected()) << node->output();
   while (info_pub.getNumSubscribers() == 0 || imu_pub.getNumSubscribers() == 0) {
     ASSERT_TRUE(node->running()) << node->output();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  sensor_msgs::CameraInfo info;
-  info.width = 320;
-  info.height = 240;
-  info.K = {300, 0, 160, 0, 300, 120, 0, 0, 1};
-  info_pub.publish(info);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_camera_info(info_pub, 320, 240, 300);
   for (std::size_t i = 0; i < 10; ++i) {
     // A still gyroscope at 300 Hz up to this frame's stamp.
     for (int k = 0; k < 10; ++k) {
