@@ -4,6 +4,7 @@
 // numbers). Timing lives here, never in a test's pass/fail.
 //
 //   egotrack_ros_rate FRAMES_DIR [RATE_HZ=30] [SECONDS=20]
+// FRAMES_DIR: its .png and .jpg files in name order (a synth folder, a dataset's img1/).
 #include <cstdio>
 #include <mutex>
 #include <optional>
@@ -17,17 +18,31 @@
 
 using namespace egotrack_ros::test;
 
+namespace {
+
+std::vector<fs::path> image_files(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const auto ext = e.path().extension();
+    if (ext == ".png" || ext == ".jpg") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   ros::init(argc, argv, "egotrack_ros_rate", ros::init_options::AnonymousName);
   if (argc < 2) {
     std::fprintf(stderr, "usage: egotrack_ros_rate FRAMES_DIR [RATE_HZ=30] [SECONDS=20]\n");
     return 2;
   }
-  const auto frames = frame_files(argv[1]);
+  const auto frames = image_files(argv[1]);
   const double rate = argc > 2 ? std::stod(argv[2]) : 30.0;
   const double seconds = argc > 3 ? std::stod(argv[3]) : 20.0;
   if (frames.empty() || !(rate > 0) || !(seconds > 0)) {
-    std::fprintf(stderr, "egotrack_ros_rate: no frame_*.png in %s, or a bad rate / duration\n", argv[1]);
+    std::fprintf(stderr, "egotrack_ros_rate: no .png or .jpg in %s, or a bad rate / duration\n", argv[1]);
     return 2;
   }
   ros::NodeHandle nh;

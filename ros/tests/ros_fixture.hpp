@@ -3,6 +3,7 @@
 // meet another master or each other), egotrack_node started as a child with its output in a
 // file, and a generated sequence as sensor_msgs/Image messages.
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
