@@ -16,6 +16,7 @@ option(EGOTRACK_BUILD_PYTHON "Build the Python module when pybind11 is found" ON
 option(EGOTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EGOTRACK_TSAN "Build with ThreadSanitizer (the tsan preset)" OFF)
 option(EGOTRACK_FUZZ "Build the libFuzzer targets of tests/fuzz (the fuzz preset; needs clang)" OFF)
+option(EGOTRACK_BUILD_ROS "Build the ROS 1 node, egotrack_msgs and the rosbag frame source (ros/; needs Debian's ROS packages)" OFF)
 
 include(GNUInstallDirs)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -62,6 +63,10 @@ set_target_properties(egotrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(EGOTRACK_BUILD_APP)
   add_subdirectory(apps)
+endif()
+if(EGOTRACK_BUILD_ROS)
+  enable_testing()
+  add_subdirectory(ros)
 endif()
 if(EGOTRACK_BUILD_TESTS)
   enable_testing()

@@ -27,6 +27,7 @@
 #include "egotrack/io/frame_source.hpp"
 #include "egotrack/io/imu_log.hpp"
 #include "egotrack/tracker.hpp"
+#include "frame_input.hpp"
 #include "live_view.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
@@ -39,6 +40,7 @@ namespace {
 /// What `egotrack track` is given: input, sensors, outputs and rendering.
 struct TrackOptions {
   std::string input;
+  std::string topic;               // --topic: a rosbag's image topic (ROS build)
   std::string out_dir;             // -o: the output folder (single input) or root (dataset)
   std::string ego, tracks, jsonl;  // explicit single files
   std::string video, frames_dir;
@@ -151,7 +153,11 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   const std::string& name = seq.name;
   FrameSequenceOptions frame_options = o.sequence.frame_options(config);
   frame_options.fps = seq.fps;
-  const std::unique_ptr<FrameSource> source = make_frame_source(spec, frame_options, live, o.timeout);
+  // A rosbag (the ROS build) is read through ros/'s ImageSource under a FrameSequence.
+  const std::unique_ptr<FrameSource> source =
+      !live && (is_rosbag(spec) || !o.topic.empty())
+          ? std::make_unique<FrameSequence>(open_frames(spec, o.topic, frame_options))
+          : make_frame_source(spec, frame_options, live, o.timeout);
   FrameSource& frames = *source;
   frames.set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
   if (!live && frames.size() < 2) {
@@ -378,6 +384,8 @@ void setup(CLI::App& app) {
                   "Folder of frames, video file, dataset root (plain, MOTChallenge, KITTI, DAVIS, PARSE-27k), camera "
                   "index, /dev/videoN, RTSP/HTTP URL or GStreamer pipeline");
   cmd->add_option("--camera", o->camera, "Read a live camera: an index (0) or a device (/dev/video0)");
+  cmd->add_option("--topic", o->topic,
+                  "INPUT is a rosbag: read this sensor_msgs/Image topic, with its time stamps (ROS build only)");
   cmd->add_flag("--live", o->live,
                 "Play a video file through the live path at its frame rate (a stand-in camera: frames that arrive "
                 "while one is processed are dropped)");
