@@ -4,21 +4,12 @@
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/evidence/dense_flow.hpp"
 
 namespace egotrack {
 namespace {
-
-int dis_preset(DisPreset p) {
-  switch (p) {
-    case DisPreset::Ultrafast: return cv::DISOpticalFlow::PRESET_ULTRAFAST;
-    case DisPreset::Fast: return cv::DISOpticalFlow::PRESET_FAST;
-    case DisPreset::Medium: return cv::DISOpticalFlow::PRESET_MEDIUM;
-  }
-  return cv::DISOpticalFlow::PRESET_FAST;
-}
 
 /// Distance of p from the segment [a, b].
 inline double segment_distance(double px, double py, double ax, double ay, double bx, double by) {
@@ -35,13 +26,10 @@ enum class Mode { Segment, Line, Warp };
 
 struct EpipolarEvidence::Impl {
   EpipolarEvidenceConfig config;
-  cv::Ptr<cv::DISOpticalFlow> dis;
-  cv::Mat flow_back, flow_fwd;  // cur -> prev and prev -> cur, CV_32FC2
+  DenseFlow flow;
   MotionEvidence evidence;
 
-  explicit Impl(const EpipolarEvidenceConfig& c) : config((validate(c), c)) {
-    dis = cv::DISOpticalFlow::create(dis_preset(config.flow));
-  }
+  explicit Impl(const EpipolarEvidenceConfig& c) : config((validate(c), c)), flow(config.flow) {}
 
   const MotionEvidence& compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) {
     if (prev.empty() || cur.empty()) throw InputError("epipolar evidence: empty frame");
@@ -54,14 +42,10 @@ struct EpipolarEvidence::Impl {
     ev.frame = cur.index;
     ev.trusted = ego.ok;
     // Flow from cur back to prev gives each pixel of cur (where the evidence lives) its match
-    // in prev; the forward flow checks it. DIS takes a buffer of the right size as its initial
-    // flow: start from 0.
-    flow_back.create(size, CV_32FC2);
-    flow_back.setTo(cv::Scalar::all(0));
-    dis->calc(cur.gray, prev.gray, flow_back);
-    flow_fwd.create(size, CV_32FC2);
-    flow_fwd.setTo(cv::Scalar::all(0));
-    dis->calc(prev.gray, cur.gray, flow_fwd);
+    // in prev; the flow from prev to cur checks it.
+    flow.compute(cur.gray, prev.gray, true);
+    const cv::Mat& flow_back = flow.forward();  // cur -> prev, CV_32FC2
+    const cv::Mat& flow_fwd = flow.backward();  // prev -> cur
 
     const EpipolarGeometry& g = ego.epipolar;
     Mode mode = Mode::Warp;
