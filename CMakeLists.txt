@@ -26,6 +26,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(fmt REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Our own warnings, applied to our targets only: dependencies come in through imported
 # targets, so their headers are system headers and do not warn.
@@ -55,9 +56,7 @@ target_include_directories(egotrack PUBLIC
 # installed, so nothing public may include them.
 target_include_directories(egotrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(egotrack PUBLIC ${OpenCV_LIBS} Eigen3::Eigen TBB::tbb)
-# Private headers (src/<stage>/*.hpp) are included as "<stage>/<name>.hpp".
-target_include_directories(egotrack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(egotrack PRIVATE fmt::fmt yaml-cpp $<BUILD_INTERFACE:egotrack_warnings>)
+target_link_libraries(egotrack PRIVATE fmt::fmt yaml-cpp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:egotrack_warnings>)
 target_compile_features(egotrack PUBLIC cxx_std_20)
 set_target_properties(egotrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

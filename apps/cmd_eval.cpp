@@ -16,10 +16,10 @@
 
 #include "cli.hpp"
 #include "cli_common.hpp"
-#include "eval_json.hpp"
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/evaluation/scores_json.hpp"
 #include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/ego_csv.hpp"
 #include "egotrack/io/mot.hpp"
@@ -195,7 +195,7 @@ void run(const EvalArgs& a) {
       }
     }();
     if (a.json) {
-      out = cli::evaluation_to_json(report, o, a.per_frame, untracked);
+      out = nlohmann::json::parse(evaluation_json(report, o, a.per_frame, untracked));
       out["gt_file"] = a.gt;
       out["results_file"] = res_path;
       out["options"]["frames"] = a.frames;
@@ -212,7 +212,7 @@ void run(const EvalArgs& a) {
     const auto est = load_warps(a.ego);
     const auto reg = registration_error(truth, est, size, a.grid_step);
     if (a.json) {
-      out["registration"] = cli::to_json(reg);
+      out["registration"] = nlohmann::json::parse(registration_json(reg));
       out["registration"]["size"] = {size.width, size.height};
       out["registration"]["grid_step"] = a.grid_step;
     } else {

@@ -1,16 +1,11 @@
 # The Python module `egotrack` (pybind11): build/python/egotrack.*.so, so that
 # PYTHONPATH=build/python python3 -c 'import egotrack' works after the build.
-find_package(nlohmann_json 3 REQUIRED)
-
 # NO_EXTRAS: no LTO (its serial link warns and costs minutes on two cores) and no strip.
-# eval_json.cpp is the program's JSON of the scores, compiled in here too, so that
-# egotrack.evaluate() and `egotrack eval --json` give the same numbers under the same names.
-pybind11_add_module(egotrack_python MODULE NO_EXTRAS egotrack_module.cpp ${PROJECT_SOURCE_DIR}/apps/eval_json.cpp)
+pybind11_add_module(egotrack_python MODULE NO_EXTRAS egotrack_module.cpp)
 set_target_properties(egotrack_python PROPERTIES
   OUTPUT_NAME egotrack
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
-target_include_directories(egotrack_python PRIVATE ${PROJECT_SOURCE_DIR}/apps)
-target_link_libraries(egotrack_python PRIVATE egotrack::egotrack nlohmann_json::nlohmann_json egotrack_warnings)
+target_link_libraries(egotrack_python PRIVATE egotrack::egotrack egotrack_warnings)
 
 # Where Debian's python3 looks: /usr/lib/python3/dist-packages for the system prefix,
 # <prefix>/lib/python3.X/dist-packages otherwise (/usr/local/lib/python3.11/dist-packages).

@@ -24,12 +24,12 @@
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/evaluation/scores_json.hpp"
 #include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/mot.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/video/render.hpp"
-#include "eval_json.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -349,9 +349,7 @@ std::vector<BoxRecord> to_boxes(const py::object& source, bool ground_truth) {
   return out;
 }
 
-py::object json_to_python(const nlohmann::json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
-}
+py::object json_to_python(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
 
 }  // namespace
 
@@ -625,7 +623,7 @@ PYBIND11_MODULE(egotrack, m) {
           py::gil_scoped_release release;
           report = evaluate(g, r, o);
         }
-        return json_to_python(cli::evaluation_to_json(report, o, per_frame, false));
+        return json_to_python(evaluation_json(report, o, per_frame, false));
       },
       py::arg("gt"), py::arg("tracks"), py::arg("iou") = py::none(), py::arg("classes") = py::none(),
       py::arg("per_frame") = false,

@@ -1,6 +1,9 @@
-#include "eval_json.hpp"
+#include "egotrack/evaluation/scores_json.hpp"
 
-namespace egotrack::cli {
+#include <nlohmann/json.hpp>
+
+namespace egotrack {
+namespace {
 
 using json = nlohmann::json;
 
@@ -48,7 +51,9 @@ json to_json(const RegistrationScores& r) {
           {"median", r.median}, {"max", r.max},         {"per_frame", frames}};
 }
 
-json evaluation_to_json(const EvaluationReport& report, const EvaluationOptions& o, bool per_frame, bool untracked) {
+}  // namespace
+
+std::string evaluation_json(const EvaluationReport& report, const EvaluationOptions& o, bool per_frame, bool untracked) {
   json out = json::object();
   out["options"] = {{"iou", o.iou}, {"omega_b", o.omega_b}, {"omega_g", o.omega_g}, {"classes", o.classes}};
   out["frames"] = report.frames;
@@ -72,7 +77,9 @@ json evaluation_to_json(const EvaluationReport& report, const EvaluationOptions&
     }
     out["per_frame"] = rows;
   }
-  return out;
+  return out.dump();
 }
 
-}  // namespace egotrack::cli
+std::string registration_json(const RegistrationScores& scores) { return to_json(scores).dump(); }
+
+}  // namespace egotrack
