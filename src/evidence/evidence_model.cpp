@@ -1,6 +1,7 @@
 #include "egotrack/evidence/evidence_model.hpp"
 
 #include "core/config_walk.hpp"
+#include "egotrack/evidence/background_evidence.hpp"
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/evidence/flow_evidence.hpp"
 #include "egotrack/evidence/epipolar_evidence.hpp"
@@ -57,6 +58,7 @@ std::unique_ptr<EvidenceModel> make_evidence_model(const EvidenceConfig& evidenc
     case EvidenceKind::Flow: return std::make_unique<FlowEvidence>(evidence.flow, compensation);
     case EvidenceKind::Epipolar: return std::make_unique<EpipolarEvidence>(evidence.epipolar);
     case EvidenceKind::Auto: return std::make_unique<AutoEvidence>(evidence, compensation);
+    case EvidenceKind::Background: return std::make_unique<BackgroundEvidence>(evidence.background, compensation);
   }
   throw ConfigError("evidence.kind: unknown model", "evidence.kind");
 }

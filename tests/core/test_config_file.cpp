@@ -84,6 +84,7 @@ std::map<std::string, std::size_t> struct_members() {
       {"ego.verify", members<VerifyConfig>()},
       {"evidence", members<EvidenceConfig>()},
       {"evidence.flow", members<FlowEvidenceConfig>()},
+      {"evidence.background", members<BackgroundEvidenceConfig>()},
       {"evidence.epipolar", members<EpipolarEvidenceConfig>()},
       {"compensation", members<CompensationConfig>()},
       {"filter", members<ParticleFilterConfig>()},

@@ -79,6 +79,45 @@ void describe(Keys& k, FlowEvidenceConfig& c) {
   k(c.texture_window, "texture_window", "Side of the patch the texture is averaged over, pixels.", in(1, 64));
 }
 
+/// The compensated background model (background_evidence.hpp), after fastMCD (Yi et al.,
+/// CVPRW 2013): per grid cell a dual-mode single Gaussian (apparent and candidate mean,
+/// variance, age), carried to each frame by its ego-motion. A body that moves as one piece
+/// differs from the background that was there before over its whole surface, not only at
+/// its edges; the age cap limits how fast a slow or stopped object is absorbed.
+struct BackgroundEvidenceConfig {
+  static constexpr std::string_view key_path = "evidence.background";
+  /// fastMCD's 4 x 4 cells with its largest-deviation variance made the model blind to a
+  /// body of 30 grey levels' contrast on a textured scene (tests/evidence: std ~21 grey
+  /// levels, body filled 0.39 against 0.74 per pixel); 1 keeps a model per pixel.
+  int cell = 1;  ///< Side of a model cell, pixels (fastMCD: 4).
+  int max_age = 30;  ///< Age cap, frames: a cell's model adapts at least at 1 / (max_age + 1) per frame.
+  int min_age = 2;  ///< Cells with a younger apparent model (newly seen) give no evidence, frames.
+  double match_sigma = 1.5;  ///< A cell's mean matches a model within this many of its standard deviations.
+  double detect_sigma = 2.0;  ///< Pixels count only beyond this many standard deviations of the apparent model.
+  double scale = 2.0;  ///< Evidence = e / (e + scale), e the distance beyond detect_sigma, standard deviations.
+  double init_std = 20.0;  ///< Standard deviation of a fresh model, grey levels.
+  double min_std = 4.0;  ///< Lowest standard deviation of a model (sensor noise), grey levels.
+};
+
+template <class Keys>
+void describe(Keys& k, BackgroundEvidenceConfig& c) {
+  k(c.cell, "cell", "Side of a background-model cell, pixels.", in(1, 64));
+  k(c.max_age, "max_age", "Age cap of a cell's model, frames: it adapts by at least 1 / (max_age + 1) per frame.",
+    in(1, 10000));
+  k(c.min_age, "min_age", "Cells whose apparent model is younger than this (newly seen) give no evidence, frames.",
+    in(1, 10000));
+  k.rule(c.min_age <= c.max_age, "min_age", "not exceed {max_age}");
+  k(c.match_sigma, "match_sigma", "A cell's mean matches a model within this many of its standard deviations.",
+    in(0.1, 20));
+  k(c.detect_sigma, "detect_sigma", "Pixels give evidence only beyond this many standard deviations of the apparent model.",
+    in(0, 20));
+  k(c.scale, "scale", "Evidence = e / (e + scale) with e the distance beyond detect_sigma, standard deviations.",
+    in(0.05, 50));
+  k(c.init_std, "init_std", "Standard deviation of a fresh cell model, grey levels.", in(0.5, 128));
+  k(c.min_std, "min_std", "Lowest standard deviation of a cell model (sensor noise), grey levels.", in(0.1, 128));
+  k.rule(c.min_std <= c.init_std, "min_std", "not exceed {init_std}");
+}
+
 /// The epipolar residual-flow evidence (evidence/epipolar_evidence.hpp): how far each pixel's
 /// dense flow lands from where a static point could go (its epipolar line, between the image
 /// of infinite depth and that of the nearest plausible depth, Kundu et al. 2009).
@@ -204,5 +243,6 @@ void validate(const CompensationConfig& c);
 void validate(const EpipolarEvidenceConfig& c);
 void validate(const DetectionConfig& c);
 void validate(const FlowEvidenceConfig& c);
+void validate(const BackgroundEvidenceConfig& c);
 
 }  // namespace egotrack

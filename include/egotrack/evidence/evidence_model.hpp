@@ -27,15 +27,19 @@ enum class EvidenceKind : std::uint8_t {
   /// evidence.auto_residual), else difference. Needs an estimator that reports the geometry
   /// (ego.kind epipolar); without it, always difference.
   Auto,
+  /// The current frame against a compensated per-cell background model, after fastMCD
+  /// (background_evidence.hpp).
+  Background,
 };
 template <>
 struct EnumNames<EvidenceKind> {
   static constexpr std::string_view what = "evidence";
-  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 4> names{
+  static constexpr std::array<std::pair<EvidenceKind, std::string_view>, 5> names{
       {{EvidenceKind::Difference, "difference"},
        {EvidenceKind::Flow, "flow"},
        {EvidenceKind::Epipolar, "epipolar"},
-       {EvidenceKind::Auto, "auto"}}};
+       {EvidenceKind::Auto, "auto"},
+       {EvidenceKind::Background, "background"}}};
 };
 
 /// Which measurement model the pipeline runs (each model's own settings are its section).
@@ -44,6 +48,7 @@ struct EvidenceConfig {
   EvidenceKind kind = EvidenceKind::Difference;
   FlowEvidenceConfig flow;  ///< The residual-flow model's settings.
   EpipolarEvidenceConfig epipolar;  ///< Settings of kind = epipolar.
+  BackgroundEvidenceConfig background;  ///< Settings of kind = background.
   /// kind = auto: the scene has depth when the smoothed homography residual of the
   /// background exceeds this (back to difference below 0.7 of it), pixels (docs/parallax.md).
   double auto_residual = 0.35;
@@ -54,9 +59,11 @@ void describe(Keys& k, EvidenceConfig& c) {
   k(c.kind, "kind",
     "Measurement model of the particle filter: the ego-compensated frame difference (compensation.*), the dense "
     "residual flow (evidence.flow.*), dense flow against the epipolar geometry (evidence.epipolar.*; needs ego.kind "
-    "epipolar), or auto: per segment, epipolar where the scene shows depth.");
+    "epipolar), auto: per segment, epipolar where the scene shows depth, or the compensated background model "
+    "(evidence.background.*).");
   k.section(c.flow, "flow", "Dense residual flow after ego-compensation, against its own noise, where it is reliable.");
   k.section(c.epipolar, "epipolar", "The epipolar residual-flow evidence (docs/parallax.md).");
+  k.section(c.background, "background", "The compensated per-cell background model (after fastMCD, docs/evidence.md).");
   k(c.auto_residual, "auto_residual",
     "kind auto: epipolar evidence while the background's smoothed residual after the best homography exceeds this "
     "(difference again below 0.7 of it), pixels.",
