@@ -99,6 +99,11 @@ TEST(WholeObject, ResidualFlowGivesOneTrackCoveringALargeWeaklyTexturedBody) {
   config.evidence.kind = EvidenceKind::Difference;
   const Coverage diff = run(config);
   RecordProperty("difference_share_covered", std::to_string(diff.share_covered));
-  std::printf("camel: flow covers %.2f of frames with %d track(s); difference %.2f with %d\n", flow.share_covered,
-              flow.tracks_on_body, diff.share_covered, diff.tracks_on_body);
+  // The compensated background model, for the record too (docs/evidence.md).
+  config.evidence.kind = EvidenceKind::Background;
+  const Coverage background = run(config);
+  RecordProperty("background_share_covered", std::to_string(background.share_covered));
+  std::printf("camel: flow covers %.2f of frames with %d track(s); difference %.2f with %d; background %.2f with %d\n",
+              flow.share_covered, flow.tracks_on_body, diff.share_covered, diff.tracks_on_body,
+              background.share_covered, background.tracks_on_body);
 }
