@@ -11,6 +11,7 @@
 #include "evidence_fixture.hpp"
 
 using namespace egotrack;
+using egotrack::test::filled_share;
 using egotrack::test::shift;
 using egotrack::test::smooth_texture;
 
@@ -34,24 +35,6 @@ struct Walk {
     return f;
   }
 };
-
-// Share of the body's pixels whose evidence exceeds the background's 99th percentile.
-double filled_share(const MotionEvidence& ev, const cv::Rect& body) {
-  std::vector<float> bg;
-  const cv::Rect grown(body.x - 8, body.y - 8, body.width + 16, body.height + 16);
-  for (int y = 0; y < ev.diff.rows; ++y) {
-    for (int x = 0; x < ev.diff.cols; ++x) {
-      if (ev.valid.at<uchar>(y, x) != 0 && !grown.contains({x, y})) bg.push_back(ev.diff.at<float>(y, x));
-    }
-  }
-  std::sort(bg.begin(), bg.end());
-  const float p99 = bg[bg.size() * 99 / 100];
-  int above = 0;
-  for (int y = body.y; y < body.y + body.height; ++y) {
-    for (int x = body.x; x < body.x + body.width; ++x) above += ev.diff.at<float>(y, x) > p99;
-  }
-  return static_cast<double>(above) / body.area();
-}
 
 TEST(BackgroundEvidence, FillsAWeaklyTexturedBodyThatTheDifferenceOutlines) {
   const Walk w;
