@@ -191,7 +191,10 @@ TEST(CliInputsErrors, OneClearLineAndNonZeroExit) {
       {(base / "root" / "A").string() + " --shard 0/2", "--shard takes a dataset root"},
   };
   for (const auto& [args, says] : cases) {
-    const auto r = capture(cli() + " -q track " + args + out);
+    // OpenCV's camera probe leaks from a backend module it unloads again, which no LeakSanitizer
+    // suppression can name (tests/lsan.supp); the variable means nothing outside the ASan build.
+    const std::string env = args.rfind("--camera", 0) == 0 ? "ASAN_OPTIONS=detect_leaks=0 " : "";
+    const auto r = capture(env + cli() + " -q track " + args + out);
     EXPECT_NE(r.status, 0) << args;
     EXPECT_NE(r.text.find("egotrack: error: " + std::string()), std::string::npos) << args << ": " << r.text;
     EXPECT_NE(r.text.find(says), std::string::npos) << args << ": " << r.text;
