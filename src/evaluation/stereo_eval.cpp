@@ -146,13 +146,13 @@ StereoEvaluation evaluate_stereo(const StereoEvalInput& input, const StereoConfi
       row.rotation_error_deg = me.rotation_deg;
       row.ego_flow_error = out.ego_flow_error.back();
     }
-    // Evidence on the objects against the background, inside the valid region.
+    // Evidence on the objects against the background, where the residual was measured.
     if (s.evidence) {
       double so = 0, sb = 0;
       long long no = 0, nb = 0, ho = 0, hb = 0;
       for (int y = 0; y < mask.rows; ++y) {
         const float* d = s.evidence->diff.ptr<float>(y);
-        const uchar* v = s.evidence->valid.ptr<uchar>(y);
+        const uchar* v = s.measured.ptr<uchar>(y);
         const uchar* m = mask.ptr<uchar>(y);
         for (int x = 0; x < mask.cols; ++x) {
           if (!v[x]) continue;

@@ -124,11 +124,11 @@ struct StereoPipeline::Impl {
       r.times.residual = ms_since(t0);
     }
     r.residual = residual.residual();
+    r.measured = residual.measured();
     r.times.residual += texture_ms;
-    const MotionEvidence& ev = *r.evidence;
 
     t0 = Clock::now();
-    if (r.motion.ok) r.boxes = segment_residual(r.residual, ev.valid, config);
+    if (r.motion.ok) r.boxes = segment_residual(r.residual, r.measured, config);
     r.times.segmentation = ms_since(t0);
 
     left.gray.copyTo(prev_gray);  // same size every frame: copyTo reuses the buffer

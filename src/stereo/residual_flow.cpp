@@ -100,7 +100,7 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
 struct ResidualFlow::Impl {
   StereoConfig config;
   StereoCalib calib;
-  cv::Mat ego, ego_valid, residual, map, warped;
+  cv::Mat ego, ego_valid, residual, measured, map, warped;
   cv::Mat sobel_x, grad, textured;  // texture mask (empty: not set)
   EgoMotion ego_2d;
   MotionEvidence evidence;
@@ -175,6 +175,7 @@ struct ResidualFlow::Impl {
     const cv::Size size = mixed.size();
     const bool use_texture = !textured.empty() && textured.size() == size;
     residual.create(size, CV_32F);
+    measured.create(size, CV_8U);
     evidence.frame = frame;
     evidence.trusted = motion.ok;
     evidence.diff.create(size, CV_32F);
@@ -201,6 +202,7 @@ struct ResidualFlow::Impl {
         float* out = evidence.diff.ptr<float>(y);
         float* raw = evidence.raw_diff.ptr<float>(y);
         uchar* valid = evidence.valid.ptr<uchar>(y);
+        uchar* meas = measured.ptr<uchar>(y);
         const bool row_in = y >= m && y <= ymax;
         for (int x = 0; x < size.width; ++x) {
           // Residual (rx, ry) and mixed flow (mx, my), whichever was measured.
@@ -209,12 +211,19 @@ struct ResidualFlow::Impl {
           const double mx = rx + ef[x][0], my = ry + ef[x][1];
           raw[x] = static_cast<float>(std::min(1.0, std::hypot(mx, my) * kRawScale));
           const double px = x + mx, py = y + my;
-          const bool ok = ev[x] && (!tx || tx[x]) && row_in && x >= m && x <= xmax && px >= m && py >= m &&
-                          px <= xmax && py <= ymax;
-          if (!ok) {
-            r[x] = 0.0f, out[x] = 0.0f, valid[x] = 0;
+          // Seen: the pixel came from inside the previous frame (MotionEvidence::valid).
+          // Measured: besides, it has a depth and texture along x, so the residual means
+          // something. A pixel seen but not measured has evidence 0 and stays valid: the
+          // clusterer continues an object's box to the frame edge only across pixels the
+          // previous frame did not see, and a walker's untextured ground is not one of them
+          // (measured on the street scenes: every walker's box ran down to the frame bottom).
+          const bool seen = row_in && x >= m && x <= xmax && px >= m && py >= m && px <= xmax && py <= ymax;
+          valid[x] = seen ? 255 : 0;
+          if (!(seen && ev[x] && (!tx || tx[x]))) {
+            r[x] = 0.0f, out[x] = 0.0f, meas[x] = 0;
             continue;
           }
+          meas[x] = 255;
           double s = std::hypot(rx, ry);
           if (config.residual_normalize) {
             // d(ego flow)/d(disparity): the translation term (f t - x' tz) / Z with 1/Z = d / (f B).
@@ -224,7 +233,6 @@ struct ResidualFlow::Impl {
           }
           r[x] = static_cast<float>(s);
           out[x] = static_cast<float>(std::clamp((s - floor) * inv_scale, 0.0, 1.0));
-          valid[x] = 255;
         }
       }
     });
@@ -252,6 +260,7 @@ const MotionEvidence& ResidualFlow::compute_compensated(int frame, const StereoM
 }
 void ResidualFlow::set_texture(const cv::Mat& cur_gray) { impl_->set_texture(cur_gray); }
 const cv::Mat& ResidualFlow::residual() const { return impl_->residual; }
+const cv::Mat& ResidualFlow::measured() const { return impl_->measured; }
 const cv::Mat& ResidualFlow::ego_valid() const { return impl_->ego_valid; }
 const cv::Mat& ResidualFlow::ego_flow() const { return impl_->ego; }
 

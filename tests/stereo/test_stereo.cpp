@@ -227,7 +227,7 @@ PathScores run_path(CameraPath path) {
     const cv::Mat& mask = seq.masks[i];
     for (int y = 0; y < mask.rows; ++y) {
       for (int x = 0; x < mask.cols; ++x) {
-        if (!r.evidence->valid.at<uchar>(y, x)) continue;
+        if (!r.measured.at<uchar>(y, x)) continue;
         const float e = r.evidence->diff.at<float>(y, x);
         if (mask.at<uchar>(y, x)) {
           so += e, ++no;
@@ -291,7 +291,12 @@ TEST(ResidualFlow, EvidenceInvariants) {
   EXPECT_GE(lo, 0.0);
   EXPECT_LE(hi, 1.0);
   EXPECT_EQ(cv::countNonZero((ev.diff > 0) & (ev.valid == 0)), 0) << "evidence outside the valid region";
-  EXPECT_EQ(cv::countNonZero((ev.valid > 0) & (r.disparity <= 0)), 0) << "valid without disparity";
+  EXPECT_EQ(cv::countNonZero((ev.diff > 0) & (r.measured == 0)), 0) << "evidence where nothing was measured";
+  EXPECT_EQ(cv::countNonZero((r.measured > 0) & (r.disparity <= 0)), 0) << "measured without disparity";
+  EXPECT_EQ(cv::countNonZero((r.measured > 0) & (ev.valid == 0)), 0) << "measured but not seen";
+  // valid is what the previous frame saw (MotionEvidence's contract), not where depth is:
+  // pixels without a disparity inside the frame stay valid with evidence 0.
+  EXPECT_GT(cv::countNonZero((ev.valid > 0) & (r.disparity <= 0)), 0) << "valid tied to the disparity";
   ASSERT_EQ(ev.integral.size(), cv::Size(ev.diff.cols + 1, ev.diff.rows + 1));
   EXPECT_NEAR(ev.window_mean(0, 0, ev.diff.cols, ev.diff.rows), cv::mean(ev.diff)[0], 1e-6);
   EXPECT_TRUE(r.ego.ok);

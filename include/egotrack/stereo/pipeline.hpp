@@ -34,6 +34,7 @@ struct StereoResult {
   EgoMotion ego;                       ///< The homography of the ego flow (for the filter).
   const MotionEvidence* evidence = nullptr;  ///< Residual-flow evidence; null on the first frame.
   cv::Mat residual;                    ///< Residual magnitude (evidence units), CV_32F.
+  cv::Mat measured;                    ///< Where the residual was measured, CV_8U (ResidualFlow::measured).
   std::vector<cv::Rect2d> boxes;       ///< Min & Huang's segmentation of the residual.
   StereoTimes times;
 };

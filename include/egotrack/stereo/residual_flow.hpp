@@ -56,8 +56,9 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
 /// where g = d(ego flow)/d(disparity) is the translation part of the ego flow per pixel of
 /// disparity (so depth noise, which grows with forward speed and distance from the focus of
 /// expansion, does not light up the background). Evidence I_d = clamp((r - residual_floor) /
-/// residual_scale, 0, 1) inside the valid region (valid ego flow, mixed flow landing inside the
-/// previous frame, margin from the border), 0 outside, with its integral image.
+/// residual_scale, 0, 1) where it is measured (valid ego flow, texture, mixed flow landing inside
+/// the previous frame, margin from the border: measured()), 0 elsewhere, with its integral
+/// image; the evidence's `valid` is the seen part (landing inside, margin) only.
 class ResidualFlow {
  public:
   /// Validates the config (ConfigError naming the stereo.* key).
@@ -93,6 +94,10 @@ class ResidualFlow {
   /// The residual magnitude r of the last call (CV_32F, 0 outside the valid region), in the
   /// evidence's units: sigmas when residual_normalize, else pixels.
   [[nodiscard]] const cv::Mat& residual() const;
+  /// Where the last call measured a residual (CV_8U, 255): seen in the previous frame, with a
+  /// depth and (with set_texture) texture along x. The evidence's `valid` is only the seen
+  /// part, as MotionEvidence documents; pixels seen but not measured have evidence 0.
+  [[nodiscard]] const cv::Mat& measured() const;
   /// The ego-motion flow of the last call (CV_32FC2) and where it came from depth (CV_8U).
   [[nodiscard]] const cv::Mat& ego_flow() const;
   [[nodiscard]] const cv::Mat& ego_valid() const;
