@@ -7,6 +7,7 @@
 #   epi-ev    the same with --evidence epipolar (epipolar residual flow),
 #   epi-imu   epi-ev with the true IMU log, epi-noisy with a noisy one (noisy_imu.py),
 #   stereo    the stereo residual-flow path (right camera, 0.3 m baseline),
+#   stereo-wide  the same with 128 disparities (depths down to 0.6 m at 320x240),
 # and scored by egotrack eval (F1 at IoU 0.5 over the frames with ground truth).
 #   docs/parallax/score.sh OUT [FRAMES] [SIZES] [SEEDS] [PATHS]
 # e.g. docs/parallax/score.sh out/parallax 30 "320x240 640x480" "1 2 3 4 5 6"
@@ -37,6 +38,7 @@ for P in $PATHS; do
           epi-imu) A="$K --evidence epipolar --imu $D/scene/imu.csv" ;;
           epi-noisy) A="$K --evidence epipolar --imu $D/scene/imu_noisy.csv" ;;
           stereo) A="--right $D/scene/right --stereo-calib $D/scene/calib.yaml" ;;
+          stereo-wide) A="--right $D/scene/right --stereo-calib $D/scene/calib.yaml --set stereo.num_disparities=128" ;;
         esac
         [ -f "$D/$M/tracks.txt" ] || nice $E -q track "$D/scene" -o "$D/$M" --no-video $A
         line="$line $(f1 "$D/scene" "$D/$M")"

@@ -102,6 +102,7 @@ struct ResidualFlow::Impl {
   StereoCalib calib;
   cv::Mat ego, ego_valid, residual, measured, map, warped;
   cv::Mat sobel_x, grad, textured;  // texture mask (empty: not set)
+  cv::Mat cur_gray, photo;          // the frame set_texture saw; |cur - warped| (compensated only)
   EgoMotion ego_2d;
   MotionEvidence evidence;
 
@@ -109,6 +110,7 @@ struct ResidualFlow::Impl {
 
   void set_texture(const cv::Mat& gray) {
     if (gray.type() != CV_8UC1) throw InputError("residual flow: the texture frame must be 8-bit grey");
+    cur_gray = gray;  // a header: the caller's frame outlives the call that uses it
     if (!(config.min_texture > 0)) {
       textured.release();
       return;
@@ -165,6 +167,11 @@ struct ResidualFlow::Impl {
     if (residual_flow.type() != CV_32FC2 || residual_flow.size() != ego.size()) {
       throw InputError("residual flow: the compensated flow must be CV_32FC2 of the warped frame's size");
     }
+    photo.release();
+    if (config.photometric_gate > 0 && cur_gray.size() == warped.size()) {
+      cv::absdiff(cur_gray, warped, photo);
+      cv::dilate(photo, photo, cv::Mat());  // 3x3: an object's own edge pixels keep their evidence
+    }
     return evidence_of(frame, motion, residual_flow, true);
   }
 
@@ -174,6 +181,8 @@ struct ResidualFlow::Impl {
     const cv::Mat& mixed = flow;
     const cv::Size size = mixed.size();
     const bool use_texture = !textured.empty() && textured.size() == size;
+    const bool use_photo = compensated && !photo.empty() && photo.size() == size;
+    const double gate = config.photometric_gate;
     residual.create(size, CV_32F);
     measured.create(size, CV_8U);
     evidence.frame = frame;
@@ -203,6 +212,7 @@ struct ResidualFlow::Impl {
         float* raw = evidence.raw_diff.ptr<float>(y);
         uchar* valid = evidence.valid.ptr<uchar>(y);
         uchar* meas = measured.ptr<uchar>(y);
+        const uchar* ph = use_photo ? photo.ptr<uchar>(y) : nullptr;
         const bool row_in = y >= m && y <= ymax;
         for (int x = 0; x < size.width; ++x) {
           // Residual (rx, ry) and mixed flow (mx, my), whichever was measured.
@@ -232,7 +242,7 @@ struct ResidualFlow::Impl {
             s /= std::sqrt(fs2 + (gx * gx + gy * gy) * ds2);
           }
           r[x] = static_cast<float>(s);
-          out[x] = static_cast<float>(std::clamp((s - floor) * inv_scale, 0.0, 1.0));
+          out[x] = ph && ph[x] < gate ? 0.0f : static_cast<float>(std::clamp((s - floor) * inv_scale, 0.0, 1.0));
         }
       }
     });

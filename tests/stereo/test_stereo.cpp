@@ -339,5 +339,44 @@ TEST(StereoPipeline, BadInputsAreInputErrors) {
   EXPECT_THROW(StereoPipeline(bad, stereo_calib(seq)), ConfigError);
 }
 
+TEST(ResidualFlow, PhotometricGateDarkensTheFlowHaloNotTheObjects) {
+  // Dense flow spreads an object's motion over the background beside it; where the ego-warped
+  // previous frame already matches the current one, that residual is halo. The gate must take
+  // background evidence away and leave most of the objects' evidence.
+  const auto& seq = scene(CameraPath::Forward);
+  auto run = [&](double gate, double& objects, double& background) {
+    StereoConfig config;
+    config.photometric_gate = gate;
+    StereoPipeline pipeline(config, stereo_calib(seq));
+    double so = 0, sb = 0;
+    long long no = 0, nb = 0;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
+      if (!r.evidence) continue;
+      const cv::Mat& mask = seq.masks[i];
+      for (int y = 0; y < mask.rows; ++y) {
+        for (int x = 0; x < mask.cols; ++x) {
+          if (!r.measured.at<uchar>(y, x)) continue;
+          const float e = r.evidence->diff.at<float>(y, x);
+          if (mask.at<uchar>(y, x)) {
+            so += e, ++no;
+          } else {
+            sb += e, ++nb;
+          }
+        }
+      }
+    }
+    ASSERT_GT(no, 0);
+    ASSERT_GT(nb, 0);
+    objects = so / static_cast<double>(no), background = sb / static_cast<double>(nb);
+  };
+  double o0 = 0, b0 = 0, o1 = 0, b1 = 0;
+  run(0.0, o0, b0);
+  run(12.0, o1, b1);
+  std::printf("gate 0: objects %.3f background %.4f; gate 12: objects %.3f background %.4f\n", o0, b0, o1, b1);
+  EXPECT_LT(b1, b0);
+  EXPECT_GT(o1, 0.8 * o0);
+}
+
 }  // namespace
 }  // namespace egotrack

@@ -84,6 +84,9 @@ struct StereoConfig {
   /// Min & Huang compute on edges only: the disparity (found along rows) is not determined
   /// on surfaces without texture along x.
   double min_texture = 4.0;
+  /// compensated_flow: a residual where the ego-warped previous frame already matches the
+  /// current one is dense flow's halo (DIS spreads an object's flow over its patches), not motion.
+  double photometric_gate = 12.0;
   // -- Min & Huang's own segmentation of the residual flow into boxes (2.5).
   double seg_min_threshold = 3.0;  ///< Lower bound of the Otsu threshold (the residual's units).
   int seg_close = 5;  ///< Side of the closing before connected components (0 = off).
@@ -144,6 +147,10 @@ void describe(Keys& k, StereoConfig& c) {
     "Pixels whose 5x5 mean horizontal gradient (|Sobel x|, grey levels) is below this are invalid (Min & Huang compute "
     "on edges only); 0 = off.",
     non_negative());
+  k(c.photometric_gate, "photometric_gate",
+    "compensated_flow: no evidence where |current - ego-warped previous| (3x3 max, grey levels) is below this, i.e. "
+    "where the depth already explains the pixel; 0 = off.",
+    in(0, 255));
   k(c.seg_min_threshold, "seg_min_threshold", "Min & Huang's boxes: lower bound of the Otsu threshold on the residual.",
     non_negative());
   k(c.seg_close, "seg_close", "Min & Huang's boxes: closing before connected components (0 = off).",
