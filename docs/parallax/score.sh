@@ -18,7 +18,10 @@ E=${EGOTRACK:-build/bin/egotrack}
 HERE=$(dirname "$0")
 OUT=$1; FRAMES=${2:-30}; SIZES=${3:-320x240}; SEEDS=${4:-1 2 3 4 5 6}; PATHS=${5:-forward turning lateral}
 METHODS=${METHODS:-2d epi epi-ev epi-imu epi-noisy stereo}
-f1() { $E eval --gt "$1/gt.txt" --tracks "$2/tracks.txt" --json |
+# A scene whose walkers are all ignore regions (hidden, at the border) has nothing to score:
+# n/a, left out of the means by table.py.
+f1() { if ! awk -F, '$7 == 1 {found = 1} END {exit !found}' "$1/gt.txt"; then echo n/a; return; fi
+  $E eval --gt "$1/gt.txt" --tracks "$2/tracks.txt" --json |
   python3 -c "import json,sys;print('%.3f'%json.load(sys.stdin)['detection']['f1'])"; }
 echo "path size seed $METHODS"
 for P in $PATHS; do

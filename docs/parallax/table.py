@@ -20,6 +20,8 @@ for r in rows:
     print('| ' + ' | '.join(r) + ' |')
 groups = defaultdict(list)
 for r in rows:
+    if 'n/a' in r[3:]:  # no walker to score in this scene
+        continue
     groups[(r[0], r[1])].append([float(v) for v in r[3:]])
 for (p, z), v in groups.items():
     means = [sum(c) / len(c) for c in zip(*v)]
