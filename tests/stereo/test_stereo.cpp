@@ -189,6 +189,25 @@ TEST(Eq7, TooFewOrDegeneratePointsGiveNothing) {
   EXPECT_FALSE(solve_eq7(same, K, true));
 }
 
+/// Evidence summed on and off the objects' mask, where the residual was measured.
+struct EvidenceSums {
+  double on = 0, off = 0;
+  long long n_on = 0, n_off = 0;
+  void add(const StereoResult& r, const cv::Mat& mask) {
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        if (!r.measured.at<uchar>(y, x)) continue;
+        const float e = r.evidence->diff.at<float>(y, x);
+        if (mask.at<uchar>(y, x)) {
+          on += e, ++n_on;
+        } else {
+          off += e, ++n_off;
+        }
+      }
+    }
+  }
+};
+
 /// Runs the stereo stages over a scene; returns the per-frame results' summaries.
 struct PathScores {
   std::vector<double> translation, ego_flow;
@@ -201,8 +220,7 @@ PathScores run_path(CameraPath path) {
   const StereoCalib calib = stereo_calib(seq);
   StereoPipeline pipeline(StereoConfig{}, calib);
   PathScores out;
-  double so = 0, sb = 0;
-  long long no = 0, nb = 0;
+  EvidenceSums sums;
   cv::Mat gt_flow, gt_valid, est_flow, est_valid;
   for (std::size_t i = 0; i < seq.frames.size(); ++i) {
     const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
@@ -224,19 +242,10 @@ PathScores run_path(CameraPath path) {
       }
     }
     out.ego_flow.push_back(num / den);
-    const cv::Mat& mask = seq.masks[i];
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) {
-        if (!r.measured.at<uchar>(y, x)) continue;
-        const float e = r.evidence->diff.at<float>(y, x);
-        if (mask.at<uchar>(y, x)) {
-          so += e, ++no;
-        } else {
-          sb += e, ++nb;
-        }
-      }
-    }
+    sums.add(r, seq.masks[i]);
   }
+  const double so = sums.on, sb = sums.off;
+  const long long no = sums.n_on, nb = sums.n_off;
   out.evidence_objects = no ? so / static_cast<double>(no) : 0.0;
   out.evidence_background = nb ? sb / static_cast<double>(nb) : 0.0;
   return out;
@@ -348,27 +357,14 @@ TEST(ResidualFlow, PhotometricGateDarkensTheFlowHaloNotTheObjects) {
     StereoConfig config;
     config.photometric_gate = gate;
     StereoPipeline pipeline(config, stereo_calib(seq));
-    double so = 0, sb = 0;
-    long long no = 0, nb = 0;
+    EvidenceSums sums;
     for (std::size_t i = 0; i < 4; ++i) {
       const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
-      if (!r.evidence) continue;
-      const cv::Mat& mask = seq.masks[i];
-      for (int y = 0; y < mask.rows; ++y) {
-        for (int x = 0; x < mask.cols; ++x) {
-          if (!r.measured.at<uchar>(y, x)) continue;
-          const float e = r.evidence->diff.at<float>(y, x);
-          if (mask.at<uchar>(y, x)) {
-            so += e, ++no;
-          } else {
-            sb += e, ++nb;
-          }
-        }
-      }
+      if (r.evidence) sums.add(r, seq.masks[i]);
     }
-    ASSERT_GT(no, 0);
-    ASSERT_GT(nb, 0);
-    objects = so / static_cast<double>(no), background = sb / static_cast<double>(nb);
+    ASSERT_GT(sums.n_on, 0);
+    ASSERT_GT(sums.n_off, 0);
+    objects = sums.on / static_cast<double>(sums.n_on), background = sums.off / static_cast<double>(sums.n_off);
   };
   double o0 = 0, b0 = 0, o1 = 0, b1 = 0;
   run(0.0, o0, b0);
