@@ -100,8 +100,9 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
 struct ResidualFlow::Impl {
   StereoConfig config;
   StereoCalib calib;
-  cv::Mat ego, ego_valid, residual, map, warped;
+  cv::Mat ego, ego_valid, residual, measured, map, warped;
   cv::Mat sobel_x, grad, textured;  // texture mask (empty: not set)
+  cv::Mat cur_gray, photo;          // the frame set_texture saw; |cur - warped| (compensated only)
   EgoMotion ego_2d;
   MotionEvidence evidence;
 
@@ -109,6 +110,7 @@ struct ResidualFlow::Impl {
 
   void set_texture(const cv::Mat& gray) {
     if (gray.type() != CV_8UC1) throw InputError("residual flow: the texture frame must be 8-bit grey");
+    cur_gray = gray;  // a header: the caller's frame outlives the call that uses it
     if (!(config.min_texture > 0)) {
       textured.release();
       return;
@@ -165,6 +167,11 @@ struct ResidualFlow::Impl {
     if (residual_flow.type() != CV_32FC2 || residual_flow.size() != ego.size()) {
       throw InputError("residual flow: the compensated flow must be CV_32FC2 of the warped frame's size");
     }
+    photo.release();
+    if (config.photometric_gate > 0 && cur_gray.size() == warped.size()) {
+      cv::absdiff(cur_gray, warped, photo);
+      cv::dilate(photo, photo, cv::Mat());  // 3x3: an object's own edge pixels keep their evidence
+    }
     return evidence_of(frame, motion, residual_flow, true);
   }
 
@@ -174,7 +181,10 @@ struct ResidualFlow::Impl {
     const cv::Mat& mixed = flow;
     const cv::Size size = mixed.size();
     const bool use_texture = !textured.empty() && textured.size() == size;
+    const bool use_photo = compensated && !photo.empty() && photo.size() == size;
+    const double gate = config.photometric_gate;
     residual.create(size, CV_32F);
+    measured.create(size, CV_8U);
     evidence.frame = frame;
     evidence.trusted = motion.ok;
     evidence.diff.create(size, CV_32F);
@@ -201,6 +211,8 @@ struct ResidualFlow::Impl {
         float* out = evidence.diff.ptr<float>(y);
         float* raw = evidence.raw_diff.ptr<float>(y);
         uchar* valid = evidence.valid.ptr<uchar>(y);
+        uchar* meas = measured.ptr<uchar>(y);
+        const uchar* ph = use_photo ? photo.ptr<uchar>(y) : nullptr;
         const bool row_in = y >= m && y <= ymax;
         for (int x = 0; x < size.width; ++x) {
           // Residual (rx, ry) and mixed flow (mx, my), whichever was measured.
@@ -209,12 +221,19 @@ struct ResidualFlow::Impl {
           const double mx = rx + ef[x][0], my = ry + ef[x][1];
           raw[x] = static_cast<float>(std::min(1.0, std::hypot(mx, my) * kRawScale));
           const double px = x + mx, py = y + my;
-          const bool ok = ev[x] && (!tx || tx[x]) && row_in && x >= m && x <= xmax && px >= m && py >= m &&
-                          px <= xmax && py <= ymax;
-          if (!ok) {
-            r[x] = 0.0f, out[x] = 0.0f, valid[x] = 0;
+          // Seen: the pixel came from inside the previous frame (MotionEvidence::valid).
+          // Measured: besides, it has a depth and texture along x, so the residual means
+          // something. A pixel seen but not measured has evidence 0 and stays valid: the
+          // clusterer continues an object's box to the frame edge only across pixels the
+          // previous frame did not see, and a walker's untextured ground is not one of them
+          // (measured on the street scenes: every walker's box ran down to the frame bottom).
+          const bool seen = row_in && x >= m && x <= xmax && px >= m && py >= m && px <= xmax && py <= ymax;
+          valid[x] = seen ? 255 : 0;
+          if (!(seen && ev[x] && (!tx || tx[x]))) {
+            r[x] = 0.0f, out[x] = 0.0f, meas[x] = 0;
             continue;
           }
+          meas[x] = 255;
           double s = std::hypot(rx, ry);
           if (config.residual_normalize) {
             // d(ego flow)/d(disparity): the translation term (f t - x' tz) / Z with 1/Z = d / (f B).
@@ -223,8 +242,7 @@ struct ResidualFlow::Impl {
             s /= std::sqrt(fs2 + (gx * gx + gy * gy) * ds2);
           }
           r[x] = static_cast<float>(s);
-          out[x] = static_cast<float>(std::clamp((s - floor) * inv_scale, 0.0, 1.0));
-          valid[x] = 255;
+          out[x] = ph && ph[x] < gate ? 0.0f : static_cast<float>(std::clamp((s - floor) * inv_scale, 0.0, 1.0));
         }
       }
     });
@@ -252,6 +270,7 @@ const MotionEvidence& ResidualFlow::compute_compensated(int frame, const StereoM
 }
 void ResidualFlow::set_texture(const cv::Mat& cur_gray) { impl_->set_texture(cur_gray); }
 const cv::Mat& ResidualFlow::residual() const { return impl_->residual; }
+const cv::Mat& ResidualFlow::measured() const { return impl_->measured; }
 const cv::Mat& ResidualFlow::ego_valid() const { return impl_->ego_valid; }
 const cv::Mat& ResidualFlow::ego_flow() const { return impl_->ego; }
 

@@ -189,6 +189,25 @@ TEST(Eq7, TooFewOrDegeneratePointsGiveNothing) {
   EXPECT_FALSE(solve_eq7(same, K, true));
 }
 
+/// Evidence summed on and off the objects' mask, where the residual was measured.
+struct EvidenceSums {
+  double on = 0, off = 0;
+  long long n_on = 0, n_off = 0;
+  void add(const StereoResult& r, const cv::Mat& mask) {
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        if (!r.measured.at<uchar>(y, x)) continue;
+        const float e = r.evidence->diff.at<float>(y, x);
+        if (mask.at<uchar>(y, x)) {
+          on += e, ++n_on;
+        } else {
+          off += e, ++n_off;
+        }
+      }
+    }
+  }
+};
+
 /// Runs the stereo stages over a scene; returns the per-frame results' summaries.
 struct PathScores {
   std::vector<double> translation, ego_flow;
@@ -201,8 +220,7 @@ PathScores run_path(CameraPath path) {
   const StereoCalib calib = stereo_calib(seq);
   StereoPipeline pipeline(StereoConfig{}, calib);
   PathScores out;
-  double so = 0, sb = 0;
-  long long no = 0, nb = 0;
+  EvidenceSums sums;
   cv::Mat gt_flow, gt_valid, est_flow, est_valid;
   for (std::size_t i = 0; i < seq.frames.size(); ++i) {
     const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
@@ -224,19 +242,10 @@ PathScores run_path(CameraPath path) {
       }
     }
     out.ego_flow.push_back(num / den);
-    const cv::Mat& mask = seq.masks[i];
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) {
-        if (!r.evidence->valid.at<uchar>(y, x)) continue;
-        const float e = r.evidence->diff.at<float>(y, x);
-        if (mask.at<uchar>(y, x)) {
-          so += e, ++no;
-        } else {
-          sb += e, ++nb;
-        }
-      }
-    }
+    sums.add(r, seq.masks[i]);
   }
+  const double so = sums.on, sb = sums.off;
+  const long long no = sums.n_on, nb = sums.n_off;
   out.evidence_objects = no ? so / static_cast<double>(no) : 0.0;
   out.evidence_background = nb ? sb / static_cast<double>(nb) : 0.0;
   return out;
@@ -291,7 +300,12 @@ TEST(ResidualFlow, EvidenceInvariants) {
   EXPECT_GE(lo, 0.0);
   EXPECT_LE(hi, 1.0);
   EXPECT_EQ(cv::countNonZero((ev.diff > 0) & (ev.valid == 0)), 0) << "evidence outside the valid region";
-  EXPECT_EQ(cv::countNonZero((ev.valid > 0) & (r.disparity <= 0)), 0) << "valid without disparity";
+  EXPECT_EQ(cv::countNonZero((ev.diff > 0) & (r.measured == 0)), 0) << "evidence where nothing was measured";
+  EXPECT_EQ(cv::countNonZero((r.measured > 0) & (r.disparity <= 0)), 0) << "measured without disparity";
+  EXPECT_EQ(cv::countNonZero((r.measured > 0) & (ev.valid == 0)), 0) << "measured but not seen";
+  // valid is what the previous frame saw (MotionEvidence's contract), not where depth is:
+  // pixels without a disparity inside the frame stay valid with evidence 0.
+  EXPECT_GT(cv::countNonZero((ev.valid > 0) & (r.disparity <= 0)), 0) << "valid tied to the disparity";
   ASSERT_EQ(ev.integral.size(), cv::Size(ev.diff.cols + 1, ev.diff.rows + 1));
   EXPECT_NEAR(ev.window_mean(0, 0, ev.diff.cols, ev.diff.rows), cv::mean(ev.diff)[0], 1e-6);
   EXPECT_TRUE(r.ego.ok);
@@ -332,6 +346,32 @@ TEST(StereoPipeline, BadInputsAreInputErrors) {
   StereoConfig bad;
   bad.block_size = 4;
   EXPECT_THROW(StereoPipeline(bad, stereo_calib(seq)), ConfigError);
+}
+
+TEST(ResidualFlow, PhotometricGateDarkensTheFlowHaloNotTheObjects) {
+  // Dense flow spreads an object's motion over the background beside it; where the ego-warped
+  // previous frame already matches the current one, that residual is halo. The gate must take
+  // background evidence away and leave most of the objects' evidence.
+  const auto& seq = scene(CameraPath::Forward);
+  auto run = [&](double gate, double& objects, double& background) {
+    StereoConfig config;
+    config.photometric_gate = gate;
+    StereoPipeline pipeline(config, stereo_calib(seq));
+    EvidenceSums sums;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const StereoResult& r = pipeline.process(seq.frames[i], seq.right[i]);
+      if (r.evidence) sums.add(r, seq.masks[i]);
+    }
+    ASSERT_GT(sums.n_on, 0);
+    ASSERT_GT(sums.n_off, 0);
+    objects = sums.on / static_cast<double>(sums.n_on), background = sums.off / static_cast<double>(sums.n_off);
+  };
+  double o0 = 0, b0 = 0, o1 = 0, b1 = 0;
+  run(0.0, o0, b0);
+  run(12.0, o1, b1);
+  std::printf("gate 0: objects %.3f background %.4f; gate 12: objects %.3f background %.4f\n", o0, b0, o1, b1);
+  EXPECT_LT(b1, b0);
+  EXPECT_GT(o1, 0.8 * o0);
 }
 
 }  // namespace
