@@ -202,7 +202,7 @@ struct Tracker::Impl {
     r.times.clusters = ms_since(t0);
 
     t0 = Clock::now();
-    r.tracks = track_manager.update(r.clusters, r.ego, frame.index);
+    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size());
     r.times.tracks = ms_since(t0);
   }
 };

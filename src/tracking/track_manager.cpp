@@ -51,7 +51,8 @@ double TrackManager::own_speed(const Entry& e) const {
   return std::hypot(d.x, d.y) / std::max(1, e.track.age);
 }
 
-const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame) {
+const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame,
+                                               cv::Size frame_size) {
   // Ended tracks were reported last time: drop them now.
   std::erase_if(entries_, [](const Entry& e) { return !e.live; });
 
@@ -141,8 +142,20 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     entries_.push_back(std::move(e));
   }
 
+  const bool clip = config_.min_visible_share > 0.0 && !frame_size.empty();
+  const cv::Rect2d view(0, 0, frame_size.width, frame_size.height);
   out_.resize(entries_.size());
-  for (std::size_t i = 0; i < entries_.size(); ++i) out_[i] = entries_[i].track;  // reuses trail capacity
+  std::size_t n_out = 0;
+  for (const Entry& e : entries_) {
+    if (clip) {
+      const double area = box_area(e.track.box);
+      if (!(area > 0.0) || intersection_area(e.track.box, view) < config_.min_visible_share * area) continue;
+    }
+    Track& t = out_[n_out++];
+    t = e.track;  // reuses trail capacity
+    if (clip) t.box &= view;
+  }
+  out_.resize(n_out);
   return out_;
 }
 

@@ -199,6 +199,40 @@ TEST(TrackManager, GateForbidsFarAssociations) {
   EXPECT_NE(nearest(ts, {140, 100})->id, first);
 }
 
+TEST(TrackManager, TracksOutOfViewCoastUnreportedAndComeBackWithTheirId) {
+  // A camera pan carries a confirmed track out of the 320x240 frame and back: out of view it
+  // is not reported (but lives on); half out, its box is clipped; back in view it is matched
+  // again with the same id.
+  TrackManagerConfig cfg;
+  cfg.max_misses = 10;
+  TrackManager tm{cfg};
+  const cv::Size frame(320, 240);
+  for (int f = 1; f <= 4; ++f) tm.update(std::vector<Cluster>{cluster_at(280 + 2 * f, 100)}, still(), f, frame);
+  const auto& in_view = tm.update(std::vector<Cluster>{cluster_at(290, 100)}, still(), 5, frame);
+  ASSERT_EQ(in_view.size(), 1u);
+  ASSERT_EQ(in_view[0].state, TrackState::Confirmed);
+  const int id = in_view[0].id;
+  // Box ~280-300 (own speed ~2 px/frame) shifted by +25: ~307-327, about 2/3 inside:
+  // reported, clipped at x = 320.
+  const auto& partly = tm.update(std::vector<Cluster>{}, shift(25, 0), 6, frame);
+  ASSERT_EQ(partly.size(), 1u);
+  EXPECT_NEAR(partly[0].box.x + partly[0].box.width, 320.0, 1e-9);
+  EXPECT_LT(partly[0].box.width, 15.0);
+  EXPECT_GT(partly[0].box.width, 10.0);
+  // Another +20: ~329-349, outside: not reported, still alive.
+  EXPECT_TRUE(tm.update(std::vector<Cluster>{}, shift(20, 0), 7, frame).empty());
+  EXPECT_EQ(tm.confirmed().size(), 1u);
+  // The camera pans back (-45): the object is seen at 300 again and keeps its id.
+  const auto& back = tm.update(std::vector<Cluster>{cluster_at(300, 100)}, shift(-45, 0), 8, frame);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].id, id);
+  EXPECT_EQ(back[0].state, TrackState::Confirmed);
+  // Without a frame size (or with min_visible_share 0) boxes are returned as they are.
+  const auto& unclipped = tm.update(std::vector<Cluster>{}, shift(30, 0), 9);
+  ASSERT_EQ(unclipped.size(), 1u);
+  EXPECT_GT(unclipped[0].box.x, 320.0);
+}
+
 TEST(TrackManager, BadConfigNamesTheKey) {
   TrackManagerConfig c;
   c.confirm_hits = 0;

@@ -104,6 +104,11 @@ struct TrackManagerConfig {
   /// ego-motion), divided by its age. Parallax residue along depth edges stays (nearly) put
   /// once the ego-motion is removed, so it stays tentative.
   double min_own_speed = 0.5;
+  /// A track is reported only while this share of its box lies inside the frame, and its
+  /// reported box is clipped to the frame: the evidence covers only the frame, so the part
+  /// outside is a guess, and a track carried out of view by the camera (a pan, a big step)
+  /// keeps coasting unreported. 0 = report every box as it is.
+  double min_visible_share = 0.5;
 };
 
 template <class Keys>
@@ -118,6 +123,9 @@ void describe(Keys& k, TrackManagerConfig& c) {
   k(c.min_own_speed, "min_own_speed",
     "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off.",
     non_negative());
+  k(c.min_visible_share, "min_visible_share",
+    "Report a track only while this share of its box is inside the frame, clipped to it; 0 = report boxes as they are.",
+    share());
 }
 
 /// Throw ConfigError naming the first bad key.

@@ -26,7 +26,10 @@ namespace egotrack {
 /// confirm_hits and its own speed (displacement from its warped birth point / age) reaches
 /// min_own_speed. Confidence is an exponential average of hit (1) / miss (0), rate 0.3.
 /// Ended confirmed tracks are reported once with state Ended, then dropped; tentative tracks
-/// that end are dropped silently (they were never reported as objects).
+/// that end are dropped silently (they were never reported as objects). Given the frame's
+/// size, a track with less than min_visible_share of its box inside the frame is kept (it
+/// coasts, and can be matched when it comes back into view) but not returned, and the boxes
+/// returned are clipped to the frame.
 class TrackManager {
  public:
   /// Validates `config` (throws ConfigError naming the key).
@@ -34,8 +37,10 @@ class TrackManager {
 
   /// Advances to frame `frame` (Frame::index) with this frame's clusters and the ego-motion
   /// from the previous processed frame. Returns all tracks of this frame: tentative,
-  /// confirmed and those that ended now. Valid until the next update.
-  const std::vector<Track>& update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame);
+  /// confirmed and those that ended now (with `frame_size`, those in view; see the class).
+  /// Valid until the next update.
+  const std::vector<Track>& update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame,
+                                   cv::Size frame_size = {});
 
   /// The confirmed live tracks after the last update.
   [[nodiscard]] std::vector<Track> confirmed() const;
