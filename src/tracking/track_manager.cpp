@@ -15,6 +15,12 @@ cv::Point2d centre_of(const cv::Rect2d& b) { return {b.x + 0.5 * b.width, b.y + 
 
 cv::Rect2d box_at(cv::Point2d centre, double w, double h) { return {centre.x - 0.5 * w, centre.y - 0.5 * h, w, h}; }
 
+// At least `share` of `box` lies inside `view`.
+bool in_view(const cv::Rect2d& box, const cv::Rect2d& view, double share) {
+  const double area = box_area(box);
+  return area > 0.0 && intersection_area(box, view) >= share * area;
+}
+
 }  // namespace
 
 TrackManager::TrackManager(const TrackManagerConfig& config) : config_((validate(config), config)) {}
@@ -85,6 +91,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
   // 3. Update matched, coast unmatched.
   const double s = config_.box_smoothing;
   const int end_after = std::max(1, config_.max_misses);
+  const bool clip = config_.min_visible_share > 0.0 && !frame_size.empty();
+  const cv::Rect2d view(0, 0, frame_size.width, frame_size.height);
   cluster_used_.assign(clusters.size(), 0);
   for (int r = 0; r < n_tracks; ++r) {
     Entry& e = entries_[static_cast<std::size_t>(r)];
@@ -105,15 +113,21 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
       t.confidence += kConfidenceRate * (1.0 - t.confidence);
     } else {
       t.box = predicted;
-      ++t.misses;
+      // Out of view the object cannot be seen: that is no miss, but it cannot coast forever.
+      if (clip && !in_view(predicted, view, config_.min_visible_share)) {
+        ++e.unseen;
+      } else {
+        ++t.misses;
+      }
       t.confidence -= kConfidenceRate * t.confidence;
     }
+    if (c >= 0 || !clip || in_view(t.box, view, config_.min_visible_share)) e.unseen = 0;
     t.centre = centre_of(t.box);
     if (config_.trail_length > 0) {
       if (static_cast<int>(t.trail.size()) >= config_.trail_length) t.trail.erase(t.trail.begin());
       t.trail.push_back(t.centre);
     }
-    if (t.misses >= end_after) {
+    if (t.misses >= end_after || e.unseen > config_.max_unseen) {
       e.live = false;
     } else if (t.state == TrackState::Tentative && t.hits >= config_.confirm_hits &&
                own_speed(e) >= config_.min_own_speed) {
@@ -142,15 +156,10 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     entries_.push_back(std::move(e));
   }
 
-  const bool clip = config_.min_visible_share > 0.0 && !frame_size.empty();
-  const cv::Rect2d view(0, 0, frame_size.width, frame_size.height);
   out_.resize(entries_.size());
   std::size_t n_out = 0;
   for (const Entry& e : entries_) {
-    if (clip) {
-      const double area = box_area(e.track.box);
-      if (!(area > 0.0) || intersection_area(e.track.box, view) < config_.min_visible_share * area) continue;
-    }
+    if (clip && !in_view(e.track.box, view, config_.min_visible_share)) continue;
     Track& t = out_[n_out++];
     t = e.track;  // reuses trail capacity
     if (clip) t.box &= view;

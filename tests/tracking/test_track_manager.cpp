@@ -201,10 +201,10 @@ TEST(TrackManager, GateForbidsFarAssociations) {
 
 TEST(TrackManager, TracksOutOfViewCoastUnreportedAndComeBackWithTheirId) {
   // A camera pan carries a confirmed track out of the 320x240 frame and back: out of view it
-  // is not reported (but lives on); half out, its box is clipped; back in view it is matched
-  // again with the same id.
+  // is not reported (but lives on: frames out of view are no misses); half out, its box is
+  // clipped; back in view it is matched again with the same id.
   TrackManagerConfig cfg;
-  cfg.max_misses = 10;
+  cfg.max_misses = 2;  // frame 6 is a miss (in view), frame 7 would be the second
   TrackManager tm{cfg};
   const cv::Size frame(320, 240);
   for (int f = 1; f <= 4; ++f) tm.update(std::vector<Cluster>{cluster_at(280 + 2 * f, 100)}, still(), f, frame);
@@ -231,6 +231,17 @@ TEST(TrackManager, TracksOutOfViewCoastUnreportedAndComeBackWithTheirId) {
   const auto& unclipped = tm.update(std::vector<Cluster>{}, shift(30, 0), 9);
   ASSERT_EQ(unclipped.size(), 1u);
   EXPECT_GT(unclipped[0].box.x, 320.0);
+
+  // More than max_unseen frames out of view end it.
+  cfg.max_unseen = 2;
+  TrackManager gone{cfg};
+  for (int f = 1; f <= 5; ++f) gone.update(std::vector<Cluster>{cluster_at(280 + 2 * f, 100)}, still(), f, frame);
+  ASSERT_EQ(gone.confirmed().size(), 1u);
+  gone.update(std::vector<Cluster>{}, shift(100, 0), 6, frame);
+  gone.update(std::vector<Cluster>{}, still(), 7, frame);
+  EXPECT_EQ(gone.confirmed().size(), 1u) << "2 frames out of view";
+  gone.update(std::vector<Cluster>{}, still(), 8, frame);
+  EXPECT_TRUE(gone.confirmed().empty()) << "3 frames out of view";
 }
 
 TEST(TrackManager, BadConfigNamesTheKey) {

@@ -109,6 +109,9 @@ struct TrackManagerConfig {
   /// outside is a guess, and a track carried out of view by the camera (a pan, a big step)
   /// keeps coasting unreported. 0 = report every box as it is.
   double min_visible_share = 0.5;
+  /// Out of view (min_visible_share) a track cannot be seen, so those frames are not misses;
+  /// after more than this many of them in a row it ends. 1 s at 30 frames/s.
+  int max_unseen = 30;
 };
 
 template <class Keys>
@@ -126,6 +129,8 @@ void describe(Keys& k, TrackManagerConfig& c) {
   k(c.min_visible_share, "min_visible_share",
     "Report a track only while this share of its box is inside the frame, clipped to it; 0 = report boxes as they are.",
     share());
+  k(c.max_unseen, "max_unseen",
+    "Frames in a row out of view (not misses) after which a track ends; with min_visible_share > 0.", non_negative());
 }
 
 /// Throw ConfigError naming the first bad key.

@@ -29,7 +29,8 @@ namespace egotrack {
 /// that end are dropped silently (they were never reported as objects). Given the frame's
 /// size, a track with less than min_visible_share of its box inside the frame is kept (it
 /// coasts, and can be matched when it comes back into view) but not returned, and the boxes
-/// returned are clipped to the frame.
+/// returned are clipped to the frame; frames out of view are not misses, a track ends after
+/// more than max_unseen of them in a row.
 class TrackManager {
  public:
   /// Validates `config` (throws ConfigError naming the key).
@@ -55,6 +56,7 @@ class TrackManager {
     Track track;
     cv::Point2d birth;      // birth centre, carried into the current frame
     int birth_frame = 0;
+    int unseen = 0;         // consecutive frames out of view (not misses)
     bool live = true;
   };
   void move_through(Entry& e, const EgoMotion& ego) const;
