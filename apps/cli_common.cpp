@@ -1,6 +1,7 @@
 #include "cli_common.hpp"
 
 #include <cstdio>
+#include <cstdlib>
 #include <string_view>
 
 #include <fmt/format.h>
@@ -29,6 +30,13 @@ FrameSequenceOptions SequenceOptions::frame_options(bool force_strict) const {
   f.first = first;
   f.last = last;
   if (!resize.empty()) f.resize = parse_size(resize, "--resize");
+  if (!fps.empty()) {
+    char* end = nullptr;
+    const double v = std::strtod(fps.c_str(), &end);
+    if (end == fps.c_str() || *end != '\0' || !(v > 0.0 && v < 1000.0))
+      throw ConfigError(fmt::format("--fps ({}) must be a frame rate in (0, 1000) frames per second", fps));
+    f.fps = v;
+  }
   f.strict = strict || force_strict;
   return f;
 }
@@ -44,6 +52,9 @@ void add_sequence_options(CLI::App& cmd, SequenceOptions& o) {
   cmd.add_option("--first", o.first, "First frame to use (1-based position in the input)")->capture_default_str();
   cmd.add_option("--last", o.last, "Last frame to use (0 = to the end)")->capture_default_str();
   cmd.add_option("--resize", o.resize, "Resize frames to WxH before processing (overrides working_width)");
+  cmd.add_option("--fps", o.fps,
+                 "Frame rate, frames per second, over the input's own (a video's metadata, seqinfo.ini; else 30): "
+                 "time stamps and the video written");
   cmd.add_flag("--strict", o.strict, "An unreadable frame is an error (default: skipped with a warning)");
 }
 

@@ -23,6 +23,7 @@ struct SequenceOptions {
   int first = 1;
   int last = 0;
   std::string resize;  ///< "WxH" or empty.
+  std::string fps;     ///< --fps: frames per second, or empty (the input's own, else 30).
   bool strict = false;  ///< An unreadable frame is an error.
   /// The reading options; `force_strict` for commands that never skip a frame.
   [[nodiscard]] FrameSequenceOptions frame_options(bool force_strict = false) const;

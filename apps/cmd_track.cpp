@@ -152,7 +152,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                   const OutputPlan& plan, bool live) {
   const std::string& name = seq.name;
   FrameSequenceOptions frame_options = o.sequence.frame_options(config);
-  frame_options.fps = seq.fps;
+  if (o.sequence.fps.empty()) frame_options.fps = seq.fps;  // --fps wins over seqinfo.ini
   // A rosbag (the ROS build) is read through ros/'s ImageSource under a FrameSequence.
   const std::unique_ptr<FrameSource> source =
       !live && (is_rosbag(spec) || !o.topic.empty())

@@ -308,7 +308,7 @@ FrameSequence::FrameSequence(const fs::path& input, FrameSequenceOptions options
     const double count = d.capture.get(cv::CAP_PROP_FRAME_COUNT);
     d.video_count = std::isfinite(count) && count > 0 ? static_cast<int>(count) : 0;
     const double fps = d.capture.get(cv::CAP_PROP_FPS);
-    if (std::isfinite(fps) && fps > 0 && fps < 1000) d.fps = fps;
+    if (options.fps <= 0 && std::isfinite(fps) && fps > 0 && fps < 1000) d.fps = fps;  // options.fps wins
     return;
   }
   const int n = static_cast<int>(all.size());
@@ -330,8 +330,9 @@ FrameSequence::FrameSequence(std::unique_ptr<ImageSource> source, const fs::path
   d.options = options;
   d.video = true;  // counted, skipped and ended like a video
   d.video_count = source->count();
+  if (options.fps > 0) d.fps = options.fps;
   const double fps = source->fps();
-  if (std::isfinite(fps) && fps > 0 && fps < 1000) d.fps = fps;
+  if (options.fps <= 0 && std::isfinite(fps) && fps > 0 && fps < 1000) d.fps = fps;  // options.fps wins
   d.custom = std::move(source);
 }
 

@@ -280,7 +280,8 @@ TEST(CliTrackErrors, UnknownOptionValueNamesIt) {
   const std::vector<std::pair<std::string, std::string>> cases{
       {"--estimator magic", "magic"},   {"--model cubic", "cubic"}, {"--features surf", "surf"},
       {"--particles 10", "--particles"}, {"--particles 900:100", "filter.n_min"},
-      {"--resize 12", "--resize"},       {"--stride 0", "--stride"}};
+      {"--resize 12", "--resize"},       {"--stride 0", "--stride"},  {"--stride -2", "--stride"},
+      {"--fps 0", "--fps"},              {"--fps -5", "--fps"},       {"--fps abc", "--fps"}};
   for (const auto& [args, named] : cases) {
     const auto r = capture(cli() + " track " + seq.string() + " --quiet --no-video -o " + (seq / "out").string() +
                            " " + args);

@@ -290,6 +290,13 @@ TEST(Frames, MjpgVideoReadsBackWithTheRightCount) {
   EXPECT_EQ(idx.front(), 1);
   EXPECT_EQ(idx.back(), 12);
 
+  // A given frame rate (--fps) wins over the video's metadata, time stamps follow it.
+  FrameSequence retimed(file, {.fps = 10.0});
+  EXPECT_DOUBLE_EQ(retimed.fps(), 10.0);
+  const auto first = retimed.next();
+  ASSERT_TRUE(first);
+  EXPECT_NEAR(first->timestamp, first->index / 10.0, 1e-12);
+
   FrameSequence strided(file, {.stride = 5, .first = 2});
   EXPECT_EQ(strided.size(), 3);
   std::vector<int> values;

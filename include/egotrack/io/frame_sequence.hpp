@@ -30,7 +30,7 @@ struct FrameSequenceOptions {
   /// (the working size, TrackerConfig::working_width); 0 = keep the input size.
   int max_width = 0;
   bool strict = false;  ///< An unreadable image is an InputError instead of a skipped frame.
-  double fps = 0.0;     ///< Frame rate of a folder of images (MOT's seqinfo.ini); 0 = 30 nominal.
+  double fps = 0.0;     ///< Frame rate over the input's own (seqinfo.ini, --fps); 0 = the input's, else 30.
 };
 
 /// Checks options; throws ConfigError naming the key ("frames.stride (0) must be >= 1").
@@ -77,8 +77,8 @@ class FrameSequence final : public FrameSource {
   [[nodiscard]] bool is_video() const;
   /// The input as given.
   [[nodiscard]] const std::filesystem::path& path() const;
-  /// Frames per second: the video's CAP_PROP_FPS, options.fps for images, or 30 (nominal)
-  /// when neither says.
+  /// Frames per second: options.fps when set, else the video's CAP_PROP_FPS (or the image
+  /// source's), else 30 (nominal) when nothing says.
   [[nodiscard]] double fps() const override;
   /// The size of the input frames before any resize; empty until the first frame is read.
   [[nodiscard]] cv::Size input_size() const;
