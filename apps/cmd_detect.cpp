@@ -92,15 +92,26 @@ void run_detect(const DetectOptions& o) {
     }
   }
   progress.finish();
-  boxes_out.close();
-  if (ego_out) ego_out->close();
+  const bool interrupted = StopRequest::requested();
+  if (!interrupted) {
+    // Both files are renamed into place, or neither (a second signal waits for the renames).
+    const SignalsHeld held;
+    boxes_out.flush();
+    if (ego_out) ego_out->flush();
+    boxes_out.close();
+    if (ego_out) ego_out->close();
+  }
+  // Interrupted: the writers' destructors keep "<boxes>.part" (and the ego CSV's), so a
+  // complete output of an earlier run under the final name is never replaced by a partial one.
   const double seconds = ms_since(start) / 1000.0;
   const int pairs = std::max(1, processed - 1);
   fmt::print("{}: {} frames, {} boxes in {:.1f} s; per frame: ego-motion {:.2f} ms ({}), compensation {:.2f} ms, "
              "detection {:.2f} ms{} -> {}\n",
              name, processed, boxes_written, seconds, sum.ego / pairs, detector.estimator_name(),
              sum.compensation / pairs, sum.detection / pairs,
-             ego_failures ? fmt::format(", {} frames without ego-motion", ego_failures) : "", o.boxes);
+             ego_failures ? fmt::format(", {} frames without ego-motion", ego_failures) : "",
+             interrupted ? o.boxes + ".part (interrupted)" : o.boxes);
+  if (interrupted) throw interrupted_error();
 }
 
 void setup(CLI::App& app) {

@@ -1,6 +1,5 @@
 // egotrack track: run the tracker over a sequence (or a dataset root of sequences) and write
 // the overlay video, tracks (MOTChallenge and JSON lines), the ego-motion CSV and a summary.
-#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -12,7 +11,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
-#include <opencv2/core/utils/logger.hpp>
 
 #include "cli.hpp"
 #include "cli_common.hpp"
@@ -125,7 +123,7 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
     if (config.ego.kind != EstimatorKind::Epipolar) {
       throw ConfigError(fmt::format("{} needs --estimator epipolar", o.imu.empty() ? "--intrinsics" : "--imu"));
     }
-    sensors.intrinsics = read_intrinsics(o.intrinsics);
+    sensors.intrinsics = read_intrinsics(o.intrinsics, &sensors.intrinsics_size);
     if (!o.imu.empty()) sensors.imu = read_imu_csv(o.imu);
   }
   if (!o.right.empty()) sensors.stereo = read_stereo_calib(o.stereo_calib);
@@ -312,10 +310,6 @@ void run_track(const TrackOptions& o) {
   if (!o.camera.empty() && live_input_kind(o.camera) != "camera" && live_input_kind(o.camera) != "device")
     throw ConfigError(fmt::format("--camera ({}) must be a camera index (0) or a device (/dev/video0)", o.camera));
   const bool live = o.live || !live_input_kind(spec).empty();
-  // OpenCV's backends log every probe of a missing camera ("[ WARN:0@0.06] ... can't open
-  // camera by index") around our own one-line error; with -v they are shown.
-  if (live && global_options().verbosity == 0)
-    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   if (with_stereo) {
     if (live) throw ConfigError("--right takes a recorded sequence, not a live input");
     (void)read_stereo_calib(o.stereo_calib);  // a missing or unparsable file fails before any output
@@ -369,12 +363,7 @@ void run_track(const TrackOptions& o) {
                  summary["fps"].get<double>(), file.string());
     }
   }
-  if (StopRequest::requested()) {
-    const int sig = StopRequest::signal_number();
-    throw RunInterrupted(sig, fmt::format("interrupted by {}: partial outputs kept under their .part names, earlier "
-                                          "outputs untouched",
-                                          sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"));
-  }
+  if (StopRequest::requested()) throw interrupted_error();
 }
 
 void setup(CLI::App& app) {

@@ -2,12 +2,15 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
+
 #include <cmath>
 #include <iterator>
 #include <memory>
 #include <mutex>
 
 #include <fmt/format.h>
+#include <opencv2/core/utils/logger.hpp>
 #include <spdlog/sinks/sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -94,6 +97,15 @@ void setup_logging(int verbosity, bool quiet) {
   logger->set_pattern(level <= spdlog::level::debug ? "egotrack: [%H:%M:%S.%e] %^%l%$: %v" : "egotrack: %^%l%$: %v");
   logger->flush_on(spdlog::level::warn);
   spdlog::set_default_logger(std::move(logger));
+  // OpenCV's video backends print their probes of an input they cannot open (GStreamer's
+  // "pipeline have not been created" and an OpenCV exception trace, FFmpeg's "moov atom not
+  // found", a missing camera by index) before our own one-line error, which names the input.
+  // Without -v they are silenced; -v shows OpenCV's warnings, and OPENCV_LOG_LEVEL /
+  // OPENCV_FFMPEG_LOGLEVEL set by the user are kept.
+  if (verbosity == 0) {
+    ::setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", /*overwrite=*/0);  // AV_LOG_QUIET; read at FFmpeg's first use
+    if (std::getenv("OPENCV_LOG_LEVEL") == nullptr) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  }
 }
 
 Progress::Progress(std::string label, int total, bool enabled) : Progress(std::move(label), total, enabled, stderr) {}

@@ -64,6 +64,13 @@ void StopRequest::reset() {
   install();
 }
 
+RunInterrupted interrupted_error() {
+  const int sig = StopRequest::signal_number();
+  const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+  return RunInterrupted(sig, std::string("interrupted by ") + name +
+                                 ": partial outputs kept under their .part names, earlier outputs untouched");
+}
+
 SignalsHeld::SignalsHeld() { held.store(true); }
 
 SignalsHeld::~SignalsHeld() {

@@ -33,6 +33,10 @@ struct RunInterrupted : std::runtime_error {
   [[nodiscard]] int exit_code() const { return 128 + signal; }
 };
 
+/// The error that ends a run stopped by StopRequest: names the signal and says that partial
+/// outputs were kept under their part names and no earlier output was replaced.
+[[nodiscard]] RunInterrupted interrupted_error();
+
 /// While alive (the renames that complete a run's outputs) a second signal does not end the
 /// process at once but when the scope ends, so a signal cannot leave some outputs renamed and
 /// others not.

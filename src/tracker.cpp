@@ -36,7 +36,13 @@ namespace {
 /// K must be the intrinsics of the frames as processed: a principal point outside the frame
 /// (K of another image size, or of the frames before a resize) would make every epipolar line
 /// wrong without any error.
-void check_intrinsics(const cv::Matx33d& K, const Frame& frame) {
+void check_intrinsics(const cv::Matx33d& K, cv::Size calibrated, const Frame& frame) {
+  if (!calibrated.empty() && calibrated != frame.size()) {
+    throw InputError(fmt::format("{}: the intrinsics are for {}x{} frames, these are {}x{} (scale K to the frames "
+                                 "as processed)",
+                                 frame.source, calibrated.width, calibrated.height, frame.size().width,
+                                 frame.size().height));
+  }
   const double w = frame.size().width, h = frame.size().height;
   if (!(K(0, 0) > 0) || !(K(1, 1) > 0) || !(K(0, 2) > 0) || !(K(0, 2) < w) || !(K(1, 2) > 0) || !(K(1, 2) < h)) {
     throw InputError(fmt::format("{}: the intrinsics (fx {:.1f}, fy {:.1f}, cx {:.1f}, cy {:.1f}) do not fit the "
@@ -117,7 +123,7 @@ struct Tracker::Impl {
     r.times = {};
     r.clusters.clear();
     if (prev.empty()) {
-      if (sensors.intrinsics) check_intrinsics(*sensors.intrinsics, frame);
+      if (sensors.intrinsics) check_intrinsics(*sensors.intrinsics, sensors.intrinsics_size, frame);
       r.tracks.clear();
       r.first = true;
       r.ego = EgoMotion{};

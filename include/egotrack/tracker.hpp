@@ -82,6 +82,9 @@ struct Sensors {
   /// The camera's intrinsics K (ego.kind must be epipolar): the epipolar estimator fits the
   /// essential matrix and hands on R, t; with `imu` it starts from the IMU's motion.
   std::optional<cv::Matx33d> intrinsics;
+  /// The image size `intrinsics` is for (0x0 = unknown): frames of another size are refused
+  /// at the first frame, as K of another size would make every epipolar line wrong.
+  cv::Size intrinsics_size;
   /// Per-frame camera motion (io/imu_log.hpp reads it), for the epipolar prior; needs `intrinsics`.
   std::vector<ImuSample> imu;
   /// The IMU's motion comes frame by frame through Tracker::set_motion_prior (a live IMU, as in

@@ -30,7 +30,7 @@ void write_storage(const std::filesystem::path& path, std::string_view what, Bod
 
 }  // namespace
 
-cv::Matx33d read_intrinsics(const std::filesystem::path& path) {
+cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_size) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(fmt::format("{}: cannot open the intrinsics file", path.string()));
   }
@@ -44,6 +44,13 @@ cv::Matx33d read_intrinsics(const std::filesystem::path& path) {
       throw InputError(fmt::format("{}: no key 'K' (or 'camera_matrix') in the intrinsics file", path.string()));
     }
     node >> K;
+    if (image_size != nullptr) {
+      int w = 0, h = 0;
+      if (fs["width"].isInt()) fs["width"] >> w;
+      if (fs["height"].isInt()) fs["height"] >> h;
+      if (w < 0 || h < 0) throw InputError(fmt::format("{}: negative image size {}x{}", path.string(), w, h));
+      *image_size = w > 0 && h > 0 ? cv::Size(w, h) : cv::Size();
+    }
   } catch (const cv::Exception& e) {
     // OpenCV's parsers put "<file>(<line>): <problem>" into e.func; turn it into file:line.
     const std::string& where = e.func;

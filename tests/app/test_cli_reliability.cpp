@@ -8,7 +8,9 @@
 #include <csignal>
 #include <fstream>
 #include <sstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -150,16 +152,18 @@ TEST(Reliability, AVideoThatCannotBeWrittenWholeReplacesNothing) {
 
 namespace {
 
-/// Starts `egotrack track` on a long sequence, sends `signals` signals once it is writing,
-/// and returns the wait status.
-int interrupted_run(const fs::path& seq, const fs::path& out, int sig, int signals) {
+/// Starts `egotrack <args>`, sends `signals` signals once `part` holds more than 1000 bytes
+/// (the run is writing), and returns the wait status.
+int interrupted_run(const std::vector<std::string>& args, const fs::path& part, int sig, int signals) {
+  const std::string exe = cli();
+  std::vector<char*> argv{const_cast<char*>(exe.c_str())};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string in = seq.string(), o = out.string(), exe = cli();
-    execl(exe.c_str(), exe.c_str(), "track", in.c_str(), "-o", o.c_str(), "--quiet", static_cast<char*>(nullptr));
+    execv(exe.c_str(), argv.data());
     _exit(127);
   }
-  const auto part = out / "tracks.jsonl.part";
   for (int i = 0; i < 1200; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
     if (fs::exists(part) && fs::file_size(part) > 1000) break;
@@ -171,6 +175,12 @@ int interrupted_run(const fs::path& seq, const fs::path& out, int sig, int signa
   int status = 0;
   waitpid(pid, &status, 0);
   return status;
+}
+
+/// `egotrack track` on `seq` into `out`, interrupted as interrupted_run does.
+int interrupted_run(const fs::path& seq, const fs::path& out, int sig, int signals) {
+  return interrupted_run({"track", seq.string(), "-o", out.string(), "--quiet"}, out / "tracks.jsonl.part", sig,
+                         signals);
 }
 
 }  // namespace
@@ -206,6 +216,26 @@ TEST(Reliability, AnInterruptedRunReplacesNoCompleteOutput) {
   EXPECT_EQ(read_file(out / "summary.json"), "old");
   EXPECT_FALSE(fs::exists(out / "tracks.txt"));
   EXPECT_FALSE(fs::exists(out / "overlay.mp4"));
+}
+
+// Follow-up of reproduction 6: `detect` renamed its partial boxes into place when
+// interrupted; now it keeps them under the part names and exits 130 / 143 as track does.
+TEST(Reliability, AnInterruptedDetectReplacesNoCompleteOutput) {
+  const auto seq = make_sequence("detect_interrupt", 400, {160, 120});
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const auto out = test::scratch("cli_reliability/detect_interrupt_" + std::to_string(sig));
+    for (const char* f : {"boxes.txt", "ego.csv"}) write_file(out / f, std::string("earlier: ") + f);
+    const int status = interrupted_run({"detect", seq.string(), "--boxes", (out / "boxes.txt").string(), "--ego",
+                                        (out / "ego.csv").string(), "--quiet"},
+                                       out / "ego.csv.part", sig, 1);
+    ASSERT_TRUE(WIFEXITED(status)) << "the run ends by itself after one signal";
+    EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+    for (const char* f : {"boxes.txt", "ego.csv"}) EXPECT_EQ(read_file(out / f), std::string("earlier: ") + f) << f;
+    const auto ego = read_ego_csv(out / "ego.csv.part");
+    ASSERT_FALSE(ego.empty());
+    EXPECT_LT(ego.size(), 399u) << "interrupted before the end";
+    for (const auto& row : read_mot(out / "boxes.txt.part")) EXPECT_LE(row.frame, ego.back().frame);
+  }
 }
 
 // Reproduction 7: a half-truncated JPEG used to pass --strict (libjpeg only printed "Premature
@@ -263,6 +293,37 @@ TEST(Reliability, DuplicateFrameRowsInAnEgoCsvAreRefused) {
   text += text.substr(last + 1);  // the last row again
   write_file(dir / "ego.csv", text);
   EXPECT_THROW((void)read_ego_csv(dir / "ego.csv"), InputError);
+}
+
+// Reproduction 12: OpenCV's backends printed their probes (GStreamer's warnings and an OpenCV
+// exception trace, FFmpeg's "moov atom not found") before our one-line error.
+TEST(Reliability, AnUnplayableVideoGivesOneLineNamingIt) {
+  const auto dir = test::scratch("cli_reliability/unplayable");
+  write_file(dir / "text.mp4", "not a video\n");
+  cv::RNG rng(12);
+  std::string noise(3000, '\0');
+  for (char& c : noise) c = static_cast<char>(rng.uniform(0, 256));
+  write_file(dir / "noise.avi", noise);
+  for (const char* name : {"text.mp4", "noise.avi"}) {
+    const auto r = capture(cli() + " track " + (dir / name).string() + " -o " + (dir / "out").string() + " --quiet");
+    EXPECT_EQ(r.status, 1) << r.text;
+    EXPECT_EQ(r.text, "egotrack: error: " + (dir / name).string() + ": cannot open video (not a video, or no decoder for it)\n");
+  }
+}
+
+// Reproduction 12: intrinsics for another frame size were accepted silently when their principal
+// point happened to fall inside the frames (issue 14's check catches only the ones outside).
+TEST(Reliability, IntrinsicsForAnotherFrameSizeAreRefused) {
+  const auto seq = make_sequence("intrinsics_size", 3);
+  const auto dir = test::scratch("cli_reliability/intrinsics_size_files");
+  // Written by write_intrinsics for a 640x480 camera; cx, cy lie inside the 160x120 frames too.
+  write_file(dir / "K.yaml",
+             "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+             "   data: [ 500., 0., 100., 0., 500., 80., 0., 0., 1. ]\nwidth: 640\nheight: 480\n");
+  const auto r = capture(cli() + " track " + seq.string() + " -o " + (dir / "out").string() +
+                         " --no-video --quiet --estimator epipolar --intrinsics " + (dir / "K.yaml").string());
+  EXPECT_EQ(r.status, 1) << r.text;
+  EXPECT_NE(r.text.find("the intrinsics are for 640x480 frames, these are 160x120"), std::string::npos) << r.text;
 }
 
 // Reproduction 7, the video half: a video that ends before its header's frame count.

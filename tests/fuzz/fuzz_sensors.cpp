@@ -11,7 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto path = egotrack::fuzz::write_input(which == 0 ? "imu.csv" : "calib.yaml", data + 1, size - 1);
   try {
     if (which == 0) (void)egotrack::read_imu_csv(path);
-    if (which == 1) (void)egotrack::read_intrinsics(path);
+    cv::Size image_size;
+    if (which == 1) (void)egotrack::read_intrinsics(path, &image_size);
     if (which == 2) (void)egotrack::read_stereo_calib(path);
   } catch (const egotrack::InputError&) {
   } catch (const egotrack::ConfigError&) {

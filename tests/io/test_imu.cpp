@@ -168,13 +168,17 @@ TEST(Imu, IntrinsicsRoundTripAndErrors) {
   const cv::Matx33d K(502.3, 0, 319.5, 0, 501.9, 239.5, 0, 0, 1);
   write_intrinsics(K, {640, 480}, dir / "K.yaml");
   EXPECT_LT(cv::norm(read_intrinsics(dir / "K.yaml") - K), 1e-12);
+  cv::Size size;
+  (void)read_intrinsics(dir / "K.yaml", &size);
+  EXPECT_EQ(size, cv::Size(640, 480));
 
-  // OpenCV calibration output uses camera_matrix.
+  // OpenCV calibration output uses camera_matrix (and has no image size here).
   {
     cv::FileStorage fs((dir / "calib.yaml").string(), cv::FileStorage::WRITE);
     fs << "camera_matrix" << cv::Mat(K);
   }
-  EXPECT_LT(cv::norm(read_intrinsics(dir / "calib.yaml") - K), 1e-12);
+  EXPECT_LT(cv::norm(read_intrinsics(dir / "calib.yaml", &size) - K), 1e-12);
+  EXPECT_TRUE(size.empty());
 
   const auto broken = dir / "broken.yaml";
   write_file(broken, "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"

@@ -15,8 +15,10 @@ namespace egotrack {
 /// Reads a 3x3 camera matrix K from an OpenCV FileStorage file (YAML, XML or JSON) with key
 /// `K` (or `camera_matrix`, as OpenCV's calibration tools write). Throws InputError naming the
 /// file (and the line, when the parser reports one) when it does not parse, lacks the key, or
-/// K is not an upper-triangular camera matrix with positive focal lengths.
-[[nodiscard]] cv::Matx33d read_intrinsics(const std::filesystem::path& path);
+/// K is not an upper-triangular camera matrix with positive focal lengths. With `image_size`,
+/// stores there the image size the file says K is for (keys `width`, `height`, as
+/// write_intrinsics writes them; 0x0 when absent), so that K of another size can be refused.
+[[nodiscard]] cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_size = nullptr);
 /// Writes K (key `K`) and the image size (keys `width`, `height`) with cv::FileStorage.
 void write_intrinsics(const cv::Matx33d& K, cv::Size image_size, const std::filesystem::path& path);
 
