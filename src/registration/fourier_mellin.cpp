@@ -176,6 +176,10 @@ int PhaseCorrelator::correlate_peaks(const cv::Mat& spec_a, const cv::Mat& spec_
 
   const int w = size_.width, h = size_.height;
   auto at = [&](int x, int y) -> float& { return surface_.at<float>((y + h) % h, (x + w) % w); };
+  // The noise floor, before any peak is blanked (the peaks themselves are a few of the
+  // w * h values, so they barely move it).
+  cv::Scalar floor_mean, floor_sd;
+  cv::meanStdDev(surface_, floor_mean, floor_sd);
   int found = 0;
   for (auto& out : peaks) {
     cv::Point peak;
@@ -195,7 +199,8 @@ int PhaseCorrelator::correlate_peaks(const cv::Mat& spec_a, const cv::Mat& spec_
     double sx = peak.x + ox, sy = peak.y + oy;
     if (sx >= w / 2.0) sx -= w;
     if (sy >= h / 2.0) sy -= h;
-    out = {{sx, sy}, std::clamp(mass, 0.0, 1.0)};
+    out = {{sx, sy}, std::clamp(mass, 0.0, 1.0),
+           floor_sd[0] > 0 ? (peak_value - floor_mean[0]) / floor_sd[0] : 0.0};
     ++found;
     if (found < static_cast<int>(peaks.size())) {
       for (int dy = -suppress; dy <= suppress; ++dy)
@@ -523,7 +528,7 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
   }
   cv::Matx33d H = cv::Matx33d::eye();
   double best_score = -1;
-  PhasePeak best;
+  PhasePeak best, best_rs;
   const int n_t = std::min(config.candidates, 2);
   for (int r = 0; r < n_rs; ++r) {
     // The spectrum of cur is that of prev rotated by +theta and scaled by 1/s.
@@ -552,12 +557,26 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
         if (sc > best_score) {
           best_score = sc;
           best = pk;
+          best_rs = rs_peaks[static_cast<size_t>(r)];
           H = Hc;
         }
       }
     }
   }
   em.confidence = best.response;
+  // Peak mass alone does not tell a match from chance: two unrelated noise frames reach
+  // min_peak on a 160x120 surface. The chosen candidate's peaks must also stand out of their
+  // surface's noise floor (PhasePeak::significance). Measured (docs/fourier_mellin.md): on
+  // pairs of unrelated noise frames from 64x48 to 640x480 the rotation-scale peak stays at
+  // 3.0-4.1 deviations (its surface, under partial whitening, is smooth) and the translation
+  // peak, the best of up to 8 candidates, reaches 6.5; on real and generated pairs the
+  // rotation-scale peak is at least 6.3 and the translation peak 6.6.
+  if (const double weakest = std::min(best_rs.significance, best.significance); weakest < config.min_significance) {
+    em.message = fmt::format("no phase-correlation peak stands out of the noise: rotation-scale {:.1f}, translation "
+                             "{:.1f} standard deviations, below fourier_mellin.min_significance {}",
+                             best_rs.significance, best.significance, config.min_significance);
+    return em;
+  }
   if (best.response < config.min_peak) {
     em.message = fmt::format("weak phase-correlation peak {:.3f} below fourier_mellin.min_peak {}", best.response,
                              config.min_peak);
@@ -578,10 +597,11 @@ EgoMotion FourierMellinEstimator::Impl::run(const Frame& prev, const Frame& cur)
     // half resolution two unrelated noise images still reach 0.05 (UnrelatedFramesHaveWeakPeak).
     cv::warpAffine(prev_w, warped, affine_part(H), work, cv::INTER_LINEAR, cv::BORDER_REFLECT101);
     const PhasePeak final_peak = final_pc->correlate_images(warped, cur_w);
-    em.confidence = final_peak.response;
-    if (final_peak.response < config.min_peak) {
-      em.message = fmt::format("weak phase-correlation peak {:.3f} below fourier_mellin.min_peak {}",
-                               final_peak.response, config.min_peak);
+      em.confidence = final_peak.response;
+    if (final_peak.response < config.min_peak || final_peak.significance < config.min_significance) {
+      em.message = fmt::format("weak phase-correlation peak {:.3f} ({:.1f} standard deviations) below "
+                               "fourier_mellin.min_peak {} or min_significance {}",
+                               final_peak.response, final_peak.significance, config.min_peak, config.min_significance);
       em.inliers = em.matches = 0;
       em.rms = 0;
       return em;

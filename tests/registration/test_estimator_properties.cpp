@@ -70,10 +70,8 @@ TEST_P(EstimatorProperties, ABlankFrameIsAFailureNotAnException) {
 
 TEST_P(EstimatorProperties, UnrelatedNoiseFramesAreNotOk) {
   // Independent pure noise in every frame: no warp relates them, so no estimate may be ok
-  // (issue 18: an exact fit of the model's minimal sample, rms 1e-14, was reported ok).
-  if (GetParam() == EstimatorKind::FourierMellin) {
-    GTEST_SKIP() << "Fourier-Mellin has no correspondences to check; its self-checks are issue 15's";
-  }
+  // (issue 18: an exact fit of the model's minimal sample, rms 1e-14, was reported ok;
+  // Fourier-Mellin's peaks reached min_peak by chance: now they must stand out of the noise).
   cv::RNG rng(18);
   auto noise = [&rng](int index) {
     cv::Mat m(120, 160, CV_8UC1);

@@ -298,7 +298,8 @@ TEST(FourierMellin, UniformFrameIsNotOk) {
 }
 
 TEST(FourierMellin, UnrelatedFramesHaveWeakPeak) {
-  // Independent noise images share nothing: the peak must be weak and the estimate refused.
+  // Independent noise images share nothing: the estimate must be refused. (Their peak mass
+  // can exceed min_peak, 0.07 here: the refusal comes from the peaks' significance.)
   cv::RNG rng(11);
   Frame a, b;
   a.gray.create(240, 320, CV_8U);
@@ -308,8 +309,43 @@ TEST(FourierMellin, UnrelatedFramesHaveWeakPeak) {
   FourierMellinEstimator fm{FourierMellinConfig{}};
   const EgoMotion em = fm.estimate(a, b);
   EXPECT_FALSE(em.ok);
-  EXPECT_LT(em.confidence, 0.05);
   EXPECT_NE(em.message.find("peak"), std::string::npos) << em.message;
+}
+
+TEST(FourierMellin, UnrelatedNoiseIsNotOkAtAnySize) {
+  // Issue 18: on 160x120 noise the peak mass reached min_peak by chance and most pairs were
+  // ok. The significance test (peaks above the surface's noise floor) holds at every working
+  // size: full resolution, the half-resolution translation stage, the downscaled copy.
+  cv::RNG rng(18);
+  for (const cv::Size size : {cv::Size(64, 48), cv::Size(160, 120), cv::Size(320, 240), cv::Size(640, 480)}) {
+    FourierMellinEstimator fm{FourierMellinConfig{}};
+    Frame a, b;
+    a.gray.create(size, CV_8U);
+    rng.fill(a.gray, cv::RNG::UNIFORM, 0, 256);
+    for (int i = 0; i < 6; ++i) {
+      b.gray.create(size, CV_8U);
+      rng.fill(b.gray, cv::RNG::UNIFORM, 0, 256);
+      const EgoMotion em = fm.estimate(a, b);
+      EXPECT_FALSE(em.ok) << size << " pair " << i << ": confidence " << em.confidence;
+      std::swap(a, b);
+    }
+  }
+}
+
+TEST(FourierMellin, PeakSignificanceSeparatesShiftsFromNoise) {
+  cv::RNG rng(5);
+  cv::Mat a(120, 160, CV_32F), noise(120, 160, CV_32F);
+  rng.fill(a, cv::RNG::UNIFORM, 0, 255);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
+  cv::Mat shifted;
+  const cv::Matx23d t(1, 0, 3.4, 0, 1, -2.2);
+  cv::warpAffine(a, shifted, t, a.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT101);
+  PhaseCorrelator pc(a.size());
+  const PhasePeak match = pc.correlate_images(a, shifted);
+  const PhasePeak chance = pc.correlate_images(a, noise);
+  // Gaussian noise over 19200 values rarely exceeds sqrt(2 ln 19200) = 4.4 deviations.
+  EXPECT_LT(chance.significance, 6.0);
+  EXPECT_GT(match.significance, 20.0);
 }
 
 TEST(FourierMellin, PhaseCorrelatorFindsIntegerAndSubpixelShifts) {

@@ -168,6 +168,8 @@ void describe(Keys& k, RansacConfig& c) {
 struct FourierMellinConfig {
   static constexpr std::string_view key_path = "ego.fourier_mellin";
   double min_peak = 0.05;  ///< Phase-correlation response below this: ok = false.
+  /// Unrelated frames reach min_peak by chance; their peaks stay near the noise floor.
+  double min_significance = 5.0;  ///< Peak height in noise standard deviations below this: ok = false.
   int log_polar_size = 256;  ///< Side of the log-polar image.
   double high_pass = 1.0;  ///< Exponent of the Reddy-Chatterji emphasis; 0 = off.
   /// See fourier_mellin.cpp for why 0.5 (between phase and plain cross-correlation).
@@ -185,6 +187,10 @@ struct FourierMellinConfig {
 template <class Keys>
 void describe(Keys& k, FourierMellinConfig& c) {
   k(c.min_peak, "min_peak", "Phase-correlation response below this: the ego-motion is not ok.", share());
+  k(c.min_significance, "min_significance",
+    "Both stages' peaks must rise this many standard deviations above their correlation surface's mean (unrelated "
+    "noise frames: rotation-scale 3-4.1; real pairs 6.3 and more); 0 = off.",
+    non_negative());
   k(c.log_polar_size, "log_polar_size", "Side of the log-polar image, pixels.", in(32, 2048));
   k(c.high_pass, "high_pass",
     "Exponent of the Reddy-Chatterji high-pass emphasis (1 - X)(2 - X) on the Fourier magnitudes; 0 = off.",

@@ -24,6 +24,10 @@ namespace egotrack {
 struct PhasePeak {
   cv::Point2d shift;      ///< Sub-pixel shift, pixels, in [-size/2, size/2).
   double response = 0.0;  ///< Correlation mass in the 3x3 around the peak, in [0, 1].
+  /// Peak height above the surface's mean in units of its standard deviation: how far the
+  /// peak stands out of the noise floor. The surface of two unrelated images is close to
+  /// Gaussian noise, whose largest of N values lies near sqrt(2 ln N) (4.4 at 160x120).
+  double significance = 0.0;
 };
 
 /// Phase correlation of images of one fixed size on buffers allocated once.
