@@ -1,10 +1,21 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Sanitizer build: leaks inside third-party libraries are suppressed (tests/lsan.supp).
+# Sanitizer builds: leaks inside third-party libraries are suppressed (tests/lsan.supp); races
+# reported inside the uninstrumented third-party libraries too (tests/tsan.supp). ThreadSanitizer
+# runs the code 5-15 times slower, so its per-test timeout is longer.
 set(EGOTRACK_TEST_ENV "EGOTRACK_TEST=1")  # a harmless value: an empty one would unpair PROPERTIES
+set(EGOTRACK_TEST_TIMEOUT 240)
+set(EGOTRACK_CONSUMER_SANITIZE "")
 if(EGOTRACK_SANITIZE)
   set(EGOTRACK_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  set(EGOTRACK_CONSUMER_SANITIZE "address,undefined")
+endif()
+if(EGOTRACK_TSAN)
+  set(EGOTRACK_TEST_ENV
+      "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1 suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
+  set(EGOTRACK_TEST_TIMEOUT 1200)
+  set(EGOTRACK_CONSUMER_SANITIZE "thread")
 endif()
 
 # Every tests/<stage>/test_<part>.cpp becomes its own executable, so stages can be worked on
@@ -28,7 +39,7 @@ foreach(src ${EGOTRACK_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE egotrack_appcore)
   endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT 240 ENVIRONMENT "${EGOTRACK_TEST_ENV}")
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES TIMEOUT ${EGOTRACK_TEST_TIMEOUT} ENVIRONMENT "${EGOTRACK_TEST_ENV}")
 endforeach()
 
 # The installed tree must be usable by a consumer project through find_package.
@@ -39,6 +50,6 @@ add_test(NAME install_consumer
     -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-check
     -DCONFIG=$<CONFIG>
     -DSAMPLE_DIR=${PROJECT_SOURCE_DIR}/data/sample
-    -DSANITIZE=${EGOTRACK_SANITIZE}
+    -DSANITIZE=${EGOTRACK_CONSUMER_SANITIZE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 300 ENVIRONMENT "${EGOTRACK_TEST_ENV}")

@@ -12,10 +12,11 @@ function(run)
   endif()
 endfunction()
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --config ${CONFIG})
-# A sanitized library (EGOTRACK_SANITIZE) needs its consumer built with the same runtime.
+# A sanitized library (EGOTRACK_SANITIZE, EGOTRACK_TSAN) needs its consumer built with the same
+# runtime: SANITIZE is the -fsanitize= list, empty for none.
 set(flags "")
 if(SANITIZE)
-  set(flags -DCMAKE_CXX_FLAGS=-fsanitize=address,undefined -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+  set(flags -DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE} -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE})
 endif()
 run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=${CONFIG} ${flags})
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/build --config ${CONFIG})
