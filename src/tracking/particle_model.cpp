@@ -12,6 +12,7 @@ PositionVelocityModel::PositionVelocityModel(const ParticleFilterConfig& c)
       damping_(static_cast<float>(c.velocity_damping)),
       window_(std::max(1, c.window)),
       half_(std::max(1, c.window) / 2),
+      full_area_(static_cast<long long>(window_) * window_),
       floor_(c.likelihood_floor),
       power_(c.likelihood_power),
       inv_area_(1.0 / (static_cast<double>(std::max(1, c.window)) * std::max(1, c.window))),

@@ -276,7 +276,9 @@ TEST(Reliability, AHugeFrameRangeIsClippedToTheData) {
   write_file(dir / "gt.txt", "1,1,10,10,20,20,1,1,1\n2,1,12,10,20,20,1,1,1\n");
   write_file(dir / "tracks.txt", "1,1,10,10,20,20,1,-1,-1,-1\n");
   // 2 GB of frame numbers and std::bad_alloc before; now the range ends at the last frame.
-  const auto r = capture("bash -c 'ulimit -v 4000000; " + cli() + " eval --gt " + (dir / "gt.txt").string() +
+  // The limit makes the old allocation fail; the sanitizers' runtimes cannot start under it.
+  const std::string limit = test::kSanitized ? "" : "ulimit -v 4000000; ";
+  const auto r = capture("bash -c '" + limit + cli() + " eval --gt " + (dir / "gt.txt").string() +
                          " --tracks " + (dir / "tracks.txt").string() + " --frames 1-1999999999'");
   EXPECT_EQ(r.status, 0) << r.text;
   EXPECT_NE(r.text.find("2 frames scored"), std::string::npos) << r.text;

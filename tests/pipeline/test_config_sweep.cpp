@@ -28,22 +28,13 @@
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
 #include "egotrack/tracker.hpp"
+#include "test_support.hpp"
 #include "egotrack/video/render.hpp"
 
 namespace egotrack {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
+using test::kSanitized;
 
 // A run that takes longer than this on 96x72 frames is a runaway (the defaults take ~0.05 s).
 constexpr unsigned kSecondsPerRun = kSanitized ? 120 : 20;

@@ -12,6 +12,20 @@
 
 namespace egotrack::test {
 
+/// True in the sanitizer builds (ASan/UBSan, TSan): their runtimes reserve terabytes of
+/// address space, so `ulimit -v` stops them at start, and they run several times slower.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 inline std::filesystem::path source_dir() { return EGOTRACK_SOURCE_DIR; }
 inline std::filesystem::path binary_dir() { return EGOTRACK_BINARY_DIR; }
 /// The bundled sample shipped in data/.

@@ -85,7 +85,7 @@ class PositionVelocityModel {
       const auto* bottom = ev.integral.ptr<double>(y1);
       const double sum = bottom[x1] - bottom[x0] - top[x1] + top[x0];
       const int area = (x1 - x0) * (y1 - y0);
-      mean = area == window_ * window_ ? sum * inv_area_ : sum / static_cast<double>(area);
+      mean = area == full_area_ ? sum * inv_area_ : sum / static_cast<double>(area);
     }
     const double v = mean + floor_;
     if (power_ == 2.0) return static_cast<float>(v * v);
@@ -95,7 +95,11 @@ class PositionVelocityModel {
 
   [[nodiscard]] std::uint64_t bin(const State& s) const {
     auto cell = [](float v, float inv) {
-      const float q = v * inv;
+      // Clamped (NaN to the low end) so the cast is defined for any accepted bin size and any
+      // noise: a particle 32768 cells away shares its bin with farther ones, which the 16-bit
+      // key does anyway.
+      float q = v * inv;
+      q = q > -32768.0f ? (q < 32767.0f ? q : 32767.0f) : -32768.0f;
       auto i = static_cast<std::int32_t>(q);
       i -= static_cast<std::int32_t>(q < static_cast<float>(i));  // floor without a libm call
       return static_cast<std::uint64_t>(static_cast<std::uint16_t>(i + 32768));
@@ -118,6 +122,7 @@ class PositionVelocityModel {
  private:
   float position_noise_, velocity_noise_, damping_, spawn_velocity_;
   int window_, half_;
+  long long full_area_;  ///< window_^2 in 64 bits: the window may exceed any frame.
   double floor_, power_, inv_area_;
   float inv_bin_, inv_bin_v_;
 };

@@ -61,7 +61,7 @@ void describe(Keys& k, RenderConfig& c) {
   k(c.upscale_below, "upscale_below", "Automatic scale: frames narrower than this are doubled.", non_negative());
   k(c.downscale_above, "downscale_above", "Automatic scale: wider frames are halved until they fit (0 = never).",
     non_negative());
-  k.rule(c.downscale_above == 0 || c.downscale_above >= 2 * c.upscale_below, "downscale_above",
+  k.rule(c.downscale_above == 0 || c.downscale_above >= 2LL * c.upscale_below, "downscale_above",
          "be 0 or at least twice {upscale_below}");
   k(c.particle_radius, "particle_radius", "Particle dot radius, output pixels (0 = one pixel).", in(0, 16));
   k(c.max_particles, "max_particles", "Draw at most this many particles (an even subsample beyond).", non_negative());
