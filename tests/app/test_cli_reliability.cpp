@@ -307,7 +307,10 @@ TEST(Reliability, AnUnplayableVideoGivesOneLineNamingIt) {
   for (char& c : noise) c = static_cast<char>(rng.uniform(0, 256));
   write_file(dir / "noise.avi", noise);
   for (const char* name : {"text.mp4", "noise.avi"}) {
-    const auto r = capture(cli() + " track " + (dir / name).string() + " -o " + (dir / "out").string() + " --quiet");
+    // OpenCV's backend probe leaks from a module it unloads again, which no LeakSanitizer
+    // suppression can name (tests/lsan.supp); the variable means nothing outside the ASan build.
+    const auto r = capture("ASAN_OPTIONS=detect_leaks=0 " + cli() + " track " + (dir / name).string() + " -o " +
+                           (dir / "out").string() + " --quiet");
     EXPECT_EQ(r.status, 1) << r.text;
     EXPECT_EQ(r.text, "egotrack: error: " + (dir / name).string() + ": cannot open video (not a video, or no decoder for it)\n");
   }

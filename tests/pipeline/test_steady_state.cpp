@@ -55,7 +55,7 @@ long allocations_of(F&& f) {
   return g_allocations.load();
 }
 
-long minor_faults() {
+[[maybe_unused]] long minor_faults() {  // unused in the ASan build (the test skips)
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_minflt;
