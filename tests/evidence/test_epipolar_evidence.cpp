@@ -11,8 +11,10 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/epipolar_evidence.hpp"
+#include "registration_images.hpp"
 
 using namespace egotrack;
+using egotrack::test::make_frame;
 
 namespace {
 
@@ -35,14 +37,6 @@ cv::Mat shifted(const cv::Mat& t, double dx, double dy) {
   return out;
 }
 
-Frame frame(const cv::Mat& gray, int index) {
-  Frame f;
-  f.index = index;
-  f.gray = gray.clone();
-  cv::cvtColor(f.gray, f.color, cv::COLOR_GRAY2BGR);
-  return f;
-}
-
 /// prev = the texture; cur = it shifted 2 px right, with each patch shifted by its own motion.
 std::pair<Frame, Frame> pair_of_frames() {
   const cv::Mat t = texture();
@@ -50,7 +44,7 @@ std::pair<Frame, Frame> pair_of_frames() {
   shifted(t, 2, 3)(kAcross).copyTo(cur(kAcross));      // 3 px off the epipolar line
   shifted(t, -3, 0)(kBackward).copyTo(cur(kBackward)); // along it, the wrong way (negative depth)
   shifted(t, 5, 0)(kWithin).copyTo(cur(kWithin));      // along it, as a static point at 3 m
-  return {frame(t, 0), frame(cur, 1)};
+  return {make_frame(t, 0), make_frame(cur, 1)};
 }
 
 EgoMotion lateral_motion(bool calibrated, bool pure_rotation = false) {
@@ -139,6 +133,6 @@ TEST(EpipolarEvidence, NoEgoMotionIsUntrustedAndDifferentSizesThrow) {
   const MotionEvidence& ev = model.compute(prev, cur, none);
   EXPECT_FALSE(ev.trusted);
   EXPECT_EQ(ev.diff.size(), kSize);
-  Frame small = frame(cv::Mat(120, 160, CV_8U, cv::Scalar(0)), 2);
+  Frame small = make_frame(cv::Mat(120, 160, CV_8U, cv::Scalar(0)), 2);
   EXPECT_THROW((void)model.compute(cur, small, none), InputError);
 }

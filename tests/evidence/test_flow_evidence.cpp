@@ -8,21 +8,15 @@
 #include "egotrack/evidence/compensation.hpp"
 #include "egotrack/evidence/flow_evidence.hpp"
 #include "evidence_fixture.hpp"
+#include "registration_images.hpp"
 
 using namespace egotrack;
 using egotrack::test::filled_share;
+using egotrack::test::make_frame;
 using egotrack::test::shift;
 using egotrack::test::smooth_texture;
 
 namespace {
-
-Frame frame_of(const cv::Mat& gray, int index) {
-  Frame f;
-  f.index = index;
-  f.gray = gray.clone();
-  cv::cvtColor(f.gray, f.color, cv::COLOR_GRAY2BGR);
-  return f;
-}
 
 // A scene panned by (2, 1) px with a large, weakly textured body moving 3 px to the right on
 // top of it: the body's interior looks almost the same from one frame to the next.
@@ -42,8 +36,8 @@ Scene scene() {
   };
   Scene s;
   // The camera moves by (-2, -1) in the world, so the background moves by (+2, +1) in the image.
-  s.prev = frame_of(render(60, 50, 60, 60), 1);
-  s.cur = frame_of(render(58, 49, 65, 60), 2);  // the body: +5 px in the image, +3 against the scene
+  s.prev = make_frame(render(60, 50, 60, 60), 1);
+  s.cur = make_frame(render(58, 49, 65, 60), 2);  // the body: +5 px in the image, +3 against the scene
   s.body_cur = cv::Rect(65, 60, 90, 60);
   return s;
 }
@@ -93,7 +87,7 @@ TEST(FlowEvidence, UntrustedEgoMotionAndBadInput) {
   EgoMotion failed;
   failed.ok = false;
   EXPECT_FALSE(flow.compute(s.prev, s.cur, failed).trusted);
-  Frame small = frame_of(cv::Mat(90, 120, CV_8U, cv::Scalar(0)), 3);
+  Frame small = make_frame(cv::Mat(90, 120, CV_8U, cv::Scalar(0)), 3);
   EXPECT_THROW(flow.compute(s.cur, small, shift(0, 0)), InputError);
   FlowEvidenceConfig bad;
   bad.scale = 0;
