@@ -20,6 +20,7 @@
 #include "egotrack/io/mot.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
+#include "track_outputs.hpp"
 
 namespace egotrack::cli {
 namespace {
@@ -52,6 +53,14 @@ void run_detect(const DetectOptions& o) {
   if (frames.size() < 2) {
     throw InputError(fmt::format("{}: needs at least two frames, found {}", input.string(), frames.size()));
   }
+
+  // As in track: outputs that clash with each other or with the input fail before the run,
+  // and the folders written to are locked for it.
+  check_output_paths({{"boxes (--boxes)", o.boxes}, {"ego CSV (--ego)", o.ego}}, {}, {{"INPUT", input}});
+  OutputPlan lock_plan;
+  lock_plan.tracks = o.boxes;
+  lock_plan.ego = o.ego;
+  const OutputLock lock(lock_plan);
 
   Detector detector(config);
   MotWriter boxes_out(o.boxes);

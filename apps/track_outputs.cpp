@@ -202,12 +202,8 @@ fs::path resolved(const fs::path& p) {
 
 }  // namespace
 
-void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& inputs) {
-  const std::vector<std::pair<std::string, fs::path>> files{
-      {"ego.csv (--ego)", plan.ego},         {"tracks (--tracks)", plan.tracks},
-      {"JSON lines (--json)", plan.jsonl},   {"video (--video)", plan.video},
-      {"summary.json", plan.summary},        {"stereo boxes (--stereo-boxes)", plan.stereo_boxes},
-      {"stereo motion (--stereo-motion)", plan.stereo_motion}};
+void check_output_paths(const std::vector<NamedOutput>& files, const fs::path& frames_dir,
+                        const std::vector<NamedInput>& inputs) {
   std::vector<std::pair<std::string, fs::path>> seen;
   for (const auto& [what, path] : files) {
     if (path.empty()) continue;
@@ -220,24 +216,41 @@ void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& in
       if (other_path == r) throw ConfigError(fmt::format("{} and {} are both {}", other, what, path.string()));
     }
     for (const auto& in : inputs) {
-      if (!in.path.empty() && resolved(in.path) == r) {
-        throw ConfigError(fmt::format("{} would overwrite the input {} ({})", what, in.what, path.string()));
+      if (in.path.empty()) continue;
+      const fs::path input = resolved(in.path);
+      if (input == r) throw ConfigError(fmt::format("{} would overwrite the input {} ({})", what, in.what, path.string()));
+      // A frame of an input folder (at any depth: MOT keeps them in img1/) is input too.
+      const bool inside = std::mismatch(input.begin(), input.end(), r.begin(), r.end()).first == input.end();
+      if (inside && fs::is_directory(input, ec) && fs::exists(r, ec) &&
+          FrameSequence::has_image_extension(r)) {
+        throw ConfigError(fmt::format("{} would overwrite a frame of the input {} ({})", what, in.what, path.string()));
       }
     }
     seen.emplace_back(what, r);
   }
-  if (!plan.frames_dir.empty()) {
-    const fs::path r = resolved(plan.frames_dir);
+  if (!frames_dir.empty()) {
+    const fs::path r = resolved(frames_dir);
     for (const auto& in : inputs) {
       if (!in.path.empty() && resolved(in.path) == r) {
         throw ConfigError(fmt::format("--frames-dir {} is the input {}: its frames would be overwritten",
-                                      plan.frames_dir.string(), in.what));
+                                      frames_dir.string(), in.what));
       }
     }
     for (const auto& [what, path] : seen) {
-      if (path == r) throw ConfigError(fmt::format("--frames-dir {} is also the {}", plan.frames_dir.string(), what));
+      if (path == r) throw ConfigError(fmt::format("--frames-dir {} is also the {}", frames_dir.string(), what));
     }
   }
+}
+
+void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& inputs) {
+  check_output_paths({{"ego.csv (--ego)", plan.ego},
+                      {"tracks (--tracks)", plan.tracks},
+                      {"JSON lines (--json)", plan.jsonl},
+                      {"video (--video)", plan.video},
+                      {"summary.json", plan.summary},
+                      {"stereo boxes (--stereo-boxes)", plan.stereo_boxes},
+                      {"stereo motion (--stereo-motion)", plan.stereo_motion}},
+                     plan.frames_dir, inputs);
 }
 
 OutputLock::OutputLock(const OutputPlan& plan) {

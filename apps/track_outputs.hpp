@@ -35,6 +35,19 @@ struct NamedInput {
   std::filesystem::path path;
 };
 
+/// An output file and the option that names it ("tracks (--tracks)"), for check_output_paths.
+struct NamedOutput {
+  std::string what;
+  std::filesystem::path path;  ///< Empty: not written, not checked.
+};
+
+/// Refuses, before anything is written, outputs that clash: two on one path, a file output
+/// that is an existing folder, an output that is one of the inputs, or a `frames_dir` (may be
+/// empty) that is an input folder or one of the files. Throws ConfigError naming both. Every
+/// command that writes files calls it (track through check_output_plan, detect directly).
+void check_output_paths(const std::vector<NamedOutput>& files, const std::filesystem::path& frames_dir,
+                        const std::vector<NamedInput>& inputs);
+
 /// Refuses, before anything is written, a plan whose outputs clash: two outputs on one path
 /// (`--ego o/x.txt --tracks o/x.txt`, `--json o/summary.json`), a file output that is an
 /// existing folder, an output that is one of the inputs, or a --frames-dir that is an input

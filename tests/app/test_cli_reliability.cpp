@@ -102,6 +102,15 @@ TEST(Reliability, ClashingOutputPathsAreRefusedBeforeTheRun) {
   fs::create_directories(out / "dir");
   expect_refused(track + "-o " + out.string() + " --tracks " + (out / "dir").string(), "folder");
   EXPECT_FALSE(fs::exists(out / "ego.csv"));
+  // detect checks its two outputs the same way, and refuses to write over an input frame.
+  const std::string detect = "detect " + seq.string() + " --quiet ";
+  expect_refused(detect + "--boxes " + (out / "y.txt").string() + " --ego " + (out / "y.txt").string(), "y.txt");
+  EXPECT_FALSE(fs::exists(out / "y.txt.part"));
+  expect_refused(detect + "--boxes " + (out / "dir").string(), "folder");
+  const std::string frame = read_file(seq / "frame_000001.png");
+  expect_refused(detect + "--boxes " + (seq / "frame_000001.png").string(), "frame of the input");
+  expect_refused(track + "--tracks " + (seq / "frame_000002.png").string(), "frame of the input");
+  EXPECT_EQ(read_file(seq / "frame_000001.png"), frame);
 }
 
 // Reproduction 4: --frames-dir over the input folder would overwrite the frames.
@@ -125,6 +134,10 @@ TEST(Reliability, ASecondRunOnALockedOutputFolderFailsAtOnce) {
   EXPECT_EQ(r.status, 1) << r.text;
   EXPECT_NE(r.text.find("another egotrack run"), std::string::npos) << r.text;
   EXPECT_FALSE(fs::exists(out / "tracks.txt.part")) << "nothing written";
+  const auto detect = capture(cli() + " detect " + seq.string() + " --boxes " + (out / "boxes.txt").string() + " --quiet");
+  EXPECT_EQ(detect.status, 1) << detect.text;
+  EXPECT_NE(detect.text.find("another egotrack run"), std::string::npos) << detect.text;
+  EXPECT_FALSE(fs::exists(out / "boxes.txt.part")) << "nothing written";
   ::close(fd);
   const auto again = capture(cli() + " track " + seq.string() + " -o " + out.string() + " --no-video --quiet");
   EXPECT_EQ(again.status, 0) << again.text;
