@@ -9,6 +9,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/parallel.hpp"
 
 namespace egotrack {
 
@@ -57,7 +58,7 @@ void forward_backward_error(const cv::Mat& forward, const cv::Mat& backward, cv:
   err.create(forward.size(), CV_32F);
   const int rows = forward.rows, cols = forward.cols;
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+  parallel::for_rows(cv::Range(0, rows), [&](const cv::Range& r) {
     for (int y = r.start; y < r.end; ++y) {
       const auto* f = forward.ptr<cv::Vec2f>(y);
       float* e = err.ptr<float>(y);

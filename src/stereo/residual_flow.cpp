@@ -9,6 +9,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/parallel.hpp"
 #include "egotrack/core/warp.hpp"
 
 namespace egotrack {
@@ -67,7 +68,7 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
   const double fb = fx * calib.baseline;
   const cv::Matx33d& R = motion.R_prev_cur;
   const cv::Vec3d& t = motion.t_prev_cur;
-  cv::parallel_for_(cv::Range(0, disparity.rows), [&](const cv::Range& rows) {
+  parallel::for_rows(cv::Range(0, disparity.rows), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
       const float* d = disparity.ptr<float>(y);
       cv::Vec2f* e = ego_flow.ptr<cv::Vec2f>(y);
@@ -144,7 +145,7 @@ struct ResidualFlow::Impl {
     // coherent image there (they stay invalid in the evidence).
     const cv::Matx33d H_prev_cur = fallback.ok ? fallback.warp.H_cur_prev.inv() : cv::Matx33d::eye();
     map.create(prev.size(), CV_32FC2);
-    cv::parallel_for_(cv::Range(0, prev.rows), [&](const cv::Range& rows) {
+    parallel::for_rows(cv::Range(0, prev.rows), [&](const cv::Range& rows) {
       for (int y = rows.start; y < rows.end; ++y) {
         cv::Vec2f* e = ego.ptr<cv::Vec2f>(y);
         const uchar* v = ego_valid.ptr<uchar>(y);
@@ -201,7 +202,7 @@ struct ResidualFlow::Impl {
     const double xmax = size.width - 1 - m, ymax = size.height - 1 - m;
     // The uncompensated panel shows the mixed flow's magnitude, 16 px = 1.
     constexpr double kRawScale = 1.0 / 16.0;
-    cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    parallel::for_rows(cv::Range(0, size.height), [&](const cv::Range& rows) {
       for (int y = rows.start; y < rows.end; ++y) {
         const cv::Vec2f* mf = mixed.ptr<cv::Vec2f>(y);
         const cv::Vec2f* ef = ego.ptr<cv::Vec2f>(y);

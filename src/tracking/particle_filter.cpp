@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 namespace egotrack {
 
@@ -132,7 +131,7 @@ void EvidenceSampler::draw(std::size_t count, Rng& rng, std::vector<cv::Point2f>
   out.resize(base + count);
   cv::Point2f* dst = out.data() + base;
   const Rng start = rng;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+  parallel::for_range(tbb::blocked_range<std::size_t>(0, count, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
     Rng local = start;
     local.discard(2 * r.begin());
     walk_comb(r.begin(), r.end(), local, [&](std::size_t j, cv::Point2f p) { dst[j] = p; });

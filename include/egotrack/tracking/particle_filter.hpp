@@ -27,12 +27,11 @@
 
 #include <opencv2/core.hpp>
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 #include <tbb/partitioner.h>
 
 #include "egotrack/tracking/config.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/parallel.hpp"
 #include "egotrack/core/types.hpp"
 
 namespace egotrack {
@@ -549,7 +548,7 @@ class AdaptiveParticleFilter {
     // parallel pass starts (measured 366 -> 325 us per 20k-particle step on two threads).
     bool built = false;
     if (config_.inject_evidence > 0.0) {
-      tbb::parallel_invoke(count, [&] { built = sampler_.build(ev); });
+      parallel::invoke(count, [&] { built = sampler_.build(ev); });
     } else {
       count();
     }
@@ -583,7 +582,7 @@ class AdaptiveParticleFilter {
     std::uint64_t* keys = bin_keys_.data();
     const Model& model = model_;
     const std::uint64_t seed = config_.seed, gen = generation_;
-    tbb::parallel_for(
+    parallel::for_range(
         tbb::blocked_range<std::size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<std::size_t>& r) {
           for (std::size_t c = r.begin(); c != r.end(); ++c) {
