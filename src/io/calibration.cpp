@@ -28,6 +28,24 @@ void write_storage(const std::filesystem::path& path, std::string_view what, Bod
   if (ec) throw InputError(fmt::format("{}: cannot write {}: {}", path.string(), what, ec.message()));
 }
 
+// The matrix under `key`, its declared size checked before OpenCV allocates it: a file that
+// declared a 3 x 10^9 matrix made FileStorage ask for 48 GB (found by fuzz_sensors).
+cv::Mat read_3x3(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.isMap()) {
+    const cv::FileNode rows = node["rows"], cols = node["cols"];
+    if (!rows.isInt() || !cols.isInt()) {
+      throw InputError(fmt::format("{}: key '{}' does not give its rows and cols as numbers", file, key));
+    }
+    if (static_cast<int>(rows) != 3 || static_cast<int>(cols) != 3) {
+      throw InputError(fmt::format("{}: key '{}' is a {}x{} matrix, expected 3x3", file, key, static_cast<int>(rows),
+                                   static_cast<int>(cols)));
+    }
+  }
+  cv::Mat m;
+  node >> m;
+  return m;
+}
+
 }  // namespace
 
 cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_size) {
@@ -43,7 +61,7 @@ cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_s
     if (node.empty()) {
       throw InputError(fmt::format("{}: no key 'K' (or 'camera_matrix') in the intrinsics file", path.string()));
     }
-    node >> K;
+    K = read_3x3(node, path.string(), fs["K"].empty() ? "camera_matrix" : "K");
     if (image_size != nullptr) {
       int w = 0, h = 0;
       if (fs["width"].isInt()) fs["width"] >> w;
@@ -91,8 +109,7 @@ StereoCalib read_stereo_calib(const std::filesystem::path& path) {
     if (!fs.isOpened()) throw InputError(fmt::format("{}: the stereo calibration does not parse", name));
     const cv::FileNode k = fs["K"];
     if (k.empty()) throw InputError(fmt::format("{}: no key 'K' in the stereo calibration", name));
-    cv::Mat K;
-    k >> K;
+    cv::Mat K = read_3x3(k, name, "K");
     if (K.rows != 3 || K.cols != 3) throw InputError(fmt::format("{}: 'K' must be a 3x3 matrix", name));
     K.convertTo(K, CV_64F);
     calib.K = cv::Matx33d(K);

@@ -200,6 +200,14 @@ TEST(Imu, IntrinsicsRoundTripAndErrors) {
   }
   expect_input_error([&] { (void)read_intrinsics(shape); }, {shape.string(), "2x2", "expected 3x3"});
 
+  // A declared size far beyond 3x3 is refused before OpenCV allocates it (fuzz_sensors found
+  // a file that asked for 48 GB).
+  const auto huge = dir / "huge.yaml";
+  write_file(huge, "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   cols: 1000000000\n   dt: d\n"
+                   "   data: [ 500., 0., 319.5, 0., 500., 239.5, 0., 0., 1. ]\n");
+  expect_input_error([&] { (void)read_intrinsics(huge); }, {huge.string(), "3x1000000000", "expected 3x3"});
+  expect_input_error([&] { (void)read_stereo_calib(huge); }, {huge.string(), "3x1000000000", "expected 3x3"});
+
   const auto notk = dir / "notk.yaml";
   {
     cv::FileStorage fs(notk.string(), cv::FileStorage::WRITE);
