@@ -80,6 +80,12 @@ cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_s
     }
     throw InputError(fmt::format("{}: the intrinsics file does not parse (expected OpenCV YAML, XML or JSON): {}",
                                  path.string(), e.err));
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // FileStorage's parser also lets std::length_error out on some malformed files (found by
+    // fuzz_sensors).
+    throw InputError(fmt::format("{}: the intrinsics file does not parse: {}", path.string(), e.what()));
   }
   if (K.rows != 3 || K.cols != 3 || K.channels() != 1) {
     throw InputError(fmt::format("{}: key 'K' is a {}x{} matrix, expected 3x3", path.string(), K.rows, K.cols));
@@ -125,6 +131,10 @@ StereoCalib read_stereo_calib(const std::filesystem::path& path) {
   } catch (const cv::Exception& e) {
     throw InputError(fmt::format("{}: the stereo calibration does not parse (expected OpenCV YAML, XML or JSON): {}", name,
                                  e.err.empty() ? e.what() : e.err));
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: the stereo calibration does not parse: {}", name, e.what()));
   }
   if (!(calib.K(0, 0) > 0) || !(calib.K(1, 1) > 0)) {
     throw InputError(fmt::format("{}: K must have positive focal lengths, got fx {} fy {}", name, calib.K(0, 0), calib.K(1, 1)));

@@ -208,6 +208,19 @@ TEST(Imu, IntrinsicsRoundTripAndErrors) {
   expect_input_error([&] { (void)read_intrinsics(huge); }, {huge.string(), "3x1000000000", "expected 3x3"});
   expect_input_error([&] { (void)read_stereo_calib(huge); }, {huge.string(), "3x1000000000", "expected 3x3"});
 
+  // A malformed file on which OpenCV's parser throws std::length_error, not cv::Exception
+  // (fuzz_sensors; it ended the program): an InputError like any other parse failure.
+  const auto length = dir / "length.yaml";
+  const char bytes[] =
+      "%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   :olcs 3\n   dt: d\n   data: [ 5.0229938467759688e+01, 0., "
+      "3&1500000000000000e+01, 0.,\n       5.0229938467581770e+01, 2.35000000000000\x00\x08"
+      "e+01, 0., 0N8egotrack10Inpe: 1.2000\xc7"
+      "00000000000e-01\nwcols: 32\nhe\xab"
+      "rat: 48\n";
+  write_file(length, std::string(bytes, sizeof bytes - 1));
+  expect_input_error([&] { (void)read_intrinsics(length); }, {length.string(), "does not parse"});
+  expect_input_error([&] { (void)read_stereo_calib(length); }, {length.string(), "does not parse"});
+
   const auto notk = dir / "notk.yaml";
   {
     cv::FileStorage fs(notk.string(), cv::FileStorage::WRITE);
