@@ -164,6 +164,7 @@ struct Compensator::Impl {
     ev.trusted = ego.ok;
     const Warp warp = ego.ok ? ego.warp : Warp::identity(ego.warp.model);
     imager.warp(blurred_prev, warp, ev.warped_prev, &source_mask);
+    ev.current = blurred_cur;  // a header: blurred_cur is only written again by the next compute
     if (config.margin > 0) {
       cv::erode(source_mask, ev.valid, erode_kernel, {-1, -1}, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
     } else {

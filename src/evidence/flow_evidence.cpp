@@ -41,6 +41,7 @@ struct FlowEvidence::Impl {
     ev.trusted = ego.ok;
     const Warp warp = ego.ok ? ego.warp : Warp::identity(ego.warp.model);
     imager.warp(prev.gray, warp, ev.warped_prev, &source_mask);
+    ev.current = cur.gray;
     if (compensation.margin > 0) {
       cv::erode(source_mask, ev.valid, erode_kernel, {-1, -1}, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
     } else {

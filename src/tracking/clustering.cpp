@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
 
@@ -48,6 +49,107 @@ int ParticleClusterer::find_root(int i) {
   return i;
 }
 
+bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const MotionEvidence& ev, cv::Point2d guess,
+                                      cv::Point& shift) {
+  // Enough support pixels to tell shifts apart, few enough to stay cheap (every shift is
+  // tried on every sample).
+  constexpr std::size_t kMinSamples = 16, kMaxSamples = 512;
+  samples_.clear();
+  for (int y = core.y; y < core.y + core.height; ++y) {
+    const float* d = ev.diff.ptr<float>(y);
+    for (int x = core.x; x < core.x + core.width; ++x) {
+      if (d[x] > thr) samples_.emplace_back(x, y);
+    }
+  }
+  if (samples_.size() < kMinSamples) {
+    // Particles on a body's interior, where the difference is dark: judge the core as a whole.
+    samples_.clear();
+    for (int y = core.y; y < core.y + core.height; ++y) {
+      for (int x = core.x; x < core.x + core.width; ++x) samples_.emplace_back(x, y);
+    }
+    if (samples_.size() < kMinSamples) return false;
+  }
+  if (samples_.size() > kMaxSamples) {  // an even subsample, deterministic
+    const std::size_t n = samples_.size();
+    for (std::size_t i = 0; i < kMaxSamples; ++i) samples_[i] = samples_[i * n / kMaxSamples];
+    samples_.resize(kMaxSamples);
+  }
+  auto cost = [&](int dx, int dy) {  // mean residual of the samples under shift (dx, dy)
+    int used = 0;
+    long sum = 0;
+    for (const auto& p : samples_) {
+      const int sx = p.x - dx, sy = p.y - dy;
+      if (sx < 0 || sy < 0 || sx >= frame_.width || sy >= frame_.height || ev.valid.at<std::uint8_t>(sy, sx) == 0) {
+        continue;
+      }
+      sum += std::abs(static_cast<int>(ev.current.at<std::uint8_t>(p.y, p.x)) -
+                      static_cast<int>(ev.warped_prev.at<std::uint8_t>(sy, sx)));
+      ++used;
+    }
+    // Shifts that leave most samples without a source are not judged.
+    return 2 * used >= static_cast<int>(samples_.size()) ? static_cast<double>(sum) / used : HUGE_VAL;
+  };
+  const int r = config_.motion_search;
+  const int gx = static_cast<int>(std::lround(std::clamp(guess.x, -1e4, 1e4)));
+  const int gy = static_cast<int>(std::lround(std::clamp(guess.y, -1e4, 1e4)));
+  double best = HUGE_VAL;
+  for (int dy = gy - r; dy <= gy + r; ++dy) {
+    for (int dx = gx - r; dx <= gx + r; ++dx) {
+      const double c = cost(dx, dy);
+      if (c < best) best = c, shift = {dx, dy};
+    }
+  }
+  const double still = cost(0, 0);
+  // A shift of 0 or 1 px is too close to the scene's to tell pixels apart; residue that no
+  // shift explains (misregistration, parallax, noise) is not a moving body.
+  if (std::max(std::abs(shift.x), std::abs(shift.y)) < 2) return false;
+  return best < config_.motion_ratio * still;
+}
+
+void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
+  // Labels are made per tile on first use, so the cost follows the region grown, not the frame.
+  const int tx = tile % tiles_x_, ty = tile / tiles_x_;
+  const cv::Rect frame(0, 0, frame_.width, frame_.height);
+  const cv::Rect t = cv::Rect(tx * kTile, ty * kTile, kTile, kTile) & frame;
+  moving_(t).setTo(0);
+  // Pixels x whose source x - shift lies in the frame, and the apron the 5x5 patches read.
+  const cv::Rect domain = frame & (frame + shift_);
+  const cv::Rect r = t & domain;
+  if (r.area() == 0) return;
+  constexpr int kHalf = 2;  // 5x5 patches
+  const cv::Rect e = cv::Rect(r.x - kHalf, r.y - kHalf, r.width + 2 * kHalf, r.height + 2 * kHalf) & domain;
+  cv::Mat still = residual_still_(e), moved = residual_shift_(e), s0 = sum_still_(e), s1 = sum_shift_(e);
+  cv::absdiff(ev.current(e), ev.warped_prev(e), still);
+  cv::absdiff(ev.current(e), ev.warped_prev(e - shift_), moved);
+  // Sums of at most 25 * 255 (16 bits); isolated from the buffers' stale rest.
+  cv::boxFilter(still, s0, CV_16U, {2 * kHalf + 1, 2 * kHalf + 1}, {-1, -1}, false,
+                cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+  cv::boxFilter(moved, s1, CV_16U, {2 * kHalf + 1, 2 * kHalf + 1}, {-1, -1}, false,
+                cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+  const auto ratio = static_cast<float>(config_.motion_ratio);
+  const auto contrast = static_cast<float>(config_.motion_contrast * (2 * kHalf + 1) * (2 * kHalf + 1));
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    const auto* a = sum_still_.ptr<std::uint16_t>(y);
+    const auto* b = sum_shift_.ptr<std::uint16_t>(y);
+    const auto* v0 = ev.valid.ptr<std::uint8_t>(y);
+    const auto* v1 = ev.valid.ptr<std::uint8_t>(y - shift_.y) - shift_.x;
+    auto* m = moving_.ptr<std::uint8_t>(y);
+    for (int x = r.x; x < r.x + r.width; ++x) {
+      const float still_sum = a[x], shift_sum = b[x];
+      m[x] = still_sum > contrast && shift_sum < ratio * still_sum && v0[x] != 0 && v1[x] != 0 ? 255 : 0;
+    }
+  }
+}
+
+bool ParticleClusterer::moving_at(int x, int y, const MotionEvidence& ev) {
+  const int tile = (y / kTile) * tiles_x_ + x / kTile;
+  if (tile_stamp_[static_cast<std::size_t>(tile)] != label_stamp_) {
+    label_tile(tile, ev);
+    tile_stamp_[static_cast<std::size_t>(tile)] = label_stamp_;
+  }
+  return moving_.at<std::uint8_t>(y, x) != 0;
+}
+
 void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEvidence& ev) {
   const cv::Rect frame(0, 0, frame_.width, frame_.height);
   // Search window: the core enlarged by twice its size (at least 32 px) on each side, so the
@@ -67,9 +169,44 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   auto& self = accum_[static_cast<std::size_t>(index)];
   pixels_.clear();
 
+  const bool motion = config_.motion_region && !ev.current.empty() && ev.current.size() == frame_ &&
+                      ev.current.type() == CV_8U && ev.warped_prev.size() == frame_ && ev.warped_prev.type() == CV_8U &&
+                      ev.valid.size() == frame_ && ev.valid.type() == CV_8U;
+  if (motion) {
+    self.moving = measure_shift(core, thr, ev, {self.wvx / self.w, self.wvy / self.w}, self.shift);
+    if (self.moving) {
+      if (moving_.size() != frame_) {
+        for (cv::Mat* m : {&residual_still_, &residual_shift_, &moving_}) m->create(frame_, CV_8U);
+        sum_still_.create(frame_, CV_16U);
+        sum_shift_.create(frame_, CV_16U);
+        tiles_x_ = (frame_.width + kTile - 1) / kTile;
+        tile_stamp_.assign(static_cast<std::size_t>(tiles_x_) * ((frame_.height + kTile - 1) / kTile), 0);
+        label_stamp_ = 0;
+      }
+      if (++label_stamp_ == INT_MAX) {
+        std::fill(tile_stamp_.begin(), tile_stamp_.end(), 0);
+        label_stamp_ = 1;
+      }
+      shift_ = self.shift;
+    }
+  }
+  // Difference support counts inside the search window only (residue next to an object must
+  // not pull its box away); pixels that move with the cluster count anywhere, each of them
+  // being evidence of the body itself.
+  const bool moving = self.moving;
+  auto support = [&](const float* d, int x, int y) {
+    return (window.contains({x, y}) && d[x] > thr) || (moving && moving_at(x, y, ev));
+  };
+
   auto meet = [&](int owner) {  // touching another cluster's support: the same object
     const int a = find_root(index), b = find_root(owner - stamp_ - 1);
     if (a == b) return;
+    // Two clusters that each measured their own shift are one body only if it is the same.
+    const auto& other = accum_[static_cast<std::size_t>(owner - stamp_ - 1)];
+    if (self.moving && other.moving &&
+        std::max(std::abs(self.shift.x - other.shift.x), std::abs(self.shift.y - other.shift.y)) > 1) {
+      return;
+    }
     const bool a_heavier = accum_[static_cast<std::size_t>(a)].w >= accum_[static_cast<std::size_t>(b)].w;
     accum_[static_cast<std::size_t>(a_heavier ? b : a)].root = a_heavier ? a : b;
   };
@@ -80,7 +217,7 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   for (int y = core.y; y < core.y + core.height; ++y) {
     const float* d = ev.diff.ptr<float>(y);
     for (int x = core.x; x < core.x + core.width; ++x) {
-      if (!(d[x] > thr)) continue;
+      if (!support(d, x, y)) continue;
       const int p = y * W + x;
       const int o = owner_[static_cast<std::size_t>(p)];
       if (o == mine) continue;
@@ -95,12 +232,13 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
         stack_.pop_back();
         const int qx = q % W, qy = q / W;
         pixels_.emplace_back(qx, qy);
-        const int ya = std::max(qy - kReach, window.y), yb = std::min(qy + kReach, window.y + window.height - 1);
-        const int xa = std::max(qx - kReach, window.x), xb = std::min(qx + kReach, window.x + window.width - 1);
+        const cv::Rect& reach = moving ? frame : window;
+        const int ya = std::max(qy - kReach, reach.y), yb = std::min(qy + kReach, reach.y + reach.height - 1);
+        const int xa = std::max(qx - kReach, reach.x), xb = std::min(qx + kReach, reach.x + reach.width - 1);
         for (int ny = ya; ny <= yb; ++ny) {
           const float* row = ev.diff.ptr<float>(ny);
           for (int nx = xa; nx <= xb; ++nx) {
-            if (!(row[nx] > thr)) continue;
+            if (!support(row, nx, ny)) continue;
             const int r = ny * W + nx;
             const int ro = owner_[static_cast<std::size_t>(r)];
             if (ro == mine) continue;

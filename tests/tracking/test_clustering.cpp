@@ -4,6 +4,7 @@
 
 #include "egotrack/tracking/clustering.hpp"
 #include "egotrack/core/error.hpp"
+#include "evidence_fixture.hpp"
 
 using namespace egotrack;
 
@@ -255,6 +256,97 @@ TEST(Clustering, BoxesReachTheFrameEdgeAcrossTheUnseenBand) {
   for (const auto& c : cluster_particles(ps, ev, ClusterConfig{})) {
     if (c.mean.x < 80) {
       EXPECT_NEAR(c.box.x, 7.5, 1e-9);
+    }
+  }
+}
+
+// Bodies that move as one piece (motion_region): a weakly textured body on a strongly textured,
+// still scene (the ego-motion already removed). The difference lights only the bands its edges
+// sweep; the pixels between them move with the body's own shift.
+namespace {
+
+struct Body {
+  cv::Rect prev;     // where it was in the previous frame
+  cv::Point shift;   // its own motion to the current frame
+};
+
+MotionEvidence moving_scene(const std::vector<Body>& bodies, unsigned seed) {
+  const cv::Mat scene = egotrack::test::smooth_texture(kSize, seed, 1.5, 20, 230);
+  cv::Mat prev = scene.clone(), cur = scene.clone();
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const cv::Mat skin = egotrack::test::smooth_texture(bodies[i].prev.size(), seed + 1 + static_cast<unsigned>(i), 3.0,
+                                                       125, 150);
+    skin.copyTo(prev(bodies[i].prev));
+    skin.copyTo(cur(bodies[i].prev + bodies[i].shift));
+  }
+  cv::Mat d;
+  cv::absdiff(cur, prev, d);
+  d.convertTo(d, CV_32F, 1.0 / 255);
+  cv::threshold(d, d, 0.04, 0, cv::THRESH_TOZERO);  // the compensation's noise floor
+  MotionEvidence ev = make_evidence(d);
+  ev.current = cur;
+  ev.warped_prev = prev;
+  return ev;
+}
+
+double covered(const cv::Rect2d& box, const cv::Rect& body) { return (box & cv::Rect2d(body)).area() / body.area(); }
+
+}  // namespace
+
+TEST(Clustering, BoxOfABodyMovingAsOnePieceCoversItWhereTheParticlesSitOnOneEdge) {
+  const Body body{{100, 100, 90, 40}, {4, 0}};
+  const auto ev = moving_scene({body}, 41);
+  const cv::Rect now = body.prev + body.shift;
+  cv::RNG rng(43);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 300, {now.x + now.width - 2.0, now.y + 20.0}, 2.5, {4, 0}, 1.0f / 300);  // the leading edge
+  ClusterConfig cfg;
+  const auto grown = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(grown.size(), 1U);
+  EXPECT_GE(covered(grown[0].box, now), 0.8);
+  EXPECT_LE(grown[0].box.area(), 1.25 * now.area()) << "the still scene around it stays out";
+  cfg.motion_region = false;  // the difference's support alone: the swept band at the edge
+  const auto edge = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(edge.size(), 1U);
+  EXPECT_LT(covered(edge[0].box, now), 0.5);
+}
+
+TEST(Clustering, TwoClustersOnOneBodyMovingAsOnePieceMerge) {
+  const Body body{{60, 90, 160, 50}, {-5, 2}};
+  const auto ev = moving_scene({body}, 47);
+  const cv::Rect now = body.prev + body.shift;
+  cv::RNG rng(53);
+  std::vector<Particle> ps;  // one cloud on each end, 150 px apart
+  add_group(ps, rng, 200, {now.x + 3.0, now.y + 25.0}, 2.5, {-4, 1}, 1.0f / 400);
+  add_group(ps, rng, 200, {now.x + now.width - 4.0, now.y + 25.0}, 2.5, {-5, 3}, 1.0f / 400);
+  ClusterConfig cfg;
+  const auto merged = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(merged.size(), 1U);
+  EXPECT_EQ(merged[0].num_particles, 400);
+  EXPECT_GE(covered(merged[0].box, now), 0.9);
+  cfg.motion_region = false;
+  EXPECT_EQ(cluster_particles(ps, ev, cfg).size(), 2U) << "the two edges' supports alone do not meet";
+}
+
+TEST(Clustering, NearbySeparateBodiesDoNotMerge) {
+  cv::RNG rng(59);
+  ClusterConfig cfg;
+  // The same own motion with 12 px of still scene between them; then opposite motions, 1 px
+  // apart (their swept bands are within the flood's reach: the difference alone joins them).
+  for (const auto& [a, b] : {std::pair{Body{{60, 100, 70, 40}, {4, 0}}, Body{{142, 100, 70, 40}, {4, 0}}},
+                             std::pair{Body{{60, 100, 70, 40}, {4, 0}}, Body{{139, 100, 70, 40}, {-4, 0}}}}) {
+    const auto ev = moving_scene({a, b}, 61);
+    const cv::Rect na = a.prev + a.shift, nb = b.prev + b.shift;
+    std::vector<Particle> ps;
+    add_group(ps, rng, 200, {na.x + na.width / 2.0, na.y + 20.0}, 6.0, cv::Point2f(a.shift), 1.0f / 400);
+    add_group(ps, rng, 200, {nb.x + nb.width / 2.0, nb.y + 20.0}, 6.0, cv::Point2f(b.shift), 1.0f / 400);
+    const auto clusters = cluster_particles(ps, ev, cfg);
+    ASSERT_EQ(clusters.size(), 2U) << "bodies " << na << " and " << nb;
+    for (const auto& c : clusters) {
+      const cv::Rect& own = c.mean.x < 138 ? na : nb;
+      const cv::Rect& other = c.mean.x < 138 ? nb : na;
+      EXPECT_GE(covered(c.box, own), 0.85) << own;
+      EXPECT_LT(covered(c.box, other), 0.1) << own;
     }
   }
 }

@@ -136,6 +136,9 @@ struct MotionEvidence {
   cv::Mat integral;         ///< Integral image of diff, CV_64F, (rows+1) x (cols+1).
   cv::Mat raw_diff;         ///< |cur - prev| without compensation, CV_32F in [0, 1].
   cv::Mat warped_prev;      ///< prev warped onto cur, CV_8U.
+  /// cur as it was compared with warped_prev (same smoothing), CV_8U; empty when the model
+  /// keeps none. With warped_prev it lets a later stage test which motion explains a pixel.
+  cv::Mat current;
   /// The evidence model that made it (EvidenceModel::name()), with how it made it when it has
   /// several ways (the epipolar evidence's fallbacks, auto's choice).
   std::string model = "difference";

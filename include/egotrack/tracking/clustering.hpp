@@ -26,7 +26,14 @@ namespace egotrack {
 /// faint objects by support_relative) connected (across gaps of one pixel) to support
 /// inside the core box, border rows and columns holding under 15 % of the fullest one's
 /// support trimmed off (thin residue lines),
-/// searched within the core box enlarged by twice its size (at least 32 px) on each side;
+/// searched within the core box enlarged by twice its size (at least 32 px) on each side.
+/// With `motion_region` and an evidence that keeps `current` and `warped_prev`, the cluster's
+/// own shift is measured on its support (the integer shift near its particles' velocity that
+/// best maps warped_prev onto current there, and clearly better than no shift), and the support
+/// also takes the pixels that shift explains at least 1 / motion_ratio times better than the
+/// scene (5x5 means, where the scene's residual exceeds motion_contrast), anywhere in the
+/// frame: the interior of a body moving as one piece, which the difference leaves dark.
+/// Clusters whose measured shifts differ by more than 1 px never merge;
 /// where that support reaches the band along the frame border that the previous frame did
 /// not see (`valid` is 0 there), the box is carried on to the frame edge. Clusters whose
 /// support is the same blob are merged. Boxes larger than `max_box_area` of the frame are
@@ -53,8 +60,18 @@ class ParticleClusterer {
     int n = 0;
     int root = -1;  // cluster this one was merged into (itself when not merged)
     cv::Rect support;  // bounding box of the grown support, empty when none
+    cv::Point shift;   // own shift measured on the support (motion_region), when `moving`
+    bool moving = false;
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
+  /// The cluster's own integer shift: minimises the mean |current(x) - warped_prev(x - d)| over
+  /// its support pixels in `core` within motion_search of `guess`; false when none explains
+  /// the support at least 1 / motion_ratio times better than no shift.
+  bool measure_shift(const cv::Rect& core, float threshold, const MotionEvidence& evidence, cv::Point2d guess,
+                     cv::Point& shift);
+  /// Whether pixel (x, y) moves with shift_ (see the class), labelling its tile on first use.
+  bool moving_at(int x, int y, const MotionEvidence& evidence);
+  void label_tile(int tile, const MotionEvidence& evidence);
   /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
   [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
   int find_root(int i);
@@ -73,6 +90,14 @@ class ParticleClusterer {
   std::vector<Accum> accum_;
   std::vector<int> survivors_;
   std::vector<int> owner_;  // per pixel: stamp_ + cluster index once grown in this call
+  // motion_region buffers, frame-sized, used through the window's ROI.
+  std::vector<cv::Point> samples_;
+  static constexpr int kTile = 32;
+  cv::Mat residual_still_, residual_shift_, sum_still_, sum_shift_, moving_;
+  cv::Point shift_;                // the shift moving_ is labelled for
+  int tiles_x_ = 0;
+  std::vector<int> tile_stamp_;    // per tile: label_stamp_ once moving_ holds it for shift_
+  int label_stamp_ = 0;
   int stamp_ = 0;
 };
 

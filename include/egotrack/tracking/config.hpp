@@ -74,6 +74,21 @@ struct ClusterConfig {
   /// Faint objects keep their extent, strong ones keep residue out.
   double support_relative = 0.5;
   double max_box_area = 0.5;  ///< Boxes larger than this share of the frame are dropped.
+  /// The support also takes the pixels that move with the cluster: where the current frame is
+  /// explained by the previous one shifted by the cluster's own measured shift clearly better
+  /// than by the scene (no shift). A body moving as one piece then fills between its edges,
+  /// and two clusters on it (same shift) merge; clusters whose shifts differ never merge.
+  bool motion_region = true;
+  /// The own shift is searched (integer pixels) this far around the particles' mean velocity:
+  /// its stationary spread is velocity_noise / sqrt(1 - damping^2) = 2.3 px/frame by default.
+  int motion_search = 3;
+  /// A pixel moves with the cluster when the shift's 5x5 mean residual is below this share of
+  /// the scene's: the shift must explain it at least twice as well.
+  double motion_ratio = 0.5;
+  /// ... and the scene's 5x5 mean residual is above this many grey levels: a patch below one
+  /// quantisation step fits every shift; above it the ratio over 25 pixels decides (sensor
+  /// noise alone gives ratios near 1, ~15 % spread).
+  double motion_contrast = 1.0;
 };
 
 template <class Keys>
@@ -89,6 +104,17 @@ void describe(Keys& k, ClusterConfig& c) {
     "Per cluster, support above min(support_threshold, max(this * mean difference in the core box, 0.02)); 0 = fixed.",
     share());
   k(c.max_box_area, "max_box_area", "Drop boxes larger than this share of the frame.", in_open_closed(0, 1));
+  k(c.motion_region, "motion_region",
+    "Grow the box also over pixels the cluster's own shift explains better than the scene; merge only clusters that "
+    "shift alike.");
+  k(c.motion_search, "motion_search", "Search radius of the cluster's own shift around its particles' velocity, pixels.",
+    in(0, 16));
+  k(c.motion_ratio, "motion_ratio",
+    "A pixel moves with the cluster when its residual under the own shift is below this share of the scene's.",
+    in_open(0, 1));
+  k(c.motion_contrast, "motion_contrast",
+    "... and the scene's 5x5 mean residual exceeds this many grey levels (uniform patches fit any shift).",
+    in(0, 255));
 }
 
 /// Track management: association, confirmation, smoothing.
