@@ -100,9 +100,9 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
     }
   }
   const double still = cost(0, 0);
-  // A shift of 0 or 1 px is too close to the scene's to tell pixels apart; residue that no
-  // shift explains (misregistration, parallax, noise) is not a moving body.
-  if (std::max(std::abs(shift.x), std::abs(shift.y)) < 2) return false;
+  // No shift is the scene's own hypothesis; residue that no shift explains clearly better
+  // (misregistration, parallax, noise) is not a moving body.
+  if (shift == cv::Point(0, 0)) return false;
   return best < config_.motion_ratio * still;
 }
 
