@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <string>
 
@@ -75,13 +74,6 @@ Coverage run(const TrackerConfig& config) {
     if (i < 3) continue;  // a track needs a few frames to be confirmed
     ++frames;
     const cv::Rect2d body(c.body[i]);
-    if (std::getenv("EGO_DBG")) {
-      std::printf("frame %zu body %d,%d %dx%d |", i, c.body[i].x, c.body[i].y, c.body[i].width, c.body[i].height);
-      for (const Track& t : r.confirmed()) std::printf(" id%d %.0f,%.0f %.0fx%.0f", t.id, t.box.x, t.box.y, t.box.width, t.box.height);
-      std::printf(" | clusters");
-      for (const auto& cl : r.clusters) std::printf(" %.0f,%.0f %.0fx%.0f", cl.box.x, cl.box.y, cl.box.width, cl.box.height);
-      std::printf("\n");
-    }
     for (const Track& t : r.confirmed()) {
       const double inter = (t.box & body).area();
       if (inter >= 0.3 * t.box.area()) on_body[t.id] = true;
@@ -105,8 +97,6 @@ TEST(WholeObject, ResidualFlowGivesOneTrackCoveringALargeWeaklyTexturedBody) {
   EXPECT_EQ(flow.tracks_on_body, 1);
   // The plain difference, for the record (it outlines the body; not asserted).
   config.evidence.kind = EvidenceKind::Difference;
-  if (std::getenv("EGO_RATIO")) config.cluster.motion_ratio = std::atof(std::getenv("EGO_RATIO"));
-  if (std::getenv("EGO_CONTRAST")) config.cluster.motion_contrast = std::atof(std::getenv("EGO_CONTRAST"));
   const Coverage diff = run(config);
   RecordProperty("difference_share_covered", std::to_string(diff.share_covered));
   // The compensated background model, for the record too (docs/evidence.md).
