@@ -15,6 +15,9 @@ namespace {
 
 constexpr double kSqrt3 = 1.7320508075688772;
 constexpr double kMinSupport = 0.02;  // relative support never goes below this
+// Own-shift measurement: enough support pixels to tell shifts apart, few enough to stay cheap
+// (every shift of the search is tried on every sample).
+constexpr std::size_t kMinSamples = 16, kMaxSamples = 512;
 
 // Pixels whose centres lie in [lo, hi] (types.hpp convention: pixel i covers [i-0.5, i+0.5)).
 cv::Rect pixels_of(const cv::Rect2d& box, cv::Size frame) {
@@ -53,26 +56,30 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
                                       cv::Point& shift) {
   // Enough support pixels to tell shifts apart, few enough to stay cheap (every shift is
   // tried on every sample).
-  constexpr std::size_t kMinSamples = 16, kMaxSamples = 512;
-  samples_.clear();
+  // Every k-th support pixel (row order), so that at most kMaxSamples are kept.
+  long support = 0;
   for (int y = core.y; y < core.y + core.height; ++y) {
     const float* d = ev.diff.ptr<float>(y);
-    for (int x = core.x; x < core.x + core.width; ++x) {
-      if (d[x] > thr) samples_.emplace_back(x, y);
-    }
+    for (int x = core.x; x < core.x + core.width; ++x) support += d[x] > thr ? 1 : 0;
   }
-  if (samples_.size() < kMinSamples) {
-    // Particles on a body's interior, where the difference is dark: judge the core as a whole.
-    samples_.clear();
+  samples_.clear();
+  if (support >= static_cast<long>(kMinSamples)) {
+    const long every = (support + kMaxSamples - 1) / static_cast<long>(kMaxSamples);
+    long seen = 0;
     for (int y = core.y; y < core.y + core.height; ++y) {
-      for (int x = core.x; x < core.x + core.width; ++x) samples_.emplace_back(x, y);
+      const float* d = ev.diff.ptr<float>(y);
+      for (int x = core.x; x < core.x + core.width; ++x) {
+        if (d[x] > thr && seen++ % every == 0) samples_.emplace_back(x, y);
+      }
+    }
+  } else {
+    // Particles on a body's interior, where the difference is dark: judge the core as a whole
+    // (a grid of at most kMaxSamples pixels).
+    const int step = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(core.area()) / kMaxSamples))));
+    for (int y = core.y; y < core.y + core.height; y += step) {
+      for (int x = core.x; x < core.x + core.width; x += step) samples_.emplace_back(x, y);
     }
     if (samples_.size() < kMinSamples) return false;
-  }
-  if (samples_.size() > kMaxSamples) {  // an even subsample, deterministic
-    const std::size_t n = samples_.size();
-    for (std::size_t i = 0; i < kMaxSamples; ++i) samples_[i] = samples_[i * n / kMaxSamples];
-    samples_.resize(kMaxSamples);
   }
   auto cost = [&](int dx, int dy) {  // mean residual of the samples under shift (dx, dy)
     int used = 0;
@@ -175,14 +182,6 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   if (motion) {
     self.moving = measure_shift(core, thr, ev, {self.wvx / self.w, self.wvy / self.w}, self.shift);
     if (self.moving) {
-      if (moving_.size() != frame_) {
-        for (cv::Mat* m : {&residual_still_, &residual_shift_, &moving_}) m->create(frame_, CV_8U);
-        sum_still_.create(frame_, CV_16U);
-        sum_shift_.create(frame_, CV_16U);
-        tiles_x_ = (frame_.width + kTile - 1) / kTile;
-        tile_stamp_.assign(static_cast<std::size_t>(tiles_x_) * ((frame_.height + kTile - 1) / kTile), 0);
-        label_stamp_ = 0;
-      }
       if (++label_stamp_ == INT_MAX) {
         std::fill(tile_stamp_.begin(), tile_stamp_.end(), 0);
         label_stamp_ = 1;
@@ -331,6 +330,15 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     cell_label_.assign(cell_weight_.size(), -1);
     owner_.assign(static_cast<std::size_t>(frame_.area()), 0);
     stamp_ = 0;
+    if (config_.motion_region) {
+      // Written now, so that later frames touch no fresh page wherever their bodies are.
+      for (cv::Mat* m : {&residual_still_, &residual_shift_, &moving_}) *m = cv::Mat::zeros(frame_, CV_8U);
+      for (cv::Mat* m : {&sum_still_, &sum_shift_}) *m = cv::Mat::zeros(frame_, CV_16U);
+      tiles_x_ = (frame_.width + kTile - 1) / kTile;
+      tile_stamp_.assign(static_cast<std::size_t>(tiles_x_) * ((frame_.height + kTile - 1) / kTile), 0);
+      label_stamp_ = 0;
+      samples_.reserve(kMaxSamples);
+    }
   }
   if (particles.empty()) return;
   std::fill(cell_weight_.begin(), cell_weight_.end(), 0.0);
