@@ -97,8 +97,9 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
     return 2 * used >= static_cast<int>(samples_.size()) ? static_cast<double>(sum) / used : HUGE_VAL;
   };
   const int r = config_.motion_search;
-  const int gx = static_cast<int>(std::lround(std::clamp(guess.x, -1e4, 1e4)));
-  const int gy = static_cast<int>(std::lround(std::clamp(guess.y, -1e4, 1e4)));
+  // The guess only centres the search; a non-finite or absurd one must not reach lround.
+  auto centre = [](double v) { return std::isfinite(v) ? static_cast<int>(std::lround(std::clamp(v, -1e4, 1e4))) : 0; };
+  const int gx = centre(guess.x), gy = centre(guess.y);
   double best = HUGE_VAL;
   for (int dy = gy - r; dy <= gy + r; ++dy) {
     for (int dx = gx - r; dx <= gx + r; ++dx) {
