@@ -134,6 +134,10 @@ void TrackOutputs::write(const Frame& frame, const TrackerResult& r, cv::Point2d
       confirmed_ids_.push_back(t.id);
     }
   }
+  // tracks.backfill: rows of earlier frames for the tracks confirmed now (tracks.txt only).
+  if (tracks_) {
+    for (const BoxRecord& b : r.backfill) tracks_->write(BoxRecord{b.frame, b.id, scale_box(b.box, to_input), b.confidence, -1});
+  }
   line["clusters"] = json::array();
   for (const Cluster& c : r.clusters) line["clusters"].push_back(cluster_json(c, to_input));
   if (jsonl_) jsonl_->stream() << line.dump() << '\n';

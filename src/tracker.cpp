@@ -125,6 +125,7 @@ struct Tracker::Impl {
     if (prev.empty()) {
       if (sensors.intrinsics) check_intrinsics(*sensors.intrinsics, sensors.intrinsics_size, frame);
       r.tracks.clear();
+      r.backfill.clear();
       r.first = true;
       r.ego = EgoMotion{};
       r.evidence = nullptr;
@@ -209,6 +210,7 @@ struct Tracker::Impl {
 
     t0 = Clock::now();
     r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size());
+    r.backfill.assign(track_manager.backfilled().begin(), track_manager.backfilled().end());
     r.times.tracks = ms_since(t0);
   }
 };

@@ -104,6 +104,9 @@ struct TrackerResult {
   std::vector<Particle> particles;
   std::vector<Cluster> clusters;
   std::vector<Track> tracks;            ///< Live tracks (tentative and confirmed) and those ended now.
+  /// Boxes of earlier frames of the tracks confirmed in this frame, from when they were
+  /// tentative (tracks.backfill > 0; TrackManager::backfilled), for outputs written offline.
+  std::vector<BoxRecord> backfill;
   StageTimes times;                     ///< The stereo path's own stages are in `stereo->times`.
   /// The stereo path's frame (disparity, odometry, Min & Huang's own boxes); null on the mono
   /// path. Owned by the Tracker; valid until the next call.

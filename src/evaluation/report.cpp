@@ -214,6 +214,10 @@ MethodResult run_method(const ReportSequence& sequence, ReportMethod method, con
         r.boxes.push_back(BoxRecord{tr.frame, t.id, scale_box(t.box, frames.to_input_scale()), t.confidence, -1});
         ++f.boxes;
       }
+      for (BoxRecord b : tr.backfill) {  // earlier frames' boxes of the tracks confirmed now
+        b.box = scale_box(b.box, frames.to_input_scale());
+        r.boxes.push_back(b);
+      }
     } else {
       const DetectorResult& dr = detector->process(*frame);
       f.ms = ms_since(t0);

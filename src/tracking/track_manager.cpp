@@ -28,6 +28,7 @@ TrackManager::TrackManager(const TrackManagerConfig& config) : config_((validate
 void TrackManager::reset() {
   entries_.clear();
   out_.clear();
+  backfilled_.clear();
 }
 
 void TrackManager::move_through(Entry& e, const EgoMotion& ego) const {
@@ -61,6 +62,7 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
                                                cv::Size frame_size) {
   // Ended tracks were reported last time: drop them now.
   std::erase_if(entries_, [](const Entry& e) { return !e.live; });
+  backfilled_.clear();
 
   // 1. Ego-motion first, then the track's own motion.
   for (auto& e : entries_) {
@@ -132,6 +134,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     } else if (t.state == TrackState::Tentative && t.hits >= config_.confirm_hits &&
                own_speed(e) >= config_.min_own_speed) {
       t.state = TrackState::Confirmed;
+      backfilled_.insert(backfilled_.end(), e.pending.begin(), e.pending.end());
+      e.pending = {};  // a confirmed track keeps none
     }
     if (!e.live) t.state = t.state == TrackState::Confirmed ? TrackState::Ended : TrackState::Tentative;
   }
@@ -158,11 +162,15 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
 
   out_.resize(entries_.size());
   std::size_t n_out = 0;
-  for (const Entry& e : entries_) {
+  for (Entry& e : entries_) {
     if (clip && !in_view(e.track.box, view, config_.min_visible_share)) continue;
     Track& t = out_[n_out++];
     t = e.track;  // reuses trail capacity
     if (clip) t.box &= view;
+    if (config_.backfill > 0 && t.state == TrackState::Tentative) {
+      if (static_cast<int>(e.pending.size()) >= config_.backfill) e.pending.erase(e.pending.begin());
+      e.pending.push_back(BoxRecord{frame, t.id, t.box, t.confidence, -1});
+    }
   }
   out_.resize(n_out);
   return out_;

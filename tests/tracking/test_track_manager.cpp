@@ -244,6 +244,59 @@ TEST(TrackManager, TracksOutOfViewCoastUnreportedAndComeBackWithTheirId) {
   EXPECT_TRUE(gone.confirmed().empty()) << "3 frames out of view";
 }
 
+TEST(TrackManager, BackfillHandsOutTheTentativeBoxesOnConfirmation) {
+  // Stride 6: one object at 6 px/frame, processed frames 1, 7, 13, 19. Confirmed on its third
+  // hit (frame 19); its boxes of frames 7 and 13, as they would have been reported, come out
+  // then and only then.
+  TrackManagerConfig cfg;
+  cfg.backfill = 30;
+  TrackManager tm{cfg};
+  const cv::Size frame(320, 240);
+  tm.update({}, still(), 1, frame);
+  EXPECT_TRUE(tm.backfilled().empty());
+  std::vector<cv::Rect2d> tentative;
+  for (int f : {7, 13}) {
+    const auto& ts = tm.update(std::vector<Cluster>{cluster_at(100 + 6.0 * f, 100)}, still(), f, frame);
+    ASSERT_EQ(ts.size(), 1u);
+    EXPECT_EQ(ts[0].state, TrackState::Tentative);
+    tentative.push_back(ts[0].box);
+    EXPECT_TRUE(tm.backfilled().empty()) << "frame " << f << ": not confirmed yet";
+  }
+  const auto& ts = tm.update(std::vector<Cluster>{cluster_at(100 + 6.0 * 19, 100)}, still(), 19, frame);
+  ASSERT_EQ(ts.size(), 1u);
+  ASSERT_EQ(ts[0].state, TrackState::Confirmed);
+  const auto& b = tm.backfilled();
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(b[0].frame, 7);
+  EXPECT_EQ(b[1].frame, 13);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(b[k].id, ts[0].id);
+    EXPECT_EQ(b[k].box, tentative[k]);
+  }
+  tm.update(std::vector<Cluster>{cluster_at(100 + 6.0 * 25, 100)}, still(), 25, frame);
+  EXPECT_TRUE(tm.backfilled().empty()) << "handed out once";
+
+  // Off by default; a cap keeps only the last boxes; a tentative track that ends gives none.
+  TrackManager off{TrackManagerConfig{}};
+  TrackManagerConfig one = cfg;
+  one.backfill = 1;
+  TrackManager capped{one};
+  for (int f = 1; f <= 3; ++f) {
+    off.update(std::vector<Cluster>{cluster_at(100 + 2.0 * f, 100)}, still(), f, frame);
+    capped.update(std::vector<Cluster>{cluster_at(100 + 2.0 * f, 100)}, still(), f, frame);
+  }
+  EXPECT_TRUE(off.backfilled().empty());
+  ASSERT_EQ(capped.backfilled().size(), 1u);
+  EXPECT_EQ(capped.backfilled()[0].frame, 2);
+  TrackManagerConfig quick = cfg;
+  quick.max_misses = 1;
+  TrackManager dropped{quick};
+  dropped.update(std::vector<Cluster>{cluster_at(100, 100)}, still(), 1, frame);
+  dropped.update({}, still(), 2, frame);
+  dropped.update(std::vector<Cluster>{cluster_at(200, 200)}, still(), 3, frame);
+  EXPECT_TRUE(dropped.backfilled().empty());
+}
+
 TEST(TrackManager, BadConfigNamesTheKey) {
   TrackManagerConfig c;
   c.confirm_hits = 0;

@@ -112,6 +112,11 @@ struct TrackManagerConfig {
   /// Out of view (min_visible_share) a track cannot be seen, so those frames are not misses;
   /// after more than this many of them in a row it ends. 1 s at 30 frames/s.
   int max_unseen = 30;
+  /// A track is reported only once confirmed, so the frames it was tentative in (the first
+  /// confirm_hits - 1 of them, at a stride a large part of a short run) are lost. With this
+  /// above 0, a track's boxes of up to this many earlier processed frames while tentative are
+  /// handed out when it is confirmed (TrackManager::backfilled): offline outputs write them.
+  int backfill = 0;
 };
 
 template <class Keys>
@@ -131,6 +136,10 @@ void describe(Keys& k, TrackManagerConfig& c) {
     share());
   k(c.max_unseen, "max_unseen",
     "Frames in a row out of view (not misses) after which a track ends; with min_visible_share > 0.", non_negative());
+  k(c.backfill, "backfill",
+    "On confirmation, also report the track's boxes of up to this many earlier processed frames it was tentative in "
+    "(offline outputs); 0 = off.",
+    in(0, 1000));
 }
 
 /// Throw ConfigError naming the first bad key.

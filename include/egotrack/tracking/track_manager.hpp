@@ -30,7 +30,9 @@ namespace egotrack {
 /// size, a track with less than min_visible_share of its box inside the frame is kept (it
 /// coasts, and can be matched when it comes back into view) but not returned, and the boxes
 /// returned are clipped to the frame; frames out of view are not misses, a track ends after
-/// more than max_unseen of them in a row.
+/// more than max_unseen of them in a row. With backfill > 0, the boxes a tentative track would
+/// have been returned with (in view, clipped) are kept, up to the last `backfill` of them,
+/// and handed out by backfilled() in the update that confirms it.
 class TrackManager {
  public:
   /// Validates `config` (throws ConfigError naming the key).
@@ -47,6 +49,10 @@ class TrackManager {
   [[nodiscard]] std::vector<Track> confirmed() const;
   /// The tracks the last update returned.
   [[nodiscard]] const std::vector<Track>& tracks() const { return out_; }
+  /// The boxes of earlier frames of the tracks the last update confirmed (backfill > 0): for
+  /// each, the frames it was tentative in, oldest first, as it would have been returned
+  /// (frame, id, box, confidence then). Empty when backfill is 0. Valid until the next update.
+  [[nodiscard]] const std::vector<BoxRecord>& backfilled() const { return backfilled_; }
   /// Forgets every track (ids continue, they are never reused).
   void reset();
   [[nodiscard]] const TrackManagerConfig& config() const { return config_; }
@@ -58,6 +64,7 @@ class TrackManager {
     int birth_frame = 0;
     int unseen = 0;         // consecutive frames out of view (not misses)
     bool live = true;
+    std::vector<BoxRecord> pending;  // its returned boxes while tentative (backfill)
   };
   void move_through(Entry& e, const EgoMotion& ego) const;
   [[nodiscard]] double own_speed(const Entry& e) const;
@@ -65,6 +72,7 @@ class TrackManager {
   TrackManagerConfig config_;
   std::vector<Entry> entries_;
   std::vector<Track> out_;
+  std::vector<BoxRecord> backfilled_;
   CostMatrix cost_;
   AssignmentWorkspace assignment_;
   std::vector<int> match_;
