@@ -1,17 +1,20 @@
 #include "egotrack/tracker.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <utility>
 
 #include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
 #include <tbb/global_control.h>
 
 #include "core/config_walk.hpp"
 #include "core/frame_checks.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/timing.hpp"
+#include "egotrack/core/warp.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/tracking/clustering.hpp"
@@ -52,6 +55,20 @@ void check_intrinsics(const cv::Matx33d& K, cv::Size calibrated, const Frame& fr
   }
 }
 
+// a (prev2 -> prev) then b (prev -> cur): exact for the similarity and the affine (the result
+// is affine) and the homography; other models through their H_cur_prev.
+Warp compose(const Warp& b, const Warp& a, cv::Size frame) {
+  const cv::Matx33d H = b.H_cur_prev * a.H_cur_prev;
+  auto linear = [](const Warp& w) { return w.model == WarpModelKind::Affine || w.model == WarpModelKind::Similarity; };
+  if (linear(a) && linear(b)) {
+    const std::array<double, 6> p{H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2)};
+    return make_warp(WarpModelKind::Affine, p, frame);
+  }
+  std::array<double, 8> h{};
+  for (int k = 0; k < 8; ++k) h[static_cast<std::size_t>(k)] = H(k / 3, k % 3) / H(2, 2);
+  return make_warp(WarpModelKind::Homography, h, frame);
+}
+
 }  // namespace
 
 struct Tracker::Impl {
@@ -68,6 +85,13 @@ struct Tracker::Impl {
   TrackerResult result;
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
   std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
+  // ghost_suppression: the frame before prev, prev's warp from it, and the evidence against it.
+  Frame prev2;
+  Warp prev_warp;
+  bool prev_ok = false;
+  std::unique_ptr<EvidenceModel> older_model;
+  MotionEvidence combined;
+  cv::Mat older_invalid;
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -153,12 +177,40 @@ struct Tracker::Impl {
     r.times.ego = ms_since(t0);
 
     t0 = Clock::now();
-    const MotionEvidence& evidence = evidence_model->compute(prev, frame, r.ego);
+    const MotionEvidence* evidence = &evidence_model->compute(prev, frame, r.ego);
+    if (config.ghost_suppression && config.evidence.kind == EvidenceKind::Difference && frame.index - prev.index > 1 &&
+        !prev2.empty() && prev_ok && r.ego.ok) {
+      evidence = &suppress_ghosts(*evidence, frame, r.ego);
+    }
     r.times.compensation = ms_since(t0);
 
-    filter_cluster_track(frame, evidence);
+    filter_cluster_track(frame, *evidence);
+    prev2 = prev;
+    prev_warp = r.ego.warp;
+    prev_ok = r.ego.ok;
     prev = frame;
     return r;
+  }
+
+  // The evidence of prev -> frame, kept only where the frame also differs from prev2 (when
+  // prev2 saw that place): an object's place in prev differs from frame but not from prev2.
+  const MotionEvidence& suppress_ghosts(const MotionEvidence& evidence, const Frame& frame, const EgoMotion& ego) {
+    if (!older_model) older_model = make_evidence_model(config.evidence, config.compensation);
+    EgoMotion ego2 = ego;
+    ego2.warp = compose(ego.warp, prev_warp, frame.size());
+    const MotionEvidence& older = older_model->compute(prev2, frame, ego2);
+    MotionEvidence& c = combined;
+    c.frame = evidence.frame;
+    c.trusted = evidence.trusted;
+    c.valid = evidence.valid;  // headers only: valid until the next call, as the result's evidence
+    c.raw_diff = evidence.raw_diff;
+    c.warped_prev = evidence.warped_prev;
+    c.model = evidence.model;
+    cv::min(evidence.diff, older.diff, c.diff);
+    cv::compare(older.valid, 0, older_invalid, cv::CMP_EQ);
+    evidence.diff.copyTo(c.diff, older_invalid);
+    cv::integral(c.diff, c.integral, CV_64F);
+    return c;
   }
 
   const TrackerResult& process(const Frame& frame, const EgoMotion& ego, const MotionEvidence& evidence) {
@@ -187,7 +239,8 @@ struct Tracker::Impl {
       // The motion model and the gates are per processed frame in pixels: at a stride (or a
       // source that drops frames) objects move `step` frames' worth between two of them.
       // Velocity noise and gate scale with the step, position noise as a random walk
-      // (sqrt); measured from the first pair's frame numbers (docs/tracking.md, "Big steps").
+      // (sqrt), smoothing as its power; measured from the first pair's frame numbers
+      // (docs/tracking.md, "Big steps").
       const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
       ParticleFilterConfig fc = config.filter;
       if (step > 1.0) {
@@ -196,6 +249,10 @@ struct Tracker::Impl {
         fc.bin_velocity *= step;
         TrackManagerConfig tc = config.tracks;
         tc.gate *= step;
+        // The box and velocity smoothing is an exponential average per frame: over `step`
+        // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
+        // prediction of a box `step` frames ahead is worth that much less.
+        tc.box_smoothing = std::pow(tc.box_smoothing, step);
         track_manager = TrackManager(tc);
       }
       filter.emplace(make_default_filter(fc));

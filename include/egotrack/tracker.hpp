@@ -37,6 +37,12 @@ struct TrackerConfig {
   /// is too big (scooter-black), docs/tracking.md.
   bool exclude_tracked = false;
   double exclude_margin = 0.1;
+  /// At a stride (frame numbers that step by more than 1) an object moves farther than its own
+  /// size between two processed frames, and the compensated difference shows it twice: where
+  /// it is and where it was. With this on (difference evidence only), the evidence is the
+  /// minimum of the differences against the previous and the one before (their warps
+  /// composed): where it was differs from one of them only (docs/tracking.md, "Big steps").
+  bool ghost_suppression = true;
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
   /// The working size: frame sources scale wider input down to this width (io's
   /// FrameSequenceOptions::max_width; outputs stay in the input's pixels); 0 = input size.
@@ -55,6 +61,9 @@ void describe(Keys& k, TrackerConfig& c) {
   k.section(c.tracks, "tracks", "Track management: association, confirmation, smoothing.");
   k(c.exclude_tracked, "exclude_tracked", "Take no ego-motion features inside the confirmed tracks of the previous frame.");
   k(c.exclude_margin, "exclude_margin", "Grow each excluded track box by this share of its size on every side.", share());
+  k(c.ghost_suppression, "ghost_suppression",
+    "At a stride (frame numbers step by more than 1), difference evidence: the minimum of the differences against the "
+    "previous two processed frames, so where an object was is not evidence.");
   k(c.threads, "threads", "Worker threads; 0 = all cores. Results do not depend on it.", non_negative());
   k(c.working_width, "working_width",
     "Wider input is processed scaled down to this width (outputs in the input's pixels; --resize overrides); 0 = input "

@@ -1,6 +1,7 @@
 // End-to-end: the Tracker facade on generated sequences, scored with the evaluation module.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -12,6 +13,7 @@
 #include "egotrack/evaluation/metrics.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/tracker.hpp"
+#include "registration_images.hpp"
 
 using namespace egotrack;
 
@@ -89,6 +91,58 @@ TEST(Tracker, RejectsBadConfigNamingTheKey) {
 // particles stayed, on compensation errors). Objects the evidence cannot show are left out:
 // one that moves along its own stripes leaves the compensated difference near 0 (mean under
 // 0.02 in its box; the noise floor is 0.04), and no difference-image filter can see it.
+TEST(Tracker, AtAStrideWhereAnObjectWasIsNoEvidence) {
+  // Every 6th frame (indices 1, 7, 13): a bright 24 px square jumps 40 px per processed frame
+  // over a still textured background, so the difference of 7 -> 13 shows it at 13's place and
+  // at 7's. With ghost_suppression the evidence at 7's place is gone, at 13's it stays.
+  const cv::Mat background = test::random_texture({320, 240}, 5);
+  auto frame_at = [&](int k) {
+    cv::Mat img = background.clone();
+    cv::rectangle(img, cv::Rect(40 + 40 * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
+    return test::make_frame(img, 1 + 6 * k);
+  };
+  auto evidence_at = [&](bool suppress, int x) {
+    TrackerConfig c;
+    c.ghost_suppression = suppress;
+    c.threads = 1;
+    Tracker tracker(c);
+    const TrackerResult* r = nullptr;
+    for (int k = 0; k < 3; ++k) r = &tracker.process(frame_at(k));
+    EXPECT_TRUE(r->ego.ok);
+    return r->evidence->window_mean(x + 4, 104, x + 20, 120);  // inside the square, off its edges
+  };
+  const double now_on = evidence_at(true, 120), was_on = evidence_at(true, 80);
+  const double now_off = evidence_at(false, 120), was_off = evidence_at(false, 80);
+  EXPECT_GT(now_on, 0.1) << "the object is evidence";
+  EXPECT_NEAR(now_on, now_off, 0.02 + 0.1 * now_off) << "where it is stays evidence";
+  EXPECT_GT(was_off, 0.5 * now_off) << "without it, where it was is evidence too";
+  EXPECT_LT(was_on, 0.1 * now_on) << "with it, where it was is not";
+}
+
+TEST(Tracker, AtAStrideTheBoxFollowsATurn) {
+  // Every 6th frame: a 24 px square goes right 40 px per processed frame, then turns down.
+  // Smoothed per frame (box_smoothing^6 over a step) the box is where the square is on the
+  // first frames after the turn; smoothed per processed frame (0.5) it would still be half a
+  // step (28 px) off along the old direction.
+  const cv::Mat background = test::random_texture({320, 240}, 5);
+  auto place = [](int k) { return k <= 4 ? cv::Point(40 + 40 * k, 40) : cv::Point(200, 40 + 40 * (k - 4)); };
+  TrackerConfig c;
+  c.threads = 1;
+  Tracker tracker(c);
+  for (int k = 0; k <= 7; ++k) {
+    cv::Mat img = background.clone();
+    cv::rectangle(img, cv::Rect(place(k), cv::Size(24, 24)), cv::Scalar(250), cv::FILLED);
+    const auto& r = tracker.process(test::make_frame(img, 1 + 6 * k));
+    if (k < 5) continue;
+    const cv::Point2d truth = cv::Point2d(place(k)) + cv::Point2d(12, 12);
+    double best = 1e9;
+    for (const Track& t : r.tracks) {
+      if (t.state == TrackState::Confirmed) best = std::min(best, cv::norm(t.centre - truth));
+    }
+    EXPECT_LT(best, 6.0) << "processed frame " << k << " (frame " << 1 + 6 * k << ")";
+  }
+}
+
 TEST(Tracker, ParticlesGatherOnAnEnteringObjectWithinFiveFrames) {
   int checked = 0;
   for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
