@@ -143,6 +143,32 @@ TEST(Tracker, AtAStrideTheBoxFollowsATurn) {
   }
 }
 
+TEST(Tracker, BackfillComesWithTheFrameThatConfirms) {
+  // tracks.backfill: the result of the frame that confirms the square's track carries its
+  // boxes of the earlier processed frames (7 and 13 at stride 6), once.
+  const cv::Mat background = test::random_texture({320, 240}, 5);
+  TrackerConfig c;
+  c.threads = 1;
+  c.tracks.backfill = 30;
+  Tracker tracker(c);
+  std::vector<BoxRecord> handed;
+  int confirmed_on = 0;
+  for (int k = 0; k <= 5; ++k) {
+    cv::Mat img = background.clone();
+    cv::rectangle(img, cv::Rect(40 + 40 * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
+    const auto& r = tracker.process(test::make_frame(img, 1 + 6 * k));
+    handed.insert(handed.end(), r.backfill.begin(), r.backfill.end());
+    for (const Track& t : r.tracks) {
+      if (t.state == TrackState::Confirmed && confirmed_on == 0) confirmed_on = r.frame;
+    }
+  }
+  ASSERT_EQ(confirmed_on, 19);
+  ASSERT_EQ(handed.size(), 2u);
+  EXPECT_EQ(handed[0].frame, 7);
+  EXPECT_EQ(handed[1].frame, 13);
+  EXPECT_NEAR(handed[1].box.x + 0.5 * handed[1].box.width, 40 + 40 * 2 + 12, 6.0);
+}
+
 TEST(Tracker, ParticlesGatherOnAnEnteringObjectWithinFiveFrames) {
   int checked = 0;
   for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
