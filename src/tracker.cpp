@@ -86,7 +86,8 @@ struct Tracker::Impl {
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
   std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
   // ghost_suppression: the frame before prev, prev's warp from it, and the evidence against it.
-  Frame prev2;
+  Frame prev2;  // grey only, in prev2_gray (evidence models read no colour)
+  cv::Mat prev2_gray;
   Warp prev_warp;
   bool prev_ok = false;
   std::unique_ptr<EvidenceModel> older_model;
@@ -185,11 +186,25 @@ struct Tracker::Impl {
     r.times.compensation = ms_since(t0);
 
     filter_cluster_track(frame, *evidence);
-    prev2 = prev;
+    keep_as_prev2(prev, frame.index - prev.index);
     prev_warp = r.ego.warp;
     prev_ok = r.ego.ok;
     prev = frame;
     return r;
+  }
+
+  // A copy, not prev's header: a source may fill two buffers in turn (egotrack track), so
+  // prev's pixels live only until the frame after the next. Only at a stride is it used.
+  void keep_as_prev2(const Frame& p, int step) {
+    if (!config.ghost_suppression || step <= 1) {
+      prev2 = Frame{};
+      return;
+    }
+    p.gray.copyTo(prev2_gray);
+    prev2.index = p.index;
+    prev2.timestamp = p.timestamp;
+    prev2.source = p.source;
+    prev2.gray = prev2_gray;
   }
 
   // The evidence of prev -> frame, kept only where the frame also differs from prev2 (when

@@ -101,17 +101,32 @@ TEST(Tracker, AtAStrideWhereAnObjectWasIsNoEvidence) {
     cv::rectangle(img, cv::Rect(40 + 40 * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
     return test::make_frame(img, 1 + 6 * k);
   };
-  auto evidence_at = [&](bool suppress, int x) {
+  // two_buffers: the frames come in two buffers filled in turn, as egotrack track reads them.
+  auto evidence_at = [&](bool suppress, int x, bool two_buffers = false) {
     TrackerConfig c;
     c.ghost_suppression = suppress;
     c.threads = 1;
     Tracker tracker(c);
     const TrackerResult* r = nullptr;
-    for (int k = 0; k < 3; ++k) r = &tracker.process(frame_at(k));
+    Frame buffers[2];
+    for (int k = 0; k < 3; ++k) {
+      Frame& f = buffers[k % 2];
+      if (two_buffers) {
+        const Frame fresh = frame_at(k);
+        if (f.gray.empty()) f.gray.create(fresh.gray.size(), CV_8UC1);
+        fresh.gray.copyTo(f.gray);  // into the buffer's own pixels, as FrameSequence::next(Frame&)
+        f.index = fresh.index;
+      } else {
+        f = frame_at(k);
+      }
+      r = &tracker.process(f);
+    }
     EXPECT_TRUE(r->ego.ok);
     return r->evidence->window_mean(x + 4, 104, x + 20, 120);  // inside the square, off its edges
   };
   const double now_on = evidence_at(true, 120), was_on = evidence_at(true, 80);
+  EXPECT_EQ(evidence_at(true, 80, true), was_on) << "a source that reuses two buffers gives the same evidence";
+  EXPECT_EQ(evidence_at(true, 120, true), now_on);
   const double now_off = evidence_at(false, 120), was_off = evidence_at(false, 80);
   EXPECT_GT(now_on, 0.1) << "the object is evidence";
   EXPECT_NEAR(now_on, now_off, 0.02 + 0.1 * now_off) << "where it is stays evidence";
