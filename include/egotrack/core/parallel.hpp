@@ -1,16 +1,20 @@
 #pragma once
 /// @file core/parallel.hpp
 /// The parallel loops of egotrack: tbb::parallel_for, tbb::parallel_invoke and OpenCV's
-/// cv::parallel_for_, with the hand-over of work made visible to ThreadSanitizer.
+/// cv::parallel_for_, behind one small interface so that the ThreadSanitizer build can check
+/// the loop bodies.
 ///
 /// Why: Debian's libtbb and libopencv_core are not built with ThreadSanitizer, so the
-/// synchronisation inside their thread pools is invisible to it. Every read a worker makes of
-/// data the calling thread wrote before the loop, and every read the caller makes after the
-/// loop of what the workers wrote, would be reported as a race (the tsan preset saw exactly
-/// that). The pools do order these accesses; the wrappers state the two edges they provide as
-/// annotations: the caller's writes before the loop happen before each chunk starts, and each
-/// chunk's writes happen before the loop returns. A race between two chunks of one loop is
-/// still reported. Outside ThreadSanitizer builds the wrappers are the plain calls.
+/// synchronisation inside their thread pools is invisible to it, while the pools' bookkeeping
+/// in TBB's headers is instrumented. The tsan preset then reported races on every hand-over:
+/// a worker reading what the caller wrote before the loop, TBB's own task-tree counters. In a
+/// ThreadSanitizer build (and only there) the loops therefore run their parts on std::threads,
+/// whose start and join it sees: the bodies still run concurrently, two parts at least, so a
+/// race between two parts of one loop is reported, and nothing has to be suppressed. In every
+/// other build these are the plain TBB and OpenCV calls.
+///
+/// Preconditions: a body must not depend on how its range is split (ours take per-chunk
+/// random streams from the chunk index, so results do not depend on it either).
 
 #include <utility>
 
@@ -19,91 +23,83 @@
 #include <tbb/parallel_invoke.h>
 
 #if defined(__SANITIZE_THREAD__)
-#define EGOTRACK_TSAN_ANNOTATIONS 1
+#define EGOTRACK_TSAN_BUILD 1
 #elif defined(__has_feature)
 #if __has_feature(thread_sanitizer)
-#define EGOTRACK_TSAN_ANNOTATIONS 1
+#define EGOTRACK_TSAN_BUILD 1
 #endif
 #endif
-#ifdef EGOTRACK_TSAN_ANNOTATIONS
-#include <sanitizer/tsan_interface.h>
+#ifdef EGOTRACK_TSAN_BUILD
+#include <algorithm>
+#include <thread>
+#include <vector>
 #endif
 
 namespace egotrack::parallel {
 
-/// One happens-before edge for ThreadSanitizer: what a thread wrote before publish() is seen
-/// by any thread after its receive(). No-ops (and no state) outside ThreadSanitizer builds.
-class HandOver {
- public:
-  void publish() noexcept {
-#ifdef EGOTRACK_TSAN_ANNOTATIONS
-    __tsan_release(this);
-#endif
-  }
-  void receive() noexcept {
-#ifdef EGOTRACK_TSAN_ANNOTATIONS
-    __tsan_acquire(this);
-#endif
-  }
+#ifdef EGOTRACK_TSAN_BUILD
+namespace detail {
 
- private:
-  [[maybe_unused]] char address_ = 0;  // only its address is used, as the annotations' key
-};
+/// How many parts a loop runs in under ThreadSanitizer: the cores, at least 2, at most 4.
+inline int parts() { return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2U, 4U)); }
 
-/// tbb::parallel_for(range, body, partitioner...), the hand-over annotated (file comment).
+/// Runs fn(0) .. fn(count - 1) concurrently, fn(0) on the calling thread.
+template <class Fn>
+void run_parts(int count, const Fn& fn) {
+  std::vector<std::thread> threads;
+  threads.reserve(static_cast<std::size_t>(count));
+  for (int p = 1; p < count; ++p) threads.emplace_back([&fn, p] { fn(p); });
+  fn(0);
+  for (auto& t : threads) t.join();
+}
+
+/// [begin, end) cut into `count` consecutive parts; part `p`'s bounds.
+template <class Index>
+std::pair<Index, Index> part_bounds(Index begin, Index end, int p, int count) {
+  const auto n = end - begin;
+  return {static_cast<Index>(begin + n * p / count), static_cast<Index>(begin + n * (p + 1) / count)};
+}
+
+}  // namespace detail
+#endif
+
+/// tbb::parallel_for(range, body, partitioner...) over a tbb::blocked_range.
 template <class Range, class Body, class... Partitioner>
 void for_range(const Range& range, const Body& body, Partitioner&&... partitioner) {
-  HandOver start, done;
-  start.publish();
-  tbb::parallel_for(
-      range,
-      [&](const Range& r) {
-        start.receive();
-        body(r);
-        done.publish();
-      },
-      std::forward<Partitioner>(partitioner)...);
-  done.receive();
+#ifdef EGOTRACK_TSAN_BUILD
+  const int count = detail::parts();
+  detail::run_parts(count, [&](int p) {
+    const auto [b, e] = detail::part_bounds(range.begin(), range.end(), p, count);
+    if (b < e) body(Range(b, e, range.grainsize()));
+  });
+  ((void)partitioner, ...);
+#else
+  tbb::parallel_for(range, body, std::forward<Partitioner>(partitioner)...);
+#endif
 }
 
-/// tbb::parallel_invoke(first, second), the hand-over annotated (file comment).
+/// tbb::parallel_invoke(first, second).
 template <class First, class Second>
 void invoke(First&& first, Second&& second) {
-  HandOver start, done;
-  start.publish();
-  auto annotated = [&](auto& f) {
-    start.receive();
-    f();
-    done.publish();
-  };
-  tbb::parallel_invoke([&] { annotated(first); }, [&] { annotated(second); });
-  done.receive();
+#ifdef EGOTRACK_TSAN_BUILD
+  detail::run_parts(2, [&](int p) { p == 0 ? first() : second(); });
+#else
+  tbb::parallel_invoke(std::forward<First>(first), std::forward<Second>(second));
+#endif
 }
 
-/// cv::parallel_for_(range, body) on OpenCV's thread pool, the hand-over annotated (file
-/// comment). A ParallelLoopBody rather than OpenCV's std::function overload: that wrapper's
-/// own copy of the std::function is read by the workers before any annotation could run.
+/// cv::parallel_for_(range, body) on OpenCV's thread pool.
 template <class Body>
 void for_rows(const cv::Range& range, const Body& body) {
-  class Loop final : public cv::ParallelLoopBody {
-   public:
-    explicit Loop(const Body& b) : body_(b) {}
-    void operator()(const cv::Range& r) const override {
-      start_.receive();
-      body_(r);
-      done_.publish();
-    }
-    HandOver& start() const { return start_; }
-    HandOver& done() const { return done_; }
-
-   private:
-    const Body& body_;
-    mutable HandOver start_, done_;
-  };
-  const Loop loop(body);
-  loop.start().publish();
-  cv::parallel_for_(range, loop);
-  loop.done().receive();
+#ifdef EGOTRACK_TSAN_BUILD
+  const int count = detail::parts();
+  detail::run_parts(count, [&](int p) {
+    const auto [b, e] = detail::part_bounds(range.start, range.end, p, count);
+    if (b < e) body(cv::Range(b, e));
+  });
+#else
+  cv::parallel_for_(range, body);
+#endif
 }
 
 }  // namespace egotrack::parallel
