@@ -19,10 +19,13 @@
 #include "egotrack/config.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evaluation/metrics.hpp"
+#include "egotrack/evaluation/particle_precision.hpp"
 #include "egotrack/evaluation/scores_json.hpp"
 #include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/ego_csv.hpp"
 #include "egotrack/io/mot.hpp"
+#include "egotrack/io/object_masks.hpp"
+#include "egotrack/io/particles_csv.hpp"
 
 namespace egotrack {
 namespace {
@@ -32,6 +35,7 @@ namespace fs = std::filesystem;
 
 struct EvalArgs {
   std::string gt, tracks, boxes, gt_ego, ego, frames = "gt", size, classes = "1";
+  std::string masks, particles;  // particle precision
   double iou = 0.5, omega_b = 0.5, omega_g = 0.5;
   // eval.* from --config / --set; the flags above override them when given.
   cli::ConfigOptions config;
@@ -152,11 +156,58 @@ std::vector<BoxRecord> read_gt(const std::string& gt) {
   return read_sequence_ground_truth(s);
 }
 
+void print_particle_precision(const ParticlePrecisionReport& r, const std::string& masks, const std::string& particles,
+                              bool per_frame) {
+  fmt::print("particle precision: masks {}  particles {}\n", masks, particles);
+  if (per_frame) {
+    fmt::print("  frame  particles    weight  on objects  precision\n");
+    for (const auto& f : r.per_frame) {
+      fmt::print("  {:5d}  {:9d}  {:8.4f}  {:10.4f}  {:9.4f}\n", f.frame, f.particles, f.weight, f.on_objects,
+                 f.precision);
+    }
+  }
+  fmt::print("overall: {} frames scored, weight on moving objects {:.4f}\n", r.per_frame.size(), r.precision);
+}
+
+/// --masks with --particles: the share of particle weight on the masks' objects.
+json particle_precision_mode(const EvalArgs& a, bool after_other_output) {
+  if (a.masks.empty()) throw ConfigError("--particles needs --masks DIR (the object masks to score them against)");
+  if (a.particles.empty()) {
+    throw ConfigError("--masks needs --particles FILE (written by egotrack track --particles-out)");
+  }
+  const auto masks = list_object_masks(a.masks);
+  const auto log = read_particles_csv(a.particles);
+  const auto report = particle_precision(log, masks);
+  // Sparse masks (FBMS labels every 20th frame) are expected: the skipped frames are named, the rest scored.
+  if (!report.without_mask.empty()) {
+    spdlog::warn("{}: {} frames with particles have no mask, skipped: {}", a.masks, report.without_mask.size(),
+                 frame_ranges(report.without_mask));
+  }
+  if (!report.without_particles.empty()) {
+    spdlog::debug("{}: {} masks of frames without particles (the first frame has none): {}", a.particles,
+                 report.without_particles.size(), frame_ranges(report.without_particles));
+  }
+  if (report.per_frame.empty()) {
+    throw InputError(fmt::format("{}: no frame of {} has a mask: nothing to score", a.masks, a.particles));
+  }
+  if (a.json) {
+    json j = json::parse(particle_precision_json(report, a.per_frame));
+    j["masks"] = a.masks;
+    j["particles_file"] = a.particles;
+    return j;
+  }
+  if (after_other_output) fmt::print("\n");
+  print_particle_precision(report, a.masks, a.particles, a.per_frame);
+  return {};
+}
+
 void run(const EvalArgs& a) {
   const bool boxes_mode = !a.gt.empty() || !a.tracks.empty() || !a.boxes.empty();
   const bool ego_mode = !a.gt_ego.empty() || !a.ego.empty();
-  if (!boxes_mode && !ego_mode) {
-    throw ConfigError("eval: give --gt with --tracks (or --boxes), and/or --gt-ego with --ego");
+  const bool particle_mode = !a.masks.empty() || !a.particles.empty();
+  if (!boxes_mode && !ego_mode && !particle_mode) {
+    throw ConfigError(
+        "eval: give --gt with --tracks (or --boxes), and/or --gt-ego with --ego, and/or --masks with --particles");
   }
   json out = json::object();
   if (boxes_mode) {
@@ -220,6 +271,10 @@ void run(const EvalArgs& a) {
       print_registration(reg, a.gt_ego, a.ego, size, a.grid_step);
     }
   }
+  if (particle_mode) {
+    json p = particle_precision_mode(a, boxes_mode || ego_mode);
+    if (a.json) out["particle_precision"] = std::move(p);
+  }
   if (a.json) fmt::print("{}\n", out.dump());
 }
 
@@ -242,8 +297,12 @@ void setup(CLI::App& app) {
   cmd->add_option("--gt-ego", args->gt_ego, "True ego-motion, ego CSV");
   cmd->add_option("--ego", args->ego, "Estimated ego-motion, ego CSV");
   cmd->add_option("--size", args->size, "Frame size WIDTHxHEIGHT for the registration grid");
+  cmd->add_option("--masks", args->masks,
+                  "Object masks for particle precision: DAVIS Annotations (00000.png), FBMS GroundTruth "
+                  "(*_gt.pgm), egotrack synth masks/ (frame_000001.png)");
+  cmd->add_option("--particles", args->particles, "Particles written by egotrack track --particles-out");
   cmd->add_option("--grid-step", args->grid_step, "Registration grid spacing, pixels")->capture_default_str();
-  cmd->add_flag("--per-frame", args->per_frame, "Also list the counts of every scored frame");
+  cmd->add_flag("--per-frame", args->per_frame, "Also list the counts (and particle precision) of every scored frame");
   cmd->add_flag("--json", args->json, "Print one JSON object with every number instead of tables");
   cli::add_config_options(*cmd, args->config, "eval.iou=0.3");
   cmd->callback([args, cmd] {
@@ -251,7 +310,8 @@ void setup(CLI::App& app) {
     args->has_omega_b = cmd->count("--omega-b") > 0;
     args->has_omega_g = cmd->count("--omega-g") > 0;
     args->has_classes = cmd->count("--classes") > 0;
-    run(*args);
+    // Warnings go to stderr (the progress sink), so that --json's stdout stays one object.
+    cli::with_logging([&] { run(*args); });
   });
 }
 

@@ -46,6 +46,7 @@ struct TrackOptions {
   std::string right, stereo_calib;       // Min & Huang's stereo residual flow
   std::string evidence;                  // residual-flow | difference (default: by --right)
   std::string stereo_boxes, stereo_motion;
+  std::string particles_out;             // --particles-out
   bool panels = false;
   bool no_video = false;
   std::string camera;            // --camera: a camera index or device instead of INPUT
@@ -60,7 +61,8 @@ struct TrackOptions {
 
 OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool dataset, const std::string& name) {
   OutputPlan plan;
-  const bool explicit_files = !o.ego.empty() || !o.tracks.empty() || !o.jsonl.empty() || !o.video.empty();
+  const bool explicit_files = !o.ego.empty() || !o.tracks.empty() || !o.jsonl.empty() || !o.video.empty() ||
+                              !o.particles_out.empty();
   if (!explicit_files || !o.out_dir.empty() || dataset) {
     fs::path root = o.out_dir.empty() ? fs::path("out") : fs::path(o.out_dir);
     plan.dir = (dataset || o.out_dir.empty()) ? root / name : root;
@@ -85,6 +87,7 @@ OutputPlan plan_outputs(const TrackOptions& o, const fs::path& input, bool datas
   }
   pick(o.stereo_boxes, plan.stereo_boxes);
   pick(o.stereo_motion, plan.stereo_motion);
+  pick(o.particles_out, plan.particles);
   if (!o.frames_dir.empty()) plan.frames_dir = dataset ? fs::path(o.frames_dir) / name : fs::path(o.frames_dir);
   (void)input;
   return plan;
@@ -405,6 +408,8 @@ void setup(CLI::App& app) {
   cmd->add_option("--stereo-boxes", o->stereo_boxes,
                   "Write Min & Huang's residual-flow boxes (MOTChallenge, id -1) here");
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
+  cmd->add_option("--particles-out", o->particles_out,
+                  "Write every frame's particles (frame,x,y,weight in the input's pixels) here, for eval --particles");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->callback([o] { with_logging([&] { run_track(*o); }); });

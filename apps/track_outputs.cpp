@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <system_error>
 
@@ -118,6 +119,16 @@ void TrackOutputs::write(const Frame& frame, const TrackerResult& r, cv::Point2d
       stereo_motion_->flush();
     }
   }
+  if (!plan_.particles.empty()) {
+    if (!particles_) {
+      // The header names the input's size: the particles are written in its pixels.
+      const cv::Size input(static_cast<int>(std::lround(frame.size().width * to_input.x)),
+                           static_cast<int>(std::lround(frame.size().height * to_input.y)));
+      particles_.emplace(plan_.particles, input);
+    }
+    particles_->write(r.frame, r.particles, to_input);
+    particles_->flush();
+  }
   json line{{"frame", r.frame}, {"time", frame.timestamp}};
   if (!r.first) {
     line["ego"] = {{"ok", r.ego.ok}, {"model", to_string(r.ego.warp.model)}, {"inliers", r.ego.inliers}, {"rms", r.ego.rms}};
@@ -170,6 +181,7 @@ json TrackOutputs::close(bool complete) {
     if (pngs_) outputs["frames_dir"] = plan_.frames_dir.string();
     if (stereo_boxes_) { stereo_boxes_->flush(); outputs["stereo_boxes"] = plan_.stereo_boxes.string() + ".part"; }
     if (stereo_motion_) { stereo_motion_->flush(); outputs["stereo_motion"] = stereo_motion_->part_path().string(); }
+    if (particles_) { particles_->flush(); outputs["particles"] = particles_->part_path().string(); }
     return outputs;
   }
   // First make sure every file is whole (each flush throws on a failed write, the video is
@@ -179,6 +191,7 @@ json TrackOutputs::close(bool complete) {
   if (jsonl_) jsonl_->flush();
   if (stereo_boxes_) stereo_boxes_->flush();
   if (stereo_motion_) stereo_motion_->flush();
+  if (particles_) particles_->flush();
   if (video_) video_->finish();
   if (ego_) { ego_->close(); outputs["ego"] = plan_.ego.string(); }
   if (tracks_) { tracks_->close(); outputs["tracks"] = plan_.tracks.string(); }
@@ -187,6 +200,7 @@ json TrackOutputs::close(bool complete) {
   if (pngs_) { pngs_->close(); outputs["frames_dir"] = plan_.frames_dir.string(); }
   if (stereo_boxes_) { stereo_boxes_->close(); outputs["stereo_boxes"] = plan_.stereo_boxes.string(); }
   if (stereo_motion_) { stereo_motion_->commit(); outputs["stereo_motion"] = plan_.stereo_motion.string(); }
+  if (particles_) { particles_->close(); outputs["particles"] = plan_.particles.string(); }
   return outputs;
 }
 
@@ -249,7 +263,8 @@ void check_output_plan(const OutputPlan& plan, const std::vector<NamedInput>& in
                       {"video (--video)", plan.video},
                       {"summary.json", plan.summary},
                       {"stereo boxes (--stereo-boxes)", plan.stereo_boxes},
-                      {"stereo motion (--stereo-motion)", plan.stereo_motion}},
+                      {"stereo motion (--stereo-motion)", plan.stereo_motion},
+                      {"particles (--particles-out)", plan.particles}},
                      plan.frames_dir, inputs);
 }
 
@@ -261,7 +276,7 @@ OutputLock::OutputLock(const OutputPlan& plan) {
   };
   if (!plan.dir.empty()) add(plan.dir);
   for (const auto* p : {&plan.ego, &plan.tracks, &plan.jsonl, &plan.video, &plan.summary, &plan.stereo_boxes,
-                        &plan.stereo_motion}) {
+                        &plan.stereo_motion, &plan.particles}) {
     if (!p->empty()) add(p->parent_path());
   }
   if (!plan.frames_dir.empty()) add(plan.frames_dir);

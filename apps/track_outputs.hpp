@@ -16,6 +16,7 @@
 #include "egotrack/io/mot.hpp"
 #include "egotrack/io/atomic_file.hpp"
 #include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/io/particles_csv.hpp"
 #include "egotrack/tracker.hpp"
 #include "egotrack/video/render.hpp"
 #include "egotrack/video/video_writer.hpp"
@@ -27,6 +28,7 @@ struct OutputPlan {
   std::filesystem::path dir;  ///< Empty when only explicit files are written.
   std::filesystem::path ego, tracks, jsonl, video, frames_dir, summary;
   std::filesystem::path stereo_boxes, stereo_motion;  ///< Stereo path only.
+  std::filesystem::path particles;  ///< --particles-out: every frame's particles (io/particles_csv.hpp).
 };
 
 /// A file or folder the run reads, for check_output_plan: "INPUT", "--right", "--imu", ...
@@ -109,6 +111,7 @@ class TrackOutputs {
   std::optional<AtomicFile> jsonl_;
   std::optional<MotWriter> stereo_boxes_;
   std::optional<AtomicFile> stereo_motion_;
+  std::optional<ParticleCsvWriter> particles_;  ///< Opened at the first frame, which gives the size.
   std::optional<Renderer> renderer_;
   std::unique_ptr<VideoSink> video_;
   std::unique_ptr<PngSink> pngs_;
