@@ -171,10 +171,6 @@ void print_particle_precision(const ParticlePrecisionReport& r, const std::strin
 
 /// --masks with --particles: the share of particle weight on the masks' objects.
 json particle_precision_mode(const EvalArgs& a, bool after_other_output) {
-  if (a.masks.empty()) throw ConfigError("--particles needs --masks DIR (the object masks to score them against)");
-  if (a.particles.empty()) {
-    throw ConfigError("--masks needs --particles FILE (written by egotrack track --particles-out)");
-  }
   const auto masks = list_object_masks(a.masks);
   const auto log = read_particles_csv(a.particles);
   const auto report = particle_precision(log, masks);
@@ -208,6 +204,13 @@ void run(const EvalArgs& a) {
   if (!boxes_mode && !ego_mode && !particle_mode) {
     throw ConfigError(
         "eval: give --gt with --tracks (or --boxes), and/or --gt-ego with --ego, and/or --masks with --particles");
+  }
+  // Checked before any scoring, so that a bad pair prints nothing else.
+  if (particle_mode && a.masks.empty()) {
+    throw ConfigError("--particles needs --masks DIR (the object masks to score them against)");
+  }
+  if (particle_mode && a.particles.empty()) {
+    throw ConfigError("--masks needs --particles FILE (written by egotrack track --particles-out)");
   }
   json out = json::object();
   if (boxes_mode) {
