@@ -46,9 +46,9 @@ std::optional<ObjectMaskFile> parse_name(const fs::path& p) {
 /// has gaps of several pixels: what it encloses is the object. The outline is closed
 /// (dilated by a radius, filled from the frame's border, eroded back) at the smallest radius
 /// at which that encloses a region (the closed area more than twice the closed outline's
-/// own; it jumps from about 1x to 10-30x when the outline shuts). A mask that is already a
-/// region, or an outline that shuts at no radius up to 48 px (cut by the frame's edge),
-/// stays as it is.
+/// own; on bear02 it jumps from about 1x to 5-30x when the outline shuts). A mask that is
+/// already a region, or an outline that shuts at no radius up to 48 px (cut by the frame's
+/// edge), stays as it is.
 void fill_outlines(cv::Mat& mask) {
   if (cv::countNonZero(mask) == 0) return;
   cv::Mat grown, outside, filled;
