@@ -1,11 +1,15 @@
 #include "egotrack/io/calibration.hpp"
 
 #include <cmath>
+#include <fstream>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include "egotrack/core/error.hpp"
 #include "core/format.hpp"
@@ -28,70 +32,151 @@ void write_storage(const std::filesystem::path& path, std::string_view what, Bod
   if (ec) throw InputError(fmt::format("{}: cannot write {}: {}", path.string(), what, ec.message()));
 }
 
-// The matrix under `key`, its declared size checked before OpenCV allocates it: a file that
-// declared a 3 x 10^9 matrix made FileStorage ask for 48 GB (found by fuzz_sensors).
-cv::Mat read_3x3(const cv::FileNode& node, const std::string& file, const std::string& key) {
-  if (node.isMap()) {
-    const cv::FileNode rows = node["rows"], cols = node["cols"];
-    if (!rows.isInt() || !cols.isInt()) {
-      throw InputError(fmt::format("{}: key '{}' does not give its rows and cols as numbers", file, key));
-    }
-    if (static_cast<int>(rows) != 3 || static_cast<int>(cols) != 3) {
-      throw InputError(fmt::format("{}: key '{}' is a {}x{} matrix, expected 3x3", file, key, static_cast<int>(rows),
-                                   static_cast<int>(cols)));
-    }
-  }
-  cv::Mat m;
-  node >> m;
-  return m;
+/// The keys of a calibration file, whatever its format.
+struct CalibFile {
+  std::optional<cv::Matx33d> K;
+  std::string K_key;               ///< "K" or "camera_matrix": the key K was read from.
+  std::optional<double> baseline;  ///< Empty when absent or not a number.
+  int width = 0, height = 0;       ///< 0 when absent.
+};
+
+std::string does_not_parse(const std::string& file, std::string_view what, int line, std::string_view why) {
+  return line > 0 ? fmt::format("{}:{}: {} does not parse: {}", file, line, what, why)
+                  : fmt::format("{}: {} does not parse: {}", file, what, why);
 }
 
-}  // namespace
-
-cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_size) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw InputError(fmt::format("{}: cannot open the intrinsics file", path.string()));
-  }
-  cv::Mat K;
+// OpenCV 4.6's FileStorage YAML parser never returns on some malformed files (fuzz_sensors
+// found "%YAML:1.\n  s:3\n----\n"), so YAML is read with yaml-cpp, which the configuration
+// codec uses too; only XML and JSON (which OpenCV's calibration tools can also write) still go
+// through FileStorage.
+CalibFile read_yaml(std::string text, const std::string& file, std::string_view what) {
+  // OpenCV writes "%YAML:1.0", which is not a YAML directive: the line is blanked, so that
+  // yaml-cpp's line numbers stay the file's.
+  if (text.rfind("%YAML", 0) == 0) text.erase(0, text.find('\n'));
+  CalibFile c;
+  int line = 0;
   try {
-    cv::FileStorage fs(path.string(), cv::FileStorage::READ);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: the intrinsics file does not parse", path.string()));
-    cv::FileNode node = fs["K"];
-    if (node.empty()) node = fs["camera_matrix"];
-    if (node.empty()) {
-      throw InputError(fmt::format("{}: no key 'K' (or 'camera_matrix') in the intrinsics file", path.string()));
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsMap()) throw InputError(does_not_parse(file, what, 0, "expected keys such as 'K: !!opencv-matrix'"));
+    for (const char* key : {"K", "camera_matrix"}) {
+      const YAML::Node m = root[key];
+      if (!m) continue;
+      line = m.Mark().line + 1;
+      // An OpenCV matrix: rows, cols, dt, data; the size is checked before anything is read.
+      if (!m.IsMap() || !m["rows"] || !m["cols"] || !m["data"] || !m["data"].IsSequence()) {
+        throw InputError(fmt::format("{}:{}: key '{}' is not a matrix (rows, cols, data)", file, line, key));
+      }
+      const int rows = m["rows"].as<int>(), cols = m["cols"].as<int>();
+      if (rows != 3 || cols != 3) {
+        throw InputError(fmt::format("{}: key '{}' is a {}x{} matrix, expected 3x3", file, key, rows, cols));
+      }
+      if (m["data"].size() != 9) {
+        throw InputError(fmt::format("{}:{}: key '{}' has {} numbers, expected 9", file, line, key, m["data"].size()));
+      }
+      cv::Matx33d K;
+      for (int i = 0; i < 9; ++i) K.val[i] = m["data"][static_cast<std::size_t>(i)].as<double>();
+      c.K = K;
+      c.K_key = key;
+      break;
     }
-    K = read_3x3(node, path.string(), fs["K"].empty() ? "camera_matrix" : "K");
-    if (image_size != nullptr) {
-      int w = 0, h = 0;
-      if (fs["width"].isInt()) fs["width"] >> w;
-      if (fs["height"].isInt()) fs["height"] >> h;
-      if (w < 0 || h < 0) throw InputError(fmt::format("{}: negative image size {}x{}", path.string(), w, h));
-      *image_size = w > 0 && h > 0 ? cv::Size(w, h) : cv::Size();
+    if (const YAML::Node b = root["baseline"]; b && b.IsScalar()) {
+      double v = 0;
+      if (YAML::convert<double>::decode(b, v)) c.baseline = v;
     }
+    for (auto [key, out] : {std::pair{"width", &c.width}, std::pair{"height", &c.height}}) {
+      if (const YAML::Node n = root[key]) {
+        line = n.Mark().line + 1;
+        *out = n.as<int>();
+      }
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(does_not_parse(file, what, e.mark.is_null() ? line : e.mark.line + 1, e.msg));
+  }
+  return c;
+}
+
+CalibFile read_storage(const std::string& file, std::string_view what) {
+  CalibFile c;
+  try {
+    cv::FileStorage fs(file, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw InputError(does_not_parse(file, what, 0, "not an OpenCV XML or JSON file"));
+    for (const char* key : {"K", "camera_matrix"}) {
+      const cv::FileNode node = fs[key];
+      if (node.empty()) continue;
+      // The declared size is checked before OpenCV allocates the matrix: a file that declared
+      // a 3 x 10^9 matrix made FileStorage ask for 48 GB (found by fuzz_sensors).
+      if (node.isMap()) {
+        const cv::FileNode rows = node["rows"], cols = node["cols"];
+        if (!rows.isInt() || !cols.isInt()) {
+          throw InputError(fmt::format("{}: key '{}' does not give its rows and cols as numbers", file, key));
+        }
+        if (static_cast<int>(rows) != 3 || static_cast<int>(cols) != 3) {
+          throw InputError(fmt::format("{}: key '{}' is a {}x{} matrix, expected 3x3", file, key,
+                                       static_cast<int>(rows), static_cast<int>(cols)));
+        }
+      }
+      cv::Mat m;
+      node >> m;
+      if (m.rows != 3 || m.cols != 3 || m.channels() != 1) {
+        throw InputError(fmt::format("{}: key '{}' is a {}x{} matrix, expected 3x3", file, key, m.rows, m.cols));
+      }
+      cv::Matx33d K;
+      m.convertTo(cv::Mat(3, 3, CV_64F, K.val), CV_64F);
+      c.K = K;
+      c.K_key = key;
+      break;
+    }
+    if (const cv::FileNode b = fs["baseline"]; b.isReal() || b.isInt()) c.baseline = static_cast<double>(b);
+    if (fs["width"].isInt()) fs["width"] >> c.width;
+    if (fs["height"].isInt()) fs["height"] >> c.height;
   } catch (const cv::Exception& e) {
     // OpenCV's parsers put "<file>(<line>): <problem>" into e.func; turn it into file:line.
     const std::string& where = e.func;
     const auto close = where.find("): ");
     const auto open = close == std::string::npos ? std::string::npos : where.rfind('(', close);
     if (open != std::string::npos) {
-      throw InputError(fmt::format("{}:{}: the intrinsics file does not parse: {}", path.string(),
-                                   where.substr(open + 1, close - open - 1), where.substr(close + 3)));
+      throw InputError(fmt::format("{}:{}: {} does not parse: {}", file, where.substr(open + 1, close - open - 1), what,
+                                   where.substr(close + 3)));
     }
-    throw InputError(fmt::format("{}: the intrinsics file does not parse (expected OpenCV YAML, XML or JSON): {}",
-                                 path.string(), e.err));
+    throw InputError(does_not_parse(file, what, 0, e.err.empty() ? std::string(e.what()) : e.err));
   } catch (const InputError&) {
     throw;
   } catch (const std::exception& e) {
     // FileStorage's parser also lets std::length_error out on some malformed files (found by
     // fuzz_sensors).
-    throw InputError(fmt::format("{}: the intrinsics file does not parse: {}", path.string(), e.what()));
+    throw InputError(does_not_parse(file, what, 0, e.what()));
   }
-  if (K.rows != 3 || K.cols != 3 || K.channels() != 1) {
-    throw InputError(fmt::format("{}: key 'K' is a {}x{} matrix, expected 3x3", path.string(), K.rows, K.cols));
+  return c;
+}
+
+/// Reads a calibration file: YAML with yaml-cpp, XML and JSON with cv::FileStorage (by the
+/// first character, as FileStorage itself decides).
+CalibFile read_calib_file(const std::filesystem::path& path, std::string_view what) {
+  const std::string file = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!std::filesystem::is_regular_file(path) || !in) throw InputError(fmt::format("{}: cannot open {}", file, what));
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::string content = text.str();
+  const auto first = content.find_first_not_of(" \t\r\n");
+  const char c = first == std::string::npos ? '\0' : content[first];
+  return c == '<' || c == '{' ? read_storage(file, what) : read_yaml(std::move(content), file, what);
+}
+
+}  // namespace
+
+cv::Matx33d read_intrinsics(const std::filesystem::path& path, cv::Size* image_size) {
+  const CalibFile c = read_calib_file(path, "the intrinsics file");
+  if (!c.K) {
+    throw InputError(fmt::format("{}: no key 'K' (or 'camera_matrix') in the intrinsics file", path.string()));
   }
-  cv::Matx33d Kd;
-  K.convertTo(cv::Mat(3, 3, CV_64F, Kd.val), CV_64F);
+  if (image_size != nullptr) {
+    if (c.width < 0 || c.height < 0) {
+      throw InputError(fmt::format("{}: negative image size {}x{}", path.string(), c.width, c.height));
+    }
+    *image_size = c.width > 0 && c.height > 0 ? cv::Size(c.width, c.height) : cv::Size();
+  }
+  const cv::Matx33d& Kd = *c.K;
   if (!(Kd(0, 0) > 0 && Kd(1, 1) > 0) || Kd(1, 0) != 0 || Kd(2, 0) != 0 || Kd(2, 1) != 0 || Kd(2, 2) != 1) {
     throw InputError(fmt::format("{}: K is not a camera matrix [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0",
                                  path.string()));
@@ -108,34 +193,13 @@ void write_intrinsics(const cv::Matx33d& K, cv::Size image_size, const std::file
 
 StereoCalib read_stereo_calib(const std::filesystem::path& path) {
   const std::string name = path.string();
-  if (!std::filesystem::is_regular_file(path)) throw InputError(fmt::format("{}: cannot open the stereo calibration", name));
+  const CalibFile c = read_calib_file(path, "the stereo calibration");
+  if (!c.K) throw InputError(fmt::format("{}: no key 'K' in the stereo calibration", name));
+  if (!c.baseline) throw InputError(fmt::format("{}: no number 'baseline' (metres) in the stereo calibration", name));
   StereoCalib calib;
-  try {
-    cv::FileStorage fs(name, cv::FileStorage::READ);
-    if (!fs.isOpened()) throw InputError(fmt::format("{}: the stereo calibration does not parse", name));
-    const cv::FileNode k = fs["K"];
-    if (k.empty()) throw InputError(fmt::format("{}: no key 'K' in the stereo calibration", name));
-    cv::Mat K = read_3x3(k, name, "K");
-    if (K.rows != 3 || K.cols != 3) throw InputError(fmt::format("{}: 'K' must be a 3x3 matrix", name));
-    K.convertTo(K, CV_64F);
-    calib.K = cv::Matx33d(K);
-    const cv::FileNode b = fs["baseline"];
-    if (b.empty() || !(b.isReal() || b.isInt())) {
-      throw InputError(fmt::format("{}: no number 'baseline' (metres) in the stereo calibration", name));
-    }
-    calib.baseline = static_cast<double>(b);
-    int w = 0, h = 0;
-    if (!fs["width"].empty()) fs["width"] >> w;
-    if (!fs["height"].empty()) fs["height"] >> h;
-    calib.image_size = cv::Size(w, h);
-  } catch (const cv::Exception& e) {
-    throw InputError(fmt::format("{}: the stereo calibration does not parse (expected OpenCV YAML, XML or JSON): {}", name,
-                                 e.err.empty() ? e.what() : e.err));
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw InputError(fmt::format("{}: the stereo calibration does not parse: {}", name, e.what()));
-  }
+  calib.K = *c.K;
+  calib.baseline = *c.baseline;
+  calib.image_size = cv::Size(c.width, c.height);
   if (!(calib.K(0, 0) > 0) || !(calib.K(1, 1) > 0)) {
     throw InputError(fmt::format("{}: K must have positive focal lengths, got fx {} fy {}", name, calib.K(0, 0), calib.K(1, 1)));
   }

@@ -221,6 +221,13 @@ TEST(Imu, IntrinsicsRoundTripAndErrors) {
   expect_input_error([&] { (void)read_intrinsics(length); }, {length.string(), "does not parse"});
   expect_input_error([&] { (void)read_stereo_calib(length); }, {length.string(), "does not parse"});
 
+  // OpenCV 4.6's FileStorage never returns on this file (fuzz_sensors); YAML is read with
+  // yaml-cpp, so it is a parse error naming the file.
+  const auto hang = dir / "hang.yaml";
+  write_file(hang, "%YAML:1.\n  s:3\n----\n");
+  expect_input_error([&] { (void)read_intrinsics(hang); }, {hang.string(), "does not parse"});
+  expect_input_error([&] { (void)read_stereo_calib(hang); }, {hang.string(), "does not parse"});
+
   const auto notk = dir / "notk.yaml";
   {
     cv::FileStorage fs(notk.string(), cv::FileStorage::WRITE);
