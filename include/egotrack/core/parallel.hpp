@@ -38,14 +38,14 @@
 namespace egotrack::parallel {
 
 #ifdef EGOTRACK_TSAN_BUILD
-namespace detail {
+// ThreadSanitizer builds only: how the loops below run there.
 
 /// How many parts a loop runs in under ThreadSanitizer: the cores, at least 2, at most 4.
-inline int parts() { return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2U, 4U)); }
+inline int tsan_parts() { return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 2U, 4U)); }
 
 /// Runs fn(0) .. fn(count - 1) concurrently, fn(0) on the calling thread.
 template <class Fn>
-void run_parts(int count, const Fn& fn) {
+void tsan_run_parts(int count, const Fn& fn) {
   std::vector<std::thread> threads;
   threads.reserve(static_cast<std::size_t>(count));
   for (int p = 1; p < count; ++p) threads.emplace_back([&fn, p] { fn(p); });
@@ -55,21 +55,20 @@ void run_parts(int count, const Fn& fn) {
 
 /// [begin, end) cut into `count` consecutive parts; part `p`'s bounds.
 template <class Index>
-std::pair<Index, Index> part_bounds(Index begin, Index end, int p, int count) {
+std::pair<Index, Index> tsan_part_bounds(Index begin, Index end, int p, int count) {
   const auto n = end - begin;
   return {static_cast<Index>(begin + n * p / count), static_cast<Index>(begin + n * (p + 1) / count)};
 }
 
-}  // namespace detail
 #endif
 
 /// tbb::parallel_for(range, body, partitioner...) over a tbb::blocked_range.
 template <class Range, class Body, class... Partitioner>
 void for_range(const Range& range, const Body& body, Partitioner&&... partitioner) {
 #ifdef EGOTRACK_TSAN_BUILD
-  const int count = detail::parts();
-  detail::run_parts(count, [&](int p) {
-    const auto [b, e] = detail::part_bounds(range.begin(), range.end(), p, count);
+  const int count = tsan_parts();
+  tsan_run_parts(count, [&](int p) {
+    const auto [b, e] = tsan_part_bounds(range.begin(), range.end(), p, count);
     if (b < e) body(Range(b, e, range.grainsize()));
   });
   ((void)partitioner, ...);
@@ -82,7 +81,7 @@ void for_range(const Range& range, const Body& body, Partitioner&&... partitione
 template <class First, class Second>
 void invoke(First&& first, Second&& second) {
 #ifdef EGOTRACK_TSAN_BUILD
-  detail::run_parts(2, [&](int p) { p == 0 ? first() : second(); });
+  tsan_run_parts(2, [&](int p) { p == 0 ? first() : second(); });
 #else
   tbb::parallel_invoke(std::forward<First>(first), std::forward<Second>(second));
 #endif
@@ -92,9 +91,9 @@ void invoke(First&& first, Second&& second) {
 template <class Body>
 void for_rows(const cv::Range& range, const Body& body) {
 #ifdef EGOTRACK_TSAN_BUILD
-  const int count = detail::parts();
-  detail::run_parts(count, [&](int p) {
-    const auto [b, e] = detail::part_bounds(range.start, range.end, p, count);
+  const int count = tsan_parts();
+  tsan_run_parts(count, [&](int p) {
+    const auto [b, e] = tsan_part_bounds(range.start, range.end, p, count);
     if (b < e) body(cv::Range(b, e));
   });
 #else
