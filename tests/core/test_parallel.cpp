@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <cstddef>
 #include <vector>
 
@@ -51,3 +52,20 @@ TEST(Parallel, InvokeRunsBoth) {
   EXPECT_EQ(second, 2);
   EXPECT_EQ(ran.load(), 2);
 }
+
+#ifdef EGOTRACK_TSAN_BUILD
+// The point of running the parts on std::threads under ThreadSanitizer: a race between two
+// parts of one loop is reported (the tsan preset sets halt_on_error=1, exit code 66).
+TEST(ParallelDeathTest, ARaceBetweenPartsIsReportedUnderThreadSanitizer) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        long sum = 0;
+        parallel::for_range(tbb::blocked_range<long>(0, 100000), [&](const tbb::blocked_range<long>& r) {
+          for (long i = r.begin(); i != r.end(); ++i) sum += i;  // the race
+        });
+        std::exit(sum == 0 ? 1 : 0);
+      },
+      testing::ExitedWithCode(66), "data race");
+}
+#endif
