@@ -225,6 +225,7 @@ struct PyResult {
   std::vector<Particle> particles;
   std::vector<Cluster> clusters;
   std::vector<Track> tracks;
+  std::vector<BoxRecord> backfill;
   StageTimes times;
   // The tracker's evidence of this frame and the tracker's frame count when it was made:
   // render() uses the evidence only while it is still the tracker's newest.
@@ -304,6 +305,7 @@ class PyTracker {
     out.particles = r.particles;
     out.clusters = r.clusters;
     out.tracks = r.tracks;
+    out.backfill = r.backfill;
     out.times = r.times;
     out.evidence = r.evidence;
     out.tracker_generation = generation_;
@@ -567,6 +569,15 @@ PYBIND11_MODULE(egotrack, m) {
       .def_readonly("ego", &PyResult::ego)
       .def_readonly("clusters", &PyResult::clusters)
       .def_readonly("tracks", &PyResult::tracks, "Live tracks (tentative and confirmed) and those ended now.")
+      .def_property_readonly(
+          "backfill",
+          [](const PyResult& r) {
+            py::list out;
+            for (const BoxRecord& b : r.backfill) out.append(py::make_tuple(b.frame, b.id, box_tuple(b.box), b.confidence));
+            return out;
+          },
+          "With tracks.backfill > 0: (frame, id, (left, top, width, height), confidence) of the earlier\n"
+          "frames of the tracks confirmed at this frame, while they were tentative (as tracks.txt has them).")
       .def_property_readonly("particles", [](const PyResult& r) { return particles_array(r.particles); },
                              "Nx5 float32 array: x, y, weight, vx, vy (own velocity, pixels per frame).")
       .def_property_readonly("times",

@@ -75,6 +75,24 @@ def test_cli_and_python_give_identical_tracks(sequences, name, tmp_path):
     assert "".join(rows) == expected
 
 
+def test_backfill_rows_match_the_cli(sequences, tmp_path):
+    # tracks.backfill: the CLI writes a track's tentative boxes after the frame that confirms it.
+    r = run_cli("track", sequences["shake"], "-o", tmp_path, "--no-video", "--set", "tracks.backfill=10")
+    assert r.returncode == 0, r.stderr
+    expected = (tmp_path / "tracks.txt").read_text()
+    tracker = egotrack.Tracker({"tracks": {"backfill": 10}})
+    rows, filled = [], 0
+    for frame in egotrack.FrameSequence(sequences["shake"]):
+        result = tracker.process(frame)
+        rows += [mot_row(result.frame, t) for t in result.confirmed()]
+        for f, i, (left, top, width, height), conf in result.backfill:
+            assert f < result.frame
+            rows.append(f"{f},{i},{left:.2f},{top:.2f},{width:.2f},{height:.2f},{conf:.4f},-1,-1,-1\n")
+            filled += 1
+    assert filled > 0, "no track was backfilled: the comparison would not test it"
+    assert "".join(rows) == expected
+
+
 def test_result_fields(sequences):
     tracker = egotrack.Tracker({"filter": {"seed": 1}})
     frames = list(egotrack.FrameSequence(sequences["pan"], last=6))
