@@ -172,6 +172,14 @@ TEST(Imu, IntrinsicsRoundTripAndErrors) {
   (void)read_intrinsics(dir / "K.yaml", &size);
   EXPECT_EQ(size, cv::Size(640, 480));
 
+  // XML and JSON (read by FileStorage, YAML by yaml-cpp) round-trip the same way.
+  for (const char* name : {"K.xml", "K.json"}) {
+    write_intrinsics(K, {640, 480}, dir / name);
+    cv::Size other;
+    EXPECT_LT(cv::norm(read_intrinsics(dir / name, &other) - K), 1e-12) << name;
+    EXPECT_EQ(other, cv::Size(640, 480)) << name;
+  }
+
   // OpenCV calibration output uses camera_matrix (and has no image size here).
   {
     cv::FileStorage fs((dir / "calib.yaml").string(), cv::FileStorage::WRITE);

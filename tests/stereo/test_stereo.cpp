@@ -90,6 +90,14 @@ TEST(StereoCalib, RoundTripsThroughTheFile) {
   EXPECT_DOUBLE_EQ(r.baseline, 0.54);
   EXPECT_EQ(r.image_size, c.image_size);
   EXPECT_NEAR(r.depth(r.disparity(7.5)), 7.5, 1e-12);
+  // XML and JSON go through FileStorage, YAML through yaml-cpp: all three read back the same.
+  for (const char* name : {"calib.xml", "calib.json"}) {
+    write_stereo_calib(c, dir / name);
+    const StereoCalib o = read_stereo_calib(dir / name);
+    EXPECT_EQ(o.K, c.K) << name;
+    EXPECT_DOUBLE_EQ(o.baseline, 0.54) << name;
+    EXPECT_EQ(o.image_size, c.image_size) << name;
+  }
 }
 
 TEST(StereoCalib, BadFilesAreInputErrorsNamingTheFile) {
