@@ -87,6 +87,9 @@ TEST(SteadyState, CountingSeesAnAllocation) {
 }
 
 TEST(SteadyState, ParticleFilterStepsAllocateNothing) {
+#if defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "under ThreadSanitizer the parallel loops start std::threads (egotrack/core/parallel.hpp)";
+#endif
   // A generated sequence with its true ego-motion, on one and two threads: after the first
   // frames (the count adapts, buffers reach n_max), no step allocates, whatever the count.
   SynthConfig sc;
@@ -136,6 +139,8 @@ TEST(SteadyState, AssignmentWithAWorkspaceAllocatesNothing) {
 TEST(SteadyState, WholePipelineFaultsInNoFreshMemory) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "AddressSanitizer's quarantine hands out fresh memory on purpose";
+#elif defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "under ThreadSanitizer the parallel loops start std::threads (egotrack/core/parallel.hpp)";
 #else
   // The default tracker on 60 generated frames at 320x240, one thread: frames 31-60 take no
   // new page (every buffer, ours and OpenCV's temporaries, comes back from earlier frames).
