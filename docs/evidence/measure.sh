@@ -20,15 +20,7 @@ SYN=${SYN:-out/evidence-syn}        # generated once, shared by every configurat
 METHODS=two-pass
 [ "${DETECT:-0}" = 1 ] && METHODS=two-pass,fm-threshold
 mkdir -p "$OUT" "$SYN"
-for cam in mixed shake; do
-  for size in 320x240 640x480; do
-    objects=3; [ "$size" = 640x480 ] && objects=4
-    for seed in 11 12 13 14 15 16; do
-      d="$SYN/$cam-$size-$seed"
-      [ -f "$d/gt.txt" ] || "$B" -q synth "$d" --camera "$cam" --size "$size" --objects "$objects" --seed "$seed" --frames 60
-    done
-  done
-done
+"$(dirname "$0")/../tracking/make_synth.sh" "$SYN"
 N=${NICE:-nice}
 [ "${ONLY:-}" = real ] || $N "$B" -q report "$SYN"/mixed-* "$SYN"/shake-* --methods $METHODS -o "$OUT/synthetic" "$@" > /dev/null
 if [ -d "$DATA/davis" ] && [ "${ONLY:-}" != synthetic ]; then

@@ -7,15 +7,7 @@ B=${EGOTRACK:-build/bin/egotrack}
 OUT=${1:-out/tracking-scores}
 DATA=${DATA:-../shared/data}
 mkdir -p "$OUT/syn"
-for cam in mixed shake; do
-  for size in 320x240 640x480; do
-    objects=3; [ "$size" = 640x480 ] && objects=4
-    for seed in 11 12 13 14 15 16; do
-      d="$OUT/syn/$cam-$size-$seed"
-      [ -f "$d/gt.txt" ] || "$B" -q synth "$d" --camera "$cam" --size "$size" --objects "$objects" --seed "$seed" --frames 60
-    done
-  done
-done
+"$(dirname "$0")/make_synth.sh" "$OUT/syn"
 "$B" -q report "$OUT"/syn/* --methods two-pass -o "$OUT/report-synthetic"
 if [ -d "$DATA/davis" ]; then
   clips="$DATA/davis/car-shadow $DATA/davis/drift-straight $DATA/davis/scooter-black $DATA/davis/dance-twirl"

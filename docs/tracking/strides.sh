@@ -18,14 +18,8 @@ OUT=$1
 shift
 DATA=${DATA:-../shared/data}
 mkdir -p "$OUT/syn" "$OUT/long"
+"$(dirname "$0")/make_synth.sh" "$OUT/syn"
 for cam in mixed shake; do
-  for size in 320x240 640x480; do
-    objects=3; [ "$size" = 640x480 ] && objects=4
-    for seed in 11 12 13 14 15 16; do
-      d="$OUT/syn/$cam-$size-$seed"
-      [ -f "$d/gt.txt" ] || "$B" -q synth "$d" --camera "$cam" --size "$size" --objects "$objects" --seed "$seed" --frames 60
-    done
-  done
   for seed in 21 22 23; do
     d="$OUT/long/$cam-320x240-$seed"
     [ -f "$d/gt.txt" ] || "$B" -q synth "$d" --camera "$cam" --size 320x240 --objects 3 --seed "$seed" --frames 300
