@@ -54,8 +54,6 @@ int ParticleClusterer::find_root(int i) {
 
 bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const MotionEvidence& ev, cv::Point2d guess,
                                       cv::Point& shift) {
-  // Enough support pixels to tell shifts apart, few enough to stay cheap (every shift is
-  // tried on every sample).
   // Every k-th support pixel (row order), so that at most kMaxSamples are kept.
   long support = 0;
   for (int y = core.y; y < core.y + core.height; ++y) {
