@@ -193,6 +193,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   LiveStats live_stats;
   int processed = 0, ego_failures = 0;
   std::map<std::string, int> evidence_models;  // frames per way the evidence was made (auto, fallbacks)
+  cv::Size working_size;                       // of the processed frames (working_width, --resize)
   double fps_smoothed = 0.0;
   bool interrupted = false, quit = false;
   // Two frames in turn: the tracker keeps the previous one (shallow), the source fills the other.
@@ -219,6 +220,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                                    seq.size.height));
     }
     ++processed;
+    working_size = frame->size();
     stats.add(r);
     if (!r.first && !r.ego.ok) ++ego_failures;
     if (r.evidence && !r.evidence->model.empty()) ++evidence_models[r.evidence->model];
@@ -251,6 +253,11 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                {"stages", stats.to_json()},
                {"evidence", tracker.stereo() ? kStereoEvidence : to_string(config.evidence.kind)},
                {"evidence_frames", evidence_models},
+               {"working_size", {working_size.width, working_size.height}},
+               // What the keys that scale with the working width were multiplied by.
+               {"pixel_scale", config.pixel_scale_width > 0 && working_size.width > 0
+                                   ? static_cast<double>(working_size.width) / config.pixel_scale_width
+                                   : 1.0},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted}};

@@ -31,6 +31,8 @@ struct Detector::Impl {
     r.boxes.clear();
     r.first = prev.empty();
     if (r.first) {
+      // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
+      if (config.pixel_scale_width > 0) detector = ThresholdDetector(scaled_to_width(config, frame.size().width).detection);
       r.ego = EgoMotion{};
       r.evidence = nullptr;
       prev = frame;

@@ -26,6 +26,11 @@ namespace egotrack {
 
 void validate(const TrackerConfig& c) { config_walk::check_keys(c); }
 
+TrackerConfig scaled_to_width(const TrackerConfig& config, int width) {
+  if (config.pixel_scale_width <= 0 || width <= 0 || width == config.pixel_scale_width) return config;
+  return config_walk::scale_sizes(config, static_cast<double>(width) / config.pixel_scale_width);
+}
+
 std::vector<Track> TrackerResult::confirmed() const {
   std::vector<Track> out;
   for (const auto& t : tracks) {
@@ -73,6 +78,7 @@ Warp compose(const Warp& b, const Warp& a, cv::Size frame) {
 
 struct Tracker::Impl {
   TrackerConfig config;
+  TrackerConfig effective;  // config scaled to the frames' width, from the first filter step
   std::optional<tbb::global_control> thread_limit;
   Sensors sensors;
   std::unique_ptr<EgoMotionEstimator> estimator;  // null on the stereo path
@@ -96,6 +102,7 @@ struct Tracker::Impl {
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
+        effective(config),
         sensors(s),
         evidence_model(make_evidence_model(config.evidence, config.compensation)),
         clusterer(config.cluster),
@@ -256,19 +263,24 @@ struct Tracker::Impl {
       // Velocity noise and gate scale with the step, position noise as a random walk
       // (sqrt), smoothing as its power; measured from the first pair's frame numbers
       // (docs/tracking.md, "Big steps").
+      // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
+      effective = scaled_to_width(config, frame.size().width);
       const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
-      ParticleFilterConfig fc = config.filter;
+      ParticleFilterConfig fc = effective.filter;
+      TrackManagerConfig tc = effective.tracks;
       if (step > 1.0) {
         fc.position_noise *= std::sqrt(step);
         fc.velocity_noise *= step;
         fc.bin_velocity *= step;
-        TrackManagerConfig tc = config.tracks;
         tc.gate *= step;
         // The box and velocity smoothing is an exponential average per frame: over `step`
         // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
         // prediction of a box `step` frames ahead is worth that much less.
         tc.box_smoothing = std::pow(tc.box_smoothing, step);
+      }
+      if (step > 1.0 || effective.pixel_scale_width > 0) {
         track_manager = TrackManager(tc);
+        clusterer = ParticleClusterer(effective.cluster);
       }
       filter.emplace(make_default_filter(fc));
     }
@@ -313,6 +325,7 @@ void Tracker::reset() {
 }
 
 const TrackerConfig& Tracker::config() const { return impl_->config; }
+const TrackerConfig& Tracker::effective_config() const { return impl_->effective; }
 bool Tracker::stereo() const { return impl_->stereo.has_value(); }
 std::string_view Tracker::estimator_name() const {
   return impl_->estimator ? impl_->estimator->name() : std::string_view("stereo-odometry");

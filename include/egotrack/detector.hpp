@@ -32,7 +32,8 @@ struct DetectorResult {
   DetectorTimes times;
 };
 
-/// Runs config.ego's estimator, config.compensation and config.detection on each frame in turn.
+/// Runs config.ego's estimator, config.compensation and config.detection on each frame in turn;
+/// config.detection's sizes in pixels follow the first frame's width (scaled_to_width).
 ///
 /// Preconditions: frames come in order and keep one size.
 class Detector {

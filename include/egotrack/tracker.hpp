@@ -46,7 +46,17 @@ struct TrackerConfig {
   int threads = 0;  ///< 0 = all cores (TBB's default); results do not depend on it.
   /// The working size: frame sources scale wider input down to this width (io's
   /// FrameSequenceOptions::max_width; outputs stay in the input's pixels); 0 = input size.
-  int working_width = 0;
+  /// 640 measured best on the real clips and generated sequences (docs/tracking.md, "Working
+  /// size"): wider, the pixel sizes scaled by more than 2 lost recall; 480 lost detail of
+  /// 640x480 scenes. The Tracker does not resize: callers that give it frames directly pass
+  /// them at the working size (or accept the scaled settings at their width).
+  int working_width = 640;
+  /// The frame width at which the settings that are sizes in the scene's pixels hold (keys
+  /// marked "Scales with the working width": filter bins, window and noise, cluster cell,
+  /// track gate ...). On frames of another width the Tracker multiplies them by width / this
+  /// (scaled_to_width), so that one scene gives one answer at 854x480 and at 427x240; 0 = use
+  /// them as given at every width.
+  int pixel_scale_width = 320;
   DetectionConfig detection;  ///< Thoduka et al.'s threshold detector (the detect path).
   StereoConfig stereo;        ///< Min & Huang's stereo residual flow (the stereo path).
 };
@@ -69,6 +79,10 @@ void describe(Keys& k, TrackerConfig& c) {
     "Wider input is processed scaled down to this width (outputs in the input's pixels; --resize overrides); 0 = input "
     "size.",
     in(16, 16384).or_zero());
+  k(c.pixel_scale_width, "pixel_scale_width",
+    "The frame width at which the keys that scale with the working width hold; at other widths they are multiplied "
+    "by width / this; 0 = as given at every width.",
+    in(16, 16384).or_zero());
   k.section(c.detection, "detection",
             "Thoduka et al.'s threshold detection over the compensated difference: threshold, edge mask, morphology, "
             "blobs.");
@@ -79,6 +93,13 @@ void describe(Keys& k, TrackerConfig& c) {
 
 /// Throws ConfigError naming the first bad key of any stage.
 void validate(const TrackerConfig& c);
+
+/// The configuration as it applies to frames `width` pixels wide: with pixel_scale_width > 0,
+/// every key that is a size in the scene's pixels (Bounds::size_power, docs/configuration.md
+/// "Scales with the working width") multiplied by (width / pixel_scale_width)^size_power,
+/// rounded and kept inside its bounds; otherwise `config` itself. The Tracker applies it at
+/// its first frame. Precondition: width > 0.
+[[nodiscard]] TrackerConfig scaled_to_width(const TrackerConfig& config, int width);
 
 /// Wall time of each stage for one frame, milliseconds.
 struct StageTimes {
@@ -170,7 +191,11 @@ class Tracker {
   /// Forgets all state; the next frame is treated as the first.
   void reset();
 
+  /// The configuration as given to the constructor.
   [[nodiscard]] const TrackerConfig& config() const;
+  /// The configuration the stages run with: config() scaled to the first frame's width
+  /// (scaled_to_width); config() itself before the first frame.
+  [[nodiscard]] const TrackerConfig& effective_config() const;
   /// Whether the Tracker runs the stereo path (process(left, right)).
   [[nodiscard]] bool stereo() const;
   /// The estimator's name ("two-pass", ...; "stereo-odometry" on the stereo path).

@@ -225,6 +225,8 @@ inline std::string full_doc(const ConfigKey& k) {
   std::string doc = k.doc;
   if (!k.choices.empty()) doc += fmt::format(" One of: {}.", fmt::join(k.choices, ", "));
   if (!k.bounds.empty()) doc += fmt::format(" Must {}.", k.bounds);
+  if (k.size_power == 1) doc += " Scales with the working width (pixel_scale_width).";
+  if (k.size_power == 2) doc += " Scales with the working width squared (pixel_scale_width).";
   return doc;
 }
 
@@ -412,9 +414,10 @@ class Codec {
         [&](const std::string& full, auto& field, std::string_view doc, const Bounds& bounds) {
           using T = std::remove_cvref_t<decltype(field)>;
           using C = ValueCodec<T>;
-          ConfigKey k{full, std::string(doc), C::kind, C::choices(), {}};
+          ConfigKey k{full, std::string(doc), C::kind, C::choices(), {}, 0};
           if constexpr (config_walk::is_number<T>) {
             if (std::isfinite(bounds.lo) || std::isfinite(bounds.hi) || bounds.odd_only) k.bounds = bounds.rule();
+            k.size_power = bounds.size_power;
           }
           std::string expected(C::expected);
           if (!k.choices.empty()) expected = fmt::format("one of {}", fmt::join(k.choices, ", "));

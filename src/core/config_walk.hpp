@@ -2,6 +2,7 @@
 // Visitors over the stages' describe() functions (egotrack/core/config_keys.hpp): the key
 // walker every codec is built on, and the checker behind each stage's validate().
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
@@ -172,6 +173,56 @@ void check_keys(const C& config) {
   C copy = config;  // describe() takes the struct by reference for every visitor
   KeyChecker checker{std::string(C::key_path)};
   describe(checker, copy);
+}
+
+/// The visitor behind scaled_to_width: multiplies every key that is a size in the scene's
+/// pixels (Bounds::size_power > 0) by scale^size_power. Integers round (odd ones to the
+/// nearest odd value) and every result is brought back inside its bounds, so the scaled
+/// configuration validates whenever the original did.
+class SizeScaler {
+ public:
+  explicit SizeScaler(double scale) : scale_(scale) {}
+
+  template <class T>
+  void operator()(T& field, std::string_view /*name*/, std::string_view /*doc*/, const Bounds& bounds = {}) {
+    if constexpr (is_number<T>) {
+      if (bounds.size_power == 0) return;
+      if (bounds.zero_ok && field == T{}) return;  // "0 = off" stays off
+      double v = static_cast<double>(field) * std::pow(scale_, bounds.size_power);
+      if constexpr (std::is_integral_v<T>) {
+        // The nearest admissible integer inside the bounds (odd ones step by 2).
+        const bool odd = bounds.odd_only;
+        v = odd ? 2.0 * std::round((v - 1.0) / 2.0) + 1.0 : std::round(v);
+        const double step = odd ? 2.0 : 1.0;
+        while (!bounds.contains(v) && std::isfinite(bounds.lo) && v <= bounds.lo) v += step;
+        while (!bounds.contains(v) && std::isfinite(bounds.hi) && v >= bounds.hi) v -= step;
+      } else {
+        if (std::isfinite(bounds.hi)) v = std::min(v, bounds.hi);
+        if (std::isfinite(bounds.lo)) v = std::max(v, bounds.lo);
+        // An open bound (positive()) is kept by the smallest step inside it.
+        if (!bounds.contains(v)) v = static_cast<double>(field);
+      }
+      field = static_cast<T>(v);
+    }
+  }
+
+  template <class S>
+  void section(S& sub, std::string_view /*name*/, std::string_view /*doc*/) {
+    describe(*this, sub);
+  }
+
+  void rule(bool /*ok*/, std::string_view /*name*/, std::string_view /*text*/) {}
+
+ private:
+  double scale_;
+};
+
+/// `config` with its scene-pixel keys multiplied by scale^size_power (SizeScaler).
+template <class C>
+C scale_sizes(C config, double scale) {
+  SizeScaler scaler(scale);
+  describe(scaler, config);
+  return config;
 }
 
 }  // namespace egotrack::config_walk

@@ -81,3 +81,58 @@ TEST(Config, RulesNameBothKeysWithTheirValues) {
     EXPECT_EQ(e.key(), "ego.features.detect_level");
   }
 }
+
+// Issue 13, item 5: sizes in the scene's pixels follow the working width.
+TEST(Config, SizesInTheScenesPixelsScaleWithTheWidth) {
+  TrackerConfig c;
+  c.pixel_scale_width = 0;
+  EXPECT_EQ(scaled_to_width(c, 1280).filter.bin_size, c.filter.bin_size) << "pixel_scale_width 0 scales nothing";
+
+  c.pixel_scale_width = 320;
+  const TrackerConfig same = scaled_to_width(c, 320);
+  EXPECT_EQ(same.filter.window, c.filter.window);
+  EXPECT_EQ(same.tracks.gate, c.tracks.gate);
+
+  const TrackerConfig twice = scaled_to_width(c, 640);
+  EXPECT_DOUBLE_EQ(twice.filter.bin_size, 2 * c.filter.bin_size);
+  EXPECT_DOUBLE_EQ(twice.filter.bin_velocity, 2 * c.filter.bin_velocity);
+  EXPECT_DOUBLE_EQ(twice.filter.position_noise, 2 * c.filter.position_noise);
+  EXPECT_DOUBLE_EQ(twice.filter.velocity_noise, 2 * c.filter.velocity_noise);
+  EXPECT_DOUBLE_EQ(twice.cluster.cell, 2 * c.cluster.cell);
+  EXPECT_DOUBLE_EQ(twice.tracks.gate, 2 * c.tracks.gate);
+  EXPECT_DOUBLE_EQ(twice.tracks.min_own_speed, 2 * c.tracks.min_own_speed);
+  EXPECT_EQ(twice.cluster.motion_search, 2 * c.cluster.motion_search);
+  // The window is odd (centred on the particle): 9 * 2 = 18 -> 19.
+  EXPECT_EQ(twice.filter.window % 2, 1);
+  EXPECT_NEAR(twice.filter.window, 2 * c.filter.window, 1);
+
+  // What is not a size in the scene stays: counts, shares, registration noise in pixels.
+  EXPECT_EQ(twice.filter.n_max, c.filter.n_max);
+  EXPECT_EQ(twice.cluster.min_particles, c.cluster.min_particles);
+  EXPECT_EQ(twice.ego.two_pass.epsilon, c.ego.two_pass.epsilon);
+  EXPECT_EQ(twice.compensation.margin, c.compensation.margin);
+  EXPECT_EQ(twice.pixel_scale_width, c.pixel_scale_width);
+
+  // Far from the reference the results stay inside their bounds, so they validate.
+  for (const int width : {16, 17, 100, 427, 854, 1920, 16384}) {
+    const TrackerConfig s = scaled_to_width(c, width);
+    EXPECT_NO_THROW(validate(s)) << width;
+    EXPECT_LE(s.cluster.motion_search, 16) << width;
+    EXPECT_GT(s.filter.bin_size, 0.0) << width;
+    EXPECT_GE(s.filter.window, 1) << width;
+  }
+  EXPECT_EQ(scaled_to_width(c, 16384).cluster.motion_search, 16) << "kept inside [0, 16]";
+}
+
+TEST(Config, KeysThatScaleSayItInTheirDocs) {
+  const std::string dump = dump_config_markdown(Config{});
+  for (const char* key : {"`filter.bin_size`", "`filter.window`", "`cluster.cell`", "`tracks.gate`"}) {
+    const auto at = dump.find(key);
+    ASSERT_NE(at, std::string::npos) << key;
+    const std::string row = dump.substr(at, dump.find('\n', at) - at);
+    EXPECT_NE(row.find("Scales with the working width"), std::string::npos) << row;
+  }
+  const auto at = dump.find("`filter.n_max`");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_EQ(dump.substr(at, dump.find('\n', at) - at).find("Scales"), std::string::npos);
+}

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 
+#include <opencv2/imgproc.hpp>
 #include <tbb/global_control.h>
 
 #include "egotrack/evidence/compensation.hpp"
@@ -263,3 +264,39 @@ INSTANTIATE_TEST_SUITE_P(Synthetic, TrackerScores,
                                            ScoreCase{CameraMotion::Shake, {640, 480}, 4, 14},
                                            ScoreCase{CameraMotion::Shake, {320, 240}, 3, 12},
                                            ScoreCase{CameraMotion::Mixed, {640, 480}, 4, 13}));
+
+// Issue 13, item 5: the same scene at twice the width is tracked with twice the pixel sizes
+// (KLD bins, window, noise, cluster cell, gate), and finds the same objects in twice the pixels.
+TEST(Tracker, TheSameSceneAtTwiceTheWidthGivesTheSameAnswer) {
+  SynthConfig c = synth(CameraMotion::Mixed, {320, 240}, 3, 11);
+  c.frames = 40;
+  const auto small = generate_synthetic(c);
+  SynthSequence large = small;
+  for (Frame& f : large.frames) {
+    cv::Mat color, gray;
+    cv::resize(f.color, color, {640, 480}, 0, 0, cv::INTER_LINEAR);
+    cv::cvtColor(color, gray, cv::COLOR_BGR2GRAY);
+    f.color = color;
+    f.gray = gray;
+  }
+  for (auto& g : large.ground_truth) g.box = cv::Rect2d(2 * g.box.x, 2 * g.box.y, 2 * g.box.width, 2 * g.box.height);
+
+  TrackerConfig config;
+  EXPECT_EQ(config.pixel_scale_width, 320) << "on by default";
+  Tracker at_large(config);
+  at_large.process(large.frames[0]);
+  EXPECT_EQ(at_large.effective_config().filter.bin_size, config.filter.bin_size) << "scaled at the first filter step";
+  at_large.process(large.frames[1]);
+  EXPECT_DOUBLE_EQ(at_large.effective_config().filter.bin_size, 2 * config.filter.bin_size);
+  EXPECT_DOUBLE_EQ(at_large.effective_config().tracks.gate, 2 * config.tracks.gate);
+  EXPECT_EQ(at_large.config().filter.bin_size, config.filter.bin_size);
+
+  const double f1_small = run_tracker(small, config).report.detection.f1;
+  const double f1_large = run_tracker(large, config).report.detection.f1;
+  TrackerConfig unscaled = config;
+  unscaled.pixel_scale_width = 0;
+  const double f1_unscaled = run_tracker(large, unscaled).report.detection.f1;
+  std::printf("F1: 320x240 %.3f, 640x480 scaled %.3f, unscaled %.3f\n", f1_small, f1_large, f1_unscaled);
+  EXPECT_GE(f1_small, 0.75);
+  EXPECT_NEAR(f1_large, f1_small, 0.05);
+}

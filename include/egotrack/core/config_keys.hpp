@@ -21,7 +21,8 @@
 /// The visitor protocol (what a `Keys` type offers):
 /// - `k(field, name, doc)` and `k(field, name, doc, bounds)` for a key; fields are int,
 ///   unsigned, double, bool, std::string, std::vector<int> or a NamedEnum (enum_names.hpp);
-///   bounds apply to numbers only. A double without bounds must still be finite.
+///   bounds apply to numbers only. A double without bounds must still be finite. Bounds also
+///   mark sizes in the scene's pixels (`.scales()`), which follow the working width.
 /// - `k.section(sub, name, doc)` for a nested struct with its own describe().
 /// - `k.rule(ok, name, text)` for a rule across keys, after the keys it reads: when `ok` is
 ///   false, validate() says "<key> (<value>) must <text>", with each `{other}` in the text
@@ -46,6 +47,10 @@ struct Bounds {
   bool hi_open = false;   ///< hi itself is outside.
   bool odd_only = false;  ///< Kernel and window sides: the value must be odd.
   bool zero_ok = false;   ///< 0 is accepted besides the range ("0 = off").
+  /// A size in the scene's pixels: 1 for a length or a speed, 2 for an area, 0 for anything
+  /// else. Such keys hold at TrackerConfig::pixel_scale_width and scale with the working
+  /// width as width^size_power (scaled_to_width in egotrack/tracker.hpp).
+  int size_power = 0;
 
   /// The same bounds, with odd values only.
   [[nodiscard]] constexpr Bounds odd() const {
@@ -57,6 +62,18 @@ struct Bounds {
   [[nodiscard]] constexpr Bounds or_zero() const {
     Bounds b = *this;
     b.zero_ok = true;
+    return b;
+  }
+  /// The same bounds, for a length or speed in the scene's pixels (scales with the width).
+  [[nodiscard]] constexpr Bounds scales() const {
+    Bounds b = *this;
+    b.size_power = 1;
+    return b;
+  }
+  /// The same bounds, for an area in the scene's pixels (scales with the width squared).
+  [[nodiscard]] constexpr Bounds scales_as_area() const {
+    Bounds b = *this;
+    b.size_power = 2;
     return b;
   }
   /// Whether `v` is finite and inside (NaN never is).
@@ -101,6 +118,7 @@ struct ConfigKey {
   ValueKind kind = ValueKind::Integer;
   std::vector<std::string> choices;  ///< The accepted names when kind == Choice, else empty.
   std::string bounds;                ///< Bounds::rule() of a bounded number, else empty.
+  int size_power = 0;                ///< Bounds::size_power: 1 or 2 when it scales with the width.
 };
 
 /// One nested map of a configuration (a config struct).

@@ -226,14 +226,14 @@ void describe(Keys& k, DetectionConfig& c) {
   k(c.edge_aspect, "edge_aspect", "A segment whose oriented rectangle has long / short side at least this is a straight edge.",
     at_least(1));
   k(c.edge_min_length, "edge_min_length", "Segments whose oriented rectangle is shorter than this are kept, pixels.",
-    at_least(2));
-  k(c.edge_band, "edge_band", "Half-width added around a straight edge's rectangle, pixels.", in(0, 50));
+    at_least(2).scales());
+  k(c.edge_band, "edge_band", "Half-width added around a straight edge's rectangle, pixels.", in(0, 50).scales());
   k(c.close_size, "close_size", "Side of the closing that joins broken lines (0 = off).", in(0, 31));
   k(c.open_size, "open_size", "Side of the opening after it that drops speckle (0 = off).", in(0, 31));
   k(c.cluster_distance, "cluster_distance", "Foreground pixels closer than this end up in one blob, pixels.",
-    in(1, 100));
-  k(c.min_pixels, "min_pixels", "Blobs with fewer foreground pixels are dropped.", at_least(1));
-  k(c.min_box_side, "min_box_side", "Boxes narrower or lower than this are dropped, pixels.", at_least(1));
+    in(1, 100).scales());
+  k(c.min_pixels, "min_pixels", "Blobs with fewer foreground pixels are dropped.", at_least(1).scales_as_area());
+  k(c.min_box_side, "min_box_side", "Boxes narrower or lower than this are dropped, pixels.", at_least(1).scales());
   k(c.min_fill, "min_fill", "Boxes whose foreground share is below this are dropped.", share());
   k(c.max_box_area, "max_box_area", "Boxes larger than this share of the frame are dropped.", in_open_closed(0, 1));
 }

@@ -42,13 +42,13 @@ void describe(Keys& k, ParticleFilterConfig& c) {
   k.rule(c.n_min <= c.n_max, "n_min", "not exceed {n_max}");
   k(c.kld_epsilon, "kld_epsilon", "KLD error bound epsilon.", in_open(0, 1));
   k(c.kld_delta, "kld_delta", "KLD: the bound holds with probability 1 - delta.", in_open(1e-9, 1));
-  k(c.bin_size, "bin_size", "KLD histogram bin side for position, pixels.", positive());
-  k(c.bin_velocity, "bin_velocity", "KLD histogram bin side for velocity, pixels/frame.", positive());
-  k(c.window, "window", "Side m of the likelihood window of Eq. 9, pixels (odd).", at_least(1));
+  k(c.bin_size, "bin_size", "KLD histogram bin side for position, pixels.", positive().scales());
+  k(c.bin_velocity, "bin_velocity", "KLD histogram bin side for velocity, pixels/frame.", positive().scales());
+  k(c.window, "window", "Side m of the likelihood window of Eq. 9, pixels.", at_least(1).odd().scales());
   k(c.likelihood_floor, "likelihood_floor", "Added to every window mean, so no weight is 0.", positive());
   k(c.likelihood_power, "likelihood_power", "Weight = (mean + floor)^power; sharpens Eq. 9.", positive());
-  k(c.position_noise, "position_noise", "Std of the position noise of Eq. 8, pixels.", non_negative());
-  k(c.velocity_noise, "velocity_noise", "Std of the velocity random walk, pixels/frame.", non_negative());
+  k(c.position_noise, "position_noise", "Std of the position noise of Eq. 8, pixels.", non_negative().scales());
+  k(c.velocity_noise, "velocity_noise", "Std of the velocity random walk, pixels/frame.", non_negative().scales());
   k(c.velocity_damping, "velocity_damping", "v(t+1) = damping * v(t) + noise.", share());
   k(c.inject_evidence, "inject_evidence", "Share of each generation drawn fresh from the difference image.", share());
   k(c.inject_uniform, "inject_uniform", "Share of each generation drawn uniformly over the frame.", share());
@@ -93,7 +93,7 @@ struct ClusterConfig {
 
 template <class Keys>
 void describe(Keys& k, ClusterConfig& c) {
-  k(c.cell, "cell", "Occupancy grid cell, pixels.", at_least(1));
+  k(c.cell, "cell", "Occupancy grid cell, pixels.", at_least(1).scales());
   k(c.min_mass, "min_mass", "Drop clusters lighter than this share of the total weight.", share());
   k(c.min_particles, "min_particles", "Drop clusters with fewer particles than this.", at_least(1));
   k(c.min_cell_weight, "min_cell_weight",
@@ -108,7 +108,7 @@ void describe(Keys& k, ClusterConfig& c) {
     "Grow the box also over pixels the cluster's own shift explains better than the scene; merge only clusters that "
     "shift alike.");
   k(c.motion_search, "motion_search", "Search radius of the cluster's own shift around its particles' velocity, pixels.",
-    in(0, 16));
+    in(0, 16).scales());
   k(c.motion_ratio, "motion_ratio",
     "A pixel moves with the cluster when its residual under the own shift is below this share of the scene's.",
     in_open(0, 1));
@@ -147,7 +147,7 @@ struct TrackManagerConfig {
 
 template <class Keys>
 void describe(Keys& k, TrackManagerConfig& c) {
-  k(c.gate, "gate", "Maximum centre distance for association, pixels.", positive());
+  k(c.gate, "gate", "Maximum centre distance for association, pixels.", positive().scales());
   k(c.min_iou_gate, "min_iou_gate", "Also accept an association when IoU exceeds this (0 = unused).", share());
   k(c.confirm_hits, "confirm_hits", "Hits that turn a tentative track into a confirmed one.", at_least(1));
   k(c.max_misses, "max_misses", "Misses that end a track.", non_negative());
@@ -156,7 +156,7 @@ void describe(Keys& k, TrackManagerConfig& c) {
   k(c.trail_length, "trail_length", "Centres kept for drawing the trail.", non_negative());
   k(c.min_own_speed, "min_own_speed",
     "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off.",
-    non_negative());
+    non_negative().scales());
   k(c.min_visible_share, "min_visible_share",
     "Report a track only while this share of its box is inside the frame, clipped to it; 0 = report boxes as they are.",
     share());
