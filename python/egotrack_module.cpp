@@ -471,23 +471,27 @@ PYBIND11_MODULE(egotrack, m) {
       });
 
   py::class_<FrameSequence>(m, "FrameSequence",
-                            "FrameSequence(path, stride=1, first=1, last=0, resize=None, strict=False)\n\n"
+                            "FrameSequence(path, stride=1, first=1, last=0, resize=None, strict=False, max_width=640)\n\n"
                             "The frames of a folder of images (natural order of names), an image or a video file, as\n"
                             "the command line reads them: iterate it for egotrack.Frame objects. first/last are\n"
-                            "1-based positions in the input (last 0 = to the end); resize is (width, height).")
+                            "1-based positions in the input (last 0 = to the end); resize is (width, height);\n"
+                            "without it, wider input is scaled down to max_width (the working size, as the command\n"
+                            "line's working_width; 0 = the input's size). to_input_scale carries boxes back.")
       .def(py::init([](const py::object& path, int stride, int first, int last, std::optional<std::pair<int, int>> resize,
-                       bool strict) {
+                       bool strict, int max_width) {
              FrameSequenceOptions o;
              o.stride = stride;
              o.first = first;
              o.last = last;
              if (resize) o.resize = {resize->first, resize->second};
              o.strict = strict;
+             o.max_width = max_width;
              const std::string p = py::module_::import("os").attr("fspath")(path).cast<std::string>();
              return std::make_unique<FrameSequence>(p, o);
            }),
            py::arg("path"), py::arg("stride") = 1, py::arg("first") = 1, py::arg("last") = 0,
-           py::arg("resize") = py::none(), py::arg("strict") = false)
+           py::arg("resize") = py::none(), py::arg("strict") = false,
+           py::arg("max_width") = TrackerConfig{}.working_width)
       .def("__iter__", [](FrameSequence& s) -> FrameSequence& { return s; }, py::return_value_policy::reference_internal)
       .def("__next__",
            [](FrameSequence& s) {

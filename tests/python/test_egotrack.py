@@ -214,3 +214,18 @@ def test_help_is_useful():
     doc = egotrack.Tracker.__doc__ + egotrack.Tracker.process.__doc__
     assert "config" in doc and "BGR" in doc and "ValueError" in doc
     assert "docs/python.md" in egotrack.__doc__
+
+
+def test_frame_sequence_works_at_the_working_size(tmp_path):
+    # Wide input comes at the command line's working size (working_width, 640 px) unless told
+    # otherwise, with the scale that carries boxes back to the input's pixels.
+    if not CLI:
+        pytest.skip("EGOTRACK_CLI not set (the egotrack program is not built)")
+    r = run_cli("synth", tmp_path / "wide", "--frames", "3", "--size", "800x600", "--seed", "2")
+    assert r.returncode == 0, r.stderr
+    scaled = egotrack.FrameSequence(tmp_path / "wide")
+    first = next(iter(scaled))
+    assert first.gray.shape == (480, 640)
+    assert scaled.to_input_scale == pytest.approx((800 / 640, 600 / 480))
+    kept = egotrack.FrameSequence(tmp_path / "wide", max_width=0)
+    assert next(iter(kept)).gray.shape == (600, 800)
