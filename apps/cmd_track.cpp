@@ -152,7 +152,16 @@ struct LiveStats {
 json run_sequence(const TrackOptions& o, const Config& config, const std::string& spec, const DatasetSequence& seq,
                   const OutputPlan& plan, bool live) {
   const std::string& name = seq.name;
-  FrameSequenceOptions frame_options = o.sequence.frame_options(config);
+  // A calibrated rig (K, a stereo pair) runs at the size it was calibrated for: K and the
+  // rectified baseline are in those pixels, so the working size does not apply to it
+  // (--resize still does, and K of another size is then refused).
+  const bool calibrated = !o.intrinsics.empty() || !o.right.empty();
+  auto options_for = [&](const Config& c) {
+    FrameSequenceOptions f = o.sequence.frame_options(c);
+    if (calibrated) f.max_width = 0;
+    return f;
+  };
+  FrameSequenceOptions frame_options = options_for(config);
   if (o.sequence.fps.empty()) frame_options.fps = seq.fps;  // --fps wins over seqinfo.ini
   // A rosbag (the ROS build) is read through ros/'s ImageSource under a FrameSequence.
   const std::unique_ptr<FrameSource> source =
@@ -173,7 +182,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
-    right_frames.emplace(right, o.sequence.frame_options(config));
+    right_frames.emplace(right, options_for(config));
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),

@@ -62,18 +62,6 @@ void check_intrinsics(const cv::Matx33d& K, cv::Size calibrated, const Frame& fr
 
 // a (prev2 -> prev) then b (prev -> cur): exact for the similarity and the affine (the result
 // is affine) and the homography; other models through their H_cur_prev.
-Warp compose(const Warp& b, const Warp& a, cv::Size frame) {
-  const cv::Matx33d H = b.H_cur_prev * a.H_cur_prev;
-  auto linear = [](const Warp& w) { return w.model == WarpModelKind::Affine || w.model == WarpModelKind::Similarity; };
-  if (linear(a) && linear(b)) {
-    const std::array<double, 6> p{H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2)};
-    return make_warp(WarpModelKind::Affine, p, frame);
-  }
-  std::array<double, 8> h{};
-  for (int k = 0; k < 8; ++k) h[static_cast<std::size_t>(k)] = H(k / 3, k % 3) / H(2, 2);
-  return make_warp(WarpModelKind::Homography, h, frame);
-}
-
 }  // namespace
 
 struct Tracker::Impl {
@@ -219,7 +207,7 @@ struct Tracker::Impl {
   const MotionEvidence& suppress_ghosts(const MotionEvidence& evidence, const Frame& frame, const EgoMotion& ego) {
     if (!older_model) older_model = make_evidence_model(config.evidence, config.compensation);
     EgoMotion ego2 = ego;
-    ego2.warp = compose(ego.warp, prev_warp, frame.size());
+    ego2.warp = compose_warps(ego.warp, prev_warp, frame.size());
     const MotionEvidence& older = older_model->compute(prev2, frame, ego2);
     MotionEvidence& c = combined;
     c.frame = evidence.frame;

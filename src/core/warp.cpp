@@ -314,6 +314,18 @@ Warp make_warp(WarpModelKind model, std::span<const double> params, cv::Size fra
   return w;
 }
 
+Warp compose_warps(const Warp& w_c_b, const Warp& w_b_a, cv::Size frame) {
+  const cv::Matx33d H_c_a = w_c_b.H_cur_prev * w_b_a.H_cur_prev;
+  auto linear = [](const Warp& w) { return w.model == WarpModelKind::Affine || w.model == WarpModelKind::Similarity; };
+  if (linear(w_c_b) && linear(w_b_a)) {
+    const std::array<double, 6> p{H_c_a(0, 0), H_c_a(0, 1), H_c_a(0, 2), H_c_a(1, 0), H_c_a(1, 1), H_c_a(1, 2)};
+    return make_warp(WarpModelKind::Affine, p, frame);
+  }
+  std::array<double, 8> h{};
+  for (int k = 0; k < 8; ++k) h[static_cast<std::size_t>(k)] = H_c_a(k / 3, k % 3) / H_c_a(2, 2);
+  return make_warp(WarpModelKind::Homography, h, frame);
+}
+
 Warp rescale_warp(const Warp& w, cv::Point2d scale, cv::Size frame) {
   if (!(scale.x > 0.0 && scale.y > 0.0)) throw std::invalid_argument("rescale_warp: the scale must be positive");
   // Substitute p = S^-1 p' into each model and multiply by S: every coefficient scales by

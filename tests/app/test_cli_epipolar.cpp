@@ -171,6 +171,22 @@ TEST(CliEpipolar, IntrinsicsWithoutImuRunTheEssentialMatrixPath) {
   EXPECT_GE(ok, 6) << ok << " of 7 pairs ok";
 }
 
+// The working size (working_width 640) does not apply to calibrated input: K is in the
+// pixels of the frames it was calibrated for.
+TEST(CliEpipolar, CalibratedInputWiderThanTheWorkingSizeRunsAtItsOwnSize) {
+  if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
+  const auto d = test::scratch("cli_epipolar/wide_calibrated/scene");
+  const auto made = capture(cli() + " -q synth " + d.string() + " --scene 3d --path forward --size 800x600 --frames 4 --seed 3");
+  ASSERT_EQ(made.status, 0) << made.text;
+  const auto out = test::scratch("cli_epipolar/wide_calibrated/out");
+  const auto r = capture(cli() + " -q track " + d.string() + " -o " + out.string() +
+                         " --no-video --estimator epipolar --intrinsics " + (d / "K.yaml").string());
+  ASSERT_EQ(r.status, 0) << r.text;
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
+  EXPECT_EQ(summary["working_size"], nlohmann::json::array({800, 600})) << summary.dump();
+  EXPECT_DOUBLE_EQ(summary["pixel_scale"].get<double>(), 800.0 / 320.0);
+}
+
 TEST(CliEpipolar, IntrinsicsOfAnotherFrameSizeAreRefused) {
   if (test::cli().empty()) GTEST_SKIP() << "the egotrack program is not built";
   const auto scene = make_scene("wrong_size");

@@ -274,3 +274,21 @@ TEST(Warp, ImagerUsesOpenCvDirectionForAffineAndHomography) {
     EXPECT_EQ(mask.at<std::uint8_t>(100, 100), 255) << to_string(w.model);
   }
 }
+
+TEST(Warp, ComposedWarpsMapThroughTheMiddleFrame) {
+  const Warp w_b_a = make_warp(WarpModelKind::Similarity, std::array<double, 4>{0.99, 0.02, 3.0, -1.5}, kFrame);
+  const Warp w_c_b = make_warp(WarpModelKind::Affine, std::array<double, 6>{1.01, 0.03, -2.0, -0.02, 0.98, 4.0}, kFrame);
+  const Warp h_c_b = make_warp(WarpModelKind::Homography,
+                               std::array<double, 8>{1.01, 0.02, 1.5, -0.03, 0.99, -2.0, 2e-5, -3e-5}, kFrame);
+  const Warp linear = compose_warps(w_c_b, w_b_a, kFrame);
+  const Warp projective = compose_warps(h_c_b, w_b_a, kFrame);
+  EXPECT_EQ(linear.model, WarpModelKind::Affine);
+  EXPECT_EQ(projective.model, WarpModelKind::Homography);
+  for (int y = 0; y < kFrame.height; y += 40) {
+    for (int x = 0; x < kFrame.width; x += 40) {
+      const cv::Point2d p(x, y);
+      EXPECT_LT(cv::norm(linear.map(p) - w_c_b.map(w_b_a.map(p))), 1e-9) << p;
+      EXPECT_LT(cv::norm(projective.map(p) - h_c_b.map(w_b_a.map(p))), 1e-9) << p;
+    }
+  }
+}

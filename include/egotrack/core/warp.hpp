@@ -185,6 +185,13 @@ template <LinearWarpModel M>
 /// Precondition: scale.x > 0 and scale.y > 0 (std::invalid_argument otherwise).
 [[nodiscard]] Warp rescale_warp(const Warp& w, cv::Point2d scale, cv::Size frame);
 
+/// The warp from frame a to frame c through frame b: w_c_a.map(p) = w_c_b.map(w_b_a.map(p)).
+/// Exact (an affine warp) when both are similarity or affine, and a homography when both are
+/// homographies or one is; bilinear and pseudo-perspective warps enter through their
+/// H_cur_prev stand-in, so their composition is that homography's. `frame` is the grid of the
+/// result's H_cur_prev (see make_warp).
+[[nodiscard]] Warp compose_warps(const Warp& w_c_b, const Warp& w_b_a, cv::Size frame);
+
 /// Maps a point of the current frame back to the previous one: the inverse of w.map.
 /// Exact for similarity, affine and homography; Newton iteration from the H_cur_prev
 /// inverse guess for bilinear and pseudo-perspective (nullopt when it does not converge).
