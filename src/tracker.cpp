@@ -14,7 +14,7 @@
 #include "core/frame_checks.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/timing.hpp"
-#include "egotrack/core/warp.hpp"
+#include "egotrack/evidence/ghost_suppression.hpp"
 #include "egotrack/registration/epipolar.hpp"
 #include "egotrack/registration/estimator.hpp"
 #include "egotrack/tracking/clustering.hpp"
@@ -60,8 +60,6 @@ void check_intrinsics(const cv::Matx33d& K, cv::Size calibrated, const Frame& fr
   }
 }
 
-// a (prev2 -> prev) then b (prev -> cur): exact for the similarity and the affine (the result
-// is affine) and the homography; other models through their H_cur_prev.
 }  // namespace
 
 struct Tracker::Impl {
@@ -79,14 +77,7 @@ struct Tracker::Impl {
   TrackerResult result;
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
   std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
-  // ghost_suppression: the frame before prev, prev's warp from it, and the evidence against it.
-  Frame prev2;  // grey only, in prev2_gray (evidence models read no colour)
-  cv::Mat prev2_gray;
-  Warp prev_warp;
-  bool prev_ok = false;
-  std::unique_ptr<EvidenceModel> older_model;
-  MotionEvidence combined;
-  cv::Mat older_invalid;
+  std::optional<GhostSuppression> ghosts;  // ghost_suppression with the difference evidence
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -95,6 +86,9 @@ struct Tracker::Impl {
         evidence_model(make_evidence_model(config.evidence, config.compensation)),
         clusterer(config.cluster),
         track_manager(config.tracks) {
+    if (config.ghost_suppression && config.evidence.kind == EvidenceKind::Difference) {
+      ghosts.emplace(config.evidence, config.compensation);
+    }
     if (external) {
       estimator = std::move(external);
     } else if (sensors.stereo) {
@@ -174,53 +168,12 @@ struct Tracker::Impl {
 
     t0 = Clock::now();
     const MotionEvidence* evidence = &evidence_model->compute(prev, frame, r.ego);
-    if (config.ghost_suppression && config.evidence.kind == EvidenceKind::Difference && frame.index - prev.index > 1 &&
-        !prev2.empty() && prev_ok && r.ego.ok) {
-      evidence = &suppress_ghosts(*evidence, frame, r.ego);
-    }
+    if (ghosts) evidence = &ghosts->apply(*evidence, prev, frame, r.ego);
     r.times.compensation = ms_since(t0);
 
     filter_cluster_track(frame, *evidence);
-    keep_as_prev2(prev, frame.index - prev.index);
-    prev_warp = r.ego.warp;
-    prev_ok = r.ego.ok;
     prev = frame;
     return r;
-  }
-
-  // A copy, not prev's header: a source may fill two buffers in turn (egotrack track), so
-  // prev's pixels live only until the frame after the next. Only at a stride is it used.
-  void keep_as_prev2(const Frame& p, int step) {
-    if (!config.ghost_suppression || step <= 1) {
-      prev2 = Frame{};
-      return;
-    }
-    p.gray.copyTo(prev2_gray);
-    prev2.index = p.index;
-    prev2.timestamp = p.timestamp;
-    prev2.source = p.source;
-    prev2.gray = prev2_gray;
-  }
-
-  // The evidence of prev -> frame, kept only where the frame also differs from prev2 (when
-  // prev2 saw that place): an object's place in prev differs from frame but not from prev2.
-  const MotionEvidence& suppress_ghosts(const MotionEvidence& evidence, const Frame& frame, const EgoMotion& ego) {
-    if (!older_model) older_model = make_evidence_model(config.evidence, config.compensation);
-    EgoMotion ego2 = ego;
-    ego2.warp = compose_warps(ego.warp, prev_warp, frame.size());
-    const MotionEvidence& older = older_model->compute(prev2, frame, ego2);
-    MotionEvidence& c = combined;
-    c.frame = evidence.frame;
-    c.trusted = evidence.trusted;
-    c.valid = evidence.valid;  // headers only: valid until the next call, as the result's evidence
-    c.raw_diff = evidence.raw_diff;
-    c.warped_prev = evidence.warped_prev;
-    c.model = evidence.model;
-    cv::min(evidence.diff, older.diff, c.diff);
-    cv::compare(older.valid, 0, older_invalid, cv::CMP_EQ);
-    evidence.diff.copyTo(c.diff, older_invalid);
-    cv::integral(c.diff, c.integral, CV_64F);
-    return c;
   }
 
   const TrackerResult& process(const Frame& frame, const EgoMotion& ego, const MotionEvidence& evidence) {
