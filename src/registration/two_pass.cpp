@@ -8,22 +8,50 @@
 #include "egotrack/core/statistics.hpp"
 #include "egotrack/core/warp.hpp"
 #include "core/warp_detail.hpp"
+#include "egotrack/registration/ransac.hpp"
 #include "registration/failed_motion.hpp"
 
 namespace egotrack {
 namespace {
 
+// The first fit's set: RANSAC's consensus (when consensus_threshold > 0 and it holds enough
+// points for the model; returns true), else all correspondences (false).
+bool start_set(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame,
+               TwoPassScratch& s) {
+  const auto n = corr.size();
+  s.use.assign(n, 1);
+  if (cfg.consensus_threshold <= 0) return false;
+  RansacConfig rc;
+  rc.threshold = cfg.consensus_threshold;
+  if (!fit_ransac(corr, model, rc, frame, s.ransac).ok) return false;
+  const auto* m = s.ransac.inlier_mask.ptr<std::uint8_t>();
+  if (std::count_if(m, m + n, [](std::uint8_t v) { return v != 0; }) < min_correspondences(model)) return false;
+  for (std::size_t i = 0; i < n; ++i) s.use[i] = m[i] ? 1 : 0;
+  return true;
+}
+
+// Correspondences within `threshold` px of the fit: RANSAC's consensus criterion.
+int support(const EgoMotion& e, const Correspondences& corr, double threshold) {
+  if (!e.ok) return -1;
+  int k = 0;
+  for (std::size_t i = 0; i < corr.size(); ++i) {
+    const cv::Point2d d = e.warp.map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
+    k += d.x * d.x + d.y * d.y < threshold * threshold ? 1 : 0;
+  }
+  return k;
+}
+
 // The passes, common to all models. `refit()` fits on s.use and fills s.residual (pixels),
-// returning false for a degenerate fit. Returns the failure message, or nullopt with the
-// last fit's inlier set in s.use and its residuals in s.residual.
+// returning false for a degenerate fit; s.use holds the start set (start_set). Returns the
+// failure message, or nullopt with the last fit's inlier set in s.use and its residuals in
+// s.residual.
 template <class Refit>
 std::optional<std::string> iterate(int n, WarpModelKind model, const TwoPassConfig& cfg, TwoPassScratch& s,
                                    Refit&& refit) {
   const int need = min_correspondences(model);
-  s.use.assign(static_cast<std::size_t>(n), 1);
   s.next.resize(static_cast<std::size_t>(n));
   s.residual.resize(static_cast<std::size_t>(n));
-  if (!refit()) return fmt::format("degenerate {} fit on all correspondences", to_string(model));
+  if (!refit()) return fmt::format("degenerate {} fit on the start set", to_string(model));
   // Concentration passes (as in FAST-LTS): refit on the share `trim` with the smallest
   // residuals until that subset repeats. T0 on all points is pulled towards slowly moving
   // objects; thresholding its residuals directly can lock onto that compromise (measured on
@@ -134,14 +162,26 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   if (n < need) {
     return failed_motion(model, fmt::format("{} correspondences, the {} model needs {}", n, to_string(model), need), n);
   }
-  switch (model) {
-    case WarpModelKind::Similarity: return fit_linear<SimilarityModel>(corr, cfg, frame, s);
-    case WarpModelKind::Affine: return fit_linear<AffineModel>(corr, cfg, frame, s);
-    case WarpModelKind::Bilinear: return fit_linear<BilinearModel>(corr, cfg, frame, s);
-    case WarpModelKind::PseudoPerspective: return fit_linear<PseudoPerspectiveModel>(corr, cfg, frame, s);
-    case WarpModelKind::Homography: return fit_homography(corr, cfg, s);
-  }
-  return failed_motion(model, "unknown model", n);
+  auto passes = [&] {
+    switch (model) {
+      case WarpModelKind::Similarity: return fit_linear<SimilarityModel>(corr, cfg, frame, s);
+      case WarpModelKind::Affine: return fit_linear<AffineModel>(corr, cfg, frame, s);
+      case WarpModelKind::Bilinear: return fit_linear<BilinearModel>(corr, cfg, frame, s);
+      case WarpModelKind::PseudoPerspective: return fit_linear<PseudoPerspectiveModel>(corr, cfg, frame, s);
+      case WarpModelKind::Homography: return fit_homography(corr, cfg, s);
+    }
+    return failed_motion(model, "unknown model", n);
+  };
+  if (!start_set(corr, model, cfg, frame, s)) return passes();
+  EgoMotion from_consensus = passes();
+  // Also from T0 on all: where RANSAC's best sample lies on a large object the T0 start can
+  // still find the background. Keep the fit more correspondences agree with (RANSAC's own
+  // criterion), T0's on a tie.
+  s.use.assign(corr.size(), 1);
+  EgoMotion from_all = passes();
+  return support(from_consensus, corr, cfg.consensus_threshold) > support(from_all, corr, cfg.consensus_threshold)
+             ? from_consensus
+             : from_all;
 }
 
 EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {

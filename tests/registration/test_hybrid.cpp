@@ -53,8 +53,11 @@ TEST(Hybrid, RegistersAStepBeyondKltsReach) {
   const EgoMotion m = make_estimator(config_of(EstimatorKind::Hybrid))->estimate(prev, cur);
   ASSERT_TRUE(m.ok) << m.message;
   EXPECT_LT(mean_grid_error(m.warp, truth, kSize), 0.3);
-  // Two-pass (KLT from no motion) does not register this pair.
-  const EgoMotion t = make_estimator(config_of(EstimatorKind::TwoPass))->estimate(prev, cur);
+  // Two-pass (KLT from no motion) started from T0 on all does not register this pair; started
+  // from RANSAC's consensus (the default) it comes within 0.32 px on the few tracks LK got right.
+  EstimatorConfig plain = config_of(EstimatorKind::TwoPass);
+  plain.two_pass.consensus_threshold = 0;
+  const EgoMotion t = make_estimator(plain)->estimate(prev, cur);
   EXPECT_TRUE(!t.ok || mean_grid_error(t.warp, truth, kSize) > 1.0) << mean_grid_error(t.warp, truth, kSize);
 }
 

@@ -187,3 +187,46 @@ TEST(RegistrationSynth, DISABLED_EpsilonSweep) {
     std::printf("trim %.1f default but max_passes 2     %s\n", trim, score(tp).c_str());
   }
 }
+
+TEST(RegistrationSynth, WeakBackgroundTwoPassNoWorseThanRansac) {
+  // Textured movers over a weakly textured background (docs/registration/weak_background.sh):
+  // the background keeps 20 % of its contrast, three strongly textured objects up to 35 % of
+  // the frame width hold many of the corners. Pooled over seeds 1-6, 29 pairs each. Measured:
+  // two-pass 0.015 px mean, worst pair 0.03 (started from T0 on all: 0.053, worst 1.77 px),
+  // RANSAC 0.020, worst 0.24.
+  std::vector<SynthSequence> seqs;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    SynthConfig c;
+    c.frames = 30;
+    c.camera = CameraMotion::Mixed;
+    c.seed = seed;
+    c.background_contrast = 0.2;
+    c.object_size_max = 0.35;
+    c.object_contrast = 1.0;
+    seqs.push_back(generate_synthetic(c));
+  }
+  auto pooled = [&](EstimatorConfig ec) {
+    Accuracy all;
+    for (const auto& seq : seqs) {
+      auto est = make_estimator(ec);
+      const Accuracy a = run(*est, seq);
+      all.mean += a.mean * a.pairs;
+      all.pairs += a.pairs;
+      all.ok += a.ok;
+      all.worst = std::max(all.worst, a.worst);
+    }
+    all.mean /= all.pairs;
+    return all;
+  };
+  const Accuracy two_pass = pooled(config(EstimatorKind::TwoPass, WarpModelKind::Affine));
+  const Accuracy ransac = pooled(config(EstimatorKind::Ransac, WarpModelKind::Affine));
+  EstimatorConfig plain = config(EstimatorKind::TwoPass, WarpModelKind::Affine);
+  plain.two_pass.consensus_threshold = 0;
+  const Accuracy from_all = pooled(plain);
+  std::printf("weak background: two-pass mean %.3f worst %.3f, from T0 on all %.3f worst %.3f, ransac %.3f worst %.3f px\n",
+              two_pass.mean, two_pass.worst, from_all.mean, from_all.worst, ransac.mean, ransac.worst);
+  EXPECT_EQ(two_pass.ok, two_pass.pairs);
+  EXPECT_LE(two_pass.mean, ransac.mean);
+  EXPECT_LT(two_pass.worst, 0.5);
+  EXPECT_GT(from_all.worst, 1.0);  // the case the consensus start is for
+}

@@ -225,6 +225,50 @@ TEST(Correspondences, CornerGridGivesAFaintBackgroundItsShare) {
   EXPECT_GT(share[1], share[0] + 0.08);
 }
 
+TEST(TwoPass, ConsensusStartFindsTheBackgroundBesideALargeObject) {
+  // The scene above: a strongly textured object on the left quarter moving (+9, +2) over a
+  // faint background moving (+3, +2). T0 on all correspondences is a compromise between the
+  // two motions whose residuals neither the trimmed refits nor the thresholds separate
+  // (measured 3.05-3.18 px off the background); started from RANSAC's consensus the passes
+  // stay on the background.
+  cv::Mat faint = test::random_texture(kFrame + cv::Size(40, 40), 5, 600);
+  faint.convertTo(faint, CV_8U, 0.4, 77);
+  const cv::Mat strong = test::random_texture(kFrame + cv::Size(40, 40), 9, 600);
+  cv::Mat prev_gray = faint(cv::Rect(20, 20, 320, 240)).clone();
+  strong(cv::Rect(20, 20, 80, 240)).copyTo(prev_gray(cv::Rect(0, 0, 80, 240)));
+  cv::Mat cur_gray = faint(cv::Rect(17, 18, 320, 240)).clone();
+  strong(cv::Rect(11, 18, 89, 240)).copyTo(cur_gray(cv::Rect(0, 0, 89, 240)));
+  const Frame prev = test::make_frame(prev_gray, 1), cur = test::make_frame(cur_gray, 2);
+  const Warp background = make_warp(WarpModelKind::Affine, std::array<double, 6>{1, 0, 3, 0, 1, 2}, kFrame);
+  CorrespondenceFinder finder(FeatureConfig{});
+  const Correspondences c = finder.find(prev, cur);
+  TwoPassConfig plain;
+  plain.consensus_threshold = 0;
+  const EgoMotion from_all = fit_two_pass(c, WarpModelKind::Affine, plain, kFrame);
+  const EgoMotion from_consensus = fit_two_pass(c, WarpModelKind::Affine, TwoPassConfig{}, kFrame);
+  ASSERT_TRUE(from_all.ok && from_consensus.ok);
+  EXPECT_GT(mean_grid_error(from_all.warp, background, kFrame), 1.0);
+  EXPECT_LT(mean_grid_error(from_consensus.warp, background, kFrame), 0.1);
+  EXPECT_GT(from_consensus.inliers, from_all.inliers);
+}
+
+TEST(TwoPass, ConsensusStartChangesNothingWhereTheStartsAgree) {
+  // 30 % coherent outliers on three fast objects: both starts reach the same inlier set, so
+  // the result is the plain start's to the last bit.
+  std::mt19937 rng(7);
+  const Warp truth = make_warp(WarpModelKind::Affine, std::array<double, 6>{1.01, 0.02, 4, -0.015, 0.99, -3}, kFrame);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Correspondences c = with_moving_objects(truth, 0.3, rng);
+    TwoPassConfig plain;
+    plain.consensus_threshold = 0;
+    const EgoMotion a = fit_two_pass(c, WarpModelKind::Affine, plain, kFrame);
+    const EgoMotion b = fit_two_pass(c, WarpModelKind::Affine, TwoPassConfig{}, kFrame);
+    ASSERT_TRUE(a.ok && b.ok);
+    EXPECT_EQ(a.inliers, b.inliers) << trial;
+    EXPECT_LT(mean_grid_error(a.warp, b.warp, kFrame), 1e-9) << trial;
+  }
+}
+
 TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {
   EstimatorConfig c;
   c.kind = EstimatorKind::FourierMellin;

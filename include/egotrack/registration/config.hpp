@@ -113,6 +113,11 @@ struct TwoPassConfig {
   /// moving objects does not lock the inlier set (docs/registration.md).
   double trim = 0.3;  ///< Share kept by each trimmed refit.
   int trim_passes = 3;  ///< 0 = plain Jung & Sukhatme.
+  /// The passes start from the consensus set of a RANSAC fit of the same model at this
+  /// threshold (pixels) instead of T0 on all correspondences: least squares on all points has
+  /// no robustness, and large coherent objects pull it into a compromise that the trimmed
+  /// refits keep (docs/registration.md "Textured movers over a weak background"). 0 = T0 on all.
+  double consensus_threshold = 0.5;
 };
 
 template <class Keys>
@@ -131,6 +136,10 @@ void describe(Keys& k, TwoPassConfig& c) {
     in_open_closed(0, 1));
   k(c.trim_passes, "trim_passes", "Trimmed refits before the Jung-Sukhatme passes (0 = plain two-pass).",
     non_negative());
+  k(c.consensus_threshold, "consensus_threshold",
+    "Start the passes from the inliers of a RANSAC fit at this threshold, pixels, instead of T0 on all "
+    "correspondences; 0 = T0 on all (plain Jung-Sukhatme start).",
+    in(0, 100));
 }
 
 /// The closed-form affine from the three best matches (seed 001, 3.1.4).

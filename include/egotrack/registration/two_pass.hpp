@@ -10,6 +10,7 @@
 #include "egotrack/registration/config.hpp"
 #include "egotrack/registration/correspondence_estimator.hpp"
 #include "egotrack/registration/features.hpp"
+#include "egotrack/registration/ransac.hpp"
 #include "egotrack/core/types.hpp"
 #include "egotrack/core/warp.hpp"
 
@@ -20,11 +21,13 @@ struct TwoPassScratch {
   std::vector<std::uint8_t> use, next;
   std::vector<double> residual, sorted;
   NormalisedCorrespondences points;  ///< The correspondences, normalised once per fit.
+  RansacScratch ransac;              ///< The consensus start's RANSAC.
 };
 
 /// The iterated least-squares fit of `model` on given correspondences.
 ///
-/// T0 is fitted on all N; then up to trim_passes concentration steps refit on the share
+/// T0 is fitted on all N, or with consensus_threshold > 0 on the inliers of a RANSAC fit
+/// (fit_ransac) at that threshold when they are enough for the model; then up to trim_passes concentration steps refit on the share
 /// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
 /// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
 /// robust_epsilon eps = clamp(median(r) + mad_factor * 1.4826 * MAD(r), epsilon_min,
