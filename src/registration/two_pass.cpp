@@ -30,9 +30,8 @@ bool start_set(const Correspondences& corr, WarpModelKind model, const TwoPassCo
   return true;
 }
 
-// Correspondences within `threshold` px of the fit: RANSAC's consensus criterion.
+// Correspondences within `threshold` px of e's warp.
 int support(const EgoMotion& e, const Correspondences& corr, double threshold) {
-  if (!e.ok) return -1;
   int k = 0;
   for (std::size_t i = 0; i < corr.size(); ++i) {
     const cv::Point2d d = e.warp.map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
@@ -175,13 +174,16 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   if (!start_set(corr, model, cfg, frame, s)) return passes();
   EgoMotion from_consensus = passes();
   // Also from T0 on all: where RANSAC's best sample lies on a large object the T0 start can
-  // still find the background. Keep the fit more correspondences agree with (RANSAC's own
-  // criterion), T0's on a tie.
+  // still find the background. Keep the run more correspondences agree with, T0's on a tie,
+  // both counted at one threshold scaled to the noise the consensus run measured (3 x its
+  // inliers' rms, within [epsilon_min, epsilon]): each run's own inlier count has its own
+  // threshold, and a compromise between two motions earns a loose one.
   s.use.assign(corr.size(), 1);
   EgoMotion from_all = passes();
-  return support(from_consensus, corr, cfg.consensus_threshold) > support(from_all, corr, cfg.consensus_threshold)
-             ? from_consensus
-             : from_all;
+  if (!from_consensus.ok) return from_all;
+  if (!from_all.ok) return from_consensus;
+  const double t = std::clamp(3.0 * from_consensus.rms, cfg.epsilon_min, cfg.epsilon);
+  return support(from_consensus, corr, t) > support(from_all, corr, t) ? from_consensus : from_all;
 }
 
 EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {
