@@ -1,6 +1,8 @@
 #include "egotrack/registration/three_best.hpp"
 
 #include <cmath>
+#include <optional>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -19,6 +21,40 @@ double triangle_area(const cv::Point2f& a, const cv::Point2f& b, const cv::Point
 
 EgoMotion failed(std::string message, int matches) {
   return failed_motion(WarpModelKind::Affine, std::move(message), matches);
+}
+
+// Matches within agree_px of w: the mask, their count and residual sum of squares.
+int agreeing(const Correspondences& c, const Warp& w, double agree_px, std::vector<std::uint8_t>& mask, double& ss) {
+  const int n = static_cast<int>(c.size());
+  mask.assign(static_cast<std::size_t>(n), 0);
+  ss = 0;
+  int agree = 0;
+  for (int t = 0; t < n; ++t) {
+    const cv::Point2d d = w.map(c.prev[t]) - cv::Point2d(c.cur[t]);
+    const double r2 = d.x * d.x + d.y * d.y;
+    if (r2 < agree_px * agree_px) ss += r2, ++agree, mask[static_cast<std::size_t>(t)] = 1;
+  }
+  return agree;
+}
+
+// The least-squares affine on the matches agreeing with e's warp, iterated while no fewer
+// agree and the set changes; e is replaced only by a refit that keeps its support.
+void refine(const Correspondences& c, double agree_px, EgoMotion& e) {
+  std::vector<std::uint8_t> mask, next;
+  double ss = 0;
+  agreeing(c, e.warp, agree_px, mask, ss);
+  for (int pass = 0; pass < 3; ++pass) {
+    const auto w = fit_warp(WarpModelKind::Affine, c.prev, c.cur, mask);
+    if (!w) return;
+    const int agree = agreeing(c, *w, agree_px, next, ss);
+    if (agree < e.inliers) return;
+    e.warp = *w;
+    e.inliers = agree;
+    e.rms = agree ? std::sqrt(ss / agree) : 0.0;
+    e.confidence = static_cast<double>(agree) / static_cast<double>(c.size());
+    if (next == mask) return;
+    std::swap(mask, next);
+  }
 }
 
 }  // namespace
@@ -54,33 +90,37 @@ EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, c
   if (n < 3) return failed(fmt::format("{} matches, need 3", n), n);
   const int m = std::min(n, cfg.candidates);
   const double min_area = cfg.min_triangle_area * frame.area();
-  // Lexicographic in (worst rank, middle, best): the first triple found is the best three.
-  for (int k = 2; k < m; ++k) {
-    for (int j = 1; j < k; ++j) {
-      for (int i = 0; i < j; ++i) {
+  // Triples in lexicographic order of (worst rank, middle, best): the first is the seed's best
+  // three. Of the first cfg.triples well-spread ones the most supported wins (ties: the
+  // earlier), so a wrong match among the best-ranked cannot decide the warp alone.
+  std::optional<EgoMotion> best;
+  std::vector<std::uint8_t> mask;
+  int tried = 0;
+  for (int k = 2; k < m && tried < cfg.triples; ++k) {
+    for (int j = 1; j < k && tried < cfg.triples; ++j) {
+      for (int i = 0; i < j && tried < cfg.triples; ++i) {
         auto w = affine_from_three({c.prev[i], c.prev[j], c.prev[k]}, {c.cur[i], c.cur[j], c.cur[k]}, min_area);
         if (!w) continue;
+        ++tried;
+        double ss = 0;
+        const int agree = agreeing(c, *w, agree_px, mask, ss);
+        if (best && agree <= best->inliers) continue;
         EgoMotion e;
         e.warp = *w;
         e.ok = true;
         e.matches = n;
-        double ss = 0;
-        int agree = 0;
-        for (int t = 0; t < n; ++t) {
-          const cv::Point2d d = w->map(c.prev[t]) - cv::Point2d(c.cur[t]);
-          const double r2 = d.x * d.x + d.y * d.y;
-          if (r2 < agree_px * agree_px) ss += r2, ++agree;
-        }
         // The matches that agree with the triple are its support (the three themselves among
         // them), so the fit checks see how many correspondences back it, not just three.
         e.inliers = agree;
         e.rms = agree ? std::sqrt(ss / agree) : 0.0;
         e.confidence = static_cast<double>(agree) / n;
-        return e;
+        best = e;
       }
     }
   }
-  return failed(fmt::format("no well-spread triple among the best {} of {} matches", m, n), n);
+  if (!best) return failed(fmt::format("no well-spread triple among the best {} of {} matches", m, n), n);
+  if (cfg.refine) refine(c, agree_px, *best);
+  return *best;
 }
 
 FeatureConfig ThreeBestEstimator::descriptor_features(FeatureConfig f) {

@@ -84,10 +84,37 @@ TEST(ThreeBest, RanksByDescriptorDistance) {
     c.cur.emplace_back((i < 3 ? good : bad).map(pts[i]));
     c.distance.push_back(float(i));
   }
-  const EgoMotion e = fit_three_best(c, {}, kFrame);
+  ThreeBestConfig first_only;
+  first_only.triples = 1;  // the seed's rule: the best three by distance, nothing else
+  const EgoMotion e = fit_three_best(c, first_only, kFrame);
   ASSERT_TRUE(e.ok);
   EXPECT_LT(mean_grid_error(e.warp, good, kFrame), 1e-3);
   EXPECT_DOUBLE_EQ(e.confidence, 0.5);
+}
+
+TEST(ThreeBest, PicksTheTripleTheOtherMatchesAgreeWith) {
+  // Twelve matches of one affine, but the second-best by distance is wrong (a repeated
+  // pattern, a moving object): the seed's first triple contains it; of the triples tried in
+  // rank order the one most matches agree with is all right.
+  const Warp truth = make_warp(WarpModelKind::Affine, std::array<double, 6>{1.01, 0.01, 4, -0.01, 0.99, 2}, kFrame);
+  Correspondences c;
+  for (int i = 0; i < 12; ++i) {
+    const cv::Point2f p(float(15 + (i * 97) % 290), float(15 + (i * 61) % 210));
+    cv::Point2f q(truth.map(p));
+    if (i == 1) q += cv::Point2f(9, -6);
+    c.prev.push_back(p);
+    c.cur.push_back(q);
+    c.distance.push_back(float(i));
+  }
+  ThreeBestConfig first_only;
+  first_only.triples = 1;
+  const EgoMotion seed = fit_three_best(c, first_only, kFrame);
+  ASSERT_TRUE(seed.ok);
+  EXPECT_GT(mean_grid_error(seed.warp, truth, kFrame), 2.0);
+  const EgoMotion e = fit_three_best(c, {}, kFrame);
+  ASSERT_TRUE(e.ok);
+  EXPECT_LT(mean_grid_error(e.warp, truth, kFrame), 1e-3);
+  EXPECT_EQ(e.inliers, 11);
 }
 
 TEST(ThreeBest, WarpDirectionOnAKnownShift) {

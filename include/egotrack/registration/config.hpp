@@ -146,16 +146,29 @@ void describe(Keys& k, TwoPassConfig& c) {
 struct ThreeBestConfig {
   static constexpr std::string_view key_path = "ego.three_best";
   double min_triangle_area = 0.1;  ///< Share of the frame area.
-  /// The scan stops at the first qualifying triple, so this only bounds the cost when none
-  /// qualifies.
+  /// Matches the triples are drawn from, best first.
   int candidates = 100;
+  /// Well-spread triples tried in rank order (the worst rank smallest first); the one the most
+  /// matches agree with wins, the better-ranked on a tie. 1 = the seed's first triple only:
+  /// one wrong match among the best three (a repeated pattern, a moving object) then decides
+  /// the warp (docs/registration.md "Three best matches").
+  int triples = 500;
+  /// Refit the affine by least squares on the matches that agree with the winning triple:
+  /// ORB keypoints on coarse pyramid levels are off by up to ~1 px, and three of them carry
+  /// that error into the warp; the refit is kept only when at least as many matches agree.
+  bool refine = true;
 };
 
 template <class Keys>
 void describe(Keys& k, ThreeBestConfig& c) {
   k(c.min_triangle_area, "min_triangle_area", "Reject triples whose triangle is smaller than this share of the frame area.",
     in_open(0, 0.5));
-  k(c.candidates, "candidates", "Top-ranked matches searched for a well-spread triple.", at_least(3));
+  k(c.candidates, "candidates", "Top-ranked matches searched for well-spread triples.", at_least(3));
+  k(c.triples, "triples",
+    "Well-spread triples tried in rank order; the one most matches agree with wins (1 = the first triple only).",
+    in(1, 100000));
+  k(c.refine, "refine",
+    "Refit the affine by least squares on the matches that agree with the winning triple (kept when no fewer agree).");
 }
 
 /// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.

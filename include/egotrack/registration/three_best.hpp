@@ -23,11 +23,13 @@ namespace egotrack {
 
 /// The affine from the best well-spread triple of ranked matches.
 ///
-/// Scans the first `config.candidates` matches (best first) for the triple whose worst rank
-/// is smallest (then the next-worst, then the best) and whose triangles in prev and cur both
-/// have an area of at least min_triangle_area * frame area. ok = false when no triple
+/// Scans the first `config.candidates` matches (best first) for triples in the order of
+/// their worst rank (then the next-worst, then the best) whose triangles in prev and cur both
+/// have an area of at least min_triangle_area * frame area; of the first `config.triples`
+/// such triples the one with the most matches within `agree_px` of its affine wins (the
+/// earlier on a tie; triples = 1 is the seed's first triple). ok = false when no triple
 /// qualifies. inliers, rms and confidence are the count, residual RMS and share of all matches
-/// within `agree_px` of the fit (a diagnostic: the fit itself ignores them).
+/// within `agree_px` of the fit.
 [[nodiscard]] EgoMotion fit_three_best(const Correspondences& ranked, const ThreeBestConfig& config, cv::Size frame,
                                        double agree_px = 2.0);
 
