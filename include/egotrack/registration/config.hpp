@@ -113,10 +113,11 @@ struct TwoPassConfig {
   /// moving objects does not lock the inlier set (docs/registration.md).
   double trim = 0.3;  ///< Share kept by each trimmed refit.
   int trim_passes = 3;  ///< 0 = plain Jung & Sukhatme.
-  /// The passes start from the consensus set of a RANSAC fit of the same model at this
-  /// threshold (pixels) instead of T0 on all correspondences: least squares on all points has
-  /// no robustness, and large coherent objects pull it into a compromise that the trimmed
-  /// refits keep (docs/registration.md "Textured movers over a weak background"). 0 = T0 on all.
+  /// The passes also run from the consensus set of a RANSAC fit of the same model at this
+  /// threshold (pixels), besides T0 on all correspondences, and the run more correspondences
+  /// agree with wins: least squares on all points has no robustness, and large coherent
+  /// objects pull it into a compromise that the trimmed refits keep (docs/registration.md
+  /// "Textured movers over a weakly textured background"). 0 = T0 on all only.
   double consensus_threshold = 0.5;
 };
 
@@ -137,8 +138,8 @@ void describe(Keys& k, TwoPassConfig& c) {
   k(c.trim_passes, "trim_passes", "Trimmed refits before the Jung-Sukhatme passes (0 = plain two-pass).",
     non_negative());
   k(c.consensus_threshold, "consensus_threshold",
-    "Start the passes from the inliers of a RANSAC fit at this threshold, pixels, instead of T0 on all "
-    "correspondences; 0 = T0 on all (plain Jung-Sukhatme start).",
+    "Also run the passes from the inliers of a RANSAC fit at this threshold, pixels, besides T0 on all "
+    "correspondences, keeping the run more correspondences agree with; 0 = T0 on all only (plain Jung-Sukhatme).",
     in(0, 100));
 }
 

@@ -26,8 +26,11 @@ struct TwoPassScratch {
 
 /// The iterated least-squares fit of `model` on given correspondences.
 ///
-/// T0 is fitted on all N, or with consensus_threshold > 0 on the inliers of a RANSAC fit
-/// (fit_ransac) at that threshold when they are enough for the model; then up to trim_passes concentration steps refit on the share
+/// With consensus_threshold > 0 the passes below run twice, from the inliers of a RANSAC fit
+/// (fit_ransac) at that threshold (when they are enough for the model) and from all N, and
+/// the run with more correspondences within 3 x the first run's rms (clamped to
+/// [epsilon_min, epsilon]) is returned, the second on a tie. The passes: T0 is fitted on the
+/// start set; then up to trim_passes concentration steps refit on the share
 /// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
 /// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
 /// robust_epsilon eps = clamp(median(r) + mad_factor * 1.4826 * MAD(r), epsilon_min,
