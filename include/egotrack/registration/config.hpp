@@ -113,6 +113,12 @@ struct TwoPassConfig {
   /// moving objects does not lock the inlier set (docs/registration.md).
   double trim = 0.3;  ///< Share kept by each trimmed refit.
   int trim_passes = 3;  ///< 0 = plain Jung & Sukhatme.
+  /// The passes also run from the consensus set of a RANSAC fit of the same model at this
+  /// threshold (pixels), besides T0 on all correspondences, and the run more correspondences
+  /// agree with wins: least squares on all points has no robustness, and large coherent
+  /// objects pull it into a compromise that the trimmed refits keep (docs/registration.md
+  /// "Textured movers over a weakly textured background"). 0 = T0 on all only.
+  double consensus_threshold = 0.5;
 };
 
 template <class Keys>
@@ -131,22 +137,39 @@ void describe(Keys& k, TwoPassConfig& c) {
     in_open_closed(0, 1));
   k(c.trim_passes, "trim_passes", "Trimmed refits before the Jung-Sukhatme passes (0 = plain two-pass).",
     non_negative());
+  k(c.consensus_threshold, "consensus_threshold",
+    "Also run the passes from the inliers of a RANSAC fit at this threshold, pixels, besides T0 on all "
+    "correspondences, keeping the run more correspondences agree with; 0 = T0 on all only (plain Jung-Sukhatme).",
+    in(0, 100));
 }
 
 /// The closed-form affine from the three best matches (seed 001, 3.1.4).
 struct ThreeBestConfig {
   static constexpr std::string_view key_path = "ego.three_best";
   double min_triangle_area = 0.1;  ///< Share of the frame area.
-  /// The scan stops at the first qualifying triple, so this only bounds the cost when none
-  /// qualifies.
+  /// Matches the triples are drawn from, best first.
   int candidates = 100;
+  /// Well-spread triples tried in rank order (the worst rank smallest first); the one the most
+  /// matches agree with wins, the better-ranked on a tie. 1 = the seed's first triple only:
+  /// one wrong match among the best three (a repeated pattern, a moving object) then decides
+  /// the warp (docs/registration.md "Three best matches").
+  int triples = 500;
+  /// Refit the affine by least squares on the matches that agree with the winning triple:
+  /// ORB keypoints on coarse pyramid levels are off by up to ~1 px, and three of them carry
+  /// that error into the warp; the refit is kept only when at least as many matches agree.
+  bool refine = true;
 };
 
 template <class Keys>
 void describe(Keys& k, ThreeBestConfig& c) {
   k(c.min_triangle_area, "min_triangle_area", "Reject triples whose triangle is smaller than this share of the frame area.",
     in_open(0, 0.5));
-  k(c.candidates, "candidates", "Top-ranked matches searched for a well-spread triple.", at_least(3));
+  k(c.candidates, "candidates", "Top-ranked matches searched for well-spread triples.", at_least(3));
+  k(c.triples, "triples",
+    "Well-spread triples tried in rank order; the one most matches agree with wins (1 = the first triple only).",
+    in(1, 100000));
+  k(c.refine, "refine",
+    "Refit the affine by least squares on the matches that agree with the winning triple (kept when no fewer agree).");
 }
 
 /// OpenCV's RANSAC fit (estimateAffine2D / findHomography), the baseline.
