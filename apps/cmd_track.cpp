@@ -18,12 +18,15 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/core/statistics.hpp"
 #include "egotrack/core/timing.hpp"
+#include "egotrack/evaluation/evidence_separation.hpp"
 #include "egotrack/io/atomic_file.hpp"
 #include "egotrack/io/calibration.hpp"
 #include "egotrack/io/dataset_layout.hpp"
 #include "egotrack/io/frame_sequence.hpp"
 #include "egotrack/io/frame_source.hpp"
 #include "egotrack/io/imu_log.hpp"
+#include "egotrack/io/mot.hpp"
+#include "egotrack/io/object_masks.hpp"
 #include "egotrack/tracker.hpp"
 #include "frame_input.hpp"
 #include "live_view.hpp"
@@ -47,6 +50,7 @@ struct TrackOptions {
   std::string evidence;                  // residual-flow | difference (default: by --right)
   std::string stereo_boxes, stereo_motion;
   std::string particles_out;             // --particles-out
+  std::string score_evidence;            // --score-evidence: object masks (and gt.txt) to score the evidence by
   bool panels = false;
   bool no_video = false;
   std::string camera;            // --camera: a camera index or device instead of INPUT
@@ -133,6 +137,38 @@ Sensors read_sensors(const TrackOptions& o, const TrackerConfig& config) {
   return sensors;
 }
 
+/// --score-evidence: the evidence of every frame against its object mask (and its ground-truth
+/// boxes, when the folder has a gt.txt), for summary.json's evidence_separation.
+class EvidenceScorer {
+ public:
+  explicit EvidenceScorer(const fs::path& dir) {
+    for (auto& m : list_object_masks(dir)) masks_.emplace(m.frame, std::move(m));
+    if (fs::exists(dir / "gt.txt")) {
+      for (const auto& b : read_mot(dir / "gt.txt")) {
+        if (b.confidence > 0) boxes_[b.frame].push_back(b.box);
+      }
+    }
+  }
+  void add(const TrackerResult& r) {
+    if (!r.evidence || r.evidence->diff.empty()) return;
+    const auto it = masks_.find(r.frame);
+    if (it == masks_.end()) return;
+    const cv::Mat mask = read_object_mask(it->second);
+    if (mask.size() != r.evidence->size()) {
+      throw InputError(fmt::format("{}: mask {}x{} but the frames are {}x{} (--score-evidence)", it->second.path.string(),
+                                   mask.cols, mask.rows, r.evidence->size().width, r.evidence->size().height));
+    }
+    const auto b = boxes_.find(r.frame);
+    separation_.add(*r.evidence, mask, b == boxes_.end() ? std::span<const cv::Rect2d>{} : b->second);
+  }
+  [[nodiscard]] json to_json() const { return json::parse(evidence_separation_json(separation_.report())); }
+
+ private:
+  std::map<int, ObjectMaskFile> masks_;
+  std::map<int, std::vector<cv::Rect2d>> boxes_;
+  EvidenceSeparation separation_;
+};
+
 /// Latency (capture to written result) and drops of a live input, for the progress line and
 /// summary.json.
 struct LiveStats {
@@ -187,6 +223,8 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   std::optional<LiveView> view;
   if (o.show) view.emplace(name, render_config);
 
+  std::optional<EvidenceScorer> scorer;
+  if (!o.score_evidence.empty()) scorer.emplace(o.score_evidence);
   Progress progress(name, frames.size(), !global_options().quiet);
   const auto start = Clock::now();
   StageStats stats;
@@ -222,6 +260,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
     stats.add(r);
     if (!r.first && !r.ego.ok) ++ego_failures;
     if (r.evidence && !r.evidence->model.empty()) ++evidence_models[r.evidence->model];
+    if (scorer) scorer->add(r);
     outputs.write(*frame, r, frames.to_input_scale(), fps_smoothed);
     if (view && !view->show(*frame, r, fps_smoothed)) quit = true;
     const double ms = ms_since(t_frame);
@@ -254,6 +293,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted}};
+  if (scorer) summary["evidence_separation"] = scorer->to_json();
   if (frames.live()) {
     summary["live"] = live_stats.to_json(frames.stats());
     summary["dropped"] = frames.stats().dropped;
@@ -410,6 +450,9 @@ void setup(CLI::App& app) {
   cmd->add_option("--stereo-motion", o->stereo_motion, "Write the stereo odometry (frame,ok,V,W,...) CSV here");
   cmd->add_option("--particles-out", o->particles_out,
                   "Write every frame's particles (frame,x,y,weight in the input's pixels) here, for eval --particles");
+  cmd->add_option("--score-evidence", o->score_evidence,
+                  "Score each frame's motion evidence against the object masks in this folder (a synth scene, or "
+                  "masks/, DAVIS Annotations/; boxes from its gt.txt): evidence_separation in summary.json");
   add_sequence_options(*cmd, o->sequence);
   add_tracker_options(*cmd, o->overrides);
   cmd->callback([o] { with_logging([&] { run_track(*o); }); });
