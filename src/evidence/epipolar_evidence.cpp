@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -22,12 +24,110 @@ inline double segment_distance(double px, double py, double ax, double ay, doubl
 /// How a static point's match is predicted for this pair.
 enum class Mode { Segment, Line, Warp };
 
+/// Depths (cur camera) of the match prev -> cur under X_cur = R X_prev + t, by least squares
+/// on Z p = Z' R q + t; nullopt behind either camera or where the rays are too close to
+/// parallel to measure depth (near the epipole).
+std::optional<cv::Vec3d> triangulate(const cv::Matx33d& K_inv, const cv::Matx33d& R, const cv::Vec3d& t,
+                                     cv::Point2f prev, cv::Point2f cur) {
+  const cv::Vec3d p = K_inv * cv::Vec3d(cur.x, cur.y, 1.0);
+  const cv::Vec3d q = R * (K_inv * cv::Vec3d(prev.x, prev.y, 1.0));
+  const double pp = p.dot(p), qq = q.dot(q), pq = p.dot(q);
+  const double det = pp * qq - pq * pq;
+  // sin^2 of the rays' angle below (1 mrad)^2: the depth is not measurable.
+  if (det <= 1e-6 * pp * qq) return std::nullopt;
+  const double pt = p.dot(t), qt = q.dot(t);
+  const double z = (qq * pt - pq * qt) / det, z_prev = (pq * pt - pp * qt) / det;
+  if (z <= 0 || z_prev <= 0) return std::nullopt;
+  return p * z;
+}
+
 }  // namespace
+
+cv::Matx33d GroundPlane::homography(const cv::Matx33d& K, const cv::Matx33d& R, const cv::Vec3d& t) const {
+  // In prev's coordinates the plane is (R^T n) . X = d - n . t.
+  const cv::Vec3d n_prev = R.t() * n;
+  const double d_prev = d - n.dot(t);
+  if (std::abs(d_prev) <= 1e-12) return K * R * K.inv();
+  return K * (R + t * n_prev.t() * (1.0 / d_prev)) * K.inv();
+}
+
+std::optional<double> GroundPlane::depth_at(const cv::Matx33d& K_inv, double x, double y) const {
+  const cv::Vec3d p = K_inv * cv::Vec3d(x, y, 1.0);
+  const double s = n.dot(p);
+  if (s <= 1e-9) return std::nullopt;
+  return d / s;
+}
+
+std::optional<GroundPlane> fit_ground_plane(std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,
+                                            std::span<const std::uint8_t> foreground, const cv::Matx33d& K,
+                                            const cv::Matx33d& R, const cv::Vec3d& t, double tolerance,
+                                            int min_inliers) {
+  const std::size_t n = std::min({prev.size(), cur.size(), foreground.size()});
+  const cv::Matx33d K_inv = K.inv();
+  std::vector<std::size_t> below;  // background matches below the principal point
+  std::vector<cv::Vec3d> pts;      // those of them whose depth is measurable, triangulated
+  for (std::size_t i = 0; i < n; ++i) {
+    if (foreground[i] || cur[i].y <= K(1, 2)) continue;
+    below.push_back(i);
+    if (const auto X = triangulate(K_inv, R, t, prev[i], cur[i])) pts.push_back(*X);
+  }
+  if (static_cast<int>(below.size()) < std::max(3, min_inliers) || pts.size() < 3) return std::nullopt;
+  const double cos_max = std::cos(25.0 * CV_PI / 180.0);
+  // Matches on the plane are where its homography (prev -> cur) takes them: scored in pixels,
+  // where the match noise is (the triangulated depths are poor near the epipole).
+  // MSAC: each match costs its squared residual, capped at tolerance^2, so among the planes
+  // that take many matches the one that takes them most exactly wins (with small parallax
+  // many planes pass a plain count).
+  struct Score {
+    int inliers = 0;
+    double cost = 0.0;
+  };
+  auto score = [&](const cv::Vec3d& nv, double d) {
+    Score sc{0, static_cast<double>(below.size()) * tolerance * tolerance};
+    if (d - nv.dot(t) <= 1e-9) return sc;  // the camera would cross the plane
+    GroundPlane plane;
+    plane.n = nv, plane.d = d;
+    const cv::Matx33d H = plane.homography(K, R, t);
+    sc.cost = 0.0;
+    for (const std::size_t i : below) {
+      const cv::Vec3d q = H * cv::Vec3d(prev[i].x, prev[i].y, 1.0);
+      const double r2 = q[2] > 1e-12 ? std::pow(q[0] / q[2] - cur[i].x, 2) + std::pow(q[1] / q[2] - cur[i].y, 2)
+                                     : tolerance * tolerance;
+      sc.inliers += r2 <= tolerance * tolerance ? 1 : 0;
+      sc.cost += std::min(r2, tolerance * tolerance);
+    }
+    return sc;
+  };
+  cv::RNG rng(0x67726e64);  // fixed: the same frames give the same plane
+  GroundPlane best;
+  best.inliers = 0;
+  double best_cost = std::numeric_limits<double>::infinity();
+  const int m = static_cast<int>(pts.size());
+  for (int it = 0; it < 300; ++it) {
+    const int a = rng.uniform(0, m), b = rng.uniform(0, m), c = rng.uniform(0, m);
+    if (a == b || b == c || a == c) continue;
+    cv::Vec3d nv = (pts[b] - pts[a]).cross(pts[c] - pts[a]);
+    const double len = cv::norm(nv);
+    if (len < 1e-12) continue;
+    nv *= 1.0 / len;
+    if (nv[1] < 0) nv = -nv;  // y down: the ground's normal points down
+    if (nv[1] < cos_max) continue;
+    const double d = nv.dot(pts[a]);
+    if (d <= 0) continue;
+    const Score sc = score(nv, d);
+    if (sc.cost < best_cost) best.n = nv, best.d = d, best.inliers = sc.inliers, best_cost = sc.cost;
+  }
+  if (best.inliers < min_inliers) return std::nullopt;
+  return best;
+}
 
 struct EpipolarEvidence::Impl {
   EpipolarEvidenceConfig config;
   DenseFlow flow;
   MotionEvidence evidence;
+  cv::Mat gradient, gradient_scratch;  // weakest-direction gradient of cur (texture_noise)
+  cv::Mat reliable;                    // CV_8U: valid and forward-backward consistent
+  cv::Mat support_depth;               // CV_32F: depth of the nearest visible ground below
 
   explicit Impl(const EpipolarEvidenceConfig& c) : config((validate(c), c)), flow(config.flow) {}
 
@@ -46,6 +146,9 @@ struct EpipolarEvidence::Impl {
     flow.compute(cur.gray, prev.gray, true);
     const cv::Mat& flow_back = flow.forward();  // cur -> prev, CV_32FC2
     const cv::Mat& flow_fwd = flow.backward();  // prev -> cur
+    const bool textured = config.texture_noise > 0.0;
+    // The flow's patches live in cur (the flow runs from cur back to prev).
+    if (textured) weakest_gradient(cur.gray, config.texture_window, gradient, gradient_scratch);
 
     const EpipolarGeometry& g = ego.epipolar;
     Mode mode = Mode::Warp;
@@ -60,46 +163,106 @@ struct EpipolarEvidence::Impl {
     const double z_min = g.metric ? config.min_depth : config.min_depth_steps * (t_norm > 0 ? t_norm : 1.0);
     const cv::Matx33d& F = g.F_cur_prev;
     const cv::Matx33d H = ego.ok ? ego.warp.H_cur_prev : cv::Matx33d::eye();
+    const cv::Matx33d K_inv = g.K.inv();
+    std::optional<GroundPlane> ground;
+    if (mode == Mode::Segment && config.ground_bound) {
+      ground = fit_ground_plane(ego.points_prev, g.points_cur, ego.foreground, g.K, g.R_cur_prev, g.t_cur_prev);
+      if (ground) ev.model = "epipolar (ground bound)";
+    }
 
     ev.diff.create(size, CV_32F);
     ev.valid.create(size, CV_8U);
+    reliable.create(size, CV_8U);
     const int m = config.margin;
     const float lo_x = static_cast<float>(m), lo_y = static_cast<float>(m);
     const float hi_x = static_cast<float>(size.width - 1 - m), hi_y = static_cast<float>(size.height - 1 - m);
     const double noise = config.flow_noise, inv_sat = 1.0 / config.saturation, relative = config.relative_noise;
     const float fb2 = static_cast<float>(config.fb_tolerance * config.fb_tolerance);
+    // Valid: the match lies inside prev (margin); reliable: forward-backward consistent too.
     for (int y = 0; y < size.height; ++y) {
       const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
-      float* d = ev.diff.ptr<float>(y);
       uchar* v = ev.valid.ptr<uchar>(y);
+      uchar* r = reliable.ptr<uchar>(y);
       const bool row_in = y >= m && y <= size.height - 1 - m;
       for (int x = 0; x < size.width; ++x) {
         const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
-        if (!row_in || x < m || x > size.width - 1 - m || !(px >= lo_x && px <= hi_x && py >= lo_y && py <= hi_y)) {
-          d[x] = 0.0f, v[x] = 0;
-          continue;
-        }
+        v[x] = r[x] = 0;
+        if (!row_in || x < m || x > size.width - 1 - m || !(px >= lo_x && px <= hi_x && py >= lo_y && py <= hi_y)) continue;
         v[x] = 255;
-        // Forward-backward: prev's pixel (nearest) must flow back to about here.
+        // prev's pixel (nearest) must flow back to about here.
         const cv::Vec2f ff = flow_fwd.at<cv::Vec2f>(cvRound(py), cvRound(px));
         const float ex = px + ff[0] - static_cast<float>(x), ey = py + ff[1] - static_cast<float>(y);
-        if (ex * ex + ey * ey > fb2) {
-          d[x] = 0.0f;
-          continue;
+        r[x] = ex * ex + ey * ey <= fb2 ? 255 : 0;
+      }
+    }
+    auto noise_at = [&](int y, int x) {
+      // 1e-3 grey levels per pixel: a flat patch's noise is huge but finite.
+      return textured ? noise + config.texture_noise / std::max(1e-3, static_cast<double>(gradient.at<float>(y, x)))
+                      : noise;
+    };
+    // With the ground: the depth of the nearest visible ground below each pixel (its column),
+    // 0 where there is none. A static thing stands on the ground (or on something that does),
+    // so it is no nearer than the first ground seen below it (the stixel world's assumption).
+    const bool support = ground.has_value() && config.support_bound;
+    if (support) {
+      const cv::Matx33d Hg = ground->homography(g.K, g.R_cur_prev, g.t_cur_prev);
+      support_depth.create(size, CV_32F);
+      std::vector<float> carry(static_cast<std::size_t>(size.width), 0.0f);
+      for (int y = size.height - 1; y >= 0; --y) {
+        const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
+        const uchar* r = reliable.ptr<uchar>(y);
+        float* sd = support_depth.ptr<float>(y);
+        for (int x = 0; x < size.width; ++x) {
+          sd[x] = carry[static_cast<std::size_t>(x)];
+          if (!r[x]) continue;
+          const auto zg = ground->depth_at(K_inv, x, y);
+          if (!zg) continue;
+          const double px = x + fb[x][0], py = y + fb[x][1];
+          const cv::Vec3d q = Hg * cv::Vec3d(px, py, 1.0), a = H_inf * cv::Vec3d(px, py, 1.0);
+          if (q[2] <= 1e-12 || a[2] <= 1e-12) continue;
+          // Ground where the pixel moves as the ground does, and the ground's own parallax
+          // there is large enough to tell it from a farther surface.
+          const double qx = q[0] / q[2], qy = q[1] / q[2];
+          const double parallax = std::hypot(qx - a[0] / a[2], qy - a[1] / a[2]);
+          const double tol = noise_at(y, x) + relative * parallax;
+          if (parallax > 2.0 * tol && std::hypot(qx - x, qy - y) <= tol) carry[static_cast<std::size_t>(x)] = static_cast<float>(*zg);
         }
+      }
+    }
+    for (int y = 0; y < size.height; ++y) {
+      const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
+      const uchar* r = reliable.ptr<uchar>(y);
+      float* d = ev.diff.ptr<float>(y);
+      for (int x = 0; x < size.width; ++x) {
+        d[x] = 0.0f;
+        if (!r[x]) continue;
+        const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
         double dist = 0.0;
         if (mode == Mode::Segment) {
           const cv::Vec3d a = H_inf * cv::Vec3d(px, py, 1.0);
-          if (a[2] <= 1e-9) {
-            d[x] = 0.0f;
-            continue;
+          if (a[2] <= 1e-9) continue;
+          // The nearest plausible depth (prev camera); nearer when the camera would pass it
+          // within the step; with the ground, no nearer than the ground it stands on. A depth
+          // Z' in prev is Z' a3 + b3 in cur.
+          double z = b[2] < 0 ? std::max(z_min, -2.0 * b[2] / a[2]) : z_min;
+          if (support) {
+            const float zs = support_depth.at<float>(y, x);
+            if (zs > 0) z = std::max(z, (zs / (1.0 + config.ground_margin) - b[2]) / a[2]);
           }
-          // The nearest plausible depth; nearer when the camera would pass it within the step.
-          const double z = b[2] < 0 ? std::max(z_min, -2.0 * b[2] / a[2]) : z_min;
           const double w = z * a[2] + b[2];
           const double ix = a[0] / a[2], iy = a[1] / a[2];
           const double nx = (z * a[0] + b[0]) / w, ny = (z * a[1] + b[1]) / w;
-          dist = segment_distance(x, y, ix, iy, nx, ny) - relative * std::hypot(x - ix, y - iy);
+          // The far end: infinite depth, or the ground along this pixel's ray, never nearer
+          // than the near end.
+          double fx = ix, fy = iy;
+          if (ground) {
+            if (const auto zg = ground->depth_at(K_inv, x, y)) {
+              const double z_far = std::max(z, (*zg * (1.0 + config.ground_margin) - b[2]) / a[2]);
+              const double wf = z_far * a[2] + b[2];
+              fx = (z_far * a[0] + b[0]) / wf, fy = (z_far * a[1] + b[1]) / wf;
+            }
+          }
+          dist = segment_distance(x, y, fx, fy, nx, ny) - relative * std::hypot(x - ix, y - iy);
         } else if (mode == Mode::Line) {
           const cv::Vec3d l = F * cv::Vec3d(px, py, 1.0);
           const double n = std::hypot(l[0], l[1]);
@@ -108,7 +271,7 @@ struct EpipolarEvidence::Impl {
           const cv::Vec3d q = H * cv::Vec3d(px, py, 1.0);
           dist = std::abs(q[2]) > 1e-12 ? std::hypot(q[0] / q[2] - x, q[1] / q[2] - y) : 0.0;
         }
-        d[x] = static_cast<float>(std::min(1.0, std::max(0.0, dist - noise) * inv_sat));
+        d[x] = static_cast<float>(std::min(1.0, std::max(0.0, dist - noise_at(y, x)) * inv_sat));
       }
     }
     cv::integral(ev.diff, ev.integral, CV_64F);

@@ -69,6 +69,29 @@ TEST(DenseFlow, TextureAndMagnitudeQuantile) {
   EXPECT_NEAR(flow_magnitude_quantile(f, mask, 0.5), 5.0, 0.02);
 }
 
+TEST(DenseFlow, WeakestGradientIsZeroOnAnEdgeAndTheGradientOnATexture) {
+  // A ramp 2x + 3y has one gradient direction: patch_texture sees sqrt(13) grey levels per
+  // pixel, the weakest direction none (flow along its level lines is not measured).
+  cv::Mat ramp(40, 40, CV_8U);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) ramp.at<uchar>(y, x) = static_cast<uchar>(2 * x + 3 * y);
+  cv::Mat g, scratch, t, t_scratch;
+  weakest_gradient(ramp, 8, g, scratch);
+  patch_texture(ramp, 8, t, t_scratch);
+  EXPECT_NEAR(g.at<float>(20, 20), 0.0f, 1e-3f);
+  EXPECT_NEAR(t.at<float>(20, 20), std::sqrt(13.0f), 1e-3f);
+  // A checkerboard of 4 px squares varies both ways: the weakest direction carries as much
+  // gradient as the strongest.
+  cv::Mat board(40, 40, CV_8U);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) board.at<uchar>(y, x) = ((x / 4 + y / 4) % 2) ? 200 : 50;
+  weakest_gradient(board, 8, g, scratch);
+  EXPECT_GT(g.at<float>(20, 20), 20.0f);
+  // Flat: nothing.
+  weakest_gradient(cv::Mat(40, 40, CV_8U, cv::Scalar(90)), 8, g, scratch);
+  EXPECT_FLOAT_EQ(g.at<float>(20, 20), 0.0f);
+}
+
 TEST(DenseFlow, RejectsImagesOfOtherTypesOrSizes) {
   DenseFlow flow;
   const cv::Mat a(20, 20, CV_8U, cv::Scalar(0)), b(20, 21, CV_8U, cv::Scalar(0)), c(20, 20, CV_32F, cv::Scalar(0));

@@ -11,6 +11,8 @@
 
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/epipolar_evidence.hpp"
+
+#include <vector>
 #include "registration_images.hpp"
 
 using namespace egotrack;
@@ -135,4 +137,139 @@ TEST(EpipolarEvidence, NoEgoMotionIsUntrustedAndDifferentSizesThrow) {
   EXPECT_EQ(ev.diff.size(), kSize);
   Frame small = make_frame(cv::Mat(120, 160, CV_8U, cv::Scalar(0)), 2);
   EXPECT_THROW((void)model.compute(cur, small, none), InputError);
+}
+
+// --- The ground and support bounds (a camera 1.5 m above a ground plane, driving sideways) ---
+
+namespace {
+
+constexpr double kHeight = 1.5, kStep = 0.1;  // x_cur = x_prev + f * kStep / Z
+const cv::Rect kWalker(100, 100, 30, 80), kPost(220, 100, 30, 80);  // both stand on the ground at row 180
+
+/// The shift of a static point at depth Z, and the ground's depth at row y.
+double shift_at_depth(double z) { return kF * kStep / z; }
+double ground_depth(double y) { return kF * kHeight / (y - 119.5); }
+
+/// prev: a far wall above the horizon (row 119.5) and the ground below it, with two upright
+/// boxes standing on the ground at row 180; cur: the camera moved right (each ground row
+/// shifts by its depth's parallax, the wall by none), the post as a static box at its feet's
+/// depth, the walker as if it were at `walker_depth` (moving along its epipolar line).
+std::pair<Frame, Frame> ground_scene(double walker_depth) {
+  cv::Mat world = texture(), things(kSize, CV_8U);
+  cv::RNG rng(9);
+  rng.fill(things, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(things, things, {7, 7}, 1.5);
+  cv::Mat prev = world.clone();
+  things(kWalker).copyTo(prev(kWalker));
+  things(kPost).copyTo(prev(kPost));
+  cv::Mat map_x(kSize, CV_32F), map_y(kSize, CV_32F);
+  for (int y = 0; y < kSize.height; ++y)
+    for (int x = 0; x < kSize.width; ++x) {
+      const double s = y > 119.5 ? shift_at_depth(ground_depth(y)) : 0.0;
+      map_x.at<float>(y, x) = static_cast<float>(x - s), map_y.at<float>(y, x) = static_cast<float>(y);
+    }
+  cv::Mat cur;
+  cv::remap(world, cur, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const double feet = ground_depth(kWalker.br().y);
+  const cv::Mat walker = shifted(things, shift_at_depth(walker_depth), 0), post = shifted(things, shift_at_depth(feet), 0);
+  const cv::Rect walker_to = kWalker + cv::Point(cvRound(shift_at_depth(walker_depth)), 0);
+  const cv::Rect post_to = kPost + cv::Point(cvRound(shift_at_depth(feet)), 0);
+  walker(walker_to).copyTo(cur(walker_to));
+  post(post_to).copyTo(cur(post_to));
+  return {make_frame(prev, 0), make_frame(cur, 1)};
+}
+
+/// The lateral motion with the background matches the estimator would hand on: a grid on the
+/// ground (away from the boxes) and on the far wall.
+EgoMotion ground_motion() {
+  EgoMotion e = lateral_motion(true);
+  auto& g = e.epipolar;
+  for (int y = 20; y < kSize.height - 8; y += 12)
+    for (int x = 12; x < kSize.width - 20; x += 16) {
+      const cv::Point2f p(static_cast<float>(x), static_cast<float>(y));
+      if ((kWalker + cv::Size(20, 10)).contains(p) || (kPost + cv::Size(20, 10)).contains(p)) continue;
+      const double s = y > 119.5 ? shift_at_depth(ground_depth(y)) : 0.0;
+      e.points_prev.push_back(p);
+      g.points_cur.emplace_back(static_cast<float>(x + s), static_cast<float>(y));
+      e.foreground.push_back(0);
+    }
+  return e;
+}
+
+}  // namespace
+
+TEST(GroundPlane, FitsTheGroundAmongFacadePointsAndSaysWhereEachRayMeetsIt) {
+  const cv::Matx33d K(250, 0, 160, 0, 250, 120, 0, 0, 1);
+  const cv::Matx33d R = cv::Matx33d::eye();
+  // Driving forward, points come 0.5 m nearer (at 0.1 m, most ground points move less than
+  // the match noise: the plane is then not determined).
+  const cv::Vec3d t(0, 0, -0.5);
+  std::vector<cv::Point2f> prev, cur;
+  auto add = [&](cv::Vec3d X) {
+    const cv::Vec3d a = K * (X - t), b = K * X;
+    prev.emplace_back(static_cast<float>(a[0] / a[2]), static_cast<float>(a[1] / a[2]));
+    cur.emplace_back(static_cast<float>(b[0] / b[2]), static_cast<float>(b[1] / b[2]));
+  };
+  cv::RNG rng(3);
+  for (int i = 0; i < 60; ++i) add({rng.uniform(-3.0, 3.0), 1.5, rng.uniform(3.0, 20.0)});     // ground
+  for (int i = 0; i < 30; ++i) add({5.0, rng.uniform(0.2, 1.4), rng.uniform(3.0, 20.0)});  // a facade, low
+  const std::vector<std::uint8_t> background(prev.size(), 0);
+  const auto g = fit_ground_plane(prev, cur, background, K, R, t);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_NEAR(g->n[1], 1.0, 0.01);
+  EXPECT_NEAR(g->d, 1.5, 0.05);
+  EXPECT_GE(g->inliers, 55);
+  EXPECT_LE(g->inliers, 70);  // not the facade
+  const auto z = g->depth_at(K.inv(), 160, 120 + 250 * 1.5 / 10.0);  // the row of the ground at 10 m
+  ASSERT_TRUE(z.has_value());
+  EXPECT_NEAR(*z, 10.0, 0.4);
+  EXPECT_FALSE(g->depth_at(K.inv(), 160, 100).has_value());  // above the horizon
+  // Foreground matches do not count; too few background ones give no plane.
+  const std::vector<std::uint8_t> moving(prev.size(), 1);
+  EXPECT_FALSE(fit_ground_plane(prev, cur, moving, K, R, t).has_value());
+}
+
+TEST(EpipolarEvidence, SupportBoundSeesAWalkerMovingAsANearerPointWould) {
+  // The walker's feet are at 3.7 m; it moves as a static point at 2.2 m would (along its
+  // epipolar line, nearer than its feet, farther than min_depth): inside the two-frame range,
+  // but nothing static stands nearer than the ground seen below it. DIS MEDIUM: FAST's
+  // coarser flow smooths the 30 px wide box's 6.8 px shift toward the ground's 3.4 px.
+  const auto [prev, cur] = ground_scene(2.2);
+  EpipolarEvidenceConfig c;
+  c.relative_noise = 0.0;
+  c.ground_margin = 0.1;
+  c.flow = DisPreset::Medium;
+  c.support_bound = false;
+  EpipolarEvidence without(c);
+  const MotionEvidence& a = without.compute(prev, cur, ground_motion());
+  EXPECT_EQ(a.model, "epipolar (ground bound)");
+  const double walker_without = mean_in(a, kWalker + cv::Point(4, 0));
+  c.support_bound = true;
+  EpipolarEvidence with(c);
+  const MotionEvidence& b = with.compute(prev, cur, ground_motion());
+  const double walker_with = mean_in(b, kWalker + cv::Point(4, 0));
+  EXPECT_LT(walker_without, 0.15);
+  EXPECT_GT(walker_with, 0.5);
+  // The post stands still where its feet are: dark either way.
+  EXPECT_LT(mean_in(b, kPost + cv::Point(2, 0)), 0.15);
+}
+
+TEST(EpipolarEvidence, GroundBoundSeesAWalkerMovingAsAFartherPointWould) {
+  // It moves as a static point at 40 m would: beyond the ground behind its legs (4-7 m; its
+  // upper body sees the ground far away or not at all, where the bound says little).
+  const auto [prev, cur] = ground_scene(40.0);
+  EpipolarEvidenceConfig c;
+  c.relative_noise = 0.0;
+  c.flow = DisPreset::Medium;
+  c.ground_bound = false;
+  EpipolarEvidence without(c);
+  const cv::Rect legs(kWalker.x, 140, kWalker.width, 50);  // mean_in keeps rows 150-180
+  const double walker_without = mean_in(without.compute(prev, cur, ground_motion()), legs);
+  c.ground_bound = true;
+  c.support_bound = false;
+  EpipolarEvidence with(c);
+  const MotionEvidence& b = with.compute(prev, cur, ground_motion());
+  EXPECT_LT(walker_without, 0.15);
+  EXPECT_GT(mean_in(b, legs), 0.4);
+  EXPECT_LT(mean_in(b, kPost + cv::Point(2, 0)), 0.15);
 }

@@ -123,13 +123,36 @@ void describe(Keys& k, BackgroundEvidenceConfig& c) {
 /// of infinite depth and that of the nearest plausible depth, Kundu et al. 2009).
 struct EpipolarEvidenceConfig {
   static constexpr std::string_view key_path = "evidence.epipolar";
-  DisPreset flow = DisPreset::Fast;  ///< DIS preset of the dense flow.
+  /// DIS preset of the dense flow. MEDIUM: FAST's coarser flow smooths a walker's own motion
+  /// into the background's (docs/parallax.md, evidence separation: AUC 0.54-0.75 -> 0.77-0.89).
+  DisPreset flow = DisPreset::Medium;
   double flow_noise = 0.5;  ///< Distances up to this are flow noise (no evidence), pixels.
   double saturation = 2.0;  ///< Distance beyond the noise at which the evidence reaches 1, pixels.
   double fb_tolerance = 1.0;  ///< Forward-backward flow disagreement above this: unreliable, pixels.
   /// Dense flow errs more where it is large (near surfaces, occlusion edges): this share of
   /// the flow's parallax part (its distance from the infinite-depth image) adds to flow_noise.
   double relative_noise = 0.15;
+  /// A patch's flow is as certain as its weakest gradient: the error of a patch alignment
+  /// grows as the image noise over the gradient (and along an edge, the aperture problem,
+  /// without bound). This many grey levels over the patch's weakest-direction RMS gradient
+  /// (grey levels per pixel, structure tensor) add to flow_noise, pixels: weakly textured
+  /// ground and kerb edges carry less evidence. 0 = off. 0.3: twice the error of an 8 x 8
+  /// patch's alignment, sigma_I / sqrt(64) per unit gradient, for image noise sigma_I of
+  /// 1.2 grey levels (8-bit quantisation and interpolation).
+  double texture_noise = 0.3;
+  int texture_window = 8;  ///< Side of the patch for texture_noise (DIS FAST's patch), pixels.
+  /// A static point seen below the horizon is no farther than the ground along its ray (it
+  /// stands on it or in front of it): with the ground fitted to the background matches
+  /// (fit_ground_plane), that depth times 1 + ground_margin bounds the far end of the static
+  /// range, so an object that stands on the ground and moves as a farther point would
+  /// (along its epipolar line, with the camera) is seen.
+  bool ground_bound = true;
+  double ground_margin = 0.3;  ///< Relative slack of the ground bound (slopes, the fit's error).
+  /// With the ground: a static thing stands on it (or on something that does), so it is no
+  /// nearer than the first pixel below it (same column) that moves as visible ground does,
+  /// divided by 1 + ground_margin: an object that moves as a nearer point would is seen
+  /// (overhangs lower than the camera would be flagged too).
+  bool support_bound = true;
   /// Parked cars pass 0.7 m beside a car's camera: nearer than 1 m is common in a street.
   double min_depth = 0.5;  ///< Nearest plausible static depth with a metric (IMU) translation, metres.
   double min_depth_steps = 5.0;  ///< The same without a metric translation, in camera steps.
@@ -148,6 +171,18 @@ void describe(Keys& k, EpipolarEvidenceConfig& c) {
     "Share of a pixel's parallax flow (its distance from the infinite-depth image) added to flow_noise: dense flow "
     "errs more where it is large.",
     in(0, 1));
+  k(c.texture_noise, "texture_noise",
+    "Grey levels over a patch's weakest-direction RMS gradient (grey levels per pixel) added to flow_noise, pixels: "
+    "flow is uncertain where the texture is weak or one-dimensional (0 = off).",
+    in(0, 50));
+  k(c.texture_window, "texture_window", "Side of the patch texture_noise measures the gradient over, pixels.", in(2, 32));
+  k(c.ground_bound, "ground_bound",
+    "With intrinsics: a static point below the horizon is no farther than the ground (fitted to the background "
+    "matches) along its ray, which bounds the far end of its static range.");
+  k(c.support_bound, "support_bound",
+    "With the ground bound: a static point is no nearer than the first visible ground below it in its column (it "
+    "stands on it), which bounds the near end of its static range.");
+  k(c.ground_margin, "ground_margin", "Relative slack of the ground bound (slopes, the fit's error).", in(0, 10));
   k(c.min_depth, "min_depth",
     "Nearest plausible depth of a static point when the translation is metric (IMU), metres: bounds its flow along "
     "the epipolar line.",

@@ -70,6 +70,12 @@ void forward_backward_error(const cv::Mat& forward, const cv::Mat& backward, cv:
 /// its flow to be measured rather than filled in. `scratch` is reused.
 void patch_texture(const cv::Mat& gray, int window, cv::Mat& texture, cv::Mat& scratch);
 
+/// The RMS image gradient in the weakest direction over a `window` x `window` box (the square
+/// root of the smaller eigenvalue of the mean structure tensor, Sobel / 8 derivatives, grey
+/// levels per pixel), CV_32F. Unlike patch_texture it is near 0 on a straight edge, where a
+/// patch's flow along the edge is not measured (the aperture problem). `scratch` is reused.
+void weakest_gradient(const cv::Mat& gray, int window, cv::Mat& gradient, cv::Mat& scratch);
+
 /// The `quantile` of |flow| over the pixels where `mask` is non-zero (all pixels when `mask`
 /// is empty), read from a histogram of `bin` pixels up to `max_magnitude`: a robust noise
 /// level of the flow when most pixels are background. 0 when no pixel counts.
