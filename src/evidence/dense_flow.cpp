@@ -99,31 +99,12 @@ void patch_texture(const cv::Mat& gray, int window, cv::Mat& texture, cv::Mat& s
 
 void weakest_gradient(const cv::Mat& gray, int window, cv::Mat& gradient, cv::Mat& scratch) {
   CV_Assert(gray.type() == CV_8UC1 && window >= 1);
-  scratch.create(gray.size(), CV_32FC3);
-  gradient.create(gray.size(), CV_32F);
-  const int rows = gray.rows, cols = gray.cols;
-  for (int y = 0; y < rows; ++y) {
-    const uchar* up = gray.ptr<uchar>(std::max(y - 1, 0));
-    const uchar* c = gray.ptr<uchar>(y);
-    const uchar* dn = gray.ptr<uchar>(std::min(y + 1, rows - 1));
-    auto* s = scratch.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < cols; ++x) {
-      const int l = std::max(x - 1, 0), r = std::min(x + 1, cols - 1);
-      const float gx = 0.125f * static_cast<float>((up[r] + 2 * c[r] + dn[r]) - (up[l] + 2 * c[l] + dn[l]));
-      const float gy = 0.125f * static_cast<float>((dn[l] + 2 * dn[x] + dn[r]) - (up[l] + 2 * up[x] + up[r]));
-      s[x] = {gx * gx, gx * gy, gy * gy};
-    }
-  }
-  cv::blur(scratch, scratch, {window, window}, {-1, -1}, cv::BORDER_REPLICATE);
-  for (int y = 0; y < rows; ++y) {
-    const auto* s = scratch.ptr<cv::Vec3f>(y);
-    float* g = gradient.ptr<float>(y);
-    for (int x = 0; x < cols; ++x) {
-      const float h = 0.5f * (s[x][0] - s[x][2]);
-      const float lambda = 0.5f * (s[x][0] + s[x][2]) - std::sqrt(h * h + s[x][1] * s[x][1]);
-      g[x] = std::sqrt(std::max(0.0f, lambda));
-    }
-  }
+  // OpenCV's smaller eigenvalue of the box-summed structure tensor scales the 3x3 Sobel
+  // derivatives by 1 / (4 window 255): times (255 / 2)^2 it is the mean tensor of Sobel / 8.
+  cv::cornerMinEigenVal(gray, scratch, window, 3, cv::BORDER_REPLICATE);
+  cv::max(scratch, 0.0, scratch);
+  cv::sqrt(scratch, gradient);
+  gradient *= 255.0 / 2.0;
 }
 
 double flow_magnitude_quantile(const cv::Mat& flow, const cv::Mat& mask, double quantile, double bin,

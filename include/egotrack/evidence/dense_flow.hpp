@@ -73,7 +73,8 @@ void patch_texture(const cv::Mat& gray, int window, cv::Mat& texture, cv::Mat& s
 /// The RMS image gradient in the weakest direction over a `window` x `window` box (the square
 /// root of the smaller eigenvalue of the mean structure tensor, Sobel / 8 derivatives, grey
 /// levels per pixel), CV_32F. Unlike patch_texture it is near 0 on a straight edge, where a
-/// patch's flow along the edge is not measured (the aperture problem). `scratch` is reused.
+/// patch's flow along the edge is not measured (the aperture problem); borders replicated
+/// (cv::cornerMinEigenVal, rescaled). `scratch` is reused.
 void weakest_gradient(const cv::Mat& gray, int window, cv::Mat& gradient, cv::Mat& scratch);
 
 /// The `quantile` of |flow| over the pixels where `mask` is non-zero (all pixels when `mask`
