@@ -192,12 +192,12 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   // rectified baseline are in those pixels, so the working size does not apply to it
   // (--resize still does, and K of another size is then refused).
   const bool calibrated = !o.intrinsics.empty() || !o.right.empty();
-  auto options_for = [&](const Config& c) {
-    FrameSequenceOptions f = o.sequence.frame_options(c);
+  auto sequence_options = [&] {
+    FrameSequenceOptions f = o.sequence.frame_options(config);
     if (calibrated) f.max_width = 0;
     return f;
   };
-  FrameSequenceOptions frame_options = options_for(config);
+  FrameSequenceOptions frame_options = sequence_options();
   if (o.sequence.fps.empty()) frame_options.fps = seq.fps;  // --fps wins over seqinfo.ini
   // A rosbag (the ROS build) is read through ros/'s ImageSource under a FrameSequence.
   const std::unique_ptr<FrameSource> source =
@@ -218,7 +218,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
   if (tracker.stereo()) {
     const fs::path right(o.right);
     if (!fs::exists(right)) throw InputError(fmt::format("{}: no such file or folder (--right)", right.string()));
-    right_frames.emplace(right, options_for(config));
+    right_frames.emplace(right, sequence_options());
     right_frames->set_warning_handler([](const std::string& w) { spdlog::warn("{}", w); });
     if (right_frames->size() != frames.size()) {
       throw InputError(fmt::format("{}: {} right frames, but {} has {} left frames", right.string(), right_frames->size(),
@@ -303,9 +303,7 @@ json run_sequence(const TrackOptions& o, const Config& config, const std::string
                {"evidence_frames", evidence_models},
                {"working_size", {working_size.width, working_size.height}},
                // What the keys that scale with the working width were multiplied by.
-               {"pixel_scale", config.pixel_scale_width > 0 && working_size.width > 0
-                                   ? static_cast<double>(working_size.width) / config.pixel_scale_width
-                                   : 1.0},
+               {"pixel_scale", pixel_scale(config, working_size.width)},
                {"ego_failures", ego_failures},
                {"tracks", outputs.confirmed_tracks()},
                {"interrupted", interrupted}};

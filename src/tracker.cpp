@@ -1,13 +1,11 @@
 #include "egotrack/tracker.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <optional>
 #include <utility>
 
 #include <fmt/format.h>
-#include <opencv2/imgproc.hpp>
 #include <tbb/global_control.h>
 
 #include "core/config_walk.hpp"
@@ -26,9 +24,13 @@ namespace egotrack {
 
 void validate(const TrackerConfig& c) { config_walk::check_keys(c); }
 
+double pixel_scale(const TrackerConfig& config, int width) {
+  return config.pixel_scale_width > 0 && width > 0 ? static_cast<double>(width) / config.pixel_scale_width : 1.0;
+}
+
 TrackerConfig scaled_to_width(const TrackerConfig& config, int width) {
-  if (config.pixel_scale_width <= 0 || width <= 0 || width == config.pixel_scale_width) return config;
-  return config_walk::scale_sizes(config, static_cast<double>(width) / config.pixel_scale_width);
+  const double scale = pixel_scale(config, width);
+  return scale == 1.0 ? config : config_walk::scale_sizes(config, scale);
 }
 
 std::vector<Track> TrackerResult::confirmed() const {

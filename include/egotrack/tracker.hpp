@@ -94,6 +94,10 @@ void describe(Keys& k, TrackerConfig& c) {
 /// Throws ConfigError naming the first bad key of any stage.
 void validate(const TrackerConfig& c);
 
+/// What the sizes in the scene's pixels are multiplied by on frames `width` pixels wide:
+/// width / pixel_scale_width, or 1 when pixel_scale_width is 0 (or width is not positive).
+[[nodiscard]] double pixel_scale(const TrackerConfig& config, int width);
+
 /// The configuration as it applies to frames `width` pixels wide: with pixel_scale_width > 0,
 /// every key that is a size in the scene's pixels (Bounds::size_power, docs/configuration.md
 /// "Scales with the working width") multiplied by (width / pixel_scale_width)^size_power,

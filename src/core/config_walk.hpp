@@ -199,7 +199,7 @@ class SizeScaler {
       } else {
         if (std::isfinite(bounds.hi)) v = std::min(v, bounds.hi);
         if (std::isfinite(bounds.lo)) v = std::max(v, bounds.lo);
-        // An open bound (positive()) is kept by the smallest step inside it.
+        // Clamped onto an open bound (positive()): not admissible, so the value stays unscaled.
         if (!bounds.contains(v)) v = static_cast<double>(field);
       }
       field = static_cast<T>(v);
