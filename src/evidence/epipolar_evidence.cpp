@@ -18,7 +18,8 @@ inline double segment_distance(double px, double py, double ax, double ay, doubl
   const double ux = bx - ax, uy = by - ay, l2 = ux * ux + uy * uy;
   double s = l2 > 1e-12 ? ((px - ax) * ux + (py - ay) * uy) / l2 : 0.0;
   s = std::clamp(s, 0.0, 1.0);
-  return std::hypot(px - (ax + s * ux), py - (ay + s * uy));
+  const double ex = px - (ax + s * ux), ey = py - (ay + s * uy);
+  return std::sqrt(ex * ex + ey * ey);  // (std::hypot's overflow care costs, and nothing here is near it)
 }
 
 /// How a static point's match is predicted for this pair.
@@ -157,18 +158,28 @@ struct EpipolarEvidence::Impl {
                : mode == Mode::Line  ? "epipolar (fundamental matrix: line distance only)"
                : ego.ok              ? "epipolar: rotation-only fallback (2-D warp residual)"
                                      : "epipolar: no ego-motion (flow magnitude, untrusted)";
-    const cv::Matx33d H_inf = g.K * g.R_cur_prev * g.K.inv();
+    // R, t and K only mean something in Segment mode (with F alone K is not known).
+    const bool segment = mode == Mode::Segment;
+    const cv::Matx33d K_inv = segment ? g.K.inv() : cv::Matx33d::eye();
+    const cv::Matx33d H_inf = segment ? g.K * g.R_cur_prev * K_inv : cv::Matx33d::eye();
     const cv::Vec3d b = g.K * g.t_cur_prev;
     const double t_norm = cv::norm(g.t_cur_prev);
     const double z_min = g.metric ? config.min_depth : config.min_depth_steps * (t_norm > 0 ? t_norm : 1.0);
     const cv::Matx33d& F = g.F_cur_prev;
     const cv::Matx33d H = ego.ok ? ego.warp.H_cur_prev : cv::Matx33d::eye();
-    const cv::Matx33d K_inv = g.K.inv();
     std::optional<GroundPlane> ground;
-    if (mode == Mode::Segment && config.ground_bound) {
+    if (segment && config.ground_bound) {
       ground = fit_ground_plane(ego.points_prev, g.points_cur, ego.foreground, g.K, g.R_cur_prev, g.t_cur_prev);
       if (ground) ev.model = "epipolar (ground bound)";
     }
+    // The ground's depth along pixel (x, y)'s ray, d / (n . K^-1 (x, y, 1)) (GroundPlane::depth_at),
+    // with n . K^-1 folded into one row once per frame: both loops below need it per pixel.
+    cv::Vec3d ground_row(0, 0, 0);
+    if (ground) ground_row = K_inv.t() * ground->n;
+    auto ground_depth = [&](int x, int y) -> double {  // 0: at or above the horizon
+      const double sdot = ground_row[0] * x + ground_row[1] * y + ground_row[2];
+      return sdot > 1e-9 ? ground->d / sdot : 0.0;
+    };
 
     ev.diff.create(size, CV_32F);
     ev.valid.create(size, CV_8U);
@@ -215,17 +226,18 @@ struct EpipolarEvidence::Impl {
         for (int x = 0; x < size.width; ++x) {
           sd[x] = carry[static_cast<std::size_t>(x)];
           if (!r[x]) continue;
-          const auto zg = ground->depth_at(K_inv, x, y);
-          if (!zg) continue;
+          const double zg = ground_depth(x, y);
+          if (zg <= 0) continue;
           const double px = x + fb[x][0], py = y + fb[x][1];
           const cv::Vec3d q = Hg * cv::Vec3d(px, py, 1.0), a = H_inf * cv::Vec3d(px, py, 1.0);
           if (q[2] <= 1e-12 || a[2] <= 1e-12) continue;
           // Ground where the pixel moves as the ground does, and the ground's own parallax
           // there is large enough to tell it from a farther surface.
           const double qx = q[0] / q[2], qy = q[1] / q[2];
-          const double parallax = std::hypot(qx - a[0] / a[2], qy - a[1] / a[2]);
+          const double gx = qx - a[0] / a[2], gy = qy - a[1] / a[2], ex = qx - x, ey = qy - y;
+          const double parallax = std::sqrt(gx * gx + gy * gy);
           const double tol = noise_at(y, x) + relative * parallax;
-          if (parallax > 2.0 * tol && std::hypot(qx - x, qy - y) <= tol) carry[static_cast<std::size_t>(x)] = static_cast<float>(*zg);
+          if (parallax > 2.0 * tol && ex * ex + ey * ey <= tol * tol) carry[static_cast<std::size_t>(x)] = static_cast<float>(zg);
         }
       }
     }
@@ -256,20 +268,22 @@ struct EpipolarEvidence::Impl {
           // than the near end.
           double fx = ix, fy = iy;
           if (ground) {
-            if (const auto zg = ground->depth_at(K_inv, x, y)) {
-              const double z_far = std::max(z, (*zg * (1.0 + config.ground_margin) - b[2]) / a[2]);
+            if (const double zg = ground_depth(x, y); zg > 0) {
+              const double z_far = std::max(z, (zg * (1.0 + config.ground_margin) - b[2]) / a[2]);
               const double wf = z_far * a[2] + b[2];
               fx = (z_far * a[0] + b[0]) / wf, fy = (z_far * a[1] + b[1]) / wf;
             }
           }
-          dist = segment_distance(x, y, fx, fy, nx, ny) - relative * std::hypot(x - ix, y - iy);
+          const double rx = x - ix, ry = y - iy;
+          dist = segment_distance(x, y, fx, fy, nx, ny) - relative * std::sqrt(rx * rx + ry * ry);
         } else if (mode == Mode::Line) {
           const cv::Vec3d l = F * cv::Vec3d(px, py, 1.0);
-          const double n = std::hypot(l[0], l[1]);
+          const double n = std::sqrt(l[0] * l[0] + l[1] * l[1]);
           dist = n > 0 ? std::abs(l[0] * x + l[1] * y + l[2]) / n : 0.0;
         } else {
           const cv::Vec3d q = H * cv::Vec3d(px, py, 1.0);
-          dist = std::abs(q[2]) > 1e-12 ? std::hypot(q[0] / q[2] - x, q[1] / q[2] - y) : 0.0;
+          const double ex = q[0] / q[2] - x, ey = q[1] / q[2] - y;
+          dist = std::abs(q[2]) > 1e-12 ? std::sqrt(ex * ex + ey * ey) : 0.0;
         }
         d[x] = static_cast<float>(std::min(1.0, std::max(0.0, dist - noise_at(y, x)) * inv_sat));
       }
