@@ -24,6 +24,15 @@ double epipolar_distance(const cv::Matx33d& F, cv::Point2f prev, cv::Point2f cur
   return std::abs(l[0] * cur.x + l[1] * cur.y + l[2]) / n;
 }
 
+int samples_needed(double confidence, double outlier_share, int sample_size) {
+  const double good = std::pow(1.0 - std::clamp(outlier_share, 0.0, 1.0), sample_size);
+  if (good >= 1.0) return 1;
+  if (good <= 0.0) return std::numeric_limits<int>::max();
+  const double n = std::ceil(std::log(1.0 - std::clamp(confidence, 0.0, 1.0 - 1e-12)) / std::log(1.0 - good));
+  return n >= static_cast<double>(std::numeric_limits<int>::max()) ? std::numeric_limits<int>::max()
+                                                                    : std::max(1, static_cast<int>(n));
+}
+
 namespace {
 
 EpipolarSplit failed(EpipolarSplit s, std::string message) {
@@ -107,6 +116,14 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
   // The first split with the IMU prior is wider: the IMU's own error shifts the epipolar
   // lines (more where the flow is large), and a 1 px split would refit on a skewed background.
   int background = classify(F, prev, cur, F_prior ? cfg.prior_threshold : cfg.threshold, s);
+  // OpenCV's LMedS draws samples for 45% outliers (450 at 0.999). That is what a split by a
+  // noisy sensor's F at prior_threshold can leave; a split by a fit to these matches (RANSAC
+  // F or E) at threshold leaves only the movers within it of their lines: sized for
+  // refit_outlier_share then (the standard count, samples_needed).
+  const bool sensor_start = F_prior && cfg.prior_threshold > cfg.threshold;
+  constexpr int kOpenCvOwnCount = 1000;  // findFundamentalMat's default cap: LMedS's own 450 apply
+  const int lmeds_samples =
+      sensor_start ? kOpenCvOwnCount : samples_needed(cfg.ransac_confidence, cfg.refit_outlier_share, 7);
   for (int it = 0; it < cfg.iterations; ++it) {
     if (background < cfg.min_background) {
       return failed(s, fmt::format("{} background features after split {}, need {}", background, it + 1,
@@ -134,7 +151,7 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
         best_cost = plain_cost;
       }
       const auto Fm = to_F(cv::findFundamentalMat(bp, bc, cv::FM_LMEDS, cfg.threshold, cfg.ransac_confidence,
-                                                  refit_inliers));
+                                                  lmeds_samples, refit_inliers));
       if (Fm && cv::countNonZero(refit_inliers) >= 8) {
         std::size_t kept = 0;
         for (int i = 0; i < refit_inliers.rows; ++i) {

@@ -222,6 +222,17 @@ TEST(EpipolarSplit, PriorHoldsWhenMoversDominate) {
   EXPECT_GE(agreement(with_prior.foreground, c.moving), 0.97);
 }
 
+// The robust refit's sample count (epipolar.refit_outlier_share): the standard formula, e.g.
+// Hartley & Zisserman, table 4.3 (7 points, p = 0.99: 30% outliers 54 samples, 50% 588).
+TEST(EpipolarSplit, SamplesNeededIsTheStandardFormula) {
+  EXPECT_EQ(samples_needed(0.99, 0.3, 7), 54);
+  EXPECT_EQ(samples_needed(0.99, 0.5, 7), 588);
+  EXPECT_EQ(samples_needed(0.999, 0.3, 7), 81);
+  EXPECT_EQ(samples_needed(0.999, 0.45, 7), 451);  // OpenCV's LMedS assumption
+  EXPECT_EQ(samples_needed(0.999, 0.0, 7), 1);
+  EXPECT_GT(samples_needed(0.999, 0.9, 8), 60'000'000);
+}
+
 TEST(EpipolarSplit, TooFewCorrespondencesIsAValue) {
   const auto c = make_correspondences(6, 0, 0.0, 4);
   const auto s = split_by_epipolar(c.prev, c.cur, c.F, EpipolarConfig{});

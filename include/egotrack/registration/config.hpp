@@ -259,6 +259,11 @@ struct EpipolarConfig {
   /// The plain eight-point fit on the whole background followed movers near their epipolar
   /// lines when objects cover half the image (docs/epipolar.md).
   bool robust_refit = true;
+  /// The outlier share the robust refit's least median of squares is sized for when the split
+  /// came from a fit to the matches (RANSAC F, or E with intrinsics): the movers within
+  /// `threshold` of their epipolar lines. After a split by the IMU's F at prior_threshold it
+  /// is sized for 45% (OpenCV's own choice). 0.3: 81 samples per refit instead of 450.
+  double refit_outlier_share = 0.3;
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Tighter than `threshold`: at 1 px a wrong F that also explains part of an object often
   /// has more inliers than the true one (measured on the 3-D scenes: 79% split accuracy at
@@ -295,6 +300,10 @@ void describe(Keys& k, EpipolarConfig& c) {
   k(c.robust_refit, "robust_refit",
     "Each refit drops the background's outliers by least median of squares before the eight-point fit (false = Jung "
     "et al.'s plain fit).");
+  k(c.refit_outlier_share, "refit_outlier_share",
+    "Outlier share the robust refit is sized for after a split by a fit to the matches (no IMU): it draws the standard "
+    "number of 7-point samples for ransac_confidence at this share (after an IMU split: 0.45).",
+    in(0.05, 0.5));
   k(c.ransac_confidence, "ransac_confidence", "RANSAC confidence for F (without IMU, and the final outlier removal).",
     in_open(0, 1));
   k(c.ransac_threshold, "ransac_threshold",

@@ -42,6 +42,11 @@ struct EpipolarSplit {
 /// Distance of `cur` from the epipolar line F * prev in the current image (Jung et al. Eq. 7).
 [[nodiscard]] double epipolar_distance(const cv::Matx33d& F_cur_prev, cv::Point2f prev, cv::Point2f cur);
 
+/// Samples a RANSAC-style search draws so that, with probability `confidence`, one of them
+/// holds `sample_size` inliers when `outlier_share` of the points are outliers:
+/// ceil(log(1 - confidence) / log(1 - (1 - outlier_share)^sample_size)), at least 1.
+[[nodiscard]] int samples_needed(double confidence, double outlier_share, int sample_size);
+
 /// The epipolar split of given correspondences (prev[i] <-> cur[i]). With `F_prior`
 /// (normally fundamental_from_motion of the IMU), the first split uses it at
 /// config.prior_threshold; without, F comes from RANSAC on all correspondences
