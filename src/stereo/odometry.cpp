@@ -40,7 +40,7 @@ double eq7_residual(const FlowPoint& p, const cv::Vec6d& m, double fx, double fy
   eq7_rows(p, fx, fy, cx, cy, discrete, a0, a1, b0, b1);
   double r0 = -b0, r1 = -b1;
   for (int k = 0; k < 6; ++k) r0 += a0[k] * m[k], r1 += a1[k] * m[k];
-  return std::hypot(r0, r1);
+  return std::sqrt(r0 * r0 + r1 * r1);  // not std::hypot: RANSAC calls this per point per sample
 }
 
 /// Flow residual (pixels) of a point under the exact rigid motion.
@@ -49,7 +49,8 @@ double rigid_residual(const FlowPoint& p, const cv::Matx33d& R, const cv::Vec3d&
   const cv::Vec3d X = R * (ray * p.depth) + t;
   if (X[2] <= 1e-9) return 1e9;
   const double x = K(0, 0) * X[0] / X[2] + K(0, 2), y = K(1, 1) * X[1] / X[2] + K(1, 2);
-  return std::hypot(x - p.prev.x, y - p.prev.y);
+  const double ex = x - p.prev.x, ey = y - p.prev.y;
+  return std::sqrt(ex * ex + ey * ey);
 }
 
 }  // namespace

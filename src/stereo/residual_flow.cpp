@@ -220,7 +220,7 @@ struct ResidualFlow::Impl {
           const double rx = compensated ? mf[x][0] : mf[x][0] - ef[x][0];
           const double ry = compensated ? mf[x][1] : mf[x][1] - ef[x][1];
           const double mx = rx + ef[x][0], my = ry + ef[x][1];
-          raw[x] = static_cast<float>(std::min(1.0, std::hypot(mx, my) * kRawScale));
+          raw[x] = static_cast<float>(std::min(1.0, std::sqrt(mx * mx + my * my) * kRawScale));
           const double px = x + mx, py = y + my;
           // Seen: the pixel came from inside the previous frame (MotionEvidence::valid).
           // Measured: besides, it has a depth and texture along x, so the residual means
@@ -235,7 +235,7 @@ struct ResidualFlow::Impl {
             continue;
           }
           meas[x] = 255;
-          double s = std::hypot(rx, ry);
+          double s = std::sqrt(rx * rx + ry * ry);  // per pixel: std::hypot's overflow care costs
           if (config.residual_normalize) {
             // d(ego flow)/d(disparity): the translation term (f t - x' tz) / Z with 1/Z = d / (f B).
             const double xc = x - cx, yc = y - cy;
