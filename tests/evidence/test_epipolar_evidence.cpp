@@ -5,12 +5,15 @@
 // than the plane but farther than min_depth), which no two-frame test can tell from static.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
+#include "egotrack/evidence/dense_flow.hpp"
 #include "egotrack/evidence/epipolar_evidence.hpp"
+#include "egotrack/synthetic/scene3d.hpp"
 
 #include <vector>
 #include "registration_images.hpp"
@@ -272,4 +275,47 @@ TEST(EpipolarEvidence, GroundBoundSeesAWalkerMovingAsAFartherPointWould) {
   EXPECT_LT(walker_without, 0.15);
   EXPECT_GT(mean_in(b, legs), 0.4);
   EXPECT_LT(mean_in(b, kPost + cv::Point(2, 0)), 0.15);
+}
+
+// A measurement, not a check (docs/parallax.md, "Numbers", session 6): does the
+// forward-backward check see what a walker uncovers (on it in the previous frame, background
+// now: no match in the previous frame)? On a generated street (forward path, 320x240) it
+// does not: those pixels' flow comes back (median error 0.34 px) better than the static
+// background's (90th percentile 3 px, the near road and kerbs), so no fb tolerance removes
+// the halo without removing more background. Run with --gtest_also_run_disabled_tests.
+TEST(EpipolarReport, DISABLED_ForwardBackwardErrorOfUncoveredAndStaticPixels) {
+  Scene3dConfig c;
+  c.layout = SceneLayout::Street;
+  c.path = CameraPath::Forward;
+  c.size = {320, 240};
+  c.frames = 8;
+  c.speed = 0.1;
+  c.yaw_amplitude_deg = 8.0;
+  c.objects = 4;
+  c.seed = 2;
+  const Scene3dSequence s = generate_scene3d(c);
+  DenseFlow flow(EpipolarEvidenceConfig{}.flow);
+  cv::Mat err;
+  std::vector<float> uncovered, still;
+  for (std::size_t k = 1; k < s.frames.size(); ++k) {
+    flow.compute(s.frames[k].gray, s.frames[k - 1].gray, true);  // cur -> prev, checked by prev -> cur
+    forward_backward_error(flow.forward(), flow.backward(), err);
+    cv::Mat near_walkers;
+    cv::dilate(s.masks[k] | s.masks[k - 1], near_walkers, cv::Mat(), {-1, -1}, 12);
+    const cv::Mat gone = s.masks[k - 1] & ~s.masks[k];
+    for (int y = 8; y < err.rows - 8; ++y) {
+      for (int x = 8; x < err.cols - 8; ++x) {
+        const float e = std::min(err.at<float>(y, x), 100.0f);
+        if (gone.at<uchar>(y, x)) uncovered.push_back(e);
+        else if (!near_walkers.at<uchar>(y, x)) still.push_back(e);
+      }
+    }
+  }
+  ASSERT_GT(uncovered.size(), 50u);
+  auto quantile = [](std::vector<float> v, double q) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(q * (v.size() - 1)), v.end());
+    return v[static_cast<std::size_t>(q * (v.size() - 1))];
+  };
+  std::printf("forward-backward error: uncovered median %.2f px (%zu px), static median %.2f px, p90 %.2f px\n",
+              quantile(uncovered, 0.5), uncovered.size(), quantile(still, 0.5), quantile(still, 0.9));
 }
