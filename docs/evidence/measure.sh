@@ -11,14 +11,14 @@
 #   docs/evidence/measure.sh OUT [egotrack report options...]
 #   e.g. docs/evidence/measure.sh out/ev/background --set evidence.kind=background
 # Extra options go to every `egotrack report` call. Prints Markdown tables (also OUT/summary.md).
-# ONLY=real or ONLY=synthetic runs one half; EGOTRACK=path picks the binary (default build/bin).
+# ONLY=real or ONLY=synthetic runs one half; METHODS=hybrid (any `report --methods`) another estimator; EGOTRACK=path picks the binary (default build/bin).
 set -e
 B=${EGOTRACK:-build/bin/egotrack}
 DATA=${DATA:-../shared/data}
 OUT=$1; shift
 SYN=${SYN:-out/evidence-syn}        # generated once, shared by every configuration measured
-METHODS=two-pass
-[ "${DETECT:-0}" = 1 ] && METHODS=two-pass,fm-threshold
+METHODS=${METHODS:-two-pass}     # the estimator(s) with the particle filter
+[ "${DETECT:-0}" = 1 ] && METHODS=$METHODS,fm-threshold
 mkdir -p "$OUT" "$SYN"
 "$(dirname "$0")/../tracking/make_synth.sh" "$SYN"
 N=${NICE:-nice}

@@ -47,7 +47,8 @@ def main(out):
     half = rows(os.path.join(out, "real-half-davis", "report.md"))
     half.update(rows(os.path.join(out, "real-half-fbms", "report.md")))
     syn = rows(os.path.join(out, "synthetic", "report.md"))
-    pf = "two-pass + PF"
+    # The particle-filter method measured (measure.sh's METHODS; two-pass by default).
+    pf = next((m for t in (full, syn) for (_s, m) in t if m.endswith(" + PF")), "two-pass + PF")
     det = "Fourier-Mellin + threshold"
     has_pp = any("particle precision" in r for r in list(full.values()) + list(syn.values()))
 

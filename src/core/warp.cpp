@@ -268,6 +268,98 @@ std::optional<std::array<double, M::num_params>> NormalisedCorrespondences::to_p
   return a;
 }
 
+// Own code instead of cv::findHomography(method 0): the same criterion (the DLT, then the
+// transfer error minimised), but on the points normalised once and in fixed-size matrices,
+// with no allocation; 10x faster in the iterated two-pass fit (bench_registration
+// Fit/two-pass/homography: 1.10 ms -> see docs/registration.md).
+std::optional<cv::Matx33d> NormalisedCorrespondences::fit_homography(std::span<const std::uint8_t> use) const {
+  // The DLT: h minimises |A h| with |h| = 1, two rows per correspondence.
+  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
+  int used = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!use[i]) continue;
+    ++used;
+    Eigen::Matrix<double, 9, 1> r1, r2;
+    r1 << -x[i], -y[i], -1, 0, 0, 0, u[i] * x[i], u[i] * y[i], u[i];
+    r2 << 0, 0, 0, -x[i], -y[i], -1, v[i] * x[i], v[i] * y[i], v[i];
+    AtA.noalias() += r1 * r1.transpose() + r2 * r2.transpose();
+  }
+  if (used < 4) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(AtA);
+  if (eig.info() != Eigen::Success) return std::nullopt;
+  // A one-dimensional null space: the second-smallest eigenvalue must stand clear of zero
+  // (normalised coordinates make the scale of AtA about 1 per point).
+  if (!(eig.eigenvalues()(1) > 1e-10 * used)) return std::nullopt;
+  Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
+  if (!(std::abs(h(8)) > 1e-9)) return std::nullopt;  // the normalised origin maps to infinity
+  h /= h(8);
+  // Gauss-Newton on the transfer error, params h(0..7), h(8) = 1. The DLT start is close
+  // (normalised points), so a few steps settle; a step that does not lower the error ends it.
+  auto cost = [&](const Eigen::Matrix<double, 9, 1>& g) {
+    double c = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!use[i]) continue;
+      const double w = g(6) * x[i] + g(7) * y[i] + 1.0;
+      const double du = (g(0) * x[i] + g(1) * y[i] + g(2)) / w - u[i], dv = (g(3) * x[i] + g(4) * y[i] + g(5)) / w - v[i];
+      c += du * du + dv * dv;
+    }
+    return std::isfinite(c) ? c : HUGE_VAL;
+  };
+  double c0 = cost(h);
+  for (int it = 0; it < 5 && c0 > 0; ++it) {
+    Eigen::Matrix<double, 8, 8> JtJ = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> Jtr = Eigen::Matrix<double, 8, 1>::Zero();
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!use[i]) continue;
+      const double w = h(6) * x[i] + h(7) * y[i] + 1.0;
+      if (!(std::abs(w) > 1e-12)) return std::nullopt;
+      const double iw = 1.0 / w;
+      const double pu = (h(0) * x[i] + h(1) * y[i] + h(2)) * iw, pv = (h(3) * x[i] + h(4) * y[i] + h(5)) * iw;
+      Eigen::Matrix<double, 8, 1> ju, jv;
+      ju << x[i] * iw, y[i] * iw, iw, 0, 0, 0, -pu * x[i] * iw, -pu * y[i] * iw;
+      jv << 0, 0, 0, x[i] * iw, y[i] * iw, iw, -pv * x[i] * iw, -pv * y[i] * iw;
+      JtJ.noalias() += ju * ju.transpose() + jv * jv.transpose();
+      Jtr.noalias() += ju * (pu - u[i]) + jv * (pv - v[i]);
+    }
+    const Eigen::LDLT<Eigen::Matrix<double, 8, 8>> ldlt(JtJ);
+    if (ldlt.info() != Eigen::Success) break;
+    const Eigen::Matrix<double, 8, 1> step = ldlt.solve(Jtr);
+    if (!step.allFinite()) break;
+    Eigen::Matrix<double, 9, 1> next = h;
+    next.head<8>() -= step;
+    const double c1 = cost(next);
+    if (!(c1 < c0)) break;
+    const bool settled = c0 - c1 <= 1e-12 * (c0 + 1e-30);
+    h = next, c0 = c1;
+    if (settled) break;
+  }
+  if (!h.allFinite()) return std::nullopt;
+  return cv::Matx33d(h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1.0);
+}
+
+void NormalisedCorrespondences::homography_residuals(const cv::Matx33d& H_n, std::span<double> residual) const {
+  const double to_pixels = 1.0 / cur.scale;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double w = H_n(2, 0) * x[i] + H_n(2, 1) * y[i] + H_n(2, 2);
+    const double du = (H_n(0, 0) * x[i] + H_n(0, 1) * y[i] + H_n(0, 2)) / w - u[i];
+    const double dv = (H_n(1, 0) * x[i] + H_n(1, 1) * y[i] + H_n(1, 2)) / w - v[i];
+    const double r = std::sqrt(du * du + dv * dv) * to_pixels;
+    residual[i] = std::isfinite(r) ? r : HUGE_VAL;
+  }
+}
+
+std::optional<cv::Matx33d> NormalisedCorrespondences::homography_to_pixels(const cv::Matx33d& H_n) const {
+  const cv::Matx33d T_prev(prev.scale, 0, -prev.scale * prev.cx, 0, prev.scale, -prev.scale * prev.cy, 0, 0, 1);
+  const cv::Matx33d T_cur_inv(1.0 / cur.scale, 0, cur.cx, 0, 1.0 / cur.scale, cur.cy, 0, 0, 1);
+  cv::Matx33d H = T_cur_inv * H_n * T_prev;
+  if (!(std::abs(H(2, 2)) > 1e-12)) return std::nullopt;
+  H *= 1.0 / H(2, 2);
+  for (int k = 0; k < 9; ++k) {
+    if (!std::isfinite(H.val[k])) return std::nullopt;
+  }
+  return H;
+}
+
 template <LinearWarpModel M>
 std::optional<Warp> fit_least_squares(std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,
                                       std::span<const std::uint8_t> use) {
@@ -381,13 +473,14 @@ std::optional<Warp> fit_warp(WarpModelKind model, std::span<const cv::Point2f> p
         if (!use.empty() && !use[i]) continue;
         p.push_back(prev[i]), c.push_back(cur[i]);
       }
-      if (p.size() < 4) return std::nullopt;
-      const cv::Mat H = cv::findHomography(p, c, 0);
-      if (H.empty()) return std::nullopt;
-      const cv::Matx33d h(H);
-      if (!(std::abs(h(2, 2)) > 1e-12)) return std::nullopt;
-      const std::array<double, 8> a{h(0, 0) / h(2, 2), h(0, 1) / h(2, 2), h(0, 2) / h(2, 2), h(1, 0) / h(2, 2),
-                                    h(1, 1) / h(2, 2), h(1, 2) / h(2, 2), h(2, 0) / h(2, 2), h(2, 1) / h(2, 2)};
+      NormalisedCorrespondences points;
+      if (p.size() < 4 || !points.set(p, c)) return std::nullopt;
+      const std::vector<std::uint8_t> all(p.size(), 1);
+      const auto H_n = points.fit_homography(all);
+      const auto h = H_n ? points.homography_to_pixels(*H_n) : std::nullopt;
+      if (!h) return std::nullopt;
+      const std::array<double, 8> a{(*h)(0, 0), (*h)(0, 1), (*h)(0, 2), (*h)(1, 0),
+                                    (*h)(1, 1), (*h)(1, 2), (*h)(2, 0), (*h)(2, 1)};
       return detail::warp_from_params(model, a);
     }
   }

@@ -134,22 +134,26 @@ EgoMotion fit_linear(const Correspondences& corr, const TwoPassConfig& cfg, cv::
                    n, s);
 }
 
+// The homography the same way: normalised once, every pass fitted and judged there.
 EgoMotion fit_homography(const Correspondences& corr, const TwoPassConfig& cfg, TwoPassScratch& s) {
   const int n = static_cast<int>(corr.size());
-  std::optional<Warp> w;
+  const bool normalised = s.points.set(corr.prev, corr.cur);
+  cv::Matx33d H_n;
   auto refit = [&] {
-    w = fit_warp(WarpModelKind::Homography, corr.prev, corr.cur, s.use);
-    if (!w) return false;
-    for (int i = 0; i < n; ++i) {
-      const cv::Point2d d = w->map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
-      s.residual[i] = std::sqrt(d.x * d.x + d.y * d.y);
-    }
+    if (!normalised) return false;
+    const auto h = s.points.fit_homography(s.use);
+    if (!h) return false;
+    H_n = *h;
+    s.points.homography_residuals(H_n, s.residual);
     return true;
   };
   if (auto error = iterate(n, WarpModelKind::Homography, cfg, s, refit)) {
     return failed_motion(WarpModelKind::Homography, std::move(*error), n);
   }
-  return succeeded(*w, n, s);
+  const auto h = s.points.homography_to_pixels(H_n);
+  if (!h) return failed_motion(WarpModelKind::Homography, "degenerate homography fit", n);
+  const std::array<double, 8> a{(*h)(0, 0), (*h)(0, 1), (*h)(0, 2), (*h)(1, 0), (*h)(1, 1), (*h)(1, 2), (*h)(2, 0), (*h)(2, 1)};
+  return succeeded(detail::warp_from_params(WarpModelKind::Homography, a), n, s);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/warp.hpp"
@@ -225,6 +226,46 @@ TEST(Warp, HomographyFitAndMakeWarpAreExact) {
   const auto fit = fit_warp(WarpModelKind::Homography, p, q);
   ASSERT_TRUE(fit.has_value());
   EXPECT_LT(mean_grid_error(*fit, truth, kFrame), 1e-3);
+}
+
+// Our homography fit minimises the same transfer error as cv::findHomography method 0, so on
+// noisy points both land on the same least-squares homography; and it refuses what
+// determines no homography.
+TEST(Warp, HomographyFitIsTheTransferErrorLeastSquares) {
+  const Warp truth = make_warp(WarpModelKind::Homography, std::array<double, 8>{0.97, 0.03, 6.0, -0.02, 1.01, -3.5, 4e-4, -3e-4}, kFrame);
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.7f);
+  std::uniform_real_distribution<float> ux(0.0f, 319.0f), uy(0.0f, 239.0f);
+  std::vector<cv::Point2f> p, q;
+  for (int i = 0; i < 150; ++i) {
+    const cv::Point2f a(ux(rng), uy(rng));
+    const cv::Point2d b = truth.map(cv::Point2d(a));
+    p.push_back(a), q.emplace_back(static_cast<float>(b.x) + noise(rng), static_cast<float>(b.y) + noise(rng));
+  }
+  const auto fit = fit_warp(WarpModelKind::Homography, p, q);
+  ASSERT_TRUE(fit.has_value());
+  const cv::Mat H_cv = cv::findHomography(p, q, 0);
+  Warp opencv = Warp::identity(WarpModelKind::Homography);
+  const cv::Matx33d h(H_cv);
+  opencv.H_cur_prev = h * (1.0 / h(2, 2));
+  for (int k = 0; k < 8; ++k) opencv.params[k] = opencv.H_cur_prev.val[k];
+  auto transfer = [&](const Warp& w) {
+    double c = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const cv::Point2d d = w.map(cv::Point2d(p[i])) - cv::Point2d(q[i]);
+      c += d.dot(d);
+    }
+    return c;
+  };
+  EXPECT_LE(transfer(*fit), transfer(opencv) * (1 + 1e-6));
+  EXPECT_LT(mean_grid_error(*fit, opencv, kFrame), 1e-3);
+  EXPECT_GT(mean_grid_error(*fit, truth, kFrame), 0.0);  // noisy: the fit, not the truth
+  EXPECT_LT(mean_grid_error(*fit, truth, kFrame), 0.3);
+  // Three points, or points on one line, determine no homography.
+  EXPECT_FALSE(fit_warp(WarpModelKind::Homography, std::span(p).first(3), std::span(q).first(3)).has_value());
+  std::vector<cv::Point2f> line_p, line_q;
+  for (int i = 0; i < 10; ++i) line_p.emplace_back(10.0f * i, 5.0f * i + 3), line_q.emplace_back(10.0f * i + 1, 5.0f * i + 4);
+  EXPECT_FALSE(fit_warp(WarpModelKind::Homography, line_p, line_q).has_value());
 }
 
 TEST(Warp, SimilarityAndAffineMatricesAreExact) {

@@ -153,6 +153,17 @@ struct NormalisedCorrespondences {
   template <LinearWarpModel M>
   [[nodiscard]] std::optional<std::array<double, M::num_params>> to_pixels(
       const std::array<double, M::num_params>& an) const;
+
+  /// The homography H_n (H_n(2, 2) = 1) in normalised coordinates that minimises the transfer
+  /// error |cur_i - H_n(prev_i)| over those with use[i] != 0 (use.size() == size()): the
+  /// normalised DLT, then Gauss-Newton steps on the transfer error (what cv::findHomography
+  /// method 0 does with Levenberg-Marquardt). nullopt when fewer than 4 points are used or
+  /// they are degenerate (3 collinear points determine no homography).
+  [[nodiscard]] std::optional<cv::Matx33d> fit_homography(std::span<const std::uint8_t> use) const;
+  /// residual[i] = |cur_i - H_n(prev_i)| in pixels (infinite where prev_i maps to infinity).
+  void homography_residuals(const cv::Matx33d& H_n, std::span<double> residual) const;
+  /// The pixel homography (H(2, 2) = 1) of a normalised one: T_cur^-1 H_n T_prev.
+  [[nodiscard]] std::optional<cv::Matx33d> homography_to_pixels(const cv::Matx33d& H_n) const;
 };
 
 /// fit_params wrapped into a Warp. H_cur_prev is exact for the similarity and affine; for
@@ -163,8 +174,8 @@ template <LinearWarpModel M>
                                                     std::span<const cv::Point2f> cur,
                                                     std::span<const std::uint8_t> use = {});
 
-/// Run-time dispatch of fit_least_squares over the model; the homography is fitted with
-/// cv::findHomography method 0 (all used points, least squares). Same nullopt rules.
+/// Run-time dispatch of fit_least_squares over the model; the homography is the transfer-error
+/// least squares of NormalisedCorrespondences::fit_homography. Same nullopt rules.
 /// `frame` (when not empty) is the grid over which the H_cur_prev of bilinear and
 /// pseudo-perspective warps is fitted.
 [[nodiscard]] std::optional<Warp> fit_warp(WarpModelKind model, std::span<const cv::Point2f> prev,
