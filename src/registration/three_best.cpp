@@ -37,14 +37,14 @@ int agreeing(const Correspondences& c, const Warp& w, double agree_px, std::vect
   return agree;
 }
 
-// The least-squares affine on the matches agreeing with e's warp, iterated while no fewer
-// agree and the set changes; e is replaced only by a refit that keeps its support.
-void refine(const Correspondences& c, double agree_px, EgoMotion& e) {
+// The least-squares warp of `model` on the matches agreeing with e's warp, iterated while no
+// fewer agree and the set changes; e is replaced only by a refit that keeps its support.
+void refine(const Correspondences& c, double agree_px, WarpModelKind model, cv::Size frame, EgoMotion& e) {
   std::vector<std::uint8_t> mask, next;
   double ss = 0;
   agreeing(c, e.warp, agree_px, mask, ss);
   for (int pass = 0; pass < 3; ++pass) {
-    const auto w = fit_warp(WarpModelKind::Affine, c.prev, c.cur, mask);
+    const auto w = fit_warp(model, c.prev, c.cur, mask, frame);
     if (!w) return;
     const int agree = agreeing(c, *w, agree_px, next, ss);
     if (agree < e.inliers) return;
@@ -85,7 +85,8 @@ std::optional<Warp> affine_from_three(const std::array<cv::Point2f, 3>& prev, co
   return detail::warp_from_params(WarpModelKind::Affine, a);
 }
 
-EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, cv::Size frame, double agree_px) {
+EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, cv::Size frame, double agree_px,
+                         WarpModelKind model) {
   const int n = static_cast<int>(c.size());
   if (n < 3) return failed(fmt::format("{} matches, need 3", n), n);
   const int m = std::min(n, cfg.candidates);
@@ -119,7 +120,7 @@ EgoMotion fit_three_best(const Correspondences& c, const ThreeBestConfig& cfg, c
     }
   }
   if (!best) return failed(fmt::format("no well-spread triple among the best {} of {} matches", m, n), n);
-  if (cfg.refine) refine(c, agree_px, *best);
+  if (cfg.refine) refine(c, agree_px, model, frame, *best);
   return *best;
 }
 
@@ -131,10 +132,12 @@ FeatureConfig ThreeBestEstimator::descriptor_features(FeatureConfig f) {
 // No count check before the fit (0): fit_three_best needs 3 matches, not
 // features.min_correspondences, and says so itself.
 ThreeBestEstimator::ThreeBestEstimator(const EstimatorConfig& config)
-    : CorrespondenceEstimator((validate(config), descriptor_features(config.features)), WarpModelKind::Affine, 0),
+    : CorrespondenceEstimator((validate(config), descriptor_features(config.features)), config.model, 0),
       config_(config) {
-  if (config_.model != WarpModelKind::Affine) {
-    throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator", to_string(config_.model)));
+  if (config_.model != WarpModelKind::Affine && !config_.three_best.refine) {
+    throw ConfigError(fmt::format("ego.model ({}) must be affine for the three-best estimator without "
+                                  "ego.three_best.refine",
+                                  to_string(config_.model)));
   }
 }
 

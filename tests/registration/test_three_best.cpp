@@ -147,8 +147,32 @@ TEST(ThreeBest, UniformFrameGivesNotOk) {
   }
 }
 
-TEST(ThreeBest, OnlyAffine) {
-  EstimatorConfig c = three_best();
-  c.model = WarpModelKind::Homography;
-  EXPECT_THROW(ThreeBestEstimator{c}, ConfigError);
+// The triple gives an affine; the refit is in the configured model, so a mild homography
+// (what a turning camera induces) is recovered exactly, which the affine cannot; without the
+// refit only the affine is possible.
+TEST(ThreeBest, RefitsInTheConfiguredModel) {
+  const Warp truth = make_warp(WarpModelKind::Homography,
+                               std::array<double, 8>{1.0, 0.01, 3.0, -0.01, 1.0, -2.0, 1e-4, -5e-5}, kFrame);
+  Correspondences c;
+  for (int y = 10; y < 240; y += 30) {
+    for (int x = 10; x < 320; x += 30) {
+      c.prev.emplace_back(x, y);
+      c.cur.emplace_back(truth.map(cv::Point2d(x, y)));
+      c.distance.push_back(float(c.distance.size()));
+    }
+  }
+  const EgoMotion affine = fit_three_best(c, {}, kFrame, 2.0, WarpModelKind::Affine);
+  const EgoMotion homography = fit_three_best(c, {}, kFrame, 2.0, WarpModelKind::Homography);
+  ASSERT_TRUE(affine.ok && homography.ok);
+  EXPECT_EQ(affine.warp.model, WarpModelKind::Affine);
+  EXPECT_EQ(homography.warp.model, WarpModelKind::Homography);
+  EXPECT_GT(mean_grid_error(affine.warp, truth, kFrame), 0.05);
+  EXPECT_LT(mean_grid_error(homography.warp, truth, kFrame), 1e-3);
+  EXPECT_EQ(homography.inliers, static_cast<int>(c.size()));
+
+  EstimatorConfig config = three_best();
+  config.model = WarpModelKind::Homography;
+  EXPECT_NO_THROW(ThreeBestEstimator{config});
+  config.three_best.refine = false;
+  EXPECT_THROW(ThreeBestEstimator{config}, ConfigError);
 }

@@ -279,5 +279,6 @@ TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {
   c = {};
   c.kind = EstimatorKind::ThreeBest;
   c.model = WarpModelKind::Bilinear;
+  c.three_best.refine = false;  // the triple alone gives only an affine
   EXPECT_THROW((void)make_estimator(c), ConfigError);
 }

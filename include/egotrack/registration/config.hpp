@@ -382,7 +382,10 @@ void describe(Keys& k, HybridConfig& c) {
 struct EstimatorConfig {
   static constexpr std::string_view key_path = "ego";
   EstimatorKind kind = EstimatorKind::TwoPass;
-  WarpModelKind model = WarpModelKind::Affine;
+  /// The homography: what a rotating camera (any depth) or a plane (any camera motion)
+  /// induces exactly; the affine and Jung & Sukhatme's bilinear / pseudo-perspective models
+  /// approximate it (docs/registration.md, "The default warp model").
+  WarpModelKind model = WarpModelKind::Homography;
   FeatureConfig features;
   TwoPassConfig two_pass;
   ThreeBestConfig three_best;
@@ -399,9 +402,11 @@ void describe(Keys& k, EstimatorConfig& c) {
     "Ego-motion estimator: Jung & Sukhatme's two-pass least squares, the three-best-match affine, OpenCV's RANSAC, "
     "Thoduka et al.'s Fourier-Mellin, Jung et al.'s epipolar split or the hybrid coarse-to-fine (Fourier-Mellin "
     "seeding KLT, checked, with fallbacks; docs/registration.md).");
-  k(c.model, "model", "Warp model (affine, bilinear, pseudo-perspective: Jung & Sukhatme's Eq. 1-3).");
-  k.rule(c.kind != EstimatorKind::ThreeBest || c.model == WarpModelKind::Affine, "model",
-         "be affine for the three-best estimator");
+  k(c.model, "model",
+    "Warp model: the homography (exact for a rotating camera or a plane), the affine, Jung & Sukhatme's bilinear and "
+    "pseudo-perspective (Eq. 1-3), or the similarity.");
+  k.rule(c.kind != EstimatorKind::ThreeBest || c.model == WarpModelKind::Affine || c.three_best.refine, "model",
+         "be affine for the three-best estimator without ego.three_best.refine");
   k.section(c.features, "features", "Correspondence extraction (KLT tracking or descriptor matching).");
   k.section(c.two_pass, "two_pass", "Jung & Sukhatme's two-pass (iterated) least squares.");
   k.section(c.three_best, "three_best", "Closed-form affine from the three best matches.");

@@ -28,13 +28,16 @@ namespace egotrack {
 /// have an area of at least min_triangle_area * frame area; of the first `config.triples`
 /// such triples the one with the most matches within `agree_px` of its affine wins (the
 /// earlier on a tie; triples = 1 is the seed's first triple). ok = false when no triple
-/// qualifies. inliers, rms and confidence are the count, residual RMS and share of all matches
+/// qualifies. With config.refine the warp is then refitted in `model` (least squares on the
+/// matches that agree), kept only when no fewer agree; without it the result is the triple's
+/// affine. inliers, rms and confidence are the count, residual RMS and share of all matches
 /// within `agree_px` of the fit.
 [[nodiscard]] EgoMotion fit_three_best(const Correspondences& ranked, const ThreeBestConfig& config, cv::Size frame,
-                                       double agree_px = 2.0);
+                                       double agree_px = 2.0, WarpModelKind model = WarpModelKind::Affine);
 
 /// Three-best estimator on ORB (default; FeatureKind::Klt is read as ORB, because KLT tracks
-/// have no similarity rank) or SIFT matches. The model must be affine.
+/// have no similarity rank) or SIFT matches. The triple gives an affine; the refit is in
+/// ego.model (which must be affine without ego.three_best.refine).
 class ThreeBestEstimator : public CorrespondenceEstimator {
  public:
   /// Throws ConfigError for a bad config.
@@ -43,7 +46,7 @@ class ThreeBestEstimator : public CorrespondenceEstimator {
 
  private:
   [[nodiscard]] EgoMotion fit(const Correspondences& ranked, cv::Size frame) override {
-    return fit_three_best(ranked, config_.three_best, frame);
+    return fit_three_best(ranked, config_.three_best, frame, 2.0, config_.model);
   }
   static FeatureConfig descriptor_features(FeatureConfig f);
   EstimatorConfig config_;
