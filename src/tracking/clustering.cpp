@@ -438,6 +438,24 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     stamp_ += labels + 1;
   }
 
+  // 4b. Clusters that shift alike and whose grown boxes overlap are one body (see the key).
+  if (can_grow && config_.motion_region && config_.merge_overlapping) {
+    for (std::size_t i = 0; i < survivors.size(); ++i) {
+      const auto& a = accum_[static_cast<std::size_t>(survivors[i])];
+      if (!a.moving || a.support.area() == 0) continue;
+      for (std::size_t j = i + 1; j < survivors.size(); ++j) {
+        const auto& b = accum_[static_cast<std::size_t>(survivors[j])];
+        if (!b.moving || b.support.area() == 0 || (a.support & b.support).area() == 0) continue;
+        if (std::max(std::abs(a.shift.x - b.shift.x), std::abs(a.shift.y - b.shift.y)) > 1) continue;
+        const int ra = find_root(survivors[i]), rb = find_root(survivors[j]);
+        if (ra == rb) continue;
+        // survivors are sorted heaviest first, and so are their roots' weights.
+        const bool a_heavier = accum_[static_cast<std::size_t>(ra)].w >= accum_[static_cast<std::size_t>(rb)].w;
+        accum_[static_cast<std::size_t>(a_heavier ? rb : ra)].root = a_heavier ? ra : rb;
+      }
+    }
+  }
+
   // 5. Fold merged clusters into their roots; emit.
   for (const int l : survivors) {
     const int r = find_root(l);

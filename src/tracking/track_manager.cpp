@@ -21,6 +21,22 @@ bool in_view(const cv::Rect2d& box, const cv::Rect2d& view, double share) {
   return area > 0.0 && intersection_area(box, view) >= share * area;
 }
 
+// Per axis, the predicted velocity clamped between the displacements of the box's two edges
+// from `was` (the previous box carried by the ego-motion) to `now`; an edge on the frame
+// border (cut there, not the object's) is left out, and both cut gives the centre's.
+cv::Point2d edge_velocity(const cv::Rect2d& was, const cv::Rect2d& now, cv::Point2d predicted, cv::Size frame) {
+  auto axis = [](double was_lo, double was_hi, double lo, double hi, double v, double size) {
+    const double d_lo = lo - was_lo, d_hi = hi - was_hi;
+    const bool cut_lo = size > 0 && lo <= 1.0, cut_hi = size > 0 && hi >= size - 1.0;
+    if (cut_lo && cut_hi) return 0.5 * (d_lo + d_hi);
+    if (cut_lo) return d_hi;
+    if (cut_hi) return d_lo;
+    return std::clamp(v, std::min(d_lo, d_hi), std::max(d_lo, d_hi));
+  };
+  return {axis(was.x, was.x + was.width, now.x, now.x + now.width, predicted.x, frame.width),
+          axis(was.y, was.y + was.height, now.y, now.y + now.height, predicted.y, frame.height)};
+}
+
 }  // namespace
 
 TrackManager::TrackManager(const TrackManagerConfig& config) : config_((validate(config), config)) {}
@@ -108,7 +124,9 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
       const cv::Rect2d& m = clusters[static_cast<std::size_t>(c)].box;
       t.box = cv::Rect2d(s * predicted.x + (1 - s) * m.x, s * predicted.y + (1 - s) * m.y,
                          s * predicted.width + (1 - s) * m.width, s * predicted.height + (1 - s) * m.height);
-      const cv::Point2d measured_velocity = centre_of(m) - warped_centre;
+      const cv::Point2d measured_velocity =
+          config_.edge_velocity ? edge_velocity(predicted - t.velocity, m, t.velocity, frame_size)
+                                : centre_of(m) - warped_centre;
       t.velocity = s * t.velocity + (1 - s) * measured_velocity;
       ++t.hits;
       t.misses = 0;

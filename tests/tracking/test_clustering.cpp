@@ -270,7 +270,8 @@ struct Body {
   cv::Point shift;   // its own motion to the current frame
 };
 
-MotionEvidence moving_scene(const std::vector<Body>& bodies, unsigned seed) {
+// `uniform`: a region grey in both frames (a body's part without texture).
+MotionEvidence moving_scene(const std::vector<Body>& bodies, unsigned seed, cv::Rect uniform = {}) {
   const cv::Mat scene = egotrack::test::smooth_texture(kSize, seed, 1.5, 20, 230);
   cv::Mat prev = scene.clone(), cur = scene.clone();
   for (std::size_t i = 0; i < bodies.size(); ++i) {
@@ -279,6 +280,8 @@ MotionEvidence moving_scene(const std::vector<Body>& bodies, unsigned seed) {
     skin.copyTo(prev(bodies[i].prev));
     skin.copyTo(cur(bodies[i].prev + bodies[i].shift));
   }
+  prev(uniform).setTo(137);
+  cur(uniform).setTo(137);
   cv::Mat d;
   cv::absdiff(cur, prev, d);
   d.convertTo(d, CV_32F, 1.0 / 255);
@@ -326,6 +329,31 @@ TEST(Clustering, TwoClustersOnOneBodyMovingAsOnePieceMerge) {
   EXPECT_GE(covered(merged[0].box, now), 0.9);
   cfg.motion_region = false;
   EXPECT_EQ(cluster_particles(ps, ev, cfg).size(), 2U) << "the two edges' supports alone do not meet";
+}
+
+// An L-shaped body (a bear's legs below, its back above) whose corner is uniform: no
+// difference and no texture for the own-shift test there, so the two clusters' supports stop
+// short of each other; their grown boxes overlap and they shift alike, so they are one body.
+// With a different shift they stay two, and without merge_overlapping too.
+TEST(Clustering, OverlappingClustersThatShiftAlikeMerge) {
+  for (const auto& [shift_b, merge, expected] : {std::tuple{cv::Point(4, 0), true, 1U},
+                                                 std::tuple{cv::Point(4, 0), false, 2U},
+                                                 std::tuple{cv::Point(-4, 0), true, 2U}}) {
+    const Body a{{60, 100, 70, 50}, {4, 0}}, b{{110, 60, 80, 50}, shift_b};
+    const MotionEvidence ev = moving_scene({a, b}, 71, cv::Rect(100, 94, 40, 24));
+    const cv::Rect na = a.prev + a.shift, nb = b.prev + b.shift;
+    cv::RNG rng(73);
+    std::vector<Particle> ps;
+    add_group(ps, rng, 200, {na.x + 20.0, na.y + 35.0}, 4.0, cv::Point2f(a.shift), 1.0f / 400);
+    add_group(ps, rng, 200, {nb.x + nb.width - 20.0, nb.y + 15.0}, 4.0, cv::Point2f(shift_b), 1.0f / 400);
+    ClusterConfig cfg;
+    cfg.merge_overlapping = merge;
+    const auto clusters = cluster_particles(ps, ev, cfg);
+    ASSERT_EQ(clusters.size(), expected) << "shift " << shift_b << " merge " << merge;
+    if (expected == 1U) {
+      EXPECT_GE(covered(clusters[0].box, na | nb), 0.9);
+    }
+  }
 }
 
 TEST(Clustering, NearbySeparateBodiesDoNotMerge) {

@@ -152,6 +152,41 @@ TEST(TrackManager, WarpMovesTheBoxAndRemovesEgoMotionFromVelocity) {
   EXPECT_NEAR(t.trail.back().x - t.trail[t.trail.size() - 2].x, 1.0, 0.3);
 }
 
+// A box that grows over a part on one side (a leg, a shadow, support that joins) changes its
+// extent, not its velocity; an edge the frame border cuts says nothing of the motion.
+TEST(TrackManager, EdgeVelocityKeepsTheMotionWhenTheBoxGrowsOnOneSide) {
+  for (const bool edges : {true, false}) {
+    TrackManagerConfig cfg;
+    cfg.edge_velocity = edges;
+    cfg.box_smoothing = 0.0;  // the measurement alone
+    TrackManager tm{cfg};
+    for (int f = 1; f <= 5; ++f) tm.update(std::vector<Cluster>{cluster_at(100 + 2.0 * f, 120)}, still(), f);
+    ASSERT_EQ(tm.tracks().size(), 1U);
+    EXPECT_NEAR(tm.tracks()[0].velocity.x, 2.0, 1e-9) << "a rigid box: both edges agree";
+    // Frame 6: the object moves 2 px more, and its box grows by 30 px on the right.
+    Cluster grown = cluster_at(112, 120, 20, 30);
+    grown.box.width += 30;
+    tm.update(std::vector<Cluster>{grown}, still(), 6);
+    if (edges) {
+      EXPECT_NEAR(tm.tracks()[0].velocity.x, 2.0, 1e-9);
+    } else {
+      EXPECT_NEAR(tm.tracks()[0].velocity.x, 17.0, 1e-9) << "the centre's displacement";
+    }
+  }
+  // An object entering at the left border: the box's left edge stays on the border, the
+  // right one moves 3 px per frame, which is the object's motion.
+  TrackManagerConfig cfg;
+  cfg.box_smoothing = 0.0;
+  TrackManager tm{cfg};
+  for (int f = 1; f <= 5; ++f) {
+    Cluster c = cluster_at(0, 120, 20, 30);
+    c.box = cv::Rect2d(-0.5, 105, 10.0 + 3.0 * f, 30);
+    tm.update(std::vector<Cluster>{c}, still(), f, {320, 240});
+  }
+  ASSERT_EQ(tm.tracks().size(), 1U);
+  EXPECT_NEAR(tm.tracks()[0].velocity.x, 3.0, 1e-9);
+}
+
 TEST(TrackManager, ZoomScalesTheBox) {
   TrackManagerConfig cfg;
   cfg.box_smoothing = 0.9;  // mostly prediction

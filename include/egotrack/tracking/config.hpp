@@ -89,6 +89,10 @@ struct ClusterConfig {
   /// quantisation step fits every shift; above it the ratio over 25 pixels decides (sensor
   /// noise alone gives ratios near 1, ~15 % spread).
   double motion_contrast = 1.0;
+  /// Two clusters that each measured their own shift, the same within 1 px, and whose grown
+  /// boxes overlap are one body even where their supports do not touch: a weakly textured
+  /// middle (a bear's flank between its moving legs) leaves a gap no flood bridges.
+  bool merge_overlapping = true;
 };
 
 template <class Keys>
@@ -115,6 +119,9 @@ void describe(Keys& k, ClusterConfig& c) {
   k(c.motion_contrast, "motion_contrast",
     "... and the scene's 5x5 mean residual exceeds this many grey levels (uniform patches fit any shift).",
     in(0, 255));
+  k(c.merge_overlapping, "merge_overlapping",
+    "Merge two clusters that shift alike (motion_region) whose grown boxes overlap, even where their supports do not "
+    "touch.");
 }
 
 /// Track management: association, confirmation, smoothing.
@@ -143,6 +150,12 @@ struct TrackManagerConfig {
   /// above 0, a track's boxes of up to this many earlier processed frames while tentative are
   /// handed out when it is confirmed (TrackManager::backfilled): offline outputs write them.
   int backfill = 0;
+  /// A box edge that moves is evidence of the object's motion only as far as the opposite
+  /// edge agrees: the measured velocity per axis is the predicted one clamped between the two
+  /// edges' displacements (equal for a box that moves rigidly), and the edge that the frame
+  /// border cuts is left out. A box that grows over a part (a leg, a shadow, support that
+  /// joins) changes its extent, not its velocity; off = the centre's displacement.
+  bool edge_velocity = true;
 };
 
 template <class Keys>
@@ -154,6 +167,9 @@ void describe(Keys& k, TrackManagerConfig& c) {
   k(c.box_smoothing, "box_smoothing", "Exponential smoothing of the box (0 = none, towards 1 = frozen).",
     in_closed_open(0, 1));
   k(c.trail_length, "trail_length", "Centres kept for drawing the trail.", non_negative());
+  k(c.edge_velocity, "edge_velocity",
+    "Measured velocity per axis: the predicted one clamped between the displacements of the box's two edges (the "
+    "edge at the frame border left out); off = the centre's displacement.");
   k(c.min_own_speed, "min_own_speed",
     "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off.",
     non_negative().scales());
