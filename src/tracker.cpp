@@ -204,7 +204,7 @@ struct Tracker::Impl {
       // The motion model and the gates are per processed frame in pixels: at a stride (or a
       // source that drops frames) objects move `step` frames' worth between two of them.
       // Velocity noise and gate scale with the step, position noise as a random walk
-      // (sqrt), smoothing as its power; measured from the first pair's frame numbers
+      // (sqrt), smoothing as its power, the hits to confirm as its inverse; measured from the first pair's frame numbers
       // (docs/tracking.md, "Big steps").
       // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
       effective = scaled_to_width(config, frame.size().width);
@@ -216,6 +216,10 @@ struct Tracker::Impl {
         fc.velocity_noise *= step;
         fc.bin_velocity *= step;
         tc.gate *= step;
+        // confirm_hits asks for an object seen over that many frames; at a step each hit
+        // carries `step` frames of evidence, so fewer hits cover the same time (3 hits: 2 at
+        // step 2, 1 from step 3, the own-speed test still waiting for the second).
+        tc.confirm_hits = std::max(1, static_cast<int>(std::ceil(tc.confirm_hits / step)));
         // The box and velocity smoothing is an exponential average per frame: over `step`
         // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
         // prediction of a box `step` frames ahead is worth that much less.

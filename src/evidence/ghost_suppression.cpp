@@ -46,6 +46,7 @@ struct GhostSuppression::Impl {
     c.valid = evidence.valid;  // headers only: valid until the next call, as the evidence itself
     c.raw_diff = evidence.raw_diff;
     c.warped_prev = evidence.warped_prev;
+    c.current = evidence.current;  // the clusters' motion region reads it
     c.model = evidence.model;
     cv::min(evidence.diff, older.diff, c.diff);
     cv::compare(older.valid, 0, older_invalid, cv::CMP_EQ);

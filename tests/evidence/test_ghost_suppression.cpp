@@ -47,6 +47,10 @@ TEST(GhostSuppression, AtAStrideWhereTheObjectWasIsNoEvidence) {
   EXPECT_GT(was_plain, 0.1) << "the plain difference shows where the square was";
   EXPECT_LT(out.window_mean(84, 104, 100, 120), 0.1 * was_plain) << "suppressed: where it was";
   EXPECT_NEAR(out.window_mean(124, 104, 140, 120), now_plain, 1e-9) << "kept: where it is";
+  // The clusters' motion region compares current with warped_prev: without them it is off.
+  ASSERT_FALSE(plain.current.empty());
+  EXPECT_EQ(out.current.data, plain.current.data) << "the current frame is passed on";
+  EXPECT_EQ(out.warped_prev.data, plain.warped_prev.data);
 }
 
 TEST(GhostSuppression, PassesThroughWithoutAStrideOrAfterAFailedEgoMotion) {

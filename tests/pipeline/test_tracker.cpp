@@ -159,9 +159,32 @@ TEST(Tracker, AtAStrideTheBoxFollowsATurn) {
   }
 }
 
+TEST(Tracker, AtAStrideConfirmationCountsFramesNotProcessedFrames) {
+  // A 24 px square moving 5 px per frame. Every frame: confirmed on its third hit (frame 4).
+  // Every 6th frame a hit carries 6 frames of evidence, so the 3 frames confirm_hits asks
+  // for are one hit; the own-speed test needs a second (frame 13, not 19).
+  const cv::Mat background = test::random_texture({320, 240}, 5);
+  auto first_confirmed = [&](int stride) {
+    TrackerConfig c;
+    c.threads = 1;
+    Tracker tracker(c);
+    for (int k = 0; k <= 5; ++k) {
+      cv::Mat img = background.clone();
+      cv::rectangle(img, cv::Rect(40 + 5 * stride * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
+      const auto& r = tracker.process(test::make_frame(img, 1 + stride * k));
+      for (const Track& t : r.tracks) {
+        if (t.state == TrackState::Confirmed) return r.frame;
+      }
+    }
+    return 0;
+  };
+  EXPECT_EQ(first_confirmed(1), 4);
+  EXPECT_EQ(first_confirmed(6), 13);
+}
+
 TEST(Tracker, BackfillComesWithTheFrameThatConfirms) {
   // tracks.backfill: the result of the frame that confirms the square's track carries its
-  // boxes of the earlier processed frames (7 and 13 at stride 6), once.
+  // boxes of the earlier processed frames (7 at stride 6, confirmed on 13), once.
   const cv::Mat background = test::random_texture({320, 240}, 5);
   TrackerConfig c;
   c.threads = 1;
@@ -178,11 +201,10 @@ TEST(Tracker, BackfillComesWithTheFrameThatConfirms) {
       if (t.state == TrackState::Confirmed && confirmed_on == 0) confirmed_on = r.frame;
     }
   }
-  ASSERT_EQ(confirmed_on, 19);
-  ASSERT_EQ(handed.size(), 2u);
+  ASSERT_EQ(confirmed_on, 13);
+  ASSERT_EQ(handed.size(), 1u);
   EXPECT_EQ(handed[0].frame, 7);
-  EXPECT_EQ(handed[1].frame, 13);
-  EXPECT_NEAR(handed[1].box.x + 0.5 * handed[1].box.width, 40 + 40 * 2 + 12, 6.0);
+  EXPECT_NEAR(handed[0].box.x + 0.5 * handed[0].box.width, 40 + 40 * 1 + 12, 6.0);
 }
 
 TEST(Tracker, ParticlesGatherOnAnEnteringObjectWithinFiveFrames) {
