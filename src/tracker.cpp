@@ -211,6 +211,7 @@ struct Tracker::Impl {
       const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
       ParticleFilterConfig fc = effective.filter;
       TrackManagerConfig tc = effective.tracks;
+      ClusterConfig cc = effective.cluster;
       if (step > 1.0) {
         fc.position_noise *= std::sqrt(step);
         fc.velocity_noise *= step;
@@ -224,10 +225,14 @@ struct Tracker::Impl {
         // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
         // prediction of a box `step` frames ahead is worth that much less.
         tc.box_smoothing = std::pow(tc.box_smoothing, step);
+        // The own shift is searched around the particles' velocity, which fresh particles do
+        // not know: the search covers the velocity spread over the step (capped by the key's
+        // bound: 48 px, ~4 M pixel reads per cluster).
+        cc.motion_search = std::min(kMaxMotionSearch, static_cast<int>(std::lround(cc.motion_search * step)));
       }
       if (step > 1.0 || effective.pixel_scale_width > 0) {
         track_manager = TrackManager(tc);
-        clusterer = ParticleClusterer(effective.cluster);
+        clusterer = ParticleClusterer(cc);
       }
       filter.emplace(make_default_filter(fc));
     }
@@ -240,7 +245,8 @@ struct Tracker::Impl {
     r.times.clusters = ms_since(t0);
 
     t0 = Clock::now();
-    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size());
+    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size(),
+                                    prev.empty() ? 0 : std::max(1, frame.index - prev.index));
     r.backfill.assign(track_manager.backfilled().begin(), track_manager.backfilled().end());
     r.times.tracks = ms_since(t0);
   }

@@ -447,6 +447,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     a.w += b.w, a.wx += b.wx, a.wy += b.wy, a.wxx += b.wxx, a.wxy += b.wxy, a.wyy += b.wyy;
     a.wvx += b.wvx, a.wvy += b.wvy, a.n += b.n;
     a.support = a.support.area() == 0 ? b.support : b.support.area() == 0 ? a.support : (a.support | b.support);
+    if (!a.moving && b.moving) a.moving = true, a.shift = b.shift;  // merged bodies shift alike (1 px)
   }
   const double max_area = config_.max_box_area * frame_.area();
   for (const int l : survivors) {
@@ -459,6 +460,8 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     c.mean = {mx + ox, my + oy};
     c.covariance = cv::Matx22d(a.wxx / a.w - mx * mx, a.wxy / a.w - mx * my, a.wxy / a.w - mx * my, a.wyy / a.w - my * my);
     c.velocity = {a.wvx / a.w, a.wvy / a.w};
+    c.shift_measured = a.moving;
+    if (a.moving) c.shift = cv::Point2d(a.shift);
     c.box = a.support.area() > 0 ? box_of(a.support) : core_box(a);
     if (c.box.area() > max_area) continue;
     const cv::Rect px = pixels_of(c.box, frame_);

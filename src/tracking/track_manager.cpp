@@ -29,6 +29,7 @@ void TrackManager::reset() {
   entries_.clear();
   out_.clear();
   backfilled_.clear();
+  last_frame_ = 0;
 }
 
 void TrackManager::move_through(Entry& e, const EgoMotion& ego) const {
@@ -54,12 +55,15 @@ void TrackManager::move_through(Entry& e, const EgoMotion& ego) const {
 }
 
 double TrackManager::own_speed(const Entry& e) const {
+  // Before a second hit there is no displacement since birth: the cluster's own shift, when it
+  // measured one, is the same quantity measured on the pair.
+  if (e.track.age == 0) return e.birth_speed;
   const cv::Point2d d = e.track.centre - e.birth;
   return std::hypot(d.x, d.y) / std::max(1, e.track.age);
 }
 
 const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame,
-                                               cv::Size frame_size) {
+                                               cv::Size frame_size, int step) {
   // Ended tracks were reported last time: drop them now.
   std::erase_if(entries_, [](const Entry& e) { return !e.live; });
   backfilled_.clear();
@@ -143,6 +147,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
   std::erase_if(entries_, [](const Entry& e) { return !e.live && e.track.state != TrackState::Ended; });
 
   // 4. Births.
+  const int gap = step > 0 ? step : last_frame_ > 0 && last_frame_ < frame ? frame - last_frame_ : 1;
+  last_frame_ = frame;
   for (int c = 0; c < n_clusters; ++c) {
     if (cluster_used_[static_cast<std::size_t>(c)]) continue;
     const Cluster& cl = clusters[static_cast<std::size_t>(c)];
@@ -156,7 +162,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     if (config_.trail_length > 0) e.track.trail.push_back(e.track.centre);
     e.birth = e.track.centre;
     e.birth_frame = frame;
-    if (config_.confirm_hits <= 1 && config_.min_own_speed <= 0.0) e.track.state = TrackState::Confirmed;
+    if (cl.shift_measured) e.birth_speed = std::hypot(cl.shift.x, cl.shift.y) / gap;
+    if (config_.confirm_hits <= 1 && own_speed(e) >= config_.min_own_speed) e.track.state = TrackState::Confirmed;
     entries_.push_back(std::move(e));
   }
 

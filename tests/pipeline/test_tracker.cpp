@@ -160,17 +160,20 @@ TEST(Tracker, AtAStrideTheBoxFollowsATurn) {
 }
 
 TEST(Tracker, AtAStrideConfirmationCountsFramesNotProcessedFrames) {
-  // A 24 px square moving 5 px per frame. Every frame: confirmed on its third hit (frame 4).
+  // A 24 px square moving 2 px per frame. Every frame: confirmed on its third hit (frame 4).
   // Every 6th frame a hit carries 6 frames of evidence, so the 3 frames confirm_hits asks
-  // for are one hit; the own-speed test needs a second (frame 13, not 19).
+  // for are one hit, and the cluster's own shift (12 px) shows on that pair that it moves:
+  // confirmed on frame 7, the first with output (counting processed frames: 19). Without the
+  // shift (motion_region off) the own speed needs later hits.
   const cv::Mat background = test::random_texture({320, 240}, 5);
-  auto first_confirmed = [&](int stride) {
+  auto first_confirmed = [&](int stride, bool motion_region = true) {
     TrackerConfig c;
     c.threads = 1;
+    c.cluster.motion_region = motion_region;
     Tracker tracker(c);
     for (int k = 0; k <= 5; ++k) {
       cv::Mat img = background.clone();
-      cv::rectangle(img, cv::Rect(40 + 5 * stride * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
+      cv::rectangle(img, cv::Rect(40 + 2 * stride * k, 100, 24, 24), cv::Scalar(250), cv::FILLED);
       const auto& r = tracker.process(test::make_frame(img, 1 + stride * k));
       for (const Track& t : r.tracks) {
         if (t.state == TrackState::Confirmed) return r.frame;
@@ -179,16 +182,19 @@ TEST(Tracker, AtAStrideConfirmationCountsFramesNotProcessedFrames) {
     return 0;
   };
   EXPECT_EQ(first_confirmed(1), 4);
-  EXPECT_EQ(first_confirmed(6), 13);
+  EXPECT_EQ(first_confirmed(6), 7);
+  EXPECT_GT(first_confirmed(6, false), 7);
 }
 
 TEST(Tracker, BackfillComesWithTheFrameThatConfirms) {
   // tracks.backfill: the result of the frame that confirms the square's track carries its
-  // boxes of the earlier processed frames (7 at stride 6, confirmed on 13), once.
+  // boxes of the earlier processed frames (7 at stride 6, confirmed on 13: confirm_hits 9
+  // frames, 2 hits of 6), once.
   const cv::Mat background = test::random_texture({320, 240}, 5);
   TrackerConfig c;
   c.threads = 1;
   c.tracks.backfill = 30;
+  c.tracks.confirm_hits = 9;
   Tracker tracker(c);
   std::vector<BoxRecord> handed;
   int confirmed_on = 0;

@@ -188,6 +188,25 @@ TEST(TrackManager, StaticResidueStaysTentativeMoversAreConfirmed) {
   EXPECT_EQ(plain.confirmed().size(), 1U);
 }
 
+TEST(TrackManager, OnItsBirthFrameTheClustersOwnShiftIsItsOwnSpeed) {
+  // One hit to confirm (as at a big step): a cluster that measured its own shift of 12 px
+  // over a 6-frame step moves 2 px/frame on its own and is confirmed when born; one whose
+  // shift is 2 px over 6 frames (0.33 < min_own_speed 0.5), or that measured none, waits.
+  TrackManagerConfig c;
+  c.confirm_hits = 1;
+  auto born = [&](bool measured, cv::Point2d s) {
+    TrackManager tm(c);
+    Cluster cl = cluster_at(100, 100);
+    cl.shift_measured = measured;
+    cl.shift = s;
+    const auto& ts = tm.update(std::vector<Cluster>{cl}, still(), 7, {}, 6);
+    return ts.size() == 1 ? ts[0].state : TrackState::Ended;
+  };
+  EXPECT_EQ(born(true, {12, 0}), TrackState::Confirmed);
+  EXPECT_EQ(born(true, {0, 2}), TrackState::Tentative);
+  EXPECT_EQ(born(false, {}), TrackState::Tentative);
+}
+
 TEST(TrackManager, GateForbidsFarAssociations) {
   TrackManagerConfig cfg;
   cfg.gate = 30;

@@ -165,6 +165,10 @@ struct Cluster {
   cv::Point2d velocity;        ///< Weighted mean own velocity, pixels per frame.
   cv::Rect2d box;              ///< Extent of the object (see docs/tracking.md), pixels.
   double evidence = 0.0;       ///< Mean of I_d inside box.
+  /// Its own displacement since the previous processed frame (ego-motion removed), pixels,
+  /// measured on its pixels (ClusterConfig::motion_region); false when none was measured.
+  bool shift_measured = false;
+  cv::Point2d shift;
 };
 
 enum class TrackState : std::uint8_t { Tentative, Confirmed, Ended };

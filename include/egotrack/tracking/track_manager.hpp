@@ -23,7 +23,8 @@ namespace egotrack {
 /// misses = 0. An unmatched track coasts on its prediction; after max(1, max_misses)
 /// consecutive misses it ends. An unmatched cluster starts a tentative track with a new id
 /// (ids start at 1 and are never reused). A tentative track is confirmed once hits >=
-/// confirm_hits and its own speed (displacement from its warped birth point / age) reaches
+/// confirm_hits and its own speed (displacement from its warped birth point / age; on the
+/// birth frame the cluster's measured own shift / step, 0 when it measured none) reaches
 /// min_own_speed. Confidence is an exponential average of hit (1) / miss (0), rate 0.3.
 /// Ended confirmed tracks are reported once with state Ended, then dropped; tentative tracks
 /// that end are dropped silently (they were never reported as objects). Given the frame's
@@ -41,9 +42,11 @@ class TrackManager {
   /// Advances to frame `frame` (Frame::index) with this frame's clusters and the ego-motion
   /// from the previous processed frame. Returns all tracks of this frame: tentative,
   /// confirmed and those that ended now (with `frame_size`, those in view; see the class).
-  /// Valid until the next update.
+  /// `step`: frames since the previous processed frame (the pair the clusters' own shifts were
+  /// measured on); 0 = the frames since the previous update (1 on the first). Valid until the
+  /// next update.
   const std::vector<Track>& update(std::span<const Cluster> clusters, const EgoMotion& ego, int frame,
-                                   cv::Size frame_size = {});
+                                   cv::Size frame_size = {}, int step = 0);
 
   /// The confirmed live tracks after the last update.
   [[nodiscard]] std::vector<Track> confirmed() const;
@@ -63,6 +66,7 @@ class TrackManager {
     cv::Point2d birth;      // birth centre, carried into the current frame
     int birth_frame = 0;
     int unseen = 0;         // consecutive frames out of view (not misses)
+    double birth_speed = 0.0;  // own speed at birth from the cluster's measured shift, pixels/frame
     bool live = true;
     std::vector<BoxRecord> pending;  // its returned boxes while tentative (backfill)
   };
@@ -78,6 +82,7 @@ class TrackManager {
   std::vector<int> match_;
   std::vector<char> cluster_used_;
   int next_id_ = 1;
+  int last_frame_ = 0;  // frame of the previous update (0 = none)
 };
 
 }  // namespace egotrack
