@@ -80,6 +80,8 @@ struct Tracker::Impl {
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
   std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
   std::optional<GhostSuppression> ghosts;  // ghost_suppression with the difference evidence
+  std::vector<SpawnHint> hints;  // the last frame's clusters with a measured own shift (step > 1)
+  double step = 1.0;             // frames between processed frames, from the first pair
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -208,7 +210,7 @@ struct Tracker::Impl {
       // (docs/tracking.md, "Big steps").
       // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
       effective = scaled_to_width(config, frame.size().width);
-      const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
+      step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
       ParticleFilterConfig fc = effective.filter;
       TrackManagerConfig tc = effective.tracks;
       ClusterConfig cc = effective.cluster;
@@ -236,12 +238,32 @@ struct Tracker::Impl {
       }
       filter.emplace(make_default_filter(fc));
     }
+    // Fresh particles on an object whose own shift the last frame measured start with it: carry
+    // its box through the ego-motion and one more shift (constant velocity). Only at a step: the
+    // stationary spread fresh particles get otherwise (2.3 px x step) is then far wider than
+    // the object's motion; at step 1 it is about that motion, and an integer shift is coarser
+    // (measured: stride 1 F1 -0.007 to -0.009 with hints, docs/tracking.md "Big steps").
+    if (r.ego.ok) {
+      for (SpawnHint& h : hints) {
+        const cv::Point2f c(h.box.x + 0.5f * h.box.width, h.box.y + 0.5f * h.box.height);
+        const cv::Point2d m = r.ego.warp.map(cv::Point2d(c)) + cv::Point2d(h.velocity);
+        h.box.x = static_cast<float>(m.x) - 0.5f * h.box.width;
+        h.box.y = static_cast<float>(m.y) - 0.5f * h.box.height;
+      }
+    } else {
+      hints.clear();
+    }
+    filter->model().set_spawn_hints(hints);
     filter->step(r.ego, evidence);
     to_particles(*filter, r.particles);
     r.times.filter = ms_since(t0);
 
     t0 = Clock::now();
     clusterer.cluster(r.particles, evidence, r.clusters);
+    hints.clear();
+    for (const Cluster& c : r.clusters) {
+      if (c.shift_measured && step > 1.0) hints.push_back({cv::Rect2f(c.box), cv::Point2f(c.shift)});
+    }
     r.times.clusters = ms_since(t0);
 
     t0 = Clock::now();

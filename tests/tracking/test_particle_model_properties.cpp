@@ -116,3 +116,30 @@ TYPED_TEST(ParticleModelProperties, TheFilterGathersOnAMovingBlob) {
   }
   EXPECT_GT(mass_near, 0.6) << "weight within 15 px of the blob";
 }
+
+// Spawn hints (the Tracker sets them at a step from the clusters' measured shifts): a fresh
+// particle inside a hint's box starts with the hint's velocity (spread velocity_noise), one
+// outside with the stationary spread around 0; both draw the same two numbers.
+TEST(PositionVelocityModel, FreshParticlesInsideAHintStartWithItsVelocity) {
+  ParticleFilterConfig c;
+  PositionVelocityModel model(c);
+  const SpawnHint hint{cv::Rect2f(50, 50, 40, 30), cv::Point2f(12, -6)};
+  model.set_spawn_hints(std::span<const SpawnHint>(&hint, 1));
+  Rng a(17), b(17);
+  double in_x = 0, in_y = 0, out_x = 0, out_y = 0;
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    const auto in = model.spawn_at({70.0f, 60.0f}, a);
+    const auto out = model.spawn_at({10.0f, 10.0f}, b);
+    in_x += in.vx, in_y += in.vy, out_x += out.vx, out_y += out.vy;
+  }
+  EXPECT_NEAR(in_x / n, 12.0, 0.3);
+  EXPECT_NEAR(in_y / n, -6.0, 0.3);
+  EXPECT_NEAR(out_x / n, 0.0, 0.4);
+  EXPECT_NEAR(out_y / n, 0.0, 0.4);
+  EXPECT_EQ(a.uniform_double(), b.uniform_double()) << "the same draws in and outside a hint";
+  model.set_spawn_hints({});
+  Rng d(17);
+  EXPECT_NEAR(model.spawn_at({70.0f, 60.0f}, d).vx, PositionVelocityModel(c).spawn_at({70.0f, 60.0f}, b = Rng(17)).vx, 1e-6)
+      << "no hints: the stationary spread";
+}

@@ -237,6 +237,8 @@ class AdaptiveParticleFilter {
   /// Steps taken so far.
   [[nodiscard]] std::uint64_t generation() const { return generation_; }
   [[nodiscard]] const Model& model() const { return model_; }
+  /// The model, to change its per-frame inputs between steps (e.g. spawn hints).
+  [[nodiscard]] Model& model() { return model_; }
   [[nodiscard]] const ParticleFilterConfig& config() const { return config_; }
 
  private:

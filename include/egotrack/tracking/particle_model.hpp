@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "egotrack/tracking/config.hpp"
@@ -20,6 +21,13 @@ struct PositionVelocity {
   float vx = 0, vy = 0;  ///< Own velocity (ego-motion removed), pixels per frame.
 };
 
+/// Where fresh particles should start with a known velocity: the predicted box of an object
+/// whose own displacement was measured (a cluster's shift), in the current frame's pixels.
+struct SpawnHint {
+  cv::Rect2f box;        ///< Predicted extent of the object in the current frame.
+  cv::Point2f velocity;  ///< Its own displacement per processed frame, pixels.
+};
+
 /// Position-velocity model.
 /// - predict: the particle first rides the frame's ego-motion (ego.warp.map; identity when
 ///   ego.ok is false; the velocity is turned by the warp's linear part), then
@@ -29,7 +37,8 @@ struct PositionVelocity {
 ///   gets the floor alone;
 /// - bin: (x / bin_size, y / bin_size, vx / bin_velocity, vy / bin_velocity) cells;
 /// - spawned particles get their velocity from the stationary law of the velocity random walk
-///   (std velocity_noise / sqrt(1 - damping^2), capped at 4 velocity_noise).
+///   (std velocity_noise / sqrt(1 - damping^2), capped at 4 velocity_noise); inside the box of
+///   a spawn hint (set_spawn_hints), the hint's velocity + N(0, velocity_noise) instead.
 class PositionVelocityModel {
  public:
   using State = PositionVelocity;
@@ -110,8 +119,16 @@ class PositionVelocityModel {
   /// Rng draws one spawn_at takes (two normals); lets the filter inject in parallel.
   static constexpr int spawn_draws = 2;
   [[nodiscard]] State spawn_at(cv::Point2f p, Rng& rng) const {
+    for (const SpawnHint& h : hints_) {
+      if (h.box.contains(p)) {
+        return {p.x, p.y, h.velocity.x + velocity_noise_ * rng.normal(), h.velocity.y + velocity_noise_ * rng.normal()};
+      }
+    }
     return {p.x, p.y, spawn_velocity_ * rng.normal(), spawn_velocity_ * rng.normal()};
   }
+
+  /// Velocities for the next injection (see the class); replaces the previous hints.
+  void set_spawn_hints(std::span<const SpawnHint> hints) { hints_.assign(hints.begin(), hints.end()); }
 
   /// Position of a state in the frame (lets the filter balance its modes).
   [[nodiscard]] static cv::Point2f position(const State& s) { return {s.x, s.y}; }
@@ -125,6 +142,7 @@ class PositionVelocityModel {
   long long full_area_;  ///< window_^2 in 64 bits: the window may exceed any frame.
   double floor_, power_, inv_area_;
   float inv_bin_, inv_bin_v_;
+  std::vector<SpawnHint> hints_;
 };
 
 static_assert(ParticleModel<PositionVelocityModel>);
