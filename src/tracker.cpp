@@ -213,7 +213,6 @@ struct Tracker::Impl {
       step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
       ParticleFilterConfig fc = effective.filter;
       TrackManagerConfig tc = effective.tracks;
-      ClusterConfig cc = effective.cluster;
       if (step > 1.0) {
         fc.position_noise *= std::sqrt(step);
         fc.velocity_noise *= step;
@@ -227,14 +226,12 @@ struct Tracker::Impl {
         // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
         // prediction of a box `step` frames ahead is worth that much less.
         tc.box_smoothing = std::pow(tc.box_smoothing, step);
-        // The own shift is searched around the particles' velocity, which fresh particles do
-        // not know: the search covers the velocity spread over the step (capped by the key's
-        // bound: 48 px, ~4 M pixel reads per cluster).
-        cc.motion_search = std::min(kMaxMotionSearch, static_cast<int>(std::lround(cc.motion_search * step)));
       }
       if (step > 1.0 || effective.pixel_scale_width > 0) {
         track_manager = TrackManager(tc);
-        clusterer = ParticleClusterer(cc);
+        // The own shift is searched around the particles' velocity, which fresh particles do
+        // not know: at a step the search covers the motion over it (motion_search x step).
+        clusterer = ParticleClusterer(effective.cluster, static_cast<int>(step));
       }
       filter.emplace(make_default_filter(fc));
     }

@@ -35,7 +35,10 @@ cv::Rect2d box_of(const cv::Rect& pixels) {
 
 }  // namespace
 
-ParticleClusterer::ParticleClusterer(const ClusterConfig& config) : config_((validate(config), config)) {}
+ParticleClusterer::ParticleClusterer(const ClusterConfig& config, int step)
+    : config_((validate(config), config)),
+      search_(static_cast<int>(std::min<long long>(kMaxShiftSearch, static_cast<long long>(config.motion_search) *
+                                                                         std::max(1, step)))) {}
 
 std::vector<Cluster> ParticleClusterer::cluster(std::span<const Particle> particles, const MotionEvidence& evidence) {
   std::vector<Cluster> out;
@@ -94,7 +97,7 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
     // Shifts that leave most samples without a source are not judged.
     return 2 * used >= static_cast<int>(samples_.size()) ? static_cast<double>(sum) / used : HUGE_VAL;
   };
-  const int r = config_.motion_search;
+  const int r = search_;
   // The guess only centres the search; a non-finite or absurd one must not reach lround.
   auto centre = [](double v) { return std::isfinite(v) ? static_cast<int>(std::lround(std::clamp(v, -1e4, 1e4))) : 0; };
   const int gx = centre(guess.x), gy = centre(guess.y);

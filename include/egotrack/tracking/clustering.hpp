@@ -42,7 +42,12 @@ namespace egotrack {
 class ParticleClusterer {
  public:
   /// Validates `config` (throws ConfigError naming the key).
-  explicit ParticleClusterer(const ClusterConfig& config);
+  /// `step`: frames between the processed frames the evidence compares; the own-shift search
+  /// reaches motion_search x step, at most kMaxShiftSearch (fresh particles do not know the
+  /// velocity, and objects move `step` frames' worth).
+  explicit ParticleClusterer(const ClusterConfig& config, int step = 1);
+  /// Largest own-shift search radius, pixels: (2r+1)^2 shifts on up to 512 pixels per cluster.
+  static constexpr int kMaxShiftSearch = 48;
 
   /// Clusters of `particles` (weights need not be normalised) in the frame of `evidence`
   /// (its diff is used for the frame size and for growing boxes; integral for `evidence`
@@ -78,6 +83,7 @@ class ParticleClusterer {
   cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
 
   ClusterConfig config_;
+  int search_ = 0;  // own-shift search radius: motion_search x step, capped
   cv::Size frame_;
   int grid_cols_ = 0, grid_rows_ = 0;
   std::vector<double> cell_weight_;

@@ -59,10 +59,6 @@ void describe(Keys& k, ParticleFilterConfig& c) {
   k(c.chunk, "chunk", "Particles per random stream (fixed, so results do not depend on threads).", at_least(1));
 }
 
-/// Largest own-shift search radius (ClusterConfig::motion_search), pixels: (2r+1)^2 shifts are
-/// tried on up to 512 pixels per cluster.
-inline constexpr int kMaxMotionSearch = 48;
-
 /// Clustering of particles into object boxes.
 struct ClusterConfig {
   static constexpr std::string_view key_path = "cluster";
@@ -85,7 +81,7 @@ struct ClusterConfig {
   bool motion_region = true;
   /// The own shift is searched (integer pixels) this far around the particles' mean velocity:
   /// its stationary spread is velocity_noise / sqrt(1 - damping^2) = 2.3 px/frame by default.
-  /// At a step of N frames the Tracker searches N times as far (up to kMaxMotionSearch).
+  /// At a step of N frames the search reaches N times as far (ParticleClusterer's step).
   int motion_search = 3;
   /// A pixel moves with the cluster when the shift's 5x5 mean residual is below this share of
   /// the scene's: the shift must explain it at least twice as well.
@@ -113,7 +109,7 @@ void describe(Keys& k, ClusterConfig& c) {
     "Grow the box also over pixels the cluster's own shift explains better than the scene; merge only clusters that "
     "shift alike.");
   k(c.motion_search, "motion_search", "Search radius of the cluster's own shift around its particles' velocity, pixels.",
-    in(0, kMaxMotionSearch).scales());
+    in(0, 16).scales());
   k(c.motion_ratio, "motion_ratio",
     "A pixel moves with the cluster when its residual under the own shift is below this share of the scene's.",
     in_open(0, 1));
