@@ -206,8 +206,8 @@ struct Tracker::Impl {
       // The motion model and the gates are per processed frame in pixels: at a stride (or a
       // source that drops frames) objects move `step` frames' worth between two of them.
       // Velocity noise and gate scale with the step, position noise as a random walk
-      // (sqrt), smoothing as its power, the hits to confirm as its inverse; measured from the first pair's frame numbers
-      // (docs/tracking.md, "Big steps").
+      // (sqrt), smoothing as its power, the hits to confirm as its inverse; measured from the
+      // first pair's frame numbers (docs/tracking.md, "Big steps").
       // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
       effective = scaled_to_width(config, frame.size().width);
       step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
