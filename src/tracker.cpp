@@ -80,6 +80,8 @@ struct Tracker::Impl {
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
   std::optional<MotionPrior> prior;  // a live IMU's motion for the next process(frame)
   std::optional<GhostSuppression> ghosts;  // ghost_suppression with the difference evidence
+  std::vector<SpawnHint> hints;  // the last frame's clusters with a measured own shift (step > 1)
+  double step = 1.0;             // frames between processed frames, from the first pair
 
   Impl(const TrackerConfig& c, const Sensors& s, std::unique_ptr<EgoMotionEstimator> external)
       : config((validate(c), c)),
@@ -204,11 +206,11 @@ struct Tracker::Impl {
       // The motion model and the gates are per processed frame in pixels: at a stride (or a
       // source that drops frames) objects move `step` frames' worth between two of them.
       // Velocity noise and gate scale with the step, position noise as a random walk
-      // (sqrt), smoothing as its power; measured from the first pair's frame numbers
-      // (docs/tracking.md, "Big steps").
+      // (sqrt), smoothing as its power, the hits to confirm as its inverse; measured from the
+      // first pair's frame numbers (docs/tracking.md, "Big steps").
       // Sizes in the scene's pixels follow the frames' width (pixel_scale_width).
       effective = scaled_to_width(config, frame.size().width);
-      const double step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
+      step = std::clamp(prev.empty() ? 1.0 : static_cast<double>(frame.index - prev.index), 1.0, 30.0);
       ParticleFilterConfig fc = effective.filter;
       TrackManagerConfig tc = effective.tracks;
       if (step > 1.0) {
@@ -216,6 +218,10 @@ struct Tracker::Impl {
         fc.velocity_noise *= step;
         fc.bin_velocity *= step;
         tc.gate *= step;
+        // confirm_hits asks for an object seen over that many frames; at a step each hit
+        // carries `step` frames of evidence, so fewer hits cover the same time (3 hits: 2 at
+        // step 2, 1 from step 3, the own-speed test still waiting for the second).
+        tc.confirm_hits = std::max(1, static_cast<int>(std::ceil(tc.confirm_hits / step)));
         // The box and velocity smoothing is an exponential average per frame: over `step`
         // frames the old estimate's weight is box_smoothing^step (0.5^6 = 0.016), as the
         // prediction of a box `step` frames ahead is worth that much less.
@@ -223,20 +229,43 @@ struct Tracker::Impl {
       }
       if (step > 1.0 || effective.pixel_scale_width > 0) {
         track_manager = TrackManager(tc);
-        clusterer = ParticleClusterer(effective.cluster);
+        // The own shift is searched around the particles' velocity, which fresh particles do
+        // not know: at a step the search covers the motion over it (motion_search x step).
+        clusterer = ParticleClusterer(effective.cluster, static_cast<int>(step));
       }
       filter.emplace(make_default_filter(fc));
     }
+    // Fresh particles on an object whose own shift the last frame measured start with it: carry
+    // its box through the ego-motion and one more shift (constant velocity). Only at a step: the
+    // stationary spread fresh particles get otherwise (2.3 px x step) is then far wider than
+    // the object's motion; at step 1 it is about that motion, and an integer shift is coarser
+    // (measured: stride 1 F1 -0.007 to -0.009 with hints, docs/tracking.md "Big steps").
+    if (r.ego.ok) {
+      for (SpawnHint& h : hints) {
+        const cv::Point2f c(h.box.x + 0.5f * h.box.width, h.box.y + 0.5f * h.box.height);
+        const cv::Point2d m = r.ego.warp.map(cv::Point2d(c)) + cv::Point2d(h.velocity);
+        h.box.x = static_cast<float>(m.x) - 0.5f * h.box.width;
+        h.box.y = static_cast<float>(m.y) - 0.5f * h.box.height;
+      }
+    } else {
+      hints.clear();
+    }
+    filter->model().set_spawn_hints(hints);
     filter->step(r.ego, evidence);
     to_particles(*filter, r.particles);
     r.times.filter = ms_since(t0);
 
     t0 = Clock::now();
     clusterer.cluster(r.particles, evidence, r.clusters);
+    hints.clear();
+    for (const Cluster& c : r.clusters) {
+      if (c.shift_measured && step > 1.0) hints.push_back({cv::Rect2f(c.box), cv::Point2f(c.shift)});
+    }
     r.times.clusters = ms_since(t0);
 
     t0 = Clock::now();
-    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size());
+    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size(),
+                                    prev.empty() ? 0 : std::max(1, frame.index - prev.index));
     r.backfill.assign(track_manager.backfilled().begin(), track_manager.backfilled().end());
     r.times.tracks = ms_since(t0);
   }

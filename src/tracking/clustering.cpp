@@ -35,7 +35,10 @@ cv::Rect2d box_of(const cv::Rect& pixels) {
 
 }  // namespace
 
-ParticleClusterer::ParticleClusterer(const ClusterConfig& config) : config_((validate(config), config)) {}
+ParticleClusterer::ParticleClusterer(const ClusterConfig& config, int step)
+    : config_((validate(config), config)),
+      search_(static_cast<int>(std::min<long long>(kMaxShiftSearch, static_cast<long long>(config.motion_search) *
+                                                                         std::max(1, step)))) {}
 
 std::vector<Cluster> ParticleClusterer::cluster(std::span<const Particle> particles, const MotionEvidence& evidence) {
   std::vector<Cluster> out;
@@ -94,7 +97,7 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
     // Shifts that leave most samples without a source are not judged.
     return 2 * used >= static_cast<int>(samples_.size()) ? static_cast<double>(sum) / used : HUGE_VAL;
   };
-  const int r = config_.motion_search;
+  const int r = search_;
   // The guess only centres the search; a non-finite or absurd one must not reach lround.
   auto centre = [](double v) { return std::isfinite(v) ? static_cast<int>(std::lround(std::clamp(v, -1e4, 1e4))) : 0; };
   const int gx = centre(guess.x), gy = centre(guess.y);
@@ -465,6 +468,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     a.w += b.w, a.wx += b.wx, a.wy += b.wy, a.wxx += b.wxx, a.wxy += b.wxy, a.wyy += b.wyy;
     a.wvx += b.wvx, a.wvy += b.wvy, a.n += b.n;
     a.support = a.support.area() == 0 ? b.support : b.support.area() == 0 ? a.support : (a.support | b.support);
+    if (!a.moving && b.moving) a.moving = true, a.shift = b.shift;  // merged bodies shift alike (1 px)
   }
   const double max_area = config_.max_box_area * frame_.area();
   for (const int l : survivors) {
@@ -477,6 +481,8 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     c.mean = {mx + ox, my + oy};
     c.covariance = cv::Matx22d(a.wxx / a.w - mx * mx, a.wxy / a.w - mx * my, a.wxy / a.w - mx * my, a.wyy / a.w - my * my);
     c.velocity = {a.wvx / a.w, a.wvy / a.w};
+    c.shift_measured = a.moving;
+    if (a.moving) c.shift = cv::Point2d(a.shift);
     c.box = a.support.area() > 0 ? box_of(a.support) : core_box(a);
     if (c.box.area() > max_area) continue;
     const cv::Rect px = pixels_of(c.box, frame_);

@@ -81,6 +81,7 @@ struct ClusterConfig {
   bool motion_region = true;
   /// The own shift is searched (integer pixels) this far around the particles' mean velocity:
   /// its stationary spread is velocity_noise / sqrt(1 - damping^2) = 2.3 px/frame by default.
+  /// At a step of N frames the search reaches N times as far (ParticleClusterer's step).
   int motion_search = 3;
   /// A pixel moves with the cluster when the shift's 5x5 mean residual is below this share of
   /// the scene's: the shift must explain it at least twice as well.
