@@ -6,7 +6,7 @@
 int main(int argc, char** argv) {
   egotrack::FrameSequence frames(argv[1]);            // folder of images or a video
   egotrack::TrackerConfig config;                      // documented defaults
-  config.ego.model = egotrack::WarpModelKind::Affine;  // or Bilinear, PseudoPerspective, ...
+  config.ego.model = egotrack::WarpModelKind::Affine;  // default Homography; or Bilinear, ...
   egotrack::Tracker tracker(config);                   // validates: ConfigError names the key
   int rows = 0;
   while (auto frame = frames.next()) {
