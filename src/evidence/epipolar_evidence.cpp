@@ -282,8 +282,12 @@ struct EpipolarEvidence::Impl {
           dist = n > 0 ? std::abs(l[0] * x + l[1] * y + l[2]) / n : 0.0;
         } else {
           const cv::Vec3d q = H * cv::Vec3d(px, py, 1.0);
-          const double ex = q[0] / q[2] - x, ey = q[1] / q[2] - y;
-          dist = std::abs(q[2]) > 1e-12 ? std::sqrt(ex * ex + ey * ey) : 0.0;
+          if (std::abs(q[2]) > 1e-12) {
+            const double ex = q[0] / q[2] - x, ey = q[1] / q[2] - y;
+            dist = std::sqrt(ex * ex + ey * ey);
+          } else {
+            dist = 0.0;
+          }
         }
         d[x] = static_cast<float>(std::min(1.0, std::max(0.0, dist - noise_at(y, x)) * inv_sat));
       }
