@@ -46,6 +46,15 @@ std::vector<Cluster> ParticleClusterer::cluster(std::span<const Particle> partic
   return out;
 }
 
+bool ParticleClusterer::shifts_alike(const Accum& a, const Accum& b) {
+  return std::max(std::abs(a.shift.x - b.shift.x), std::abs(a.shift.y - b.shift.y)) <= 1;
+}
+
+void ParticleClusterer::join(int a, int b) {
+  const bool a_heavier = accum_[static_cast<std::size_t>(a)].w >= accum_[static_cast<std::size_t>(b)].w;
+  accum_[static_cast<std::size_t>(a_heavier ? b : a)].root = a_heavier ? a : b;
+}
+
 int ParticleClusterer::find_root(int i) {
   while (accum_[static_cast<std::size_t>(i)].root != i) {
     auto& a = accum_[static_cast<std::size_t>(i)];
@@ -204,12 +213,8 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
     if (a == b) return;
     // Two clusters that each measured their own shift are one body only if it is the same.
     const auto& other = accum_[static_cast<std::size_t>(owner - stamp_ - 1)];
-    if (self.moving && other.moving &&
-        std::max(std::abs(self.shift.x - other.shift.x), std::abs(self.shift.y - other.shift.y)) > 1) {
-      return;
-    }
-    const bool a_heavier = accum_[static_cast<std::size_t>(a)].w >= accum_[static_cast<std::size_t>(b)].w;
-    accum_[static_cast<std::size_t>(a_heavier ? b : a)].root = a_heavier ? a : b;
+    if (self.moving && other.moving && !shifts_alike(self, other)) return;
+    join(a, b);
   };
   // Neighbours within kReach pixels: the difference image of a moving object is broken
   // (uniform parts do not difference), so the flood bridges gaps of kReach - 1 pixels.
@@ -448,13 +453,9 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
       if (!a.moving || a.support.area() == 0) continue;
       for (std::size_t j = i + 1; j < survivors.size(); ++j) {
         const auto& b = accum_[static_cast<std::size_t>(survivors[j])];
-        if (!b.moving || b.support.area() == 0 || (a.support & b.support).area() == 0) continue;
-        if (std::max(std::abs(a.shift.x - b.shift.x), std::abs(a.shift.y - b.shift.y)) > 1) continue;
+        if (!b.moving || b.support.area() == 0 || (a.support & b.support).area() == 0 || !shifts_alike(a, b)) continue;
         const int ra = find_root(survivors[i]), rb = find_root(survivors[j]);
-        if (ra == rb) continue;
-        // survivors are sorted heaviest first, and so are their roots' weights.
-        const bool a_heavier = accum_[static_cast<std::size_t>(ra)].w >= accum_[static_cast<std::size_t>(rb)].w;
-        accum_[static_cast<std::size_t>(a_heavier ? rb : ra)].root = a_heavier ? ra : rb;
+        if (ra != rb) join(ra, rb);
       }
     }
   }

@@ -121,7 +121,8 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     Track& t = e.track;
     t.age = frame - e.birth_frame;
     const cv::Point2d warped_centre = t.centre;
-    const cv::Rect2d predicted = t.box + cv::Point2d(t.velocity);
+    const cv::Rect2d warped = t.box;
+    const cv::Rect2d predicted = warped + cv::Point2d(t.velocity);
     const int c = match[static_cast<std::size_t>(r)];
     if (c >= 0) {
       cluster_used_[static_cast<std::size_t>(c)] = 1;
@@ -129,7 +130,7 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
       t.box = cv::Rect2d(s * predicted.x + (1 - s) * m.x, s * predicted.y + (1 - s) * m.y,
                          s * predicted.width + (1 - s) * m.width, s * predicted.height + (1 - s) * m.height);
       const cv::Point2d measured_velocity =
-          config_.edge_velocity ? edge_velocity(predicted - t.velocity, m, t.velocity, frame_size)
+          config_.edge_velocity ? edge_velocity(warped, m, t.velocity, frame_size)
                                 : centre_of(m) - warped_centre;
       t.velocity = s * t.velocity + (1 - s) * measured_velocity;
       ++t.hits;

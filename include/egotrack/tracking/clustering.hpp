@@ -80,6 +80,10 @@ class ParticleClusterer {
   /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
   [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
   int find_root(int i);
+  /// Own shifts within 1 px of each other (a and b both measured one).
+  static bool shifts_alike(const Accum& a, const Accum& b);
+  /// Folds the lighter of the roots a and b (a != b) into the heavier.
+  void join(int a, int b);
   cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
 
   ClusterConfig config_;
