@@ -130,6 +130,10 @@ struct StereoOdometry::Impl {
   StereoCalib calib;
   std::mt19937 rng;
   std::vector<cv::Point2f> corners, tracked, back;
+  // Lucas-Kanade pyramids (with derivatives) of the current and the previous frame: each frame's
+  // is built once, and the current one is the next call's previous one.
+  std::vector<cv::Mat> cur_pyramid, prev_pyramid;
+  bool prev_pyramid_ok = false;
   std::vector<uchar> status, status_back;
   std::vector<float> err;
   cv::Mat mask;
@@ -141,6 +145,13 @@ struct StereoOdometry::Impl {
   StereoMotion motion;
 
   Impl(const StereoConfig& c, const StereoCalib& k) : config((validate(c), c)), calib(k), rng(c.vo_seed) {}
+
+  /// Whether pyramid level 0 holds `image` (a full comparison: ~0.1 ms at 640x480, and no
+  /// contract on which frame the caller passes as the previous one).
+  static bool same_image(const std::vector<cv::Mat>& pyramid, const cv::Mat& image) {
+    if (pyramid.empty() || pyramid[0].size() != image.size() || pyramid[0].type() != image.type()) return false;
+    return cv::norm(pyramid[0], image, cv::NORM_INF) == 0;
+  }
 
   bool on_ground(const FlowPoint& p) const {
     // Min & Huang Eq. 8 in our axes (y down): a ground point at depth Z lies at camera height
@@ -166,12 +177,7 @@ struct StereoOdometry::Impl {
     motion = StereoMotion{};
     points.clear();
     inlier_mask.clear();
-    mask.create(gray.size(), CV_8U);
-    for (int y = 0; y < gray.rows; ++y) {
-      const float* d = disparity.ptr<float>(y);
-      uchar* m = mask.ptr<uchar>(y);
-      for (int x = 0; x < gray.cols; ++x) m[x] = d[x] > 0 ? 255 : 0;
-    }
+    cv::compare(disparity, 0.0, mask, cv::CMP_GT);  // corners only where there is depth
     cv::goodFeaturesToTrack(gray, corners, config.vo_corners, config.vo_quality, config.vo_min_distance, mask, 3, true, 0.04);
     motion.corners = static_cast<int>(corners.size());
   }
@@ -211,13 +217,22 @@ struct StereoOdometry::Impl {
       throw InputError("stereo odometry: frames and disparity differ in size");
     }
     detect(gray, disparity);
+    const cv::Size win(config.vo_klt_window, config.vo_klt_window);
+    const int levels = config.vo_klt_levels;
+    // calcOpticalFlowPyrLK on images builds both pyramids per call (four per frame for the
+    // two passes); given pyramids with derivatives it computes the same (OpenCV builds them
+    // with the same function, borders and Scharr derivatives). The previous frame's pyramid is
+    // the last call's current one unless the caller passes another previous frame.
+    if (!prev_pyramid_ok || !same_image(prev_pyramid, prev)) {
+      cv::buildOpticalFlowPyramid(prev, prev_pyramid, win, levels, true);
+    }
+    cv::buildOpticalFlowPyramid(gray, cur_pyramid, win, levels, true);
     if (!corners.empty()) {
-      const cv::Size win(config.vo_klt_window, config.vo_klt_window);
       const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-      cv::calcOpticalFlowPyrLK(gray, prev, corners, tracked, status, err, win, config.vo_klt_levels, crit);
+      cv::calcOpticalFlowPyrLK(cur_pyramid, prev_pyramid, corners, tracked, status, err, win, levels, crit);
       // Forward-backward check: keep the tracks that come back where they started.
       back = corners;
-      cv::calcOpticalFlowPyrLK(prev, gray, tracked, back, status_back, err, win, config.vo_klt_levels, crit,
+      cv::calcOpticalFlowPyrLK(prev_pyramid, cur_pyramid, tracked, back, status_back, err, win, levels, crit,
                                cv::OPTFLOW_USE_INITIAL_FLOW);
       const double max_fb2 = config.vo_max_fb_error * config.vo_max_fb_error;
       for (std::size_t i = 0; i < corners.size(); ++i) {
@@ -227,6 +242,8 @@ struct StereoOdometry::Impl {
         add_point(corners[i], tracked[i], disparity);
       }
     }
+    std::swap(cur_pyramid, prev_pyramid);  // buffers swap too: no allocation next frame
+    prev_pyramid_ok = true;
     return solve();
   }
 

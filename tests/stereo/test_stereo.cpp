@@ -287,6 +287,32 @@ TEST(StereoOdometry, TurningSceneWithinFourPercentOfTheTruth) {
   EXPECT_LT(median_of(s.ego_flow), 0.04);
 }
 
+TEST(StereoOdometry, CarriedOverPyramidGivesWhatAFreshOdometryGives) {
+  // estimate_tracked keeps the current frame's Lucas-Kanade pyramid for the next call. In
+  // sequence (prev = the last call's frame) and out of sequence (prev = another frame: the
+  // kept pyramid must not be used) it must agree exactly with an odometry that starts fresh.
+  const auto& seq = scene(CameraPath::Forward);
+  const StereoCalib calib = stereo_calib(seq);
+  DisparityEstimator sgbm{StereoConfig{}};
+  std::vector<cv::Mat> disparity;
+  for (std::size_t i = 0; i < 4; ++i) disparity.push_back(sgbm.compute(seq.frames[i].gray, seq.right[i].gray).clone());
+  StereoOdometry kept(StereoConfig{}, calib);
+  const auto pairs = std::vector<std::pair<int, int>>{{1, 0}, {2, 1}, {3, 1}, {2, 0}};  // (cur, prev)
+  for (const auto& [c, p] : pairs) {
+    // The tracked points, not the motion: the RANSAC's random stream differs between the two.
+    (void)kept.estimate_tracked(seq.frames[c].gray, disparity[c], seq.frames[p].gray);
+    StereoOdometry fresh(StereoConfig{}, calib);
+    (void)fresh.estimate_tracked(seq.frames[c].gray, disparity[c], seq.frames[p].gray);
+    const auto &a = kept.points(), &b = fresh.points();
+    ASSERT_GT(b.size(), 50u) << c << " " << p;
+    ASSERT_EQ(a.size(), b.size()) << c << " " << p;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      ASSERT_EQ(a[k].cur, b[k].cur) << c << " " << p << " point " << k;
+      ASSERT_EQ(a[k].prev, b[k].prev) << c << " " << p << " point " << k;
+    }
+  }
+}
+
 TEST(ResidualFlow, EvidenceIsHigherOnMovingObjectsThanOnTheBackground) {
   const PathScores s = run_path(CameraPath::Forward);
   std::printf("evidence: objects %.3f, background %.4f\n", s.evidence_objects, s.evidence_background);

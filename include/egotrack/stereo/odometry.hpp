@@ -97,8 +97,9 @@ class StereoOdometry {
 
   /// As estimate(), but the corners are tracked from `cur_gray` into `prev_gray` by pyramidal
   /// Lucas-Kanade (config.vo_klt_window, vo_klt_levels) with a forward-backward check
-  /// (vo_max_fb_error) instead of sampling a dense flow. Preconditions: both frames CV_8UC1
-  /// and `disparity_cur` CV_32F of one size (else InputError).
+  /// (vo_max_fb_error) instead of sampling a dense flow. Each frame's pyramid is built once:
+  /// the current one is kept and reused when the next call's `prev_gray` is this frame.
+  /// Preconditions: both frames CV_8UC1 and `disparity_cur` CV_32F of one size (else InputError).
   const StereoMotion& estimate_tracked(const cv::Mat& cur_gray, const cv::Mat& disparity_cur, const cv::Mat& prev_gray);
 
   /// The points of the last call and whether each was an inlier (diagnostics, drawing).
