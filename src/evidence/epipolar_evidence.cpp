@@ -129,6 +129,16 @@ struct EpipolarEvidence::Impl {
   cv::Mat gradient, gradient_scratch;  // weakest-direction gradient of cur (texture_noise)
   cv::Mat reliable;                    // CV_8U: valid and forward-backward consistent
   cv::Mat support_depth;               // CV_32F: depth of the nearest visible ground below
+  // The three-frame test: the last pair's flow (t-1 -> t-2), its reliable mask, t-1's
+  // weakest gradient and the last pair's motion, kept from the last call.
+  struct LastPair {
+    cv::Mat flow, reliable, gradient;
+    cv::Matx33d K = cv::Matx33d::eye(), R = cv::Matx33d::eye();
+    cv::Vec3d t{0, 0, 0};
+    bool segment = false;
+    int frame = -1;
+  } last;
+  std::vector<float> ratios;  // the background's depth ratios (scale between the pairs)
 
   explicit Impl(const EpipolarEvidenceConfig& c) : config((validate(c), c)), flow(config.flow) {}
 
@@ -241,6 +251,73 @@ struct EpipolarEvidence::Impl {
         }
       }
     }
+    // Three frames (t-2, t-1, t): the last pair must be the one just before, calibrated too.
+    const bool three = segment && config.three_frame && last.segment && last.frame == prev.index &&
+                       last.flow.size() == size && last.K == g.K;
+    const cv::Matx33d H_inf1 = three ? g.K * last.R * K_inv : cv::Matx33d::eye();
+    // Where pixel x of t came from over both pairs: x' in t-1 (this pair's flow) and x'' in
+    // t-2 (the last pair's, at x''s nearest pixel). False where either is unreliable.
+    auto track_back = [&](float px, float py, cv::Point2f& pp) {
+      const int ix = cvRound(px), iy = cvRound(py);
+      if (ix < 0 || iy < 0 || ix >= size.width || iy >= size.height || !last.reliable.at<uchar>(iy, ix)) return false;
+      const cv::Vec2f f = last.flow.at<cv::Vec2f>(iy, ix);
+      pp = cv::Point2f(px + f[0], py + f[1]);
+      return true;
+    };
+    auto last_noise = [&](float px, float py) {
+      const int ix = std::clamp(cvRound(px), 0, size.width - 1), iy = std::clamp(cvRound(py), 0, size.height - 1);
+      return textured && !last.gradient.empty()
+                 ? noise + config.texture_noise / std::max(1e-3, static_cast<double>(last.gradient.at<float>(iy, ix)))
+                 : noise;
+    };
+    // Parallax of the last pair at x' (distance from the infinite-depth image of x''), and
+    // whether it is large enough for a depth (twice its noise, as for the support bound).
+    auto last_parallax = [&](float px, float py, const cv::Point2f& pp, double& p1, double& n1) {
+      const cv::Vec3d a1 = H_inf1 * cv::Vec3d(pp.x, pp.y, 1.0);
+      if (a1[2] <= 1e-9) return false;
+      const double gx = px - a1[0] / a1[2], gy = py - a1[1] / a1[2];
+      p1 = std::sqrt(gx * gx + gy * gy);
+      n1 = last_noise(px, py);
+      return p1 > 2.0 * (n1 + relative * p1);
+    };
+    // The pairs' translations have their own units (unit length without an IMU): the depth at
+    // t-1 from this pair over that from the last one, median over measurable pixels (the
+    // static background is most of them), rescales the last pair's depths.
+    double scale = 0.0;
+    if (three) {
+      ratios.clear();
+      const cv::Matx33d R2t = g.R_cur_prev.t();
+      constexpr int kStep = 4;
+      for (int y = m; y < size.height - m; y += kStep) {
+        const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
+        const uchar* r = reliable.ptr<uchar>(y);
+        for (int x = m; x < size.width - m; x += kStep) {
+          if (!r[x]) continue;
+          const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
+          cv::Point2f pp;
+          double p1 = 0, n1 = 0;
+          if (!track_back(px, py, pp) || !last_parallax(px, py, pp, p1, n1)) continue;
+          const cv::Vec3d a = H_inf * cv::Vec3d(px, py, 1.0);
+          if (a[2] <= 1e-9) continue;
+          const double gx = x - a[0] / a[2], gy = y - a[1] / a[2], p2 = std::sqrt(gx * gx + gy * gy);
+          if (!(p2 > 2.0 * (noise_at(y, x) + relative * p2))) continue;
+          const auto X1 = triangulate(K_inv, last.R, last.t, pp, cv::Point2f(px, py));  // in t-1
+          const auto X2 = triangulate(K_inv, g.R_cur_prev, g.t_cur_prev, cv::Point2f(px, py),
+                                      cv::Point2f(static_cast<float>(x), static_cast<float>(y)));  // in t
+          if (!X1 || !X2) continue;
+          const double z2 = (R2t * (*X2 - g.t_cur_prev))[2];  // this pair's depth at t-1
+          if (z2 > 0) ratios.push_back(static_cast<float>(z2 / (*X1)[2]));
+        }
+      }
+      // Fewer than this many measurable pixels: no scale, no three-frame test on this frame.
+      constexpr std::size_t kMinRatios = 30;
+      if (ratios.size() >= kMinRatios) {
+        const auto mid = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+        std::nth_element(ratios.begin(), mid, ratios.end());
+        scale = *mid;
+      }
+      if (scale > 0) ev.model += " + three-frame";
+    }
     for (int y = 0; y < size.height; ++y) {
       const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
       const uchar* r = reliable.ptr<uchar>(y);
@@ -289,10 +366,42 @@ struct EpipolarEvidence::Impl {
             dist = 0.0;
           }
         }
-        d[x] = static_cast<float>(std::min(1.0, std::max(0.0, dist - noise_at(y, x)) * inv_sat));
+        const double n2 = noise_at(y, x);
+        double e = std::max(0.0, dist - n2);
+        cv::Point2f pp;
+        double p1 = 0, n1 = 0;
+        if (scale > 0 && track_back(px, py, pp) && last_parallax(px, py, pp, p1, n1)) {
+          if (const auto X1 = triangulate(K_inv, last.R, last.t, pp, cv::Point2f(px, py))) {
+            // The static point at the last pair's depth (rescaled), moved by this pair: where it
+            // lands in t. Its error: this pair's flow error (n2 + relative x its parallax), and
+            // the last pair's, which moves the predicted parallax by the same share of itself
+            // as it moves the last parallax p1; independent, so they add in quadrature.
+            const cv::Vec3d a = H_inf * cv::Vec3d(px, py, 1.0);
+            const double z = scale * (*X1)[2], w = z * a[2] + b[2];
+            if (a[2] > 1e-9 && w > 1e-9) {
+              const double qx = (z * a[0] + b[0]) / w, qy = (z * a[1] + b[1]) / w;
+              const double ix = a[0] / a[2], iy = a[1] / a[2];
+              const double p2 = std::sqrt((x - ix) * (x - ix) + (y - iy) * (y - iy));
+              const double p2_predicted = std::sqrt((qx - ix) * (qx - ix) + (qy - iy) * (qy - iy));
+              const double s2 = n2 + relative * p2, s1 = (n1 + relative * p1) * p2_predicted / p1;
+              const double dist3 = std::sqrt((x - qx) * (x - qx) + (y - qy) * (y - qy));
+              e = std::max(e, dist3 - std::sqrt(s1 * s1 + s2 * s2));
+            }
+          }
+        }
+        d[x] = static_cast<float>(std::min(1.0, e * inv_sat));
       }
     }
     cv::integral(ev.diff, ev.integral, CV_64F);
+    if (config.three_frame) {
+      // This pair is the next call's last one.
+      flow_back.copyTo(last.flow);
+      reliable.copyTo(last.reliable);
+      if (textured) cv::swap(gradient, last.gradient);
+      last.K = g.K, last.R = g.R_cur_prev, last.t = g.t_cur_prev;
+      last.segment = segment;
+      last.frame = cur.index;
+    }
     return ev;
   }
 };

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -318,4 +319,63 @@ TEST(EpipolarReport, DISABLED_ForwardBackwardErrorOfUncoveredAndStaticPixels) {
   };
   std::printf("forward-backward error: uncovered median %.2f px (%zu px), static median %.2f px, p90 %.2f px\n",
               quantile(uncovered, 0.5), uncovered.size(), quantile(still, 0.5), quantile(still, 0.9));
+}
+
+// --- The three-frame depth-consistency test ---
+
+namespace {
+
+const cv::Rect kAlong(130, 80, 50, 70);
+
+/// Three frames of the lateral camera (static pixels shift 2 px per frame, the plane at
+/// 7.5 m): a patch that moves exactly along its horizontal epipolar line, first as a static
+/// point at `z1` would, then as one at `z2` (its implied depth changes by z2 - z1 per frame).
+/// Both shifts lie inside the static range, so each pair alone looks static.
+std::array<Frame, 3> along_line_frames(double z1, double z2) {
+  const cv::Mat bg = texture();
+  cv::Mat obj(kSize, CV_8U);
+  cv::RNG rng(11);
+  rng.fill(obj, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(obj, obj, {7, 7}, 1.5);
+  const double s1 = kF * 0.1 / z1, s2 = kF * 0.1 / z2;
+  std::array<Frame, 3> out;
+  const double bg_shift[3] = {0, 2, 4}, obj_shift[3] = {0, s1, s1 + s2};
+  for (int k = 0; k < 3; ++k) {
+    cv::Mat f = shifted(bg, bg_shift[k], 0);
+    const cv::Mat o = shifted(obj, obj_shift[k], 0);
+    const cv::Rect to = kAlong + cv::Point(cvRound(obj_shift[k]), 0);
+    o(to).copyTo(f(to));
+    out[static_cast<std::size_t>(k)] = make_frame(f, k);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(EpipolarEvidence, ThreeFrameTestSeesMotionAlongTheLineThatChangesTheImpliedDepth) {
+  // As a static point at 2.5 m, then at 5 m (shifts 6 and 3 px, the plane's 2 px, the static
+  // range 0-30 px): no two-frame test sees it; the last pair's depth predicts a 6 px shift.
+  const auto f = along_line_frames(2.5, 5.0);
+  const cv::Rect now = kAlong + cv::Point(9, 0);  // where the patch is in t
+  EpipolarEvidenceConfig c;
+  EpipolarEvidence two(c);
+  c.three_frame = true;
+  EpipolarEvidence three(c);
+  (void)two.compute(f[0], f[1], lateral_motion(true));
+  (void)three.compute(f[0], f[1], lateral_motion(true));
+  const MotionEvidence& a = two.compute(f[1], f[2], lateral_motion(true));
+  const double two_frame = mean_in(a, now);
+  const MotionEvidence& b = three.compute(f[1], f[2], lateral_motion(true));
+  std::printf("along the line: two-frame %.3f, three-frame %.3f\n", two_frame, mean_in(b, now));
+  EXPECT_NE(b.model.find("three-frame"), std::string::npos) << b.model;
+  EXPECT_LT(two_frame, 0.1);
+  EXPECT_GT(mean_in(b, now), 0.5);
+  cv::Mat bg_mask(kSize, CV_8U, cv::Scalar(255));
+  bg_mask(cv::Rect(kAlong.x - 10, kAlong.y - 10, kAlong.width + 30, kAlong.height + 20)).setTo(0);
+  EXPECT_LT(cv::mean(b.diff, bg_mask & b.valid)[0], 0.05);
+  // A patch that keeps its implied depth (3 m, twice) is a static point to all three frames.
+  const auto g = along_line_frames(3.0, 3.0);
+  EpipolarEvidence steady(c);
+  (void)steady.compute(g[0], g[1], lateral_motion(true));
+  EXPECT_LT(mean_in(steady.compute(g[1], g[2], lateral_motion(true)), kAlong + cv::Point(10, 0)), 0.1);
 }

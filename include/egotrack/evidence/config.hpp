@@ -157,6 +157,12 @@ struct EpipolarEvidenceConfig {
   double min_depth = 0.5;  ///< Nearest plausible static depth with a metric (IMU) translation, metres.
   double min_depth_steps = 5.0;  ///< The same without a metric translation, in camera steps.
   int margin = 4;  ///< Border of the valid region, pixels.
+  /// With intrinsics: over frames t-2, t-1, t a static point's depth at t-1, triangulated from
+  /// the last pair (its flow and motion), predicts where it lands in t; an object that moves
+  /// along its epipolar line within the static range but not as a point of constant depth
+  /// would (its implied depth changes) lands elsewhere. The pairs' translations are scaled to
+  /// each other by the background's median depth ratio. Off: the two-frame tests only.
+  bool three_frame = false;
 };
 
 template <class Keys>
@@ -191,6 +197,9 @@ void describe(Keys& k, EpipolarEvidenceConfig& c) {
     "Nearest plausible depth of a static point without a metric translation, in lengths of the camera's step.",
     in(1, 10000));
   k(c.margin, "margin", "Border of the valid region, pixels.", in(0, 64));
+  k(c.three_frame, "three_frame",
+    "With intrinsics: also test over three frames that a static point's depth from the last pair predicts where it "
+    "lands now (sees motion along the epipolar line that changes the implied depth).");
 }
 
 /// Where the threshold detector's edge mask finds its straight edges.
