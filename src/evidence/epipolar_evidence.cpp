@@ -409,6 +409,8 @@ struct EpipolarEvidence::Impl {
 EpipolarEvidence::EpipolarEvidence(const EpipolarEvidenceConfig& config) : impl_(std::make_unique<Impl>(config)) {}
 EpipolarEvidence::~EpipolarEvidence() = default;
 
+void EpipolarEvidence::reset() { impl_->last = {}; }
+
 const MotionEvidence& EpipolarEvidence::compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) {
   return impl_->compute(prev, cur, ego);
 }

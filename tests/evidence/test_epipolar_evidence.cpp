@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <array>
+#include <map>
 #include <string>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
@@ -373,9 +375,120 @@ TEST(EpipolarEvidence, ThreeFrameTestSeesMotionAlongTheLineThatChangesTheImplied
   cv::Mat bg_mask(kSize, CV_8U, cv::Scalar(255));
   bg_mask(cv::Rect(kAlong.x - 10, kAlong.y - 10, kAlong.width + 30, kAlong.height + 20)).setTo(0);
   EXPECT_LT(cv::mean(b.diff, bg_mask & b.valid)[0], 0.05);
+  // After reset() there is no last pair: the two-frame tests only.
+  three.reset();
+  EXPECT_EQ(three.compute(f[1], f[2], lateral_motion(true)).model.find("three-frame"), std::string::npos);
   // A patch that keeps its implied depth (3 m, twice) is a static point to all three frames.
   const auto g = along_line_frames(3.0, 3.0);
   EpipolarEvidence steady(c);
   (void)steady.compute(g[0], g[1], lateral_motion(true));
   EXPECT_LT(mean_in(steady.compute(g[1], g[2], lateral_motion(true)), kAlong + cv::Point(10, 0)), 0.1);
+}
+
+namespace {
+
+/// The pair's true geometry and background matches of a generated scene (frames k-1, k of
+/// `s`, 0-based), as a perfect epipolar estimator would hand them on: R, t (metric), K, F,
+/// and a grid of static pixels with their exact matches.
+EgoMotion true_motion(const Scene3dSequence& s, std::size_t k) {
+  EgoMotion e;
+  e.ok = true;
+  e.estimator = "truth";
+  auto& g = e.epipolar;
+  const CameraPose &a = s.poses[k - 1], &b = s.poses[k];
+  g.ok = g.calibrated = g.metric = true;
+  g.K = s.K;
+  g.R_cur_prev = b.R_world_cam.t() * a.R_world_cam;
+  g.t_cur_prev = b.R_world_cam.t() * (a.centre - b.centre);
+  const cv::Vec3d& t = g.t_cur_prev;
+  const cv::Matx33d tx(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0);
+  const cv::Matx33d K_inv = s.K.inv();
+  g.F_cur_prev = K_inv.t() * tx * g.R_cur_prev * K_inv;
+  const cv::Size size = s.frames[k].size();
+  for (int y = 6; y < size.height - 6; y += 8)
+    for (int x = 6; x < size.width - 6; x += 8) {
+      const auto q = static_motion(s, s.frames[k].index, cv::Point2d(x, y));
+      if (!q || q->x < 0 || q->y < 0 || q->x >= size.width || q->y >= size.height) continue;
+      e.points_prev.emplace_back(static_cast<float>(x), static_cast<float>(y));
+      g.points_cur.emplace_back(static_cast<float>(q->x), static_cast<float>(q->y));
+      e.foreground.push_back(0);
+    }
+  std::vector<cv::Point2f> pp(e.points_prev.begin(), e.points_prev.end());
+  const cv::Mat H = pp.size() >= 8 ? cv::findHomography(pp, g.points_cur, cv::LMEDS) : cv::Mat();
+  e.warp.model = WarpModelKind::Homography;
+  if (!H.empty()) e.warp.H_cur_prev = cv::Matx33d(H);
+  return e;
+}
+
+}  // namespace
+
+// A measurement, not a check (docs/parallax.md, "Three-frame depth test"): on the street
+// scenes of docs/parallax/score.sh (seeds 1-6, forward, turning, lateral, 320x240, 20 frames)
+// with the true camera motion and background matches (so the estimator's errors do not
+// count), the walkers' pixels and walker-frames that the evidence lights (>= 0.5) with the
+// two-frame tests, only with the three-frame test, or with neither. A walker-frame is lit when
+// more than half of its valid mask pixels are. Run with --gtest_also_run_disabled_tests.
+TEST(EpipolarReport, DISABLED_WhatOnlyTheThreeFrameTestSees) {
+  std::printf("path seed | walker px: two-frame / three-frame only / neither | walker-frames: two / three only / "
+              "neither / all | background px lit: two / with three\n");
+  for (const CameraPath path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      Scene3dConfig c;
+      c.layout = SceneLayout::Street;
+      c.path = path;
+      c.size = {320, 240};
+      c.frames = 20;
+      c.speed = 0.1;
+      c.yaw_amplitude_deg = 8.0;
+      c.yaw_rate_deg = 1.0;
+      c.objects = 4;
+      c.seed = seed;
+      const Scene3dSequence s = generate_scene3d(c);
+      EpipolarEvidenceConfig ec;
+      EpipolarEvidence two(ec);
+      ec.three_frame = true;
+      EpipolarEvidence three(ec);
+      long px2 = 0, px3 = 0, px0 = 0, bg = 0, bg2 = 0, bg3 = 0;
+      int w2 = 0, w3 = 0, w0 = 0, wall = 0;
+      for (std::size_t k = 1; k < s.frames.size(); ++k) {
+        const EgoMotion e = true_motion(s, k);
+        const cv::Mat a = two.compute(s.frames[k - 1], s.frames[k], e).diff.clone();
+        const MotionEvidence& b = three.compute(s.frames[k - 1], s.frames[k], e);
+        if (k < 2) continue;  // no three frames yet
+        cv::Mat near;
+        cv::dilate(s.masks[k], near, cv::Mat(), {-1, -1}, 2);
+        std::map<int, std::array<int, 3>> per;  // label: valid, lit two, lit with three
+        for (int y = 0; y < a.rows; ++y)
+          for (int x = 0; x < a.cols; ++x) {
+            if (!b.valid.at<uchar>(y, x)) continue;
+            const bool l2 = a.at<float>(y, x) >= 0.5f, l3 = b.diff.at<float>(y, x) >= 0.5f;
+            const int id = s.labels[k].at<uchar>(y, x);
+            if (id == 0) {
+              if (near.at<uchar>(y, x)) continue;
+              ++bg, bg2 += l2, bg3 += l3;
+              continue;
+            }
+            auto& v = per[id];
+            ++v[0], v[1] += l2, v[2] += l3;
+            if (l2) ++px2;
+            else if (l3) ++px3;
+            else ++px0;
+          }
+        for (const BoxRecord& r : s.ground_truth) {
+          if (r.frame != s.frames[k].index || r.confidence <= 0) continue;
+          const auto it = per.find(r.id);
+          if (it == per.end() || it->second[0] < 20) continue;
+          const auto& v = it->second;
+          ++wall;
+          if (2 * v[1] > v[0]) ++w2;
+          else if (2 * v[2] > v[0]) ++w3;
+          else ++w0;
+        }
+      }
+      const double n = static_cast<double>(std::max(1L, px2 + px3 + px0)), nb = static_cast<double>(std::max(1L, bg));
+      std::printf("%s %u | %.3f / %.3f / %.3f | %d / %d / %d / %d | %.4f / %.4f\n",
+                  std::string(to_string(path)).c_str(), seed, px2 / n, px3 / n, px0 / n, w2, w3, w0, wall, bg2 / nb,
+                  bg3 / nb);
+    }
+  }
 }

@@ -62,8 +62,13 @@ class EpipolarEvidence final : public EvidenceModel {
   /// pixel + its flow from the static range (with ground_bound, no farther than the fitted
   /// ground along the pixel's ray); noise = flow_noise + relative_noise * parallax +
   /// texture_noise / weakest gradient. 0 where the flow is unreliable
-  /// (forward-backward disagreement above fb_tolerance) or outside the valid region.
+  /// (forward-backward disagreement above fb_tolerance) or outside the valid region. With
+  /// three_frame, also the distance from where the last pair's depth (rescaled to this pair's
+  /// translation) predicts the pixel, less both pairs' noise, where the last call was the pair
+  /// just before (prev is its cur) and both were calibrated.
   const MotionEvidence& compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) override;
+  /// Forgets the last pair (three_frame: the next call is a sequence's first pair again).
+  void reset() override;
   [[nodiscard]] std::string_view name() const override { return "epipolar"; }
 
  private:
