@@ -34,12 +34,16 @@ void eq7_rows(const FlowPoint& p, double fx, double fy, double cx, double cy, bo
   b0 = u, b1 = v;
 }
 
+/// One point's two rows of Eq. 7 and right-hand side, computed once per frame: the RANSAC
+/// scores every point under every sample.
+struct Eq7Rows {
+  double a0[6], a1[6], b0, b1;
+};
+
 /// Flow residual (pixels) of a point under the linearised motion.
-double eq7_residual(const FlowPoint& p, const cv::Vec6d& m, double fx, double fy, double cx, double cy, bool discrete) {
-  double a0[6], a1[6], b0 = 0, b1 = 0;
-  eq7_rows(p, fx, fy, cx, cy, discrete, a0, a1, b0, b1);
-  double r0 = -b0, r1 = -b1;
-  for (int k = 0; k < 6; ++k) r0 += a0[k] * m[k], r1 += a1[k] * m[k];
+double eq7_residual(const Eq7Rows& e, const cv::Vec6d& m) {
+  double r0 = -e.b0, r1 = -e.b1;
+  for (int k = 0; k < 6; ++k) r0 += e.a0[k] * m[k], r1 += e.a1[k] * m[k];
   return std::sqrt(r0 * r0 + r1 * r1);  // not std::hypot: RANSAC calls this per point per sample
 }
 
@@ -138,6 +142,7 @@ struct StereoOdometry::Impl {
   std::vector<float> err;
   cv::Mat mask;
   std::vector<FlowPoint> points;
+  std::vector<Eq7Rows> rows;  // points' Eq. 7 rows
   std::vector<std::uint8_t> inlier_mask;
   std::vector<int> sample, inlier_index, pool;
   std::vector<cv::Point3d> object;
@@ -163,12 +168,9 @@ struct StereoOdometry::Impl {
   }
 
   int count_inliers(const cv::Vec6d& m, std::vector<int>& out) const {
-    const double fx = calib.K(0, 0), fy = calib.K(1, 1), cx = calib.K(0, 2), cy = calib.K(1, 2);
     out.clear();
-    for (int i = 0; i < static_cast<int>(points.size()); ++i) {
-      if (eq7_residual(points[static_cast<std::size_t>(i)], m, fx, fy, cx, cy, config.vo_discrete) < config.vo_threshold) {
-        out.push_back(i);
-      }
+    for (int i = 0; i < static_cast<int>(rows.size()); ++i) {
+      if (eq7_residual(rows[static_cast<std::size_t>(i)], m) < config.vo_threshold) out.push_back(i);
     }
     return static_cast<int>(out.size());
   }
@@ -268,6 +270,11 @@ struct StereoOdometry::Impl {
     if (static_cast<int>(pool.size()) < 6) {
       pool.resize(static_cast<std::size_t>(motion.points));
       for (int i = 0; i < motion.points; ++i) pool[static_cast<std::size_t>(i)] = i;
+    }
+    rows.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      Eq7Rows& e = rows[i];
+      eq7_rows(points[i], K(0, 0), K(1, 1), K(0, 2), K(1, 2), config.vo_discrete, e.a0, e.a1, e.b0, e.b1);
     }
     std::uniform_int_distribution<int> pick(0, static_cast<int>(pool.size()) - 1);
     std::optional<cv::Vec6d> best;
