@@ -4,6 +4,7 @@
 # clips in shared/data) it should pick the difference on every frame and so score the same; on
 # the street scenes of score.sh it should pick the epipolar evidence.
 #   docs/parallax/auto.sh OUT [STREET_SCENES...]     (one thread: --set threads=1)
+# AUTO_ARGS="--set evidence.auto_residual=0.2" adds options to the auto runs only.
 # Prints: name F1(difference) F1(auto) recall(difference) recall(auto) frames-per-choice.
 set -euo pipefail
 E=${EGOTRACK:-build/bin/egotrack}
@@ -17,7 +18,7 @@ run() {  # name input gt [extra args]
   [ -f "$OUT/$n-diff/tracks.txt" ] || nice $E -q track "$in" -o "$OUT/$n-diff" --no-video --estimator epipolar \
     --evidence difference --set threads=1 "$@" 2>/dev/null
   [ -f "$OUT/$n-auto/tracks.txt" ] || nice $E -q track "$in" -o "$OUT/$n-auto" --no-video --estimator epipolar \
-    --evidence auto --set threads=1 "$@" 2>/dev/null
+    --evidence auto --set threads=1 ${AUTO_ARGS:-} "$@" 2>/dev/null
   read -r fd rd <<< "$(score "$gt" "$OUT/$n-diff")"
   read -r fa ra <<< "$(score "$gt" "$OUT/$n-auto")"
   echo "$n $fd $fa $rd $ra $(python3 -c "import json;print(json.load(open('$OUT/$n-auto/summary.json'))['evidence_frames'])")"

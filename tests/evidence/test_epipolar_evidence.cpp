@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <filesystem>
 #include <map>
 #include <string>
 
@@ -16,10 +17,14 @@
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/dense_flow.hpp"
 #include "egotrack/evidence/epipolar_evidence.hpp"
+#include "egotrack/io/frame_sequence.hpp"
+#include "egotrack/registration/epipolar.hpp"
+#include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/synthetic/scene3d.hpp"
 
 #include <vector>
 #include "registration_images.hpp"
+#include "test_support.hpp"
 
 using namespace egotrack;
 using egotrack::test::make_frame;
@@ -489,6 +494,79 @@ TEST(EpipolarReport, DISABLED_WhatOnlyTheThreeFrameTestSees) {
       std::printf("%s %u | %.3f / %.3f / %.3f | %d / %d / %d / %d | %.4f / %.4f\n",
                   std::string(to_string(path)).c_str(), seed, px2 / n, px3 / n, px0 / n, w2, w3, w0, wall, bg2 / nb,
                   bg3 / nb);
+    }
+  }
+}
+
+// A measurement, not a check (docs/parallax.md, "Automatic choice", session 7): the
+// homography residual the automatic choice thresholds (EpipolarGeometry::homography_residual,
+// smoothed 0.7 / 0.3 as evidence.kind auto does), per frame, from the epipolar estimator (the
+// default ego config with kind epipolar; K for the street scenes, none for the rest, as
+// docs/parallax/auto.sh runs them) on planar or rotating footage (the generated 2-D sequences
+// of docs/tracking.md at 320x240, seeds 11-16; the real clips of ../shared/data at 427x240 /
+// 320x180, when present) and on the street scenes of docs/parallax/score.sh (seeds 1-6).
+// Run with --gtest_also_run_disabled_tests.
+TEST(EpipolarReport, DISABLED_HomographyResidualOnPlanarAndStreetFootage) {
+  EstimatorConfig ec;
+  ec.kind = EstimatorKind::Epipolar;
+  auto report = [&](const std::string& name, const std::vector<Frame>& frames, std::optional<cv::Matx33d> K) {
+    auto est = make_epipolar_estimator(ec, K);
+    std::vector<double> raw, smooth;
+    double s = -1;
+    for (std::size_t k = 1; k < frames.size(); ++k) {
+      const EgoMotion e = est->estimate(frames[k - 1], frames[k]);
+      if (!e.ok || !e.epipolar.ok) continue;
+      const double r = e.epipolar.pure_rotation ? 0.0 : e.epipolar.homography_residual;
+      s = s < 0 ? r : 0.7 * s + 0.3 * r;
+      raw.push_back(r), smooth.push_back(s);
+    }
+    auto q = [](std::vector<double> v, double p) {
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5)];
+    };
+    std::printf("%s: %zu frames, residual median %.3f p90 %.3f max %.3f; smoothed median %.3f p10 %.3f max %.3f\n",
+                name.c_str(), raw.size(), q(raw, 0.5), q(raw, 0.9), q(raw, 1.0), q(smooth, 0.5), q(smooth, 0.1),
+                q(smooth, 1.0));
+  };
+  for (const CameraMotion cam : {CameraMotion::Mixed, CameraMotion::Shake}) {
+    for (unsigned seed = 11; seed <= 16; ++seed) {
+      SynthConfig c;
+      c.camera = cam;
+      c.size = {320, 240};
+      c.objects = 3;
+      c.seed = seed;
+      c.frames = 60;
+      report(std::string(to_string(cam)) + "-320x240-" + std::to_string(seed), generate_synthetic(c).frames, std::nullopt);
+    }
+  }
+  const std::filesystem::path data = egotrack::test::shared_data_dir();
+  for (const std::string clip : {"davis/car-shadow", "davis/drift-straight", "davis/scooter-black", "davis/dance-twirl",
+                                 "fbms-bear02"}) {
+    const bool davis = clip.rfind("davis", 0) == 0;
+    const auto dir = data / clip / (davis ? "JPEGImages" : "");
+    if (data.empty() || !std::filesystem::exists(dir)) continue;
+    FrameSequenceOptions o;
+    o.resize = davis ? cv::Size(427, 240) : cv::Size(320, 180);
+    FrameSequence seq(dir, o);
+    std::vector<Frame> frames;
+    while (auto f = seq.next()) frames.push_back(*f);
+    report(clip, frames, std::nullopt);
+  }
+  for (const CameraPath path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      Scene3dConfig c;
+      c.layout = SceneLayout::Street;
+      c.path = path;
+      c.size = {320, 240};
+      c.frames = 20;
+      c.speed = 0.1;
+      c.yaw_amplitude_deg = 8.0;
+      c.yaw_rate_deg = 1.0;
+      c.objects = 4;
+      c.seed = seed;
+      const Scene3dSequence s = generate_scene3d(c);
+      report("street " + std::string(to_string(path)) + " " + std::to_string(seed), s.frames, s.K);
     }
   }
 }
