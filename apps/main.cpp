@@ -7,6 +7,10 @@
 
 #include <spdlog/spdlog.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "cli.hpp"
 #include "progress.hpp"
 #include "run_control.hpp"
@@ -39,6 +43,15 @@ void with_logging(const std::function<void()>& run) {
 
 int main(int argc, char** argv) {
   using namespace egotrack;
+#if defined(__GLIBC__)
+  // OpenCV allocates its per-call temporaries (Harris, DIS, SGBM: 0.1-4 MB a frame) itself.
+  // With glibc's adaptive thresholds, whether they are mapped and zero-filled anew every frame
+  // or reused from the heap flips with unrelated changes to the heap's layout (measured on the
+  // stereo path at 320x240: 10.6k or 35.5k page faults over 60 frames, 13 % more CPU).
+  // Fixed thresholds keep them in the heap: the process holds its peak memory instead.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
   CLI::App app{"egotrack: detect and track objects that move on their own in video from a moving camera.\n"
                "Run 'egotrack <command> --help' for the options of a command."};
   app.require_subcommand(1);
