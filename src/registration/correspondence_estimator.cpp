@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 
 #include "egotrack/core/warp.hpp"
+#include "egotrack/registration/verification.hpp"
+#include "registration/descriptor_candidate.hpp"
 #include "registration/failed_motion.hpp"
 #include "registration/fit_checks.hpp"
 
@@ -17,7 +19,19 @@ CorrespondenceEstimator::CorrespondenceEstimator(const FeatureConfig& features, 
 
 CorrespondenceEstimator::CorrespondenceEstimator(const EstimatorConfig& config)
     : CorrespondenceEstimator((validate(config), config.features), config.model,
-                              std::max(config.features.min_correspondences, min_correspondences(config.model))) {}
+                              std::max(config.features.min_correspondences, min_correspondences(config.model))) {
+  verify_ = config.verify;
+  if (config.verify.fallback && config.features.kind == FeatureKind::Klt) {
+    fallback_ = std::make_unique<DescriptorCandidate>(config);
+  }
+}
+
+CorrespondenceEstimator::~CorrespondenceEstimator() = default;
+
+void CorrespondenceEstimator::set_excluded_regions(std::span<const cv::Rect2d> regions_prev) {
+  finder_.set_excluded_regions(regions_prev);
+  if (fallback_) fallback_->set_excluded_regions(regions_prev);
+}
 
 EgoMotion CorrespondenceEstimator::estimate(const Frame& prev, const Frame& cur) {
   EgoMotion e;
@@ -39,8 +53,25 @@ EgoMotion CorrespondenceEstimator::estimate(const Frame& prev, const Frame& cur)
           e.message = std::move(*why);
         }
       }
+      if (e.ok && verify_) {
+        const PhotometricResidual r = photometric_residual(e.warp, prev.gray, cur.gray);
+        if (auto why = photometric_failure(e.warp, r, cur.size(), *verify_)) {
+          e.ok = false;
+          e.message = std::move(*why);
+        }
+      }
     }
     e.features = c.features;
+    if (!e.ok && fallback_) {
+      // Try the next candidate before writing ok = false (docs/registration.md, "Big steps").
+      std::string why;
+      if (auto d = fallback_->estimate(prev, cur, why)) {
+        d->message = fmt::format("{} (klt: {})", "orb + ransac", e.message);
+        e = std::move(*d);
+      } else {
+        e.message += fmt::format("; orb + ransac: {}", why);
+      }
+    }
   }
   e.estimator = std::string(name());
   return e;

@@ -8,6 +8,7 @@
 #include "egotrack/core/warp.hpp"
 #include "egotrack/registration/fourier_mellin.hpp"
 #include "egotrack/registration/verification.hpp"
+#include "registration/descriptor_candidate.hpp"
 #include "registration/failed_motion.hpp"
 
 namespace egotrack {
@@ -16,13 +17,6 @@ namespace {
 FeatureConfig klt_config(const EstimatorConfig& c) {
   FeatureConfig f = c.features;
   f.kind = FeatureKind::Klt;
-  return f;
-}
-
-FeatureConfig orb_config(const EstimatorConfig& c) {
-  FeatureConfig f = c.features;
-  f.kind = FeatureKind::Orb;
-  f.max_features = c.hybrid.descriptor_features;
   return f;
 }
 
@@ -40,7 +34,7 @@ HybridEstimator::HybridEstimator(const EstimatorConfig& config)
     : config_((validate(config), config)),
       need_(std::max(config.features.min_correspondences, min_correspondences(config.model))),
       klt_(klt_config(config)),
-      orb_(orb_config(config)),
+      descriptor_(std::make_unique<DescriptorCandidate>(config)),
       coarse_(std::make_unique<FourierMellinEstimator>(coarse_config(config))),
       last_(Warp::identity(config.model)) {}
 
@@ -48,7 +42,7 @@ HybridEstimator::~HybridEstimator() = default;
 
 void HybridEstimator::set_excluded_regions(std::span<const cv::Rect2d> regions_prev) {
   klt_.set_excluded_regions(regions_prev);
-  orb_.set_excluded_regions(regions_prev);
+  descriptor_->set_excluded_regions(regions_prev);
 }
 
 EgoMotion HybridEstimator::fit(const Correspondences& c, cv::Size frame) {
@@ -76,7 +70,7 @@ EgoMotion HybridEstimator::estimate(const Frame& prev, const Frame& cur) {
   bool found = false;
   auto attempt = [&](std::string_view label, const Correspondences& c, bool tracked, const Warp* coarse) {
     EgoMotion e = fit(c, frame);
-    const auto why = check_motion({&e, &c, tracked, coarse}, frame, config_.verify);
+    const auto why = check_motion({&e, &c, tracked, coarse, &prev.gray, &cur.gray}, frame, config_.verify);
     if (!why) {
       best = std::move(e);
       found = true;
@@ -103,18 +97,12 @@ EgoMotion HybridEstimator::estimate(const Frame& prev, const Frame& cur) {
     }
   }
   if (!found && config_.hybrid.descriptor_fallback) {
-    const Correspondences& c = orb_.find(prev, cur);
-    EgoMotion e = static_cast<int>(c.size()) < need_
-                      ? failed_motion(config_.model, fmt::format("{} ORB matches, need {}", c.size(), need_),
-                                      static_cast<int>(c.size()))
-                      : fit_ransac(c, config_.model, config_.ransac, frame, ransac_);
-    e.features = c.features;
-    const auto why = check_motion({&e, &c, false, nullptr}, frame, config_.verify);
-    if (!why) {
-      best = std::move(e);
+    std::string why;
+    if (auto e = descriptor_->estimate(prev, cur, why)) {
+      best = std::move(*e);
       found = true;
     } else {
-      reasons += fmt::format("{}orb + ransac: {}", reasons.empty() ? "" : "; ", *why);
+      reasons += fmt::format("{}orb + ransac: {}", reasons.empty() ? "" : "; ", why);
     }
   }
   if (found) {

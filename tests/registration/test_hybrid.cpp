@@ -136,4 +136,78 @@ TEST(Verification, RejectsWhatItShould) {
   EXPECT_TRUE(check_motion({&m, &c, true, nullptr}, kSize, v).has_value());
 }
 
+// A pan of nearly half the frame (a 6-frame stride of a fast pan, as on DAVIS drift-straight and
+// scooter-black): LK from no motion cannot reach it and only half of prev is still in view.
+TEST(Verification, SharesCountOnlyWhatTheWarpKeepsInView) {
+  const auto [prev, cur] = test::shifted_pair(kSize, 150, 0);
+  const Warp truth = make_similarity(1, 0, 150, 0);
+  Correspondences c;
+  for (int i = 0; i < 45; ++i) {  // 45 tracks of 200 corners, all in the shared view
+    c.prev.emplace_back(4.f * i, 5.f * i);
+    c.cur.emplace_back(4.f * i + 150, 5.f * i);
+    c.distance.push_back(0);
+  }
+  c.features = 200;
+  EgoMotion m;
+  m.ok = true;
+  m.warp = truth;
+  m.matches = 45;
+  m.inliers = 40;
+  const VerifyConfig v;
+  // Without the frames: 45 of 200 corners is below 30 %.
+  EXPECT_TRUE(check_motion({&m, &c, true, nullptr}, kSize, v).has_value());
+  // With them: 45 of the ~106 corners in the 53 % of prev that stays in view.
+  const auto why = check_motion({&m, &c, true, nullptr, &prev.gray, &cur.gray}, kSize, v);
+  EXPECT_FALSE(why.has_value()) << *why;
+  const PhotometricResidual r = photometric_residual(truth, prev.gray, cur.gray);
+  EXPECT_NEAR(r.shared, 170.0 / 320.0, 0.03);
+  EXPECT_LT(r.warped, 1.0);
+  EXPECT_LE(r.warped, r.still);
+}
+
+TEST(Verification, PhotometricCheckRefusesAWarpThatExplainsNoMoreThanNoMotion) {
+  const auto [prev, cur] = test::shifted_pair(kSize, 40, 10);
+  const VerifyConfig v;
+  const Warp truth = make_similarity(1, 0, 40, 10);
+  const Warp wrong = make_similarity(1, 0, 25, -5);
+  const auto fails = [&](const Warp& w) {
+    return photometric_failure(w, photometric_residual(w, prev.gray, cur.gray), kSize, v).has_value();
+  };
+  EXPECT_FALSE(fails(truth));
+  EXPECT_TRUE(fails(wrong));
+  // Below residual_min_motion the check is not made (the ratio would be noise).
+  EXPECT_FALSE(fails(make_similarity(1, 0, 1, 0)));
+  VerifyConfig off = v;
+  off.max_residual_ratio = 0;
+  EXPECT_FALSE(photometric_failure(wrong, photometric_residual(wrong, prev.gray, cur.gray), kSize, off).has_value());
+}
+
+// The estimators on KLT try ORB matching + RANSAC before writing ok = false.
+TEST(Verification, TwoPassFallsBackToDescriptorsBeyondKltsReach) {
+  const auto [prev, cur] = test::shifted_pair(kSize, 150, 0);
+  const Warp truth = make_similarity(1, 0, 150, 0);
+  EstimatorConfig plain = config_of(EstimatorKind::TwoPass);
+  plain.verify.fallback = false;
+  const EgoMotion before = make_estimator(plain)->estimate(prev, cur);
+  EXPECT_TRUE(!before.ok || mean_grid_error(before.warp, truth, kSize) > 5.0);
+  for (const EstimatorKind kind : {EstimatorKind::TwoPass, EstimatorKind::Ransac, EstimatorKind::Hybrid}) {
+    const EgoMotion m = make_estimator(config_of(kind))->estimate(prev, cur);
+    ASSERT_TRUE(m.ok) << to_string(kind) << ": " << m.message;
+    // The part of prev in view: the grid error over the shared strip (ORB's keypoints are off by
+    // up to ~1 px on coarse pyramid levels).
+    EXPECT_LT(std::abs(m.warp.map({100, 120}).x - 250), 1.5) << to_string(kind);
+    EXPECT_LT(std::abs(m.warp.map({100, 120}).y - 120), 1.5) << to_string(kind);
+  }
+}
+
+// A fit two-pass believes (its own checks) that explains the pair no better than no motion is
+// refused and the fallback is tried: here unrelated frames, neither gives a warp.
+TEST(Verification, UnrelatedFramesStayNotOkWithTheFallback) {
+  const Frame a = test::make_frame(test::random_texture(kSize, 3, 900), 1);
+  const Frame b = test::make_frame(test::random_texture(kSize, 4, 900), 2);
+  const EgoMotion m = make_estimator(config_of(EstimatorKind::TwoPass))->estimate(a, b);
+  EXPECT_FALSE(m.ok);
+  EXPECT_NE(m.message.find("orb + ransac"), std::string::npos) << m.message;
+}
+
 }  // namespace

@@ -334,6 +334,25 @@ struct VerifyConfig {
   double min_inlier_share = 0.4;  ///< Inliers / correspondences of the fit.
   int min_inliers = 12;  ///< Inliers of the fit at least.
   double max_disagreement = 3.0;  ///< Mean grid distance between the coarse and the fine warp, px.
+  /// The photometric check: a warp that moves the view must explain the pair better than no
+  /// motion does, median |cur(W x) - prev(x)| over the shared view at most this share of the
+  /// median |cur(x) - prev(x)| there. A warp fitted on a mover (or on chance matches) leaves the
+  /// background's whole difference: ratio 1.0-1.6 on the DAVIS pairs written wrong at a stride,
+  /// 0.14-0.67 on the right ones (docs/registration.md, "Big steps", session 7). 0 = off.
+  double max_residual_ratio = 0.9;
+  /// Below this mean grid motion (px) the photometric check is not made: there no motion
+  /// leaves about the same difference as the right warp, and the ratio is noise.
+  double residual_min_motion = 2.0;
+  /// Estimators on KLT correspondences (two-pass, ransac, three-best): when their fit is
+  /// refused (ok = false) or fails the photometric check, try ORB matching + RANSAC
+  /// (ego.hybrid.descriptor_features keypoints), checked by min_inliers and the photometric
+  /// check, before writing ok = false. Descriptor matches do not depend on LK's reach, which
+  /// a step of a third of the frame exceeds.
+  bool fallback = true;
+  /// Descriptor matches: the convex hull of the inliers covers at least this share of the
+  /// frame. Inliers from one small patch fix a homography only there (measured: a wrong warp,
+  /// 603 px off, on 13 inliers within 0.7 % of the frame; right ones 4-21 %).
+  double min_inlier_spread = 0.02;
 };
 
 template <class Keys>
@@ -349,6 +368,18 @@ void describe(Keys& k, VerifyConfig& c) {
     "A fine warp farther than this from the coarse (Fourier-Mellin) one it started from, mean grid distance in pixels, "
     "is not believed.",
     positive());
+  k(c.max_residual_ratio, "max_residual_ratio",
+    "Photometric check: a warp moving the view by at least residual_min_motion whose median |cur(W x) - prev(x)| "
+    "over the shared view exceeds this share of the no-motion difference there is not believed; 0 = off.",
+    in(0, 1));
+  k(c.residual_min_motion, "residual_min_motion",
+    "Mean grid motion of the warp (pixels) from which the photometric check applies.", in(0, 1000));
+  k(c.min_inlier_spread, "min_inlier_spread",
+    "Descriptor candidates: the convex hull of the fit's inliers must cover at least this share of the frame.",
+    share());
+  k(c.fallback, "fallback",
+    "Two-pass, ransac and three-best on KLT: when the fit is refused or fails the photometric check, try ORB "
+    "matching + RANSAC (checked) before writing ok = false.");
 }
 
 /// The fit of the hybrid estimator's fine warp.

@@ -19,6 +19,8 @@
 
 namespace egotrack {
 
+class DescriptorCandidate;
+
 class FourierMellinEstimator;
 
 /// The hybrid estimator. Candidates, in order, until one passes check_motion(config.verify):
@@ -49,7 +51,7 @@ class HybridEstimator final : public EgoMotionEstimator {
   EstimatorConfig config_;
   int need_;  // correspondences the fit is tried on at least
   CorrespondenceFinder klt_;
-  CorrespondenceFinder orb_;
+  std::unique_ptr<DescriptorCandidate> descriptor_;
   std::unique_ptr<FourierMellinEstimator> coarse_;
   TwoPassScratch two_pass_;
   RansacScratch ransac_;
