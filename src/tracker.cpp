@@ -256,6 +256,7 @@ struct Tracker::Impl {
     r.times.filter = ms_since(t0);
 
     t0 = Clock::now();
+    clusterer.set_camera_motion(r.ego.ok ? std::optional<Warp>(r.ego.warp) : std::nullopt);
     clusterer.cluster(r.particles, evidence, r.clusters);
     hints.clear();
     for (const Cluster& c : r.clusters) {

@@ -38,7 +38,8 @@ cv::Rect2d box_of(const cv::Rect& pixels) {
 ParticleClusterer::ParticleClusterer(const ClusterConfig& config, int step)
     : config_((validate(config), config)),
       search_(static_cast<int>(std::min<long long>(kMaxShiftSearch, static_cast<long long>(config.motion_search) *
-                                                                         std::max(1, step)))) {}
+                                                                         std::max(1, step)))),
+      step_(std::max(1, step)) {}
 
 std::vector<Cluster> ParticleClusterer::cluster(std::span<const Particle> particles, const MotionEvidence& evidence) {
   std::vector<Cluster> out;
@@ -109,13 +110,23 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
   const int r = search_;
   // The guess only centres the search; a non-finite or absurd one must not reach lround.
   auto centre = [](double v) { return std::isfinite(v) ? static_cast<int>(std::lround(std::clamp(v, -1e4, 1e4))) : 0; };
-  const int gx = centre(guess.x), gy = centre(guess.y);
   double best = HUGE_VAL;
-  for (int dy = gy - r; dy <= gy + r; ++dy) {
-    for (int dx = gx - r; dx <= gx + r; ++dx) {
-      const double c = cost(dx, dy);
-      if (c < best) best = c, shift = {dx, dy};
+  auto search = [&](int gx, int gy) {
+    for (int dy = gy - r; dy <= gy + r; ++dy) {
+      for (int dx = gx - r; dx <= gx + r; ++dx) {
+        const double c = cost(dx, dy);
+        if (c < best) best = c, shift = {dx, dy};
+      }
     }
+  };
+  search(centre(guess.x), centre(guess.y));
+  if (step_ > 1 && camera_) {
+    // Still in the image: current(p) = prev(p) = warped_prev(warp(p)), a shift of p - warp(p).
+    const cv::Point2d p(core.x + 0.5 * core.width, core.y + 0.5 * core.height);
+    const cv::Point2d still_in_image = p - camera_->map(p);
+    const int sx = centre(still_in_image.x), sy = centre(still_in_image.y);
+    // Only where the two searches do not overlap (else the first one covered it).
+    if (std::abs(sx - centre(guess.x)) > r || std::abs(sy - centre(guess.y)) > r) search(sx, sy);
   }
   const double still = cost(0, 0);
   // No shift is the scene's own hypothesis; residue that no shift explains clearly better

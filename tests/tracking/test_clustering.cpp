@@ -1,9 +1,12 @@
+#include <array>
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/tracking/clustering.hpp"
 #include "egotrack/core/error.hpp"
+#include "egotrack/core/warp.hpp"
 #include "evidence_fixture.hpp"
 
 using namespace egotrack;
@@ -377,4 +380,36 @@ TEST(Clustering, NearbySeparateBodiesDoNotMerge) {
       EXPECT_LT(covered(c.box, other), 0.1) << own;
     }
   }
+}
+
+// At a step, a camera that follows its subject keeps it in place in the image while the scene
+// pans by the whole step: its own shift (against the compensated previous frame) is minus the
+// pan, beyond the search around the fresh particles' velocity (0). Given the camera's motion,
+// the clusterer also searches around "still in the image".
+TEST(Clustering, AtAStepTheOwnShiftIsFoundWhereTheCameraFollowsTheBody) {
+  const std::array<double, 6> translation{1, 0, 40, 0, 1, 0};  // prev -> cur: the scene moves 40 px right
+  const Warp pan = make_warp(WarpModelKind::Affine, translation, kSize);
+  const Body body{{150, 100, 60, 40}, {-40, 0}};  // where it was, in compensated coordinates
+  const auto ev = moving_scene({body}, 61);
+  const cv::Rect now = body.prev + body.shift;
+  cv::RNG rng(67);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 300, {now.x + 30.0, now.y + 20.0}, 6.0, {0, 0}, 1.0f / 300);
+  ClusterConfig cfg;
+  ParticleClusterer step6(cfg, 6);  // searches +-18 px around the particles' velocity
+  const auto without = step6.cluster(ps, ev);
+  ASSERT_FALSE(without.empty());
+  EXPECT_FALSE(without[0].shift_measured && std::abs(without[0].shift.x + 40) <= 1);
+  step6.set_camera_motion(pan);
+  const auto with = step6.cluster(ps, ev);
+  ASSERT_FALSE(with.empty());
+  ASSERT_TRUE(with[0].shift_measured);
+  EXPECT_NEAR(with[0].shift.x, -40, 1);
+  EXPECT_NEAR(with[0].shift.y, 0, 1);
+  // At step 1 the camera's motion is not used (the particles' velocity is learnt there).
+  ParticleClusterer step1(cfg, 1);
+  step1.set_camera_motion(pan);
+  const auto one = step1.cluster(ps, ev);
+  ASSERT_FALSE(one.empty());
+  EXPECT_FALSE(one[0].shift_measured && std::abs(one[0].shift.x + 40) <= 1);
 }

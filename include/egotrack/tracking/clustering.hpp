@@ -4,6 +4,7 @@
 /// (amcl's pf_kdtree_cluster idea on a flat grid), with amcl-style statistics, and a box
 /// grown over the connected support of the difference image so it matches the object.
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -57,6 +58,13 @@ class ParticleClusterer {
   /// As above, writing into `out` (its capacity is reused).
   void cluster(std::span<const Particle> particles, const MotionEvidence& evidence, std::vector<Cluster>& out);
 
+  /// The camera's motion (prev -> cur) of the pair the next cluster() calls' evidence compares,
+  /// or nullopt when unknown. At a step above 1 the own shift is then also searched around
+  /// "still in the image" (p - warp(p) at the cluster's centre p): a camera that follows its
+  /// subject keeps it in place while the scene moves by the step's whole pan, farther than the
+  /// search around the fresh particles' velocity reaches (docs/tracking.md, "Big steps").
+  void set_camera_motion(const std::optional<Warp>& warp) { camera_ = warp; }
+
   [[nodiscard]] const ClusterConfig& config() const { return config_; }
 
  private:
@@ -88,6 +96,8 @@ class ParticleClusterer {
 
   ClusterConfig config_;
   int search_ = 0;  // own-shift search radius: motion_search x step, capped
+  int step_ = 1;    // frames between the processed frames
+  std::optional<Warp> camera_;  // the pair's camera motion (set_camera_motion)
   cv::Size frame_;
   int grid_cols_ = 0, grid_rows_ = 0;
   std::vector<double> cell_weight_;
