@@ -32,8 +32,13 @@ double median(const Histogram& h, int n) {
 PhotometricResidual photometric_residual(const Warp& warp, const cv::Mat& prev, const cv::Mat& cur) {
   PhotometricResidual r;
   if (prev.empty() || prev.size() != cur.size() || prev.type() != CV_8UC1 || cur.type() != CV_8UC1) return r;
-  // About 5000 samples whatever the size: the medians are then within a fraction of a grey level.
-  const int step = std::max(2, static_cast<int>(std::sqrt(prev.total() / 5000.0)));
+  // About 2000 samples whatever the size: the medians are then within a fraction of a grey
+  // level, for ~0.1 ms at 320x240.
+  const int step = std::max(2, static_cast<int>(std::sqrt(prev.total() / 2000.0)));
+  // H_cur_prev is the warp itself for these models; the others need the full map.
+  const bool exact_h = warp.model == WarpModelKind::Similarity || warp.model == WarpModelKind::Affine ||
+                       warp.model == WarpModelKind::Homography;
+  const cv::Matx33d& H = warp.H_cur_prev;
   const int w = cur.cols, h = cur.rows;
   Histogram warped{}, still{};
   int in = 0, all = 0;
@@ -42,7 +47,14 @@ PhotometricResidual photometric_residual(const Warp& warp, const cv::Mat& prev, 
     const std::uint8_t* c0 = cur.ptr<std::uint8_t>(y);
     for (int x = step / 2; x < w; x += step) {
       ++all;
-      const cv::Point2d m = warp.map(cv::Point2d(x, y));
+      cv::Point2d m;
+      if (exact_h) {
+        const double w3 = H(2, 0) * x + H(2, 1) * y + H(2, 2);
+        if (!(std::abs(w3) > 1e-12)) continue;
+        m = {(H(0, 0) * x + H(0, 1) * y + H(0, 2)) / w3, (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / w3};
+      } else {
+        m = warp.map(cv::Point2d(x, y));
+      }
       if (!(m.x >= 0 && m.y >= 0 && m.x < w - 1 && m.y < h - 1)) continue;
       const int xi = static_cast<int>(m.x), yi = static_cast<int>(m.y);
       const double fx = m.x - xi, fy = m.y - yi;

@@ -26,7 +26,7 @@ struct MotionCandidate {
   const cv::Mat* cur = nullptr;               ///< and the shared view need both (else skipped).
 };
 
-/// What a warp leaves of a pair, on a grid of prev's pixels (about 5000 of them) that the warp
+/// What a warp leaves of a pair, on a grid of prev's pixels (about 2000 of them) that the warp
 /// maps inside cur: the median absolute grey difference after the warp and without motion (the
 /// median, so movers covering less than half the view do not decide it), and the share of the
 /// grid inside (the shared view).
