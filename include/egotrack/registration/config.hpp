@@ -343,7 +343,7 @@ struct VerifyConfig {
   /// Below this mean grid motion (px) the photometric check is not made: there no motion
   /// leaves about the same difference as the right warp, and the ratio is noise.
   double residual_min_motion = 2.0;
-  /// Estimators on KLT correspondences (two-pass, ransac, three-best): when their fit is
+  /// The estimators on KLT correspondences (two-pass, ransac): when their fit is
   /// refused (ok = false) or fails the photometric check, try ORB matching + RANSAC
   /// (ego.hybrid.descriptor_features keypoints), checked by min_inliers and the photometric
   /// check, before writing ok = false. Descriptor matches do not depend on LK's reach, which
@@ -378,7 +378,7 @@ void describe(Keys& k, VerifyConfig& c) {
     "Descriptor candidates: the convex hull of the fit's inliers must cover at least this share of the frame.",
     share());
   k(c.fallback, "fallback",
-    "Two-pass, ransac and three-best on KLT: when the fit is refused or fails the photometric check, try ORB "
+    "Two-pass and ransac on KLT: when the fit is refused or fails the photometric check, try ORB "
     "matching + RANSAC (checked) before writing ok = false.");
 }
 
