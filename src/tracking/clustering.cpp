@@ -18,6 +18,8 @@ constexpr double kMinSupport = 0.02;  // relative support never goes below this
 // Own-shift measurement: enough support pixels to tell shifts apart, few enough to stay cheap
 // (every shift of the search is tried on every sample).
 constexpr std::size_t kMinSamples = 16, kMaxSamples = 512;
+// The growth window's least margin around a core (and, for join_traces, around a support), pixels.
+constexpr int kMinReach = 32;
 
 // Pixels whose centres lie in [lo, hi] (types.hpp convention: pixel i covers [i-0.5, i+0.5)).
 cv::Rect pixels_of(const cv::Rect2d& box, cv::Size frame) {
@@ -124,6 +126,41 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
   return best < config_.motion_ratio * still;
 }
 
+double ParticleClusterer::ratio_under(const Accum& c, cv::Point shift, bool backward, const MotionEvidence& ev) {
+  const cv::Rect& box = c.support;
+  long support = 0;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const float* d = ev.diff.ptr<float>(y);
+    for (int x = box.x; x < box.x + box.width; ++x) support += d[x] > c.threshold ? 1 : 0;
+  }
+  if (support < static_cast<long>(kMinSamples)) return HUGE_VAL;
+  const long every = (support + kMaxSamples - 1) / static_cast<long>(kMaxSamples);
+  long seen = 0, moved = 0, still = 0;
+  int used = 0, candidates = 0;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const float* d = ev.diff.ptr<float>(y);
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      if (!(d[x] > c.threshold) || seen++ % every != 0) continue;
+      ++candidates;
+      // Forward: the pixel came from x - shift; backward: the body's pixel that was at x is now
+      // at x + shift.
+      const int sx = backward ? x + shift.x : x - shift.x, sy = backward ? y + shift.y : y - shift.y;
+      if (sx < 0 || sy < 0 || sx >= frame_.width || sy >= frame_.height || ev.valid.at<std::uint8_t>(y, x) == 0 ||
+          (!backward && ev.valid.at<std::uint8_t>(sy, sx) == 0)) {
+        continue;
+      }
+      const int prev = ev.warped_prev.at<std::uint8_t>(y, x), cur = ev.current.at<std::uint8_t>(y, x);
+      moved += backward ? std::abs(prev - static_cast<int>(ev.current.at<std::uint8_t>(sy, sx)))
+                        : std::abs(cur - static_cast<int>(ev.warped_prev.at<std::uint8_t>(sy, sx)));
+      still += std::abs(prev - cur);
+      ++used;
+    }
+  }
+  // As measure_shift: most samples must be judged, and no residue means nothing to explain.
+  if (2 * used < candidates || still == 0) return HUGE_VAL;
+  return static_cast<double>(moved) / static_cast<double>(still);
+}
+
 void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
   // Labels are made per tile on first use, so the cost follows the region grown, not the frame.
   const int tx = tile % tiles_x_, ty = tile / tiles_x_;
@@ -173,7 +210,7 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   // Search window: the core enlarged by twice its size (at least 32 px) on each side, so the
   // support can reach an object bigger than the particle cloud, but a large residue region
   // cannot pull the box across the frame.
-  const int mx = std::max(2 * core.width, 32), my = std::max(2 * core.height, 32);
+  const int mx = std::max(2 * core.width, kMinReach), my = std::max(2 * core.height, kMinReach);
   const cv::Rect window = cv::Rect(core.x - mx, core.y - my, core.width + 2 * mx, core.height + 2 * my) & frame;
   // Support threshold relative to the object's own contrast, capped by support_threshold: a
   // faint object (weak texture) keeps its extent, a strong one keeps residue out.
@@ -185,6 +222,8 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   const int mine = stamp_ + index + 1;
   const int W = frame_.width;
   auto& self = accum_[static_cast<std::size_t>(index)];
+  self.window = window;
+  self.threshold = thr;
   pixels_.clear();
 
   const bool motion = config_.motion_region && !ev.current.empty() && ev.current.size() == frame_ &&
@@ -457,6 +496,40 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
         const int ra = find_root(survivors[i]), rb = find_root(survivors[j]);
         if (ra != rb) join(ra, rb);
       }
+    }
+  }
+
+  // 4c. A cluster where the previous frame shows a moving body is the band that body uncovered
+  //     (see the key): it joins the body that explains it best, carried by that body's shift.
+  if (can_grow && config_.motion_region && config_.join_traces) {
+    const cv::Rect frame(0, 0, frame_.width, frame_.height);
+    for (const int t : survivors) {
+      auto& trace = accum_[static_cast<std::size_t>(t)];
+      if (trace.support.area() == 0) continue;
+      int best = -1;
+      double best_ratio = config_.motion_ratio;
+      // One that measured a shift of its own (a band and a straight edge fit some wrong shift,
+      // the aperture problem) is a band only where the body's explains it better than its own.
+      if (trace.moving) best_ratio = std::min(best_ratio, ratio_under(trace, trace.shift, false, ev));
+      for (const int b : survivors) {
+        const auto& body = accum_[static_cast<std::size_t>(b)];
+        if (!body.moving || body.support.area() == 0 || find_root(b) == find_root(t) ||
+            (trace.moving && (body.w <= trace.w || shifts_alike(trace, body)))) {
+          continue;
+        }
+        // Within reach: its growth window, or such a window around its support (the band lies
+        // behind the body, beyond a dark interior that neither particles nor support cover).
+        const cv::Rect& sup = body.support;
+        const int mx = std::max(2 * sup.width, kMinReach), my = std::max(2 * sup.height, kMinReach);
+        const cv::Rect near = body.window | cv::Rect(sup.x - mx, sup.y - my, sup.width + 2 * mx, sup.height + 2 * my);
+        if (((trace.support + body.shift) & near).area() == 0) continue;
+        const double r = ratio_under(trace, body.shift, true, ev);
+        if (r < best_ratio) best_ratio = r, best = b;
+      }
+      if (best < 0) continue;
+      trace.support = (trace.support + accum_[static_cast<std::size_t>(best)].shift) & frame;
+      if (trace.support.area() == 0) continue;
+      join(find_root(t), find_root(best));
     }
   }
 

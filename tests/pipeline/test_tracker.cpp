@@ -164,12 +164,16 @@ TEST(Tracker, AtAStrideConfirmationCountsFramesNotProcessedFrames) {
   // Every 6th frame a hit carries 6 frames of evidence, so the 3 frames confirm_hits asks
   // for are one hit, and the cluster's own shift (12 px) shows on that pair that it moves:
   // confirmed on frame 7, the first with output (counting processed frames: 19). Without the
-  // shift (motion_region off) the own speed needs later hits.
+  // shift (motion_region off) the own speed needs later hits. join_traces is off: every frame,
+  // the uniform square's trailing band joins its leading edge on the second hit, the box grows
+  // back over the square and its centre, from which the own speed is measured, moves back
+  // with it (confirmed a frame later, on frame 5); this test counts hits, not boxes.
   const cv::Mat background = test::random_texture({320, 240}, 5);
   auto first_confirmed = [&](int stride, bool motion_region = true) {
     TrackerConfig c;
     c.threads = 1;
     c.cluster.motion_region = motion_region;
+    c.cluster.join_traces = false;
     Tracker tracker(c);
     for (int k = 0; k <= 5; ++k) {
       cv::Mat img = background.clone();

@@ -1,7 +1,8 @@
 // The camel case (issue 13): an object several times larger than its moving edges. A large,
 // weakly textured body walks across a panned, textured scene; the frame difference lights
-// only its outline, so its track must come from evidence that fills the body. The bar: one
-// track whose box covers >= 70 % of the object on >= 80 % of its frames.
+// only its outline, so its track must come from more than that outline. The bar: one
+// track whose box covers >= 70 % of the object on >= 80 % of its frames, with the default
+// difference evidence (its moving interior and the band it uncovers join it) and with flow.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -88,22 +89,31 @@ Coverage run(const TrackerConfig& config) {
 
 }  // namespace
 
-TEST(WholeObject, ResidualFlowGivesOneTrackCoveringALargeWeaklyTexturedBody) {
+TEST(WholeObject, OneTrackCoversALargeWeaklyTexturedBody) {
   TrackerConfig config;
-  config.evidence.kind = EvidenceKind::Flow;
   config.threads = 1;
+  // The default: the frame difference outlines the body; its moving interior (motion_region)
+  // and the band it uncovers behind it (join_traces) make the rest of one cluster.
+  ASSERT_EQ(config.evidence.kind, EvidenceKind::Difference);
+  const Coverage diff = run(config);
+  EXPECT_GE(diff.share_covered, 0.8);
+  EXPECT_EQ(diff.tracks_on_body, 1);
+  config.evidence.kind = EvidenceKind::Flow;
   const Coverage flow = run(config);
   EXPECT_GE(flow.share_covered, 0.8);
   EXPECT_EQ(flow.tracks_on_body, 1);
-  // The plain difference, for the record (it outlines the body; not asserted).
+  // Without join_traces the band behind the body is a track of its own (not asserted: the record).
   config.evidence.kind = EvidenceKind::Difference;
-  const Coverage diff = run(config);
-  RecordProperty("difference_share_covered", std::to_string(diff.share_covered));
+  config.cluster.join_traces = false;
+  const Coverage no_traces = run(config);
+  config.cluster.join_traces = true;
+  RecordProperty("without_join_traces_share_covered", std::to_string(no_traces.share_covered));
   // The compensated background model, for the record too (docs/evidence.md).
   config.evidence.kind = EvidenceKind::Background;
   const Coverage background = run(config);
   RecordProperty("background_share_covered", std::to_string(background.share_covered));
-  std::printf("camel: flow covers %.2f of frames with %d track(s); difference %.2f with %d; background %.2f with %d\n",
-              flow.share_covered, flow.tracks_on_body, diff.share_covered, diff.tracks_on_body,
-              background.share_covered, background.tracks_on_body);
+  std::printf("camel: difference covers %.2f of frames with %d track(s) (without join_traces %.2f with %d); flow %.2f "
+              "with %d; background %.2f with %d\n",
+              diff.share_covered, diff.tracks_on_body, no_traces.share_covered, no_traces.tracks_on_body,
+              flow.share_covered, flow.tracks_on_body, background.share_covered, background.tracks_on_body);
 }

@@ -356,6 +356,45 @@ TEST(Clustering, OverlappingClustersThatShiftAlikeMerge) {
   }
 }
 
+// The camel case in one frame: a body whose middle and back are uniform (no difference, no
+// texture to shift) leaves behind it only the band it uncovered, which no shift of its own
+// explains; the previous frame shows the body there, so the band joins the body's cluster
+// (join_traces), carried by its shift to the body's back. Residue beside it that the previous
+// frame does not explain so (new texture in the current frame only) stays its own cluster.
+TEST(Clustering, TheBandABodyUncoveredJoinsIt) {
+  const Body body{{100, 100, 100, 40}, {4, 0}};
+  const cv::Rect now = body.prev + body.shift;
+  MotionEvidence ev = moving_scene({body}, 83, cv::Rect(now.x + 3, now.y, 50, now.height));
+  // Residue: 24x24 px of fresh texture in the current frame only, 10 px below the body.
+  const cv::Rect residue(now.x - 6, now.y + now.height + 10, 24, 24);
+  cv::Mat cur = ev.current.clone();
+  egotrack::test::smooth_texture(residue.size(), 89, 1.5, 20, 230).copyTo(cur(residue));
+  ev.current = cur;
+  cv::Mat d;
+  cv::absdiff(ev.current, ev.warped_prev, d);
+  d.convertTo(d, CV_32F, 1.0 / 255);
+  cv::threshold(d, d, 0.04, 0, cv::THRESH_TOZERO);
+  const MotionEvidence full = make_evidence(d);
+  ev.diff = full.diff;
+  ev.integral = full.integral;
+  cv::RNG rng(97);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 200, {now.x + now.width - 3.0, now.y + 20.0}, 2.5, {4, 0}, 1.0f / 600);  // leading edge
+  add_group(ps, rng, 200, {body.prev.x + 1.5, now.y + 20.0}, 1.5, {0, 0}, 1.0f / 600);        // the band
+  add_group(ps, rng, 200, {residue.x + 12.0, residue.y + 12.0}, 3.0, {0, 0}, 1.0f / 600);     // residue
+  ClusterConfig cfg;
+  const auto joined = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(joined.size(), 2U);
+  const Cluster& on_body = joined[0].mean.y < now.y + now.height ? joined[0] : joined[1];
+  const Cluster& other = &on_body == &joined[0] ? joined[1] : joined[0];
+  EXPECT_GE(covered(on_body.box, now), 0.9);
+  EXPECT_GE(on_body.box.x, body.prev.x + 1.0) << "carried by the shift, the band does not reach behind the body";
+  EXPECT_LT(covered(other.box, now), 0.05) << "the residue stays out";
+  EXPECT_GE(covered(other.box, residue), 0.8);
+  cfg.join_traces = false;
+  EXPECT_EQ(cluster_particles(ps, ev, cfg).size(), 3U) << "without it the band is a cluster of its own";
+}
+
 TEST(Clustering, NearbySeparateBodiesDoNotMerge) {
   cv::RNG rng(59);
   ClusterConfig cfg;

@@ -33,7 +33,9 @@ namespace egotrack {
 /// also takes the pixels that shift explains at least 1 / motion_ratio times better than the
 /// scene (5x5 means, where the scene's residual exceeds motion_contrast), anywhere in the
 /// frame: the interior of a body moving as one piece, which the difference leaves dark.
-/// Clusters whose measured shifts differ by more than 1 px never merge;
+/// Clusters whose measured shifts differ by more than 1 px never merge; a cluster with no shift
+/// of its own where the previous frame shows a moving cluster's body (the band it uncovered)
+/// joins that body, carried by its shift (`join_traces`);
 /// where that support reaches the band along the frame border that the previous frame did
 /// not see (`valid` is 0 there), the box is carried on to the frame edge. Clusters whose
 /// support is the same blob are merged. Boxes larger than `max_box_area` of the frame are
@@ -67,6 +69,8 @@ class ParticleClusterer {
     cv::Rect support;  // bounding box of the grown support, empty when none
     cv::Point shift;   // own shift measured on the support (motion_region), when `moving`
     bool moving = false;
+    cv::Rect window;   // where the support could grow (grow's search window)
+    float threshold = 0;  // the support threshold it was grown with
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
   /// The cluster's own integer shift: minimises the mean |current(x) - warped_prev(x - d)| over
@@ -79,6 +83,11 @@ class ParticleClusterer {
   void label_tile(int tile, const MotionEvidence& evidence);
   /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
   [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
+  /// How well `shift` explains the support samples of `c` (I_d above its threshold) against no
+  /// shift: mean |current(x) - warped_prev(x - shift)| over mean |current(x) - warped_prev(x)|;
+  /// `backward`: the previous frame showed a body there that has moved on by `shift`, i.e.
+  /// |warped_prev(x) - current(x + shift)| instead. HUGE_VAL when it cannot be judged.
+  double ratio_under(const Accum& c, cv::Point shift, bool backward, const MotionEvidence& evidence);
   int find_root(int i);
   /// Own shifts within 1 px of each other (a and b both measured one).
   static bool shifts_alike(const Accum& a, const Accum& b);

@@ -94,6 +94,15 @@ struct ClusterConfig {
   /// boxes overlap are one body even where their supports do not touch: a weakly textured
   /// middle (a bear's flank between its moving legs) leaves a gap no flood bridges.
   bool merge_overlapping = true;
+  /// A cluster whose support the previous frame explains as a moving cluster's body moved on
+  /// (warped_prev(x) = current(x + shift): the body was there and has left) is the band that
+  /// body just uncovered: it joins that body, carried by the shift to where that part of it is
+  /// now. The test is the motion_ratio one, run backwards; a lighter cluster that measured a
+  /// shift of its own (a band or a straight edge fits some wrong shift: the aperture problem)
+  /// joins only where the body's explains it better than its own. Searched within the body's
+  /// growth window and within such a window (twice its size, at least 32 px, on each side)
+  /// around the body's support.
+  bool join_traces = true;
 };
 
 template <class Keys>
@@ -123,6 +132,9 @@ void describe(Keys& k, ClusterConfig& c) {
   k(c.merge_overlapping, "merge_overlapping",
     "Merge two clusters that shift alike (motion_region) whose grown boxes overlap, even where their supports do not "
     "touch.");
+  k(c.join_traces, "join_traces",
+    "Join a cluster without a shift of its own to the moving cluster whose body the previous frame shows there "
+    "(the band it uncovered), carried by that cluster's shift.");
 }
 
 /// Track management: association, confirmation, smoothing.
