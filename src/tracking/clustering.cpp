@@ -183,6 +183,28 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
                 cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
   const auto ratio = static_cast<float>(config_.motion_ratio);
   const auto contrast = static_cast<float>(config_.motion_contrast * (2 * kHalf + 1) * (2 * kHalf + 1));
+  if (config_.motion_significance > 0.0 && noise_margin_ < 0) {
+    // Sensor noise from the frame's median |current - warped_prev| (the background's, mostly):
+    // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r and variance
+    // (1 - 2 / pi) sigma_r^2, so a difference of two 25-pixel sums has sd sqrt(50 * 0.363) sigma_r.
+    noise_samples_.clear();
+    for (int y = 0; y < frame_.height; y += 4) {
+      const auto* c = ev.current.ptr<std::uint8_t>(y);
+      const auto* p = ev.warped_prev.ptr<std::uint8_t>(y);
+      const auto* v = ev.valid.ptr<std::uint8_t>(y);
+      for (int x = y / 4 % 4; x < frame_.width; x += 4) {
+        if (v[x] != 0) noise_samples_.push_back(static_cast<std::uint8_t>(std::abs(c[x] - p[x])));
+      }
+    }
+    double median = 0.5;  // below one quantisation step: the noise of a clean synthetic pair
+    if (!noise_samples_.empty()) {
+      auto mid = noise_samples_.begin() + static_cast<std::ptrdiff_t>(noise_samples_.size() / 2);
+      std::nth_element(noise_samples_.begin(), mid, noise_samples_.end());
+      median = std::max(0.5, static_cast<double>(*mid));
+    }
+    noise_margin_ = static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / M_PI)) * median / 0.674);
+  }
+  const float margin = config_.motion_significance > 0.0 ? noise_margin_ : HUGE_VALF;
   for (int y = r.y; y < r.y + r.height; ++y) {
     const auto* a = sum_still_.ptr<std::uint16_t>(y);
     const auto* b = sum_shift_.ptr<std::uint16_t>(y);
@@ -191,7 +213,10 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
     auto* m = moving_.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; ++x) {
       const float still_sum = a[x], shift_sum = b[x];
-      m[x] = still_sum > contrast && shift_sum < ratio * still_sum && v0[x] != 0 && v1[x] != 0 ? 255 : 0;
+      m[x] = still_sum > contrast && (shift_sum < ratio * still_sum || still_sum - shift_sum > margin) && v0[x] != 0 &&
+                     v1[x] != 0
+                 ? 255
+                 : 0;
     }
   }
 }
@@ -386,6 +411,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
       samples_.reserve(kMaxSamples);
     }
   }
+  noise_margin_ = -1;
   if (particles.empty()) return;
   std::fill(cell_weight_.begin(), cell_weight_.end(), 0.0);
   std::fill(cell_count_.begin(), cell_count_.end(), 0);

@@ -395,6 +395,52 @@ TEST(Clustering, TheBandABodyUncoveredJoinsIt) {
   EXPECT_EQ(cluster_particles(ps, ev, cfg).size(), 3U) << "without it the band is a cluster of its own";
 }
 
+// Fur at a small size: a body whose texture moves but whose frame-to-frame residual is only
+// about twice the noise. Built so that every 5x5 patch decides the same way: the body is a
+// grating of 5 px stripes (135 -+ 19) moving 5 px, so the scene's residual on it is 38 grey
+// levels everywhere; "noise" is a +-20 checkerboard on the current frame, so the residual
+// under the body's own shift is 20 everywhere and the frame's median residual (the static
+// scene's) is 20. The ratio test asks 20 < 0.5 x 38-ish: no patch passes. The significance
+// test asks a difference of 3 x 4.26 x 20 / 0.674 = 380 over 25 pixels; the patches have
+// 430-470: every one passes. The difference evidence is dark inside (its floor is above 38).
+TEST(Clustering, WeaklyTexturedBodyFillsByTheSignificanceOfItsResidual) {
+  const cv::Rect prev_body(100, 90, 110, 50);
+  const cv::Point s(5, 0);
+  const cv::Rect now = prev_body + s;
+  const cv::Mat scene = egotrack::test::smooth_texture(kSize, 101, 1.5, 30, 100);
+  cv::Mat fur(prev_body.size(), CV_8U);
+  for (int x = 0; x < fur.cols; ++x) fur.col(x).setTo((x / 5) % 2 == 0 ? 116 : 154);
+  cv::Mat prev = scene.clone(), clean = scene.clone();
+  fur.copyTo(prev(prev_body));
+  fur.copyTo(clean(now));
+  cv::Mat cur = clean.clone();
+  for (int y = 0; y < cur.rows; ++y) {
+    for (int x = 0; x < cur.cols; ++x) cur.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(cur.at<std::uint8_t>(y, x) + ((x + y) % 2 == 0 ? 20 : -20));
+  }
+  cv::Mat d;
+  cv::absdiff(clean, prev, d);
+  d.convertTo(d, CV_32F, 1.0 / 255);
+  cv::threshold(d, d, 0.2, 0, cv::THRESH_TOZERO);  // a noise floor above the grating's 38 levels
+  MotionEvidence ev = make_evidence(d);
+  ev.current = cur;
+  ev.warped_prev = prev;
+  cv::RNG rng(109);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 300, {now.x + now.width - 3.0, now.y + 25.0}, 2.5, cv::Point2f(s), 1.0f / 300);
+  ClusterConfig cfg;
+  ASSERT_EQ(cfg.motion_significance, 3.0);
+  cfg.motion_search = 0;  // stripes fit any vertical shift (the aperture problem): the particles' velocity only
+  const auto filled = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(filled.size(), 1U);
+  EXPECT_TRUE(filled[0].shift_measured);
+  EXPECT_GE(covered(filled[0].box, now), 0.9);
+  EXPECT_LE(filled[0].box.area(), 1.15 * now.area()) << "the still scene around it stays out";
+  cfg.motion_significance = 0.0;
+  const auto ratio_only = cluster_particles(ps, ev, cfg);
+  ASSERT_EQ(ratio_only.size(), 1U);
+  EXPECT_LT(covered(ratio_only[0].box, now), 0.3);
+}
+
 TEST(Clustering, NearbySeparateBodiesDoNotMerge) {
   cv::RNG rng(59);
   ClusterConfig cfg;

@@ -31,8 +31,9 @@ namespace egotrack {
 /// own shift is measured on its support (the integer shift near its particles' velocity that
 /// best maps warped_prev onto current there, and clearly better than no shift), and the support
 /// also takes the pixels that shift explains at least 1 / motion_ratio times better than the
-/// scene (5x5 means, where the scene's residual exceeds motion_contrast), anywhere in the
-/// frame: the interior of a body moving as one piece, which the difference leaves dark.
+/// scene, or better by motion_significance noise standard deviations (5x5 means, where the
+/// scene's residual exceeds motion_contrast), anywhere in the frame: the interior of a body
+/// moving as one piece, which the difference leaves dark.
 /// Clusters whose measured shifts differ by more than 1 px never merge; a cluster with no shift
 /// of its own where the previous frame shows a moving cluster's body (the band it uncovered)
 /// joins that body, carried by its shift (`join_traces`);
@@ -117,6 +118,8 @@ class ParticleClusterer {
   int tiles_x_ = 0;
   std::vector<int> tile_stamp_;    // per tile: label_stamp_ once moving_ holds it for shift_
   int label_stamp_ = 0;
+  float noise_margin_ = -1;        // motion_significance's margin on 5x5 sums this call (< 0: not yet)
+  std::vector<std::uint8_t> noise_samples_;
   int stamp_ = 0;
 };
 

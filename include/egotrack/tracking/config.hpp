@@ -90,6 +90,12 @@ struct ClusterConfig {
   /// quantisation step fits every shift; above it the ratio over 25 pixels decides (sensor
   /// noise alone gives ratios near 1, ~15 % spread).
   double motion_contrast = 1.0;
+  /// ... or the shift's 5x5 residual is below the scene's by this many standard deviations of
+  /// that difference under sensor noise alone (the noise from the frame's median residual):
+  /// on weak texture (fur at a small size) the scene's residual is a few grey levels, a clear
+  /// difference over 25 pixels though not a ratio of 2. 3: the usual three-sigma test (one
+  /// patch in 740 of noise alone passes). 0 = the ratio alone.
+  double motion_significance = 3.0;
   /// Two clusters that each measured their own shift, the same within 1 px, and whose grown
   /// boxes overlap are one body even where their supports do not touch: a weakly textured
   /// middle (a bear's flank between its moving legs) leaves a gap no flood bridges.
@@ -129,6 +135,10 @@ void describe(Keys& k, ClusterConfig& c) {
   k(c.motion_contrast, "motion_contrast",
     "... and the scene's 5x5 mean residual exceeds this many grey levels (uniform patches fit any shift).",
     in(0, 255));
+  k(c.motion_significance, "motion_significance",
+    "... or the shift's 5x5 residual is below the scene's by this many noise standard deviations (0 = the ratio "
+    "alone).",
+    in(0, 100));
   k(c.merge_overlapping, "merge_overlapping",
     "Merge two clusters that shift alike (motion_region) whose grown boxes overlap, even where their supports do not "
     "touch.");
