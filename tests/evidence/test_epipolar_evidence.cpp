@@ -427,6 +427,25 @@ EgoMotion true_motion(const Scene3dSequence& s, std::size_t k) {
 
 }  // namespace
 
+namespace {
+
+// The street scenes of docs/parallax/score.sh (320x240, 20 frames), for the report tests.
+Scene3dConfig score_street(CameraPath path, unsigned seed) {
+  Scene3dConfig c;
+  c.layout = SceneLayout::Street;
+  c.path = path;
+  c.size = {320, 240};
+  c.frames = 20;
+  c.speed = 0.1;
+  c.yaw_amplitude_deg = 8.0;
+  c.yaw_rate_deg = 1.0;
+  c.objects = 4;
+  c.seed = seed;
+  return c;
+}
+
+}  // namespace
+
 // A measurement, not a check (docs/parallax.md, "Three-frame depth test"): on the street
 // scenes of docs/parallax/score.sh (seeds 1-6, forward, turning, lateral, 320x240, 20 frames)
 // with the true camera motion and background matches (so the estimator's errors do not
@@ -438,17 +457,7 @@ TEST(EpipolarReport, DISABLED_WhatOnlyTheThreeFrameTestSees) {
               "neither / all | background px lit: two / with three\n");
   for (const CameraPath path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
     for (unsigned seed = 1; seed <= 6; ++seed) {
-      Scene3dConfig c;
-      c.layout = SceneLayout::Street;
-      c.path = path;
-      c.size = {320, 240};
-      c.frames = 20;
-      c.speed = 0.1;
-      c.yaw_amplitude_deg = 8.0;
-      c.yaw_rate_deg = 1.0;
-      c.objects = 4;
-      c.seed = seed;
-      const Scene3dSequence s = generate_scene3d(c);
+      const Scene3dSequence s = generate_scene3d(score_street(path, seed));
       EpipolarEvidenceConfig ec;
       EpipolarEvidence two(ec);
       ec.three_frame = true;
@@ -555,17 +564,7 @@ TEST(EpipolarReport, DISABLED_HomographyResidualOnPlanarAndStreetFootage) {
   }
   for (const CameraPath path : {CameraPath::Forward, CameraPath::Turning, CameraPath::Lateral}) {
     for (unsigned seed = 1; seed <= 6; ++seed) {
-      Scene3dConfig c;
-      c.layout = SceneLayout::Street;
-      c.path = path;
-      c.size = {320, 240};
-      c.frames = 20;
-      c.speed = 0.1;
-      c.yaw_amplitude_deg = 8.0;
-      c.yaw_rate_deg = 1.0;
-      c.objects = 4;
-      c.seed = seed;
-      const Scene3dSequence s = generate_scene3d(c);
+      const Scene3dSequence s = generate_scene3d(score_street(path, seed));
       report("street " + std::string(to_string(path)) + " " + std::to_string(seed), s.frames, s.K);
     }
   }
