@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -213,7 +214,7 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
       std::nth_element(noise_samples_.begin(), mid, noise_samples_.end());
       median = std::max(0.5, static_cast<double>(*mid));
     }
-    noise_margin_ = static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / M_PI)) * median / 0.674);
+    noise_margin_ = static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / std::numbers::pi)) * median / 0.674);
   }
   const float margin = config_.motion_significance > 0.0 ? noise_margin_ : HUGE_VALF;
   for (int y = r.y; y < r.y + r.height; ++y) {
