@@ -32,6 +32,13 @@ cv::Rect pixels_of(const cv::Rect2d& box, cv::Size frame) {
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
+// `r` enlarged by twice its size (at least kMinReach) on each side: where a support seeded in
+// it may grow (not clipped to the frame).
+cv::Rect growth_window(const cv::Rect& r) {
+  const int mx = std::max(2 * r.width, kMinReach), my = std::max(2 * r.height, kMinReach);
+  return {r.x - mx, r.y - my, r.width + 2 * mx, r.height + 2 * my};
+}
+
 cv::Rect2d box_of(const cv::Rect& pixels) {
   return {pixels.x - 0.5, pixels.y - 0.5, static_cast<double>(pixels.width), static_cast<double>(pixels.height)};
 }
@@ -68,25 +75,29 @@ int ParticleClusterer::find_root(int i) {
   return i;
 }
 
-bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const MotionEvidence& ev, cv::Point2d guess,
-                                      cv::Point& shift) {
+bool ParticleClusterer::sample_support(const cv::Rect& box, float thr, const cv::Mat& diff) {
   // Every k-th support pixel (row order), so that at most kMaxSamples are kept.
   long support = 0;
-  for (int y = core.y; y < core.y + core.height; ++y) {
-    const float* d = ev.diff.ptr<float>(y);
-    for (int x = core.x; x < core.x + core.width; ++x) support += d[x] > thr ? 1 : 0;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const float* d = diff.ptr<float>(y);
+    for (int x = box.x; x < box.x + box.width; ++x) support += d[x] > thr ? 1 : 0;
   }
   samples_.clear();
-  if (support >= static_cast<long>(kMinSamples)) {
-    const long every = (support + kMaxSamples - 1) / static_cast<long>(kMaxSamples);
-    long seen = 0;
-    for (int y = core.y; y < core.y + core.height; ++y) {
-      const float* d = ev.diff.ptr<float>(y);
-      for (int x = core.x; x < core.x + core.width; ++x) {
-        if (d[x] > thr && seen++ % every == 0) samples_.emplace_back(x, y);
-      }
+  if (support < static_cast<long>(kMinSamples)) return false;
+  const long every = (support + kMaxSamples - 1) / static_cast<long>(kMaxSamples);
+  long seen = 0;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const float* d = diff.ptr<float>(y);
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      if (d[x] > thr && seen++ % every == 0) samples_.emplace_back(x, y);
     }
-  } else {
+  }
+  return true;
+}
+
+bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const MotionEvidence& ev, cv::Point2d guess,
+                                      cv::Point& shift) {
+  if (!sample_support(core, thr, ev.diff)) {
     // Particles on a body's interior, where the difference is dark: judge the core as a whole
     // (a grid of at most kMaxSamples pixels).
     const int step = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(core.area()) / kMaxSamples))));
@@ -139,38 +150,49 @@ bool ParticleClusterer::measure_shift(const cv::Rect& core, float thr, const Mot
 }
 
 double ParticleClusterer::ratio_under(const Accum& c, cv::Point shift, bool backward, const MotionEvidence& ev) {
-  const cv::Rect& box = c.support;
-  long support = 0;
-  for (int y = box.y; y < box.y + box.height; ++y) {
-    const float* d = ev.diff.ptr<float>(y);
-    for (int x = box.x; x < box.x + box.width; ++x) support += d[x] > c.threshold ? 1 : 0;
-  }
-  if (support < static_cast<long>(kMinSamples)) return HUGE_VAL;
-  const long every = (support + kMaxSamples - 1) / static_cast<long>(kMaxSamples);
-  long seen = 0, moved = 0, still = 0;
-  int used = 0, candidates = 0;
-  for (int y = box.y; y < box.y + box.height; ++y) {
-    const float* d = ev.diff.ptr<float>(y);
-    for (int x = box.x; x < box.x + box.width; ++x) {
-      if (!(d[x] > c.threshold) || seen++ % every != 0) continue;
-      ++candidates;
-      // Forward: the pixel came from x - shift; backward: the body's pixel that was at x is now
-      // at x + shift.
-      const int sx = backward ? x + shift.x : x - shift.x, sy = backward ? y + shift.y : y - shift.y;
-      if (sx < 0 || sy < 0 || sx >= frame_.width || sy >= frame_.height || ev.valid.at<std::uint8_t>(y, x) == 0 ||
-          (!backward && ev.valid.at<std::uint8_t>(sy, sx) == 0)) {
-        continue;
-      }
-      const int prev = ev.warped_prev.at<std::uint8_t>(y, x), cur = ev.current.at<std::uint8_t>(y, x);
-      moved += backward ? std::abs(prev - static_cast<int>(ev.current.at<std::uint8_t>(sy, sx)))
-                        : std::abs(cur - static_cast<int>(ev.warped_prev.at<std::uint8_t>(sy, sx)));
-      still += std::abs(prev - cur);
-      ++used;
+  if (!sample_support(c.support, c.threshold, ev.diff)) return HUGE_VAL;
+  long moved = 0, still = 0;
+  int used = 0;
+  for (const cv::Point& p : samples_) {
+    // Forward: the pixel came from p - shift; backward: the body's pixel that was at p is now
+    // at p + shift.
+    const cv::Point q = backward ? p + shift : p - shift;
+    if (q.x < 0 || q.y < 0 || q.x >= frame_.width || q.y >= frame_.height || ev.valid.at<std::uint8_t>(p) == 0 ||
+        (!backward && ev.valid.at<std::uint8_t>(q) == 0)) {
+      continue;
     }
+    const int prev = ev.warped_prev.at<std::uint8_t>(p), cur = ev.current.at<std::uint8_t>(p);
+    moved += backward ? std::abs(prev - static_cast<int>(ev.current.at<std::uint8_t>(q)))
+                      : std::abs(cur - static_cast<int>(ev.warped_prev.at<std::uint8_t>(q)));
+    still += std::abs(prev - cur);
+    ++used;
   }
   // As measure_shift: most samples must be judged, and no residue means nothing to explain.
-  if (2 * used < candidates || still == 0) return HUGE_VAL;
+  if (2 * used < static_cast<int>(samples_.size()) || still == 0) return HUGE_VAL;
   return static_cast<double>(moved) / static_cast<double>(still);
+}
+
+float ParticleClusterer::noise_margin(const MotionEvidence& ev) {
+  // Sensor noise from the frame's median |current - warped_prev| (the background's, mostly):
+  // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r and variance
+  // (1 - 2 / pi) sigma_r^2, so a difference of two 25-pixel sums has sd sqrt(50 * 0.363) sigma_r.
+  noise_samples_.clear();
+  for (int y = 0; y < frame_.height; y += 4) {
+    const auto* c = ev.current.ptr<std::uint8_t>(y);
+    const auto* p = ev.warped_prev.ptr<std::uint8_t>(y);
+    const auto* v = ev.valid.ptr<std::uint8_t>(y);
+    for (int x = y / 4 % 4; x < frame_.width; x += 4) {
+      if (v[x] != 0) noise_samples_.push_back(static_cast<std::uint8_t>(std::abs(c[x] - p[x])));
+    }
+  }
+  double median = 0.5;  // below one quantisation step: the noise of a clean synthetic pair
+  if (!noise_samples_.empty()) {
+    auto mid = noise_samples_.begin() + static_cast<std::ptrdiff_t>(noise_samples_.size() / 2);
+    std::nth_element(noise_samples_.begin(), mid, noise_samples_.end());
+    median = std::max(0.5, static_cast<double>(*mid));
+  }
+  return static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / std::numbers::pi)) * median /
+                            0.674);
 }
 
 void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
@@ -195,27 +217,7 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
                 cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
   const auto ratio = static_cast<float>(config_.motion_ratio);
   const auto contrast = static_cast<float>(config_.motion_contrast * (2 * kHalf + 1) * (2 * kHalf + 1));
-  if (config_.motion_significance > 0.0 && noise_margin_ < 0) {
-    // Sensor noise from the frame's median |current - warped_prev| (the background's, mostly):
-    // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r and variance
-    // (1 - 2 / pi) sigma_r^2, so a difference of two 25-pixel sums has sd sqrt(50 * 0.363) sigma_r.
-    noise_samples_.clear();
-    for (int y = 0; y < frame_.height; y += 4) {
-      const auto* c = ev.current.ptr<std::uint8_t>(y);
-      const auto* p = ev.warped_prev.ptr<std::uint8_t>(y);
-      const auto* v = ev.valid.ptr<std::uint8_t>(y);
-      for (int x = y / 4 % 4; x < frame_.width; x += 4) {
-        if (v[x] != 0) noise_samples_.push_back(static_cast<std::uint8_t>(std::abs(c[x] - p[x])));
-      }
-    }
-    double median = 0.5;  // below one quantisation step: the noise of a clean synthetic pair
-    if (!noise_samples_.empty()) {
-      auto mid = noise_samples_.begin() + static_cast<std::ptrdiff_t>(noise_samples_.size() / 2);
-      std::nth_element(noise_samples_.begin(), mid, noise_samples_.end());
-      median = std::max(0.5, static_cast<double>(*mid));
-    }
-    noise_margin_ = static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / std::numbers::pi)) * median / 0.674);
-  }
+  if (config_.motion_significance > 0.0 && noise_margin_ < 0) noise_margin_ = noise_margin(ev);
   const float margin = config_.motion_significance > 0.0 ? noise_margin_ : HUGE_VALF;
   for (int y = r.y; y < r.y + r.height; ++y) {
     const auto* a = sum_still_.ptr<std::uint16_t>(y);
@@ -225,10 +227,8 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
     auto* m = moving_.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; ++x) {
       const float still_sum = a[x], shift_sum = b[x];
-      m[x] = still_sum > contrast && (shift_sum < ratio * still_sum || still_sum - shift_sum > margin) && v0[x] != 0 &&
-                     v1[x] != 0
-                 ? 255
-                 : 0;
+      const bool explained = shift_sum < ratio * still_sum || still_sum - shift_sum > margin;
+      m[x] = still_sum > contrast && explained && v0[x] != 0 && v1[x] != 0 ? 255 : 0;
     }
   }
 }
@@ -247,8 +247,7 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   // Search window: the core enlarged by twice its size (at least 32 px) on each side, so the
   // support can reach an object bigger than the particle cloud, but a large residue region
   // cannot pull the box across the frame.
-  const int mx = std::max(2 * core.width, kMinReach), my = std::max(2 * core.height, kMinReach);
-  const cv::Rect window = cv::Rect(core.x - mx, core.y - my, core.width + 2 * mx, core.height + 2 * my) & frame;
+  const cv::Rect window = growth_window(core) & frame;
   // Support threshold relative to the object's own contrast, capped by support_threshold: a
   // faint object (weak texture) keeps its extent, a strong one keeps residue out.
   const double core_mean = ev.integral.empty() ? config_.support_threshold
@@ -557,9 +556,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
         }
         // Within reach: its growth window, or such a window around its support (the band lies
         // behind the body, beyond a dark interior that neither particles nor support cover).
-        const cv::Rect& sup = body.support;
-        const int mx = std::max(2 * sup.width, kMinReach), my = std::max(2 * sup.height, kMinReach);
-        const cv::Rect near = body.window | cv::Rect(sup.x - mx, sup.y - my, sup.width + 2 * mx, sup.height + 2 * my);
+        const cv::Rect near = body.window | growth_window(body.support);
         if (((trace.support + body.shift) & near).area() == 0) continue;
         const double r = ratio_under(trace, body.shift, true, ev);
         if (r < best_ratio) best_ratio = r, best = b;

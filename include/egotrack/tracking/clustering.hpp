@@ -82,6 +82,11 @@ class ParticleClusterer {
     float threshold = 0;  // the support threshold it was grown with
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
+  /// samples_ = every k-th pixel of `box` with diff above `threshold` (row order, at most
+  /// kMaxSamples); false (samples_ empty) when fewer than kMinSamples pixels are above it.
+  bool sample_support(const cv::Rect& box, float threshold, const cv::Mat& diff);
+  /// motion_significance's margin on 5x5 residual sums, from the frame's median residual.
+  float noise_margin(const MotionEvidence& evidence);
   /// The cluster's own integer shift: minimises the mean |current(x) - warped_prev(x - d)| over
   /// its support pixels in `core` within motion_search of `guess`; false when none explains
   /// the support at least 1 / motion_ratio times better than no shift.
