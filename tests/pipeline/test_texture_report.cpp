@@ -5,6 +5,10 @@
 // middle 60 % of its box's width, the upper-middle 45 % of its height: fur, not legs or
 // ground) the 5x5 mean residual of the compensated pair and the share of pixels that some
 // shift within 4 px explains at least twice as well as no shift (the clusters' motion test).
+// A second report bounds what a finer shift or a larger patch could label there: per patch
+// size and shift step (integers, or half pixels, bilinear), the share the ratio test and the
+// 3-sigma significance test (noise from the frame's median residual) pass with the best shift
+// per pixel, on the body and on a strip of ground under the bear (what they would wrongly label).
 //   build/bin/test_texture_report --gtest_also_run_disabled_tests
 #include <gtest/gtest.h>
 
@@ -40,32 +44,45 @@ std::map<int, cv::Rect2d> read_boxes(const std::filesystem::path& gt) {
 
 }  // namespace
 
+// `ev` of a tracker run over frames target-1 and target of bear02 at `size`; the body box.
+struct BearPair {
+  std::unique_ptr<Tracker> tracker;
+  const MotionEvidence* ev = nullptr;
+  cv::Rect body;
+};
+
+BearPair bear_pair(const std::filesystem::path& dir, const std::map<int, cv::Rect2d>& boxes, int target, cv::Size size) {
+  TrackerConfig config;
+  config.threads = 1;
+  BearPair out;
+  out.tracker = std::make_unique<Tracker>(config);
+  for (int i = target - 1; i <= target; ++i) {
+    const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
+    if (img.empty()) return out;
+    Frame f;
+    f.index = i;
+    cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
+    cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+    out.ev = out.tracker->process(f).evidence;
+  }
+  const double k = size.width / 640.0;
+  const cv::Rect2d b = boxes.at(target);
+  out.body = cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * k), static_cast<int>((b.y + 0.15 * b.height) * k)),
+                      cv::Size(static_cast<int>(0.6 * b.width * k), static_cast<int>(0.45 * b.height * k))) &
+             cv::Rect(cv::Point(), size);
+  return out;
+}
+
 TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
   const auto dir = test::shared_data_dir() / "fbms-bear02";
   if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << "needs ../shared/data/fbms-bear02";
   const auto boxes = read_boxes(dir / "gt.txt");
   for (const int target : {140, 160, 180}) {
     for (const cv::Size size : {cv::Size(640, 360), cv::Size(320, 180)}) {
-      TrackerConfig config;
-      config.threads = 1;
-      Tracker tracker(config);
-      const MotionEvidence* ev = nullptr;
-      for (int i = target - 1; i <= target; ++i) {
-        const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
-        ASSERT_FALSE(img.empty());
-        Frame f;
-        f.index = i;
-        cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
-        cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
-        ev = tracker.process(f).evidence;
-      }
-      ASSERT_NE(ev, nullptr);
-      const double k = size.width / 640.0;
-      const cv::Rect2d b = boxes.at(target);
-      const cv::Rect body = cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * k),
-                                               static_cast<int>((b.y + 0.15 * b.height) * k)),
-                                     cv::Size(static_cast<int>(0.6 * b.width * k), static_cast<int>(0.45 * b.height * k))) &
-                            cv::Rect(cv::Point(), size);
+      const BearPair pair = bear_pair(dir, boxes, target, size);
+      ASSERT_NE(pair.ev, nullptr);
+      const MotionEvidence* ev = pair.ev;
+      const cv::Rect body = pair.body;
       cv::Mat still, still5;
       cv::absdiff(ev->current, ev->warped_prev, still);
       cv::boxFilter(still, still5, CV_32F, {5, 5});
@@ -92,6 +109,70 @@ TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
       const double n = body.area();
       std::printf("frame %d at %dx%d: body %d px, mean 5x5 residual %.2f grey levels, moving by the motion test %.2f\n",
                   target, size.width, size.height, body.area(), sum / n, explained / n);
+    }
+  }
+}
+
+TEST(EvidenceReport, DISABLED_BearBodyByPatchSizeAndShiftStep) {
+  const auto dir = test::shared_data_dir() / "fbms-bear02";
+  if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << "needs ../shared/data/fbms-bear02";
+  const auto boxes = read_boxes(dir / "gt.txt");
+  for (const int target : {140, 160, 180}) {
+    for (const cv::Size size : {cv::Size(640, 360), cv::Size(320, 180)}) {
+      const BearPair pair = bear_pair(dir, boxes, target, size);
+      ASSERT_NE(pair.ev, nullptr);
+      const MotionEvidence& ev = *pair.ev;
+      cv::Mat still;
+      cv::absdiff(ev.current, ev.warped_prev, still);
+      std::vector<std::uint8_t> residuals;
+      for (int y = 0; y < size.height; y += 2) {
+        for (int x = 0; x < size.width; x += 2) {
+          if (ev.valid.at<std::uint8_t>(y, x) != 0) residuals.push_back(still.at<std::uint8_t>(y, x));
+        }
+      }
+      ASSERT_FALSE(residuals.empty());
+      auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
+      std::nth_element(residuals.begin(), mid, residuals.end());
+      const double median = std::max(0.5, static_cast<double>(*mid));
+      const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
+      for (const double step : {1.0, 0.5}) {
+        for (const int patch : {5, 9, 13}) {
+          cv::Mat still_sum;
+          cv::boxFilter(still, still_sum, CV_32F, {patch, patch}, {-1, -1}, false);
+          cv::Mat best(size, CV_32F, cv::Scalar(1e9));
+          for (double dy = -4; dy <= 4; dy += step) {
+            for (double dx = -4; dx <= 4; dx += step) {
+              cv::Mat shifted, d, d_sum;
+              cv::warpAffine(ev.warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_LINEAR,
+                             cv::BORDER_REPLICATE);
+              cv::absdiff(ev.current, shifted, d);
+              cv::boxFilter(d, d_sum, CV_32F, {patch, patch}, {-1, -1}, false);
+              best = cv::min(best, d_sum);
+            }
+          }
+          // The clusters' margin: 3 sd of a difference of two patch sums under noise alone.
+          const double n = patch * patch;
+          const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
+          auto shares = [&](const cv::Rect& r) {
+            int ratio = 0, significant = 0;
+            for (int y = r.y; y < r.y + r.height; ++y) {
+              for (int x = r.x; x < r.x + r.width; ++x) {
+                const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
+                if (s0 <= n) continue;  // the contrast floor, 1 grey level
+                ratio += s1 < 0.5f * s0 ? 1 : 0;
+                significant += s0 - s1 > margin ? 1 : 0;
+              }
+            }
+            return std::pair<double, double>(ratio / static_cast<double>(r.area()),
+                                             significant / static_cast<double>(r.area()));
+          };
+          const auto body = shares(pair.body), floor = shares(ground);
+          std::printf("frame %d at %dx%d (median residual %.0f), shift step %.1f, %dx%d patches: body ratio %.2f "
+                      "significance %.2f | ground ratio %.2f significance %.2f\n",
+                      target, size.width, size.height, median, step, patch, patch, body.first, body.second, floor.first,
+                      floor.second);
+        }
+      }
     }
   }
 }
