@@ -73,8 +73,8 @@ struct Tracker::Impl {
   std::optional<StereoPipeline> stereo;
   std::unique_ptr<EvidenceModel> evidence_model;
   std::optional<DefaultParticleFilter> filter;
-  ParticleClusterer clusterer;
-  TrackManager track_manager;
+  std::optional<ParticleClusterer> clusterer;  // built with the filter, from `effective` and `step`
+  std::optional<TrackManager> track_manager;
   Frame prev;
   TrackerResult result;
   std::vector<cv::Rect2d> excluded;  // regions of prev the estimator leaves out
@@ -87,9 +87,7 @@ struct Tracker::Impl {
       : config((validate(c), c)),
         effective(config),
         sensors(s),
-        evidence_model(make_evidence_model(config.evidence, config.compensation)),
-        clusterer(config.cluster),
-        track_manager(config.tracks) {
+        evidence_model(make_evidence_model(config.evidence, config.compensation)) {
     if (config.ghost_suppression && config.evidence.kind == EvidenceKind::Difference) {
       ghosts.emplace(config.evidence, config.compensation);
     }
@@ -227,12 +225,10 @@ struct Tracker::Impl {
         // prediction of a box `step` frames ahead is worth that much less.
         tc.box_smoothing = std::pow(tc.box_smoothing, step);
       }
-      if (step > 1.0 || effective.pixel_scale_width > 0) {
-        track_manager = TrackManager(tc);
-        // The own shift is searched around the particles' velocity, which fresh particles do
-        // not know: at a step the search covers the motion over it (motion_search x step).
-        clusterer = ParticleClusterer(effective.cluster, static_cast<int>(step));
-      }
+      track_manager.emplace(tc);
+      // The own shift is searched around the particles' velocity, which fresh particles do
+      // not know: at a step the search covers the motion over it (motion_search x step).
+      clusterer.emplace(effective.cluster, static_cast<int>(step));
       filter.emplace(make_default_filter(fc));
     }
     // Fresh particles on an object whose own shift the last frame measured start with it: carry
@@ -256,8 +252,8 @@ struct Tracker::Impl {
     r.times.filter = ms_since(t0);
 
     t0 = Clock::now();
-    clusterer.set_camera_motion(r.ego.ok ? std::optional<Warp>(r.ego.warp) : std::nullopt);
-    clusterer.cluster(r.particles, evidence, r.clusters);
+    clusterer->set_camera_motion(r.ego.ok ? std::optional<Warp>(r.ego.warp) : std::nullopt);
+    clusterer->cluster(r.particles, evidence, r.clusters);
     hints.clear();
     for (const Cluster& c : r.clusters) {
       if (c.shift_measured && step > 1.0) hints.push_back({cv::Rect2f(c.box), cv::Point2f(c.shift)});
@@ -265,9 +261,9 @@ struct Tracker::Impl {
     r.times.clusters = ms_since(t0);
 
     t0 = Clock::now();
-    r.tracks = track_manager.update(r.clusters, r.ego, frame.index, frame.size(),
+    r.tracks = track_manager->update(r.clusters, r.ego, frame.index, frame.size(),
                                     prev.empty() ? 0 : std::max(1, frame.index - prev.index));
-    r.backfill.assign(track_manager.backfilled().begin(), track_manager.backfilled().end());
+    r.backfill.assign(track_manager->backfilled().begin(), track_manager->backfilled().end());
     r.times.tracks = ms_since(t0);
   }
 };
