@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egotrack/core/error.hpp"
@@ -139,8 +141,250 @@ struct EpipolarEvidence::Impl {
     int frame = -1;
   } last;
   std::vector<float> ratios;  // the background's depth ratios (scale between the pairs)
+  // The longer baseline: the last baseline_frames + 1 frames, newest first, each with the
+  // consecutive pair that ended at it: its dense flow back to the frame before and that flow's
+  // reliable mask (copied into buffers that the ring's rotation moves, never reallocates), and
+  // what the estimator measured of it.
+  struct Slot {
+    cv::Mat flow, reliable;
+    int index = -1;
+    double shift = -1.0;  // the pair's median background displacement, pixels; < 0: unknown
+    bool usable = false;  // the pair had a calibrated, translating geometry
+    bool metric = false;
+    cv::Matx33d R = cv::Matx33d::eye();
+    cv::Vec3d t{0, 0, 0};
+  };
+  std::vector<Slot> ring;
+  int ring_count = 0;
+  // The flow from t back to t-k, chained through the consecutive flows, where every step was
+  // reliable; valid where it lands inside t-k.
+  struct Chain {
+    cv::Mat flow, reliable, valid;
+  } chain;
+  // The geometry of (t-k, t), fitted to the chained flow (pair_motion).
+  struct Pair {
+    EpipolarGeometry geometry;
+    std::vector<cv::Point2f> points_prev;
+    std::vector<std::uint8_t> foreground;
+    std::vector<double> residuals;
+    cv::Mat inliers;
+  } pair;
 
-  explicit Impl(const EpipolarEvidenceConfig& c) : config((validate(c), c)), flow(config.flow) {}
+  explicit Impl(const EpipolarEvidenceConfig& c)
+      : config((validate(c), c)), flow(config.flow),
+        ring(config.baseline_frames > 1 ? static_cast<std::size_t>(config.baseline_frames) + 1 : 0) {}
+
+  /// Dense flow cur -> from and back; ev.valid (the match inside `from`, margin) and
+  /// `reliable` (forward-backward consistent too).
+  void match(const cv::Mat& cur, const cv::Mat& from) {
+    flow.compute(cur, from, true);
+    const cv::Mat& flow_back = flow.forward();
+    const cv::Mat& flow_fwd = flow.backward();
+    const cv::Size size = cur.size();
+    evidence.valid.create(size, CV_8U);
+    reliable.create(size, CV_8U);
+    const int m = config.margin;
+    const float lo_x = static_cast<float>(m), lo_y = static_cast<float>(m);
+    const float hi_x = static_cast<float>(size.width - 1 - m), hi_y = static_cast<float>(size.height - 1 - m);
+    const float fb2 = static_cast<float>(config.fb_tolerance * config.fb_tolerance);
+    for (int y = 0; y < size.height; ++y) {
+      const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
+      uchar* v = evidence.valid.ptr<uchar>(y);
+      uchar* r = reliable.ptr<uchar>(y);
+      const bool row_in = y >= m && y <= size.height - 1 - m;
+      for (int x = 0; x < size.width; ++x) {
+        const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
+        v[x] = r[x] = 0;
+        if (!row_in || x < m || x > size.width - 1 - m || !(px >= lo_x && px <= hi_x && py >= lo_y && py <= hi_y)) continue;
+        v[x] = 255;
+        // from's pixel (nearest) must flow back to about here.
+        const cv::Vec2f ff = flow_fwd.at<cv::Vec2f>(cvRound(py), cvRound(px));
+        const float ex = px + ff[0] - static_cast<float>(x), ey = py + ff[1] - static_cast<float>(y);
+        r[x] = ex * ex + ey * ey <= fb2 ? 255 : 0;
+      }
+    }
+  }
+
+  /// Keeps cur (and prev, when the ring does not end at it) in the ring with the pair's
+  /// background displacement and motion (its flow: keep_flow). Nothing without the longer
+  /// baseline.
+  void remember(const Frame& prev, const Frame& cur, const EgoMotion& ego) {
+    if (ring.empty()) return;
+    auto push = [&](const Frame& f) {
+      std::rotate(ring.begin(), ring.end() - 1, ring.end());
+      Slot& s = ring.front();
+      s.index = f.index;
+      s.shift = -1.0;
+      s.usable = s.metric = false;
+      ring_count = std::min(ring_count + 1, static_cast<int>(ring.size()));
+    };
+    if (ring_count == 0 || ring.front().index != prev.index || ring.front().flow.size() != prev.size()) {
+      ring_count = 0;
+      push(prev);
+    }
+    push(cur);
+    Slot& s = ring.front();
+    const EpipolarGeometry& g = ego.epipolar;
+    const std::size_t n = std::min({ego.points_prev.size(), g.points_cur.size(), ego.foreground.size()});
+    pair.residuals.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (ego.foreground[i]) continue;
+      const cv::Point2f d = g.points_cur[i] - ego.points_prev[i];
+      pair.residuals.push_back(std::sqrt(static_cast<double>(d.x) * d.x + static_cast<double>(d.y) * d.y));
+    }
+    if (ego.ok && !pair.residuals.empty()) {
+      const auto mid = pair.residuals.begin() + static_cast<std::ptrdiff_t>(pair.residuals.size() / 2);
+      std::nth_element(pair.residuals.begin(), mid, pair.residuals.end());
+      s.shift = *mid;
+    }
+    s.usable = ego.ok && g.ok && g.calibrated && !g.pure_rotation;
+    s.metric = s.usable && g.metric;
+    s.R = g.R_cur_prev, s.t = g.t_cur_prev;
+  }
+
+  /// The consecutive pair's flow and reliable mask (match), kept in cur's slot.
+  void keep_flow() {
+    if (ring.empty()) return;
+    flow.forward().copyTo(ring.front().flow);
+    reliable.copyTo(ring.front().reliable);
+  }
+
+  /// chain: the flow from t back to t-k, x + f_0(x) + f_1(x_1) + ..., each step read from the
+  /// consecutive flow at the nearest pixel (bilinear reading would mix a walker's flow with
+  /// the background's at its edges); reliable where every step was, valid where the chain
+  /// stays inside the frames (margin). Chaining follows a small object step by step, where DIS
+  /// over the k-frame pair itself lets the background's coarse-level flow swallow its motion
+  /// (docs/parallax.md, "Longer temporal baseline").
+  void chain_flows(int k, cv::Size size) {
+    chain.flow.create(size, CV_32FC2);
+    chain.reliable.create(size, CV_8U);
+    chain.valid.create(size, CV_8U);
+    const int m = config.margin;
+    const float lo = static_cast<float>(m), hi_x = static_cast<float>(size.width - 1 - m),
+                hi_y = static_cast<float>(size.height - 1 - m);
+    for (int y = 0; y < size.height; ++y) {
+      cv::Vec2f* out = chain.flow.ptr<cv::Vec2f>(y);
+      uchar* r = chain.reliable.ptr<uchar>(y);
+      uchar* v = chain.valid.ptr<uchar>(y);
+      for (int x = 0; x < size.width; ++x) {
+        float px = static_cast<float>(x), py = static_cast<float>(y);
+        bool ok = true, inside = true;
+        for (int j = 0; j < k && inside; ++j) {
+          const Slot& s = ring[static_cast<std::size_t>(j)];
+          const int ix = cvRound(px), iy = cvRound(py);
+          if (ix < 0 || iy < 0 || ix >= size.width || iy >= size.height) {
+            inside = false;
+            break;
+          }
+          ok = ok && s.reliable.at<uchar>(iy, ix) != 0;
+          const cv::Vec2f f = s.flow.at<cv::Vec2f>(iy, ix);
+          px += f[0], py += f[1];
+        }
+        inside = inside && y >= m && y <= size.height - 1 - m && x >= m && x <= size.width - 1 - m &&
+                 px >= lo && px <= hi_x && py >= lo && py <= hi_y;
+        out[x] = cv::Vec2f(px - static_cast<float>(x), py - static_cast<float>(y));
+        v[x] = inside ? 255 : 0;
+        r[x] = inside && ok ? 255 : 0;
+      }
+    }
+  }
+
+  /// k: the most frames back, up to baseline_frames, over which the background's displacement
+  /// (the pairs' median displacements, summed) stays within baseline_max_shift and every pair
+  /// had an ego-motion; 1 unless this pair has a calibrated, translating geometry.
+  [[nodiscard]] int baseline() const {
+    if (ring.empty() || !ring.front().usable) return 1;
+    int k = 1;
+    double total = 0.0;
+    for (int j = 1; j <= config.baseline_frames && j < ring_count; ++j) {
+      const Slot& s = ring[static_cast<std::size_t>(j - 1)];  // the pair (t-j, t-j+1)
+      if (s.shift < 0.0) break;
+      total += s.shift;
+      if (total > config.baseline_max_shift) break;
+      k = j;
+    }
+    return k;
+  }
+
+  /// The geometry of (t-k, t) from the chained flow (reliable pixels on a grid): the essential
+  /// matrix by RANSAC (at the chain's noise, sqrt(k) x flow_noise) and the pose it implies.
+  /// Without an IMU the pairs' translations have unit length each and unknown relative scale,
+  /// so they do not compose; the pair's own correspondences give its geometry directly. With an IMU on
+  /// every pair, t takes the length of the composed metric translation. False (use k = 1)
+  /// with too few correspondences or inliers, or where the rotation alone explains the pair.
+  bool pair_motion(const EgoMotion& ego, int k) {
+    const EpipolarGeometry& g1 = ego.epipolar;
+    EpipolarGeometry& g = pair.geometry;
+    const cv::Mat& f = chain.flow;
+    const cv::Size size = f.size();
+    // About 1200 samples whatever the frame size: plenty for RANSAC, cheap to score.
+    const int step = std::max(4, static_cast<int>(std::sqrt(size.area() / 1200.0)));
+    g.points_cur.clear();
+    pair.points_prev.clear();
+    for (int y = step / 2; y < size.height; y += step) {
+      const cv::Vec2f* fb = f.ptr<cv::Vec2f>(y);
+      const uchar* r = chain.reliable.ptr<uchar>(y);
+      for (int x = step / 2; x < size.width; x += step) {
+        if (!r[x]) continue;
+        g.points_cur.emplace_back(static_cast<float>(x), static_cast<float>(y));
+        pair.points_prev.emplace_back(static_cast<float>(x) + fb[x][0], static_cast<float>(y) + fb[x][1]);
+      }
+    }
+    constexpr int kMinInliers = 30;
+    if (static_cast<int>(g.points_cur.size()) < kMinInliers) return false;
+    const cv::Mat K(g1.K);
+    const cv::Mat E =
+        cv::findEssentialMat(pair.points_prev, g.points_cur, K, cv::RANSAC, 0.999,
+                             config.flow_noise * std::sqrt(static_cast<double>(k)), pair.inliers);
+    if (E.rows != 3 || E.cols != 3) return false;  // none, or several solutions stacked
+    cv::Mat R, t;
+    // The far street is hundreds of camera steps away: recoverPose's default 50 units would
+    // count it as behind the camera.
+    constexpr double kFar = 1e6;
+    const int good = cv::recoverPose(E, pair.points_prev, g.points_cur, K, R, t, kFar, pair.inliers);
+    if (good < kMinInliers) return false;
+    R.convertTo(cv::Mat(3, 3, CV_64F, g.R_cur_prev.val), CV_64F);
+    t.convertTo(cv::Mat(3, 1, CV_64F, g.t_cur_prev.val), CV_64F);
+    // recoverPose leaves its cheirality inliers in the mask: the rest is foreground.
+    const uchar* in = pair.inliers.ptr<uchar>();
+    pair.foreground.assign(g.points_cur.size(), 0);
+    pair.residuals.clear();
+    const cv::Matx33d H_inf = g1.K * g.R_cur_prev * g1.K.inv();
+    for (std::size_t i = 0; i < g.points_cur.size(); ++i) {
+      pair.foreground[i] = in[i] ? 0 : 1;
+      if (!in[i]) continue;
+      const cv::Vec3d q = H_inf * cv::Vec3d(pair.points_prev[i].x, pair.points_prev[i].y, 1.0);
+      if (q[2] <= 1e-12) continue;
+      const double ex = q[0] / q[2] - g.points_cur[i].x, ey = q[1] / q[2] - g.points_cur[i].y;
+      pair.residuals.push_back(std::sqrt(ex * ex + ey * ey));
+    }
+    // As the estimator decides it (epipolar.cpp, kRotationResidual): the rotation-only
+    // homography explaining the background within 0.3 px leaves no translation to measure.
+    constexpr double kRotationResidual = 0.3;
+    if (pair.residuals.empty()) return false;
+    const auto mid = pair.residuals.begin() + static_cast<std::ptrdiff_t>(pair.residuals.size() / 2);
+    std::nth_element(pair.residuals.begin(), mid, pair.residuals.end());
+    if (*mid < kRotationResidual) return false;
+    bool metric = true;
+    cv::Vec3d t_metric(0, 0, 0);  // X_t = R X_{t-k} + t composed over the pairs, oldest first
+    for (int j = k; j >= 1; --j) {
+      const Slot& s = ring[static_cast<std::size_t>(j - 1)];
+      metric = metric && s.metric;
+      t_metric = s.R * t_metric + s.t;
+    }
+    g.metric = metric;
+    if (metric) g.t_cur_prev *= cv::norm(t_metric);
+    const cv::Vec3d& tv = g.t_cur_prev;
+    const cv::Matx33d tx(0, -tv[2], tv[1], tv[2], 0, -tv[0], -tv[1], tv[0], 0);
+    const cv::Matx33d K_inv = g1.K.inv();
+    g.F_cur_prev = K_inv.t() * tx * g.R_cur_prev * K_inv;
+    if (const double n = cv::norm(g.F_cur_prev); n > 0) g.F_cur_prev *= 1.0 / n;
+    g.K = g1.K;
+    g.ok = g.calibrated = true;
+    g.pure_rotation = false;
+    g.source = "essential (dense flow over the pair)";
+    return true;
+  }
 
   const MotionEvidence& compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) {
     if (prev.empty() || cur.empty()) throw InputError("epipolar evidence: empty frame");
@@ -152,16 +396,27 @@ struct EpipolarEvidence::Impl {
     auto& ev = evidence;
     ev.frame = cur.index;
     ev.trusted = ego.ok;
+    // The pair: (t-k, t) when the longer baseline applies (baseline_frames > 1), else (t-1, t).
+    remember(prev, cur, ego);
     // Flow from cur back to prev gives each pixel of cur (where the evidence lives) its match
     // in prev; the flow from prev to cur checks it.
-    flow.compute(cur.gray, prev.gray, true);
-    const cv::Mat& flow_back = flow.forward();  // cur -> prev, CV_32FC2
-    const cv::Mat& flow_fwd = flow.backward();  // prev -> cur
+    match(cur.gray, prev.gray);
+    keep_flow();
+    int k = baseline();
+    if (k > 1) {
+      chain_flows(k, size);
+      if (!pair_motion(ego, k)) k = 1;  // the k-frame pair's geometry did not hold: consecutive frames
+    }
+    if (k > 1) chain.valid.copyTo(ev.valid);
+    const cv::Mat& flow_back = k > 1 ? chain.flow : flow.forward();  // cur -> t-k, CV_32FC2
+    const cv::Mat& rel = k > 1 ? chain.reliable : reliable;
     const bool textured = config.texture_noise > 0.0;
     // The flow's patches live in cur (the flow runs from cur back to prev).
     if (textured) weakest_gradient(cur.gray, config.texture_window, gradient, gradient_scratch);
 
-    const EpipolarGeometry& g = ego.epipolar;
+    const EpipolarGeometry& g = k > 1 ? pair.geometry : ego.epipolar;
+    const std::vector<cv::Point2f>& points_prev = k > 1 ? pair.points_prev : ego.points_prev;
+    const std::vector<std::uint8_t>& foreground = k > 1 ? pair.foreground : ego.foreground;
     Mode mode = Mode::Warp;
     if (ego.ok && g.ok && !g.pure_rotation) mode = g.calibrated ? Mode::Segment : Mode::Line;
     ev.model = mode == Mode::Segment ? "epipolar"
@@ -174,14 +429,17 @@ struct EpipolarEvidence::Impl {
     const cv::Matx33d H_inf = segment ? g.K * g.R_cur_prev * K_inv : cv::Matx33d::eye();
     const cv::Vec3d b = g.K * g.t_cur_prev;
     const double t_norm = cv::norm(g.t_cur_prev);
-    const double z_min = g.metric ? config.min_depth : config.min_depth_steps * (t_norm > 0 ? t_norm : 1.0);
+    // Without a metric translation the nearest depth is in camera steps: t spans k of them.
+    const double z_min =
+        g.metric ? config.min_depth : config.min_depth_steps * (t_norm > 0 ? t_norm : 1.0) / static_cast<double>(k);
     const cv::Matx33d& F = g.F_cur_prev;
     const cv::Matx33d H = ego.ok ? ego.warp.H_cur_prev : cv::Matx33d::eye();
     std::optional<GroundPlane> ground;
     if (segment && config.ground_bound) {
-      ground = fit_ground_plane(ego.points_prev, g.points_cur, ego.foreground, g.K, g.R_cur_prev, g.t_cur_prev);
+      ground = fit_ground_plane(points_prev, g.points_cur, foreground, g.K, g.R_cur_prev, g.t_cur_prev);
       if (ground) ev.model = "epipolar (ground bound)";
     }
+    if (k > 1) ev.model += " over " + std::to_string(k) + " frames";
     // The ground's depth along pixel (x, y)'s ray, d / (n . K^-1 (x, y, 1)) (GroundPlane::depth_at),
     // with n . K^-1 folded into one row once per frame: both loops below need it per pixel.
     cv::Vec3d ground_row(0, 0, 0);
@@ -192,33 +450,15 @@ struct EpipolarEvidence::Impl {
     };
 
     ev.diff.create(size, CV_32F);
-    ev.valid.create(size, CV_8U);
-    reliable.create(size, CV_8U);
     const int m = config.margin;
-    const float lo_x = static_cast<float>(m), lo_y = static_cast<float>(m);
-    const float hi_x = static_cast<float>(size.width - 1 - m), hi_y = static_cast<float>(size.height - 1 - m);
-    const double noise = config.flow_noise, inv_sat = 1.0 / config.saturation, relative = config.relative_noise;
-    const float fb2 = static_cast<float>(config.fb_tolerance * config.fb_tolerance);
-    // Valid: the match lies inside prev (margin); reliable: forward-backward consistent too.
-    for (int y = 0; y < size.height; ++y) {
-      const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
-      uchar* v = ev.valid.ptr<uchar>(y);
-      uchar* r = reliable.ptr<uchar>(y);
-      const bool row_in = y >= m && y <= size.height - 1 - m;
-      for (int x = 0; x < size.width; ++x) {
-        const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
-        v[x] = r[x] = 0;
-        if (!row_in || x < m || x > size.width - 1 - m || !(px >= lo_x && px <= hi_x && py >= lo_y && py <= hi_y)) continue;
-        v[x] = 255;
-        // prev's pixel (nearest) must flow back to about here.
-        const cv::Vec2f ff = flow_fwd.at<cv::Vec2f>(cvRound(py), cvRound(px));
-        const float ex = px + ff[0] - static_cast<float>(x), ey = py + ff[1] - static_cast<float>(y);
-        r[x] = ex * ex + ey * ey <= fb2 ? 255 : 0;
-      }
-    }
+    // A chain of k consecutive flows errs as k independent flows do: sqrt(k) times one.
+    const double chain_noise = std::sqrt(static_cast<double>(k));
+    const double noise = config.flow_noise * chain_noise, inv_sat = 1.0 / config.saturation,
+                 relative = config.relative_noise;
     auto noise_at = [&](int y, int x) {
       // 1e-3 grey levels per pixel: a flat patch's noise is huge but finite.
-      return textured ? noise + config.texture_noise / std::max(1e-3, static_cast<double>(gradient.at<float>(y, x)))
+      return textured ? noise + chain_noise * config.texture_noise /
+                                    std::max(1e-3, static_cast<double>(gradient.at<float>(y, x)))
                       : noise;
     };
     // With the ground: the depth of the nearest visible ground below each pixel (its column),
@@ -231,7 +471,7 @@ struct EpipolarEvidence::Impl {
       std::vector<float> carry(static_cast<std::size_t>(size.width), 0.0f);
       for (int y = size.height - 1; y >= 0; --y) {
         const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
-        const uchar* r = reliable.ptr<uchar>(y);
+        const uchar* r = rel.ptr<uchar>(y);
         float* sd = support_depth.ptr<float>(y);
         for (int x = 0; x < size.width; ++x) {
           sd[x] = carry[static_cast<std::size_t>(x)];
@@ -252,7 +492,7 @@ struct EpipolarEvidence::Impl {
       }
     }
     // Three frames (t-2, t-1, t): the last pair must be the one just before, calibrated too.
-    const bool three = segment && config.three_frame && last.segment && last.frame == prev.index &&
+    const bool three = segment && k == 1 && config.three_frame && last.segment && last.frame == prev.index &&
                        last.flow.size() == size && last.K == g.K;
     const cv::Matx33d H_inf1 = three ? g.K * last.R * K_inv : cv::Matx33d::eye();
     // Where pixel x of t came from over both pairs: x' in t-1 (this pair's flow) and x'' in
@@ -290,7 +530,7 @@ struct EpipolarEvidence::Impl {
       constexpr int kStep = 4;
       for (int y = m; y < size.height - m; y += kStep) {
         const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
-        const uchar* r = reliable.ptr<uchar>(y);
+        const uchar* r = rel.ptr<uchar>(y);
         for (int x = m; x < size.width - m; x += kStep) {
           if (!r[x]) continue;
           const float px = static_cast<float>(x) + fb[x][0], py = static_cast<float>(y) + fb[x][1];
@@ -320,7 +560,7 @@ struct EpipolarEvidence::Impl {
     }
     for (int y = 0; y < size.height; ++y) {
       const cv::Vec2f* fb = flow_back.ptr<cv::Vec2f>(y);
-      const uchar* r = reliable.ptr<uchar>(y);
+      const uchar* r = rel.ptr<uchar>(y);
       float* d = ev.diff.ptr<float>(y);
       for (int x = 0; x < size.width; ++x) {
         d[x] = 0.0f;
@@ -396,10 +636,10 @@ struct EpipolarEvidence::Impl {
     if (config.three_frame) {
       // This pair is the next call's last one.
       flow_back.copyTo(last.flow);
-      reliable.copyTo(last.reliable);
+      rel.copyTo(last.reliable);
       if (textured) cv::swap(gradient, last.gradient);
       last.K = g.K, last.R = g.R_cur_prev, last.t = g.t_cur_prev;
-      last.segment = segment;
+      last.segment = segment && k == 1;  // a k-frame pair is not the pair just before the next
       last.frame = cur.index;
     }
     return ev;
@@ -409,7 +649,10 @@ struct EpipolarEvidence::Impl {
 EpipolarEvidence::EpipolarEvidence(const EpipolarEvidenceConfig& config) : impl_(std::make_unique<Impl>(config)) {}
 EpipolarEvidence::~EpipolarEvidence() = default;
 
-void EpipolarEvidence::reset() { impl_->last = {}; }
+void EpipolarEvidence::reset() {
+  impl_->last = {};
+  impl_->ring_count = 0;
+}
 
 const MotionEvidence& EpipolarEvidence::compute(const Frame& prev, const Frame& cur, const EgoMotion& ego) {
   return impl_->compute(prev, cur, ego);

@@ -390,6 +390,113 @@ TEST(EpipolarEvidence, ThreeFrameTestSeesMotionAlongTheLineThatChangesTheImplied
   EXPECT_LT(mean_in(steady.compute(g[1], g[2], lateral_motion(true)), kAlong + cv::Point(10, 0)), 0.1);
 }
 
+// --- The longer temporal baseline ---
+
+namespace {
+
+const cv::Rect kSlow(140, 90, 40, 40);
+constexpr double kWalkerShift = 0.5, kWalkerRise = 0.45;  // pixels per frame
+
+/// The background's shift per frame of a camera moving 0.1 m sideways, per row: a surface
+/// whose depth varies with the row (7.5-37.5 m for f = 150: 0.4-2 px), so that the pair's
+/// essential matrix is well posed (a single plane is not).
+double row_shift(double y) { return 1.0 + 0.6 * std::sin(2.0 * CV_PI * y / 70.0); }
+
+/// Frames 0..n-1 of that camera: the background at row y shifted n x row_shift(y), and a
+/// patch at constant depth (kWalkerShift a frame along its horizontal epipolar line) that also
+/// rises kWalkerRise a frame: off the line by less than the flow's noise (flow_noise 0.5 px)
+/// in any two consecutive frames.
+std::vector<Frame> slow_walker_frames(int n) {
+  const cv::Mat bg = texture();
+  cv::Mat obj(kSize, CV_8U);
+  cv::RNG rng(17);
+  rng.fill(obj, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(obj, obj, {7, 7}, 1.5);
+  cv::Mat map_x(kSize, CV_32F), map_y(kSize, CV_32F);
+  std::vector<Frame> out;
+  for (int k = 0; k < n; ++k) {
+    for (int y = 0; y < kSize.height; ++y)
+      for (int x = 0; x < kSize.width; ++x) {
+        map_x.at<float>(y, x) = static_cast<float>(x - k * row_shift(y));
+        map_y.at<float>(y, x) = static_cast<float>(y);
+      }
+    cv::Mat f;
+    cv::remap(bg, f, map_x, map_y, cv::INTER_CUBIC, cv::BORDER_REFLECT);
+    const cv::Mat o = shifted(obj, k * kWalkerShift, -k * kWalkerRise);
+    const cv::Rect to = kSlow + cv::Point(cvRound(k * kWalkerShift), -cvRound(k * kWalkerRise));
+    o(to).copyTo(f(to));
+    out.push_back(make_frame(f, k));
+  }
+  return out;
+}
+
+/// What a perfect estimator hands on for each consecutive pair: the metric lateral motion and
+/// a grid of background matches.
+EgoMotion slow_walker_motion() {
+  EgoMotion e = lateral_motion(true);
+  for (int y = 8; y < kSize.height - 8; y += 8)
+    for (int x = 8; x < kSize.width - 8; x += 8) {
+      if (cv::Rect(kSlow.x - 8, kSlow.y - 16, kSlow.width + 16, kSlow.height + 24).contains({x, y})) continue;
+      e.points_prev.emplace_back(static_cast<float>(x), static_cast<float>(y));
+      e.epipolar.points_cur.emplace_back(static_cast<float>(x + row_shift(y)), static_cast<float>(y));
+      e.foreground.push_back(0);
+    }
+  return e;
+}
+
+/// The evidence of the last pair of `f` run through one EpipolarEvidence from the start.
+const MotionEvidence& run_through(EpipolarEvidence& e, const std::vector<Frame>& f) {
+  const EgoMotion ego = slow_walker_motion();
+  for (std::size_t i = 1; i + 1 < f.size(); ++i) (void)e.compute(f[i - 1], f[i], ego);
+  return e.compute(f[f.size() - 2], f.back(), ego);
+}
+
+}  // namespace
+
+TEST(EpipolarEvidence, LongerBaselineSeesAWalkerSlowerThanTheFlowNoise) {
+  // 0.45 px a frame off its epipolar line: below flow_noise (0.5 px) in any consecutive pair;
+  // over eight frames 3.6 px, against the chain's noise of sqrt(8) x 0.5 px + 0.15 x its
+  // 5.6 px flow.
+  const std::vector<Frame> f = slow_walker_frames(9);
+  const cv::Rect now = kSlow + cv::Point(cvRound(8 * kWalkerShift), -cvRound(8 * kWalkerRise));
+  EpipolarEvidenceConfig c;
+  c.ground_bound = false;  // the corrugated surface is no ground for a walker to stand on
+  EpipolarEvidence two(c);
+  const MotionEvidence& a = run_through(two, f);
+  const double two_frame = mean_in(a, now);
+  cv::Mat bg_mask(kSize, CV_8U, cv::Scalar(255));
+  bg_mask(cv::Rect(kSlow.x - 10, kSlow.y - 20, kSlow.width + 25, kSlow.height + 30)).setTo(0);
+  const double two_bg = cv::mean(a.diff, bg_mask & a.valid)[0];
+  EXPECT_EQ(a.model.find(" over "), std::string::npos) << a.model;
+  c.baseline_frames = 8;
+  EpipolarEvidence eight(c);
+  const MotionEvidence& b = run_through(eight, f);
+  std::printf("slow walker: two-frame %.3f (background %.3f), eight-frame %.3f (background %.3f), %s\n", two_frame,
+              two_bg, mean_in(b, now), cv::mean(b.diff, bg_mask & b.valid)[0], b.model.c_str());
+  EXPECT_NE(b.model.find("over 8 frames"), std::string::npos) << b.model;
+  EXPECT_LT(two_frame, 0.05);
+  EXPECT_GT(mean_in(b, now), 0.3);
+  EXPECT_LT(cv::mean(b.diff, bg_mask & b.valid)[0], 0.05);  // the static world stays explained
+}
+
+TEST(EpipolarEvidence, BaselineStopsWhereTheBackgroundWouldMoveTooFarAndAfterReset) {
+  const std::vector<Frame> f = slow_walker_frames(9);
+  EpipolarEvidenceConfig c;
+  c.baseline_frames = 6;
+  c.baseline_max_shift = 2.5;  // the background's median shift is 1 px a frame: two frames
+  EpipolarEvidence e(c);
+  EXPECT_NE(run_through(e, f).model.find("over 2 frames"), std::string::npos);
+  // After reset() the ring holds no earlier frame: consecutive frames only.
+  e.reset();
+  EXPECT_EQ(e.compute(f[7], f[8], slow_walker_motion()).model.find(" over "), std::string::npos);
+  // A rotating camera (no translation to measure) stays on the rotation-only fallback.
+  EpipolarEvidence r(c);
+  const EgoMotion rot = lateral_motion(true, true);
+  for (std::size_t i = 1; i + 1 < f.size(); ++i) (void)r.compute(f[i - 1], f[i], rot);
+  const MotionEvidence& last = r.compute(f[7], f[8], rot);
+  EXPECT_NE(last.model.find("rotation-only"), std::string::npos) << last.model;
+}
+
 namespace {
 
 /// The pair's true geometry and background matches of a generated scene (frames k-1, k of

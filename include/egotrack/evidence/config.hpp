@@ -163,6 +163,17 @@ struct EpipolarEvidenceConfig {
   /// would (its implied depth changes) lands elsewhere. The pairs' translations are scaled to
   /// each other by the background's median depth ratio. Off: the two-frame tests only.
   bool three_frame = false;
+  /// The longer temporal baseline: with intrinsics, the flow and the geometry of the pair
+  /// (t-k, t) instead of (t-1, t), so that a slow object's own motion accumulates over k
+  /// frames while a static point stays on its pair's epipolar segment at any depth. k is the
+  /// most frames back, up to this, over which the background's displacement (the estimator's
+  /// median match displacement, summed over the pairs) stays within baseline_max_shift.
+  /// 1 = consecutive frames only.
+  int baseline_frames = 1;
+  /// Most background displacement over the k-frame pair, pixels: bounds k so that the pair
+  /// still overlaps and its dense flow stays reliable (DIS starts at a coarse pyramid level,
+  /// but appearance change and occlusion grow with the displacement).
+  double baseline_max_shift = 16.0;
 };
 
 template <class Keys>
@@ -200,6 +211,14 @@ void describe(Keys& k, EpipolarEvidenceConfig& c) {
   k(c.three_frame, "three_frame",
     "With intrinsics: also test over three frames that a static point's depth from the last pair predicts where it "
     "lands now (sees motion along the epipolar line that changes the implied depth).");
+  k(c.baseline_frames, "baseline_frames",
+    "With intrinsics: compare frame t with frame t-k, k up to this (1 = consecutive frames), so that a slow "
+    "object's own motion accumulates while the static world stays explained by the pair's epipolar geometry.",
+    in(1, 8));
+  k(c.baseline_max_shift, "baseline_max_shift",
+    "Most median background displacement over the k-frame pair, pixels: bounds k so that the pair overlaps and "
+    "its dense flow stays reliable.",
+    in(1, 64));
 }
 
 /// Where the threshold detector's edge mask finds its straight edges.
