@@ -333,9 +333,15 @@ struct EpipolarEvidence::Impl {
     constexpr int kMinInliers = 30;
     if (static_cast<int>(g.points_cur.size()) < kMinInliers) return false;
     const cv::Mat K(g1.K);
+    // RANSAC draws from OpenCV's thread-local generator: seeded here (and restored) so that the
+    // same frames give the same pair geometry whatever ran before.
+    cv::RNG& rng = cv::theRNG();
+    const std::uint64_t saved = rng.state;
+    rng.state = 0x6b2d70616972;
     const cv::Mat E =
         cv::findEssentialMat(pair.points_prev, g.points_cur, K, cv::RANSAC, 0.999,
                              config.flow_noise * std::sqrt(static_cast<double>(k)), pair.inliers);
+    rng.state = saved;
     if (E.rows != 3 || E.cols != 3) return false;  // none, or several solutions stacked
     cv::Mat R, t;
     // The far street is hundreds of camera steps away: recoverPose's default 50 units would
