@@ -172,10 +172,11 @@ double ParticleClusterer::ratio_under(const Accum& c, cv::Point shift, bool back
   return static_cast<double>(moved) / static_cast<double>(still);
 }
 
-float ParticleClusterer::noise_margin(const MotionEvidence& ev) {
+void ParticleClusterer::estimate_noise(const MotionEvidence& ev) {
   // Sensor noise from the frame's median |current - warped_prev| (the background's, mostly):
-  // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r and variance
-  // (1 - 2 / pi) sigma_r^2, so a difference of two 25-pixel sums has sd sqrt(50 * 0.363) sigma_r.
+  // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r, mean sqrt(2 / pi)
+  // sigma_r and variance (1 - 2 / pi) sigma_r^2, so a 25-pixel sum of it has mean
+  // 25 sqrt(2 / pi) sigma_r, and a difference of two such sums sd sqrt(50 (1 - 2 / pi)) sigma_r.
   noise_samples_.clear();
   for (int y = 0; y < frame_.height; y += 4) {
     const auto* c = ev.current.ptr<std::uint8_t>(y);
@@ -191,8 +192,26 @@ float ParticleClusterer::noise_margin(const MotionEvidence& ev) {
     std::nth_element(noise_samples_.begin(), mid, noise_samples_.end());
     median = std::max(0.5, static_cast<double>(*mid));
   }
-  return static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / std::numbers::pi)) * median /
-                            0.674);
+  const double sigma_r = median / 0.674;
+  noise_floor_ = static_cast<float>(25.0 * std::sqrt(2.0 / std::numbers::pi) * sigma_r);
+  noise_sd_ = static_cast<float>(config_.motion_significance * std::sqrt(25.0 * (1.0 - 2.0 / std::numbers::pi)) * sigma_r);
+  noise_margin_ =
+      static_cast<float>(config_.motion_significance * std::sqrt(50.0 * (1.0 - 2.0 / std::numbers::pi)) * sigma_r);
+}
+
+float ParticleClusterer::still_sum_at(int x, int y, const MotionEvidence& ev) const {
+  // The 5x5 sum of |current - warped_prev| around (x, y), the border replicated as label_tile's.
+  int sum = 0;
+  for (int dy = -2; dy <= 2; ++dy) {
+    const int yy = std::clamp(y + dy, 0, frame_.height - 1);
+    const auto* c = ev.current.ptr<std::uint8_t>(yy);
+    const auto* p = ev.warped_prev.ptr<std::uint8_t>(yy);
+    for (int dx = -2; dx <= 2; ++dx) {
+      const int xx = std::clamp(x + dx, 0, frame_.width - 1);
+      sum += std::abs(c[xx] - p[xx]);
+    }
+  }
+  return static_cast<float>(sum);
 }
 
 void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
@@ -217,8 +236,9 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
                 cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
   const auto ratio = static_cast<float>(config_.motion_ratio);
   const auto contrast = static_cast<float>(config_.motion_contrast * (2 * kHalf + 1) * (2 * kHalf + 1));
-  if (config_.motion_significance > 0.0 && noise_margin_ < 0) noise_margin_ = noise_margin(ev);
+  if ((config_.motion_significance > 0.0 || check_source_) && noise_margin_ < 0) estimate_noise(ev);
   const float margin = config_.motion_significance > 0.0 ? noise_margin_ : HUGE_VALF;
+  const float source_floor = std::max(contrast, noise_floor_ + noise_sd_);
   for (int y = r.y; y < r.y + r.height; ++y) {
     const auto* a = sum_still_.ptr<std::uint16_t>(y);
     const auto* b = sum_shift_.ptr<std::uint16_t>(y);
@@ -227,8 +247,17 @@ void ParticleClusterer::label_tile(int tile, const MotionEvidence& ev) {
     auto* m = moving_.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; ++x) {
       const float still_sum = a[x], shift_sum = b[x];
+      // A body that moved farther than half its size left a ghost beside it: where it was and
+      // no longer is, the shift compares background with unrelated background and no shift
+      // compares it with the body, both wrong, and either may pass by chance (flat background:
+      // the ratio; any background: the significance test, whose margin is the noise's). There
+      // the shift's source x - shift shows the still background in both frames. A pixel of the
+      // body comes from where the body was: off the body now (background there: it differs),
+      // or, for under half of it, on the body's own texture at another offset.
       const bool explained = shift_sum < ratio * still_sum || still_sum - shift_sum > margin;
-      m[x] = still_sum > contrast && explained && v0[x] != 0 && v1[x] != 0 ? 255 : 0;
+      m[x] = still_sum > contrast && explained && v0[x] != 0 && v1[x] != 0 &&
+                     (!check_source_ || still_sum_at(x - shift_.x, y - shift_.y, ev) > source_floor)
+                 ? 255 : 0;
     }
   }
 }
@@ -273,6 +302,9 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
         label_stamp_ = 1;
       }
       shift_ = self.shift;
+      // Then its source is off the body for most of its pixels (see label_tile); below, the
+      // place it left is a band the body still touches, not a body-sized ghost.
+      check_source_ = 2 * std::abs(shift_.x) >= core.width || 2 * std::abs(shift_.y) >= core.height;
     }
   }
   // Difference support counts inside the search window only (residue next to an object must

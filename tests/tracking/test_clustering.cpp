@@ -498,3 +498,35 @@ TEST(Clustering, AtAStepTheOwnShiftIsFoundWhereTheCameraFollowsTheBody) {
   ASSERT_FALSE(one.empty());
   EXPECT_FALSE(one[0].shift_measured && std::abs(one[0].shift.x + 40) <= 1);
 }
+
+// At a step a body moves farther than half its size: where it was and no longer is (the
+// ghost), the own shift compares the background with unrelated background and no shift
+// compares it with the body, both wrong; either passes the motion test by chance (here the
+// significance test: a static scene's median residual is 0, its margin 9.5 on 25 pixels). The
+// difference evidence is the body's only (ghost suppression removed where it was), but the
+// pixels labelled moving there grew the box over the object and where it was. The shift's
+// source shows the still background in both frames there and is refused.
+TEST(Clustering, AtAStepWhereTheBodyWasDoesNotMoveWithIt) {
+  const Body body{{100, 100, 30, 30}, {20, 0}};
+  MotionEvidence ev = moving_scene({body}, 113);
+  const cv::Rect now = body.prev + body.shift;
+  cv::Mat d = cv::Mat::zeros(kSize, CV_32F);
+  cv::Mat full;
+  cv::absdiff(ev.current, ev.warped_prev, full);
+  full(now).convertTo(d(now), CV_32F, 1.0 / 255);
+  const MotionEvidence only_body = make_evidence(d);
+  ev.diff = only_body.diff;
+  ev.integral = only_body.integral;
+  cv::RNG rng(127);
+  std::vector<Particle> ps;
+  add_group(ps, rng, 300, {now.x + 15.0, now.y + 15.0}, 4.0, {20, 0}, 1.0f / 300);
+  ClusterConfig cfg;
+  ParticleClusterer step6(cfg, 6);
+  const auto clusters = step6.cluster(ps, ev);
+  ASSERT_EQ(clusters.size(), 1U);
+  ASSERT_TRUE(clusters[0].shift_measured);
+  EXPECT_NEAR(clusters[0].shift.x, 20, 1);
+  EXPECT_GE(covered(clusters[0].box, now), 0.9);
+  EXPECT_GE(clusters[0].box.x, now.x - 3.0) << "where the body was stays out";
+  EXPECT_LE(clusters[0].box.area(), 1.25 * now.area());
+}

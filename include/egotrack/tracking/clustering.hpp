@@ -34,7 +34,10 @@ namespace egotrack {
 /// also takes the pixels that shift explains at least 1 / motion_ratio times better than the
 /// scene, or better by motion_significance noise standard deviations (5x5 means, where the
 /// scene's residual exceeds motion_contrast), anywhere in the frame: the interior of a body
-/// moving as one piece, which the difference leaves dark.
+/// moving as one piece, which the difference leaves dark. When the shift is at least half the
+/// core box's width or height (a body that moved farther than half its size, at a step), a
+/// pixel moves with it only where the shift's source also differs between the frames beyond
+/// the noise: where the body was and no longer is, the source shows the still background.
 /// Clusters whose measured shifts differ by more than 1 px never merge; a cluster with no shift
 /// of its own where the previous frame shows a moving cluster's body (the band it uncovered)
 /// joins that body, carried by its shift (`join_traces`);
@@ -85,8 +88,9 @@ class ParticleClusterer {
   /// samples_ = every k-th pixel of `box` with diff above `threshold` (row order, at most
   /// kMaxSamples); false (samples_ empty) when fewer than kMinSamples pixels are above it.
   bool sample_support(const cv::Rect& box, float threshold, const cv::Mat& diff);
-  /// motion_significance's margin on 5x5 residual sums, from the frame's median residual.
-  float noise_margin(const MotionEvidence& evidence);
+  /// noise_floor_ and motion_significance's noise_margin_ on 5x5 residual sums, from the
+  /// frame's median residual.
+  void estimate_noise(const MotionEvidence& evidence);
   /// The cluster's own integer shift: minimises the mean |current(x) - warped_prev(x - d)| over
   /// its support pixels in `core` within motion_search of `guess`; false when none explains
   /// the support at least 1 / motion_ratio times better than no shift.
@@ -95,6 +99,8 @@ class ParticleClusterer {
   /// Whether pixel (x, y) moves with shift_ (see the class), labelling its tile on first use.
   bool moving_at(int x, int y, const MotionEvidence& evidence);
   void label_tile(int tile, const MotionEvidence& evidence);
+  /// The 5x5 sum of |current - warped_prev| around (x, y) (borders replicated).
+  [[nodiscard]] float still_sum_at(int x, int y, const MotionEvidence& evidence) const;
   /// `box` carried across the band of invalid pixels to the frame edge on each side it touches.
   [[nodiscard]] cv::Rect extend_into_unseen_border(cv::Rect box, const cv::Mat& valid) const;
   /// How well `shift` explains the support samples of `c` (I_d above its threshold) against no
@@ -130,10 +136,13 @@ class ParticleClusterer {
   static constexpr int kTile = 32;
   cv::Mat residual_still_, residual_shift_, sum_still_, sum_shift_, moving_;
   cv::Point shift_;                // the shift moving_ is labelled for
+  bool check_source_ = false;      // shift_ is the shift of a body that moved farther than its size
   int tiles_x_ = 0;
   std::vector<int> tile_stamp_;    // per tile: label_stamp_ once moving_ holds it for shift_
   int label_stamp_ = 0;
   float noise_margin_ = -1;        // motion_significance's margin on 5x5 sums this call (< 0: not yet)
+  float noise_floor_ = 0;          // the mean 5x5 residual sum of sensor noise alone, this call
+  float noise_sd_ = 0;             // motion_significance standard deviations of one such sum
   std::vector<std::uint8_t> noise_samples_;
   int stamp_ = 0;
 };
