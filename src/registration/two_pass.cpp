@@ -40,6 +40,16 @@ int support(const EgoMotion& e, const Correspondences& corr, double threshold) {
   return k;
 }
 
+// Torr and Zisserman's MSAC cost of e's warp: sum over the correspondences of min(r^2, t^2).
+double msac(const EgoMotion& e, const Correspondences& corr, double threshold) {
+  double cost = 0;
+  for (std::size_t i = 0; i < corr.size(); ++i) {
+    const cv::Point2d d = e.warp.map(corr.prev[i]) - cv::Point2d(corr.cur[i]);
+    cost += std::min(d.x * d.x + d.y * d.y, threshold * threshold);
+  }
+  return cost;
+}
+
 // The passes, common to all models. `refit()` fits on s.use and fills s.residual (pixels),
 // returning false for a degenerate fit; s.use holds the start set (start_set). Returns the
 // failure message, or nullopt with the last fit's inlier set in s.use and its residuals in
@@ -187,6 +197,7 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   if (!from_consensus.ok) return from_all;
   if (!from_all.ok) return from_consensus;
   const double t = std::clamp(3.0 * from_consensus.rms, cfg.epsilon_min, cfg.epsilon);
+  if (cfg.choose_by_cost) return msac(from_consensus, corr, t) < msac(from_all, corr, t) ? from_consensus : from_all;
   return support(from_consensus, corr, t) > support(from_all, corr, t) ? from_consensus : from_all;
 }
 

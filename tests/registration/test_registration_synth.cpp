@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <map>
 #include <numeric>
 
@@ -13,6 +14,7 @@
 #include "egotrack/registration/two_pass.hpp"
 #include "egotrack/synthetic/planar_scene.hpp"
 #include "egotrack/core/warp.hpp"
+#include "test_support.hpp"
 
 using namespace egotrack;
 
@@ -229,4 +231,39 @@ TEST(RegistrationSynth, WeakBackgroundTwoPassNoWorseThanRansac) {
   EXPECT_LE(two_pass.mean, ransac.mean);
   EXPECT_LT(two_pass.worst, 0.5);
   EXPECT_GT(from_all.worst, 1.0);  // the case the consensus start is for
+}
+
+// Big steps over a photo (docs/registration/big_steps.sh's photo-320x240 sequences of seeds 2
+// and 4, the photo of MOT17-04 and -10): each pair jumps 20-40 px and turns up to 10 degrees.
+// Of two-pass's two runs (from RANSAC's consensus and from all correspondences) the one from all
+// bent the homography's perspective row onto 10-11 more correspondences, which gave it more
+// support at the common threshold while it was 1.04-1.18 px off at the corners: written ok=1.
+// Judged by the MSAC cost (how well, not only how many; ego.two_pass.choose_by_cost) the
+// consensus run is kept there. Without it the two pairs are written ok while > 1 px off.
+TEST(RegistrationSynth, BigStepsOverAPhotoWrittenOkAreRightWhenTheRunsAreJudgedByCost) {
+  const auto data = test::shared_data_dir();
+  if (data.empty() || !std::filesystem::is_directory(data / "mot17-mini")) GTEST_SKIP() << "no shared data";
+  for (const auto& [seed, clip] : {std::pair{2U, "MOT17-04-FRCNN"}, std::pair{4U, "MOT17-10-FRCNN"}}) {
+    SynthConfig c;
+    c.frames = 20;
+    c.objects = 3;
+    c.camera = CameraMotion::Jump;
+    c.size = {320, 240};
+    c.seed = seed;
+    c.background = data / "mot17-mini" / clip / "img1" / "000001.jpg";
+    const SynthSequence seq = generate_synthetic(c);
+    EstimatorConfig by_cost;
+    by_cost.two_pass.choose_by_cost = true;
+    auto est = make_estimator(by_cost), by_count = make_estimator(EstimatorConfig{});
+    int false_ok_by_count = 0;
+    for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+      const EgoMotion e = est->estimate(seq.frames[i], seq.frames[i + 1]);
+      if (e.ok) {
+        EXPECT_LT(mean_grid_error(e.warp, seq.ego_truth[i], seq.frames[i].size()), 1.0) << "seed " << seed << " pair " << i + 1;
+      }
+      const EgoMotion c = by_count->estimate(seq.frames[i], seq.frames[i + 1]);
+      false_ok_by_count += c.ok && mean_grid_error(c.warp, seq.ego_truth[i], seq.frames[i].size()) > 1.0 ? 1 : 0;
+    }
+    EXPECT_EQ(false_ok_by_count, 1) << "seed " << seed << ": the case this is for";
+  }
 }

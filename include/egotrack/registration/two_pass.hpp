@@ -29,7 +29,8 @@ struct TwoPassScratch {
 /// With consensus_threshold > 0 the passes below run twice, from the inliers of a RANSAC fit
 /// (fit_ransac) at that threshold (when they are enough for the model) and from all N, and
 /// the run with more correspondences within 3 x the first run's rms (clamped to
-/// [epsilon_min, epsilon]) is returned, the second on a tie. The passes: T0 is fitted on the
+/// [epsilon_min, epsilon]) is returned, the second on a tie (with choose_by_cost: the run with
+/// the lower sum of min(r^2, t^2) at that threshold t). The passes: T0 is fitted on the
 /// start set; then up to trim_passes concentration steps refit on the share
 /// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
 /// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
