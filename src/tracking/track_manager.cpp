@@ -70,14 +70,6 @@ void TrackManager::move_through(Entry& e, const EgoMotion& ego) const {
   t.centre = c;
 }
 
-bool TrackManager::is_part(const cv::Rect2d& measured, const cv::Rect2d& predicted) const {
-  // "Inside" up to a tenth of the part's area: its support may stick out by a pixel or two.
-  constexpr double kInside = 0.9;
-  const double area = box_area(measured);
-  return config_.part_area > 0.0 && area < config_.part_area * box_area(predicted) &&
-         intersection_area(measured, predicted) >= kInside * area;
-}
-
 double TrackManager::own_speed(const Entry& e) const {
   // Before a second hit there is no displacement since birth: the cluster's own shift, when it
   // measured one, is the same quantity measured on the pair.
@@ -135,15 +127,12 @@ const std::vector<Track>& TrackManager::update(std::span<const Cluster> clusters
     if (c >= 0) {
       cluster_used_[static_cast<std::size_t>(c)] = 1;
       const cv::Rect2d& m = clusters[static_cast<std::size_t>(c)].box;
-      if (is_part(m, predicted)) {
-        t.box = predicted;  // the object is still there; its extent and motion are not measured
-      } else {
-        t.box = cv::Rect2d(s * predicted.x + (1 - s) * m.x, s * predicted.y + (1 - s) * m.y,
-                           s * predicted.width + (1 - s) * m.width, s * predicted.height + (1 - s) * m.height);
-        const cv::Point2d measured_velocity =
-            config_.edge_velocity ? edge_velocity(warped, m, t.velocity, frame_size) : centre_of(m) - warped_centre;
-        t.velocity = s * t.velocity + (1 - s) * measured_velocity;
-      }
+      t.box = cv::Rect2d(s * predicted.x + (1 - s) * m.x, s * predicted.y + (1 - s) * m.y,
+                         s * predicted.width + (1 - s) * m.width, s * predicted.height + (1 - s) * m.height);
+      const cv::Point2d measured_velocity =
+          config_.edge_velocity ? edge_velocity(warped, m, t.velocity, frame_size)
+                                : centre_of(m) - warped_centre;
+      t.velocity = s * t.velocity + (1 - s) * measured_velocity;
       ++t.hits;
       t.misses = 0;
       t.confidence += kConfidenceRate * (1.0 - t.confidence);

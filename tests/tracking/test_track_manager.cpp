@@ -187,36 +187,6 @@ TEST(TrackManager, EdgeVelocityKeepsTheMotionWhenTheBoxGrowsOnOneSide) {
   EXPECT_NEAR(tm.tracks()[0].velocity.x, 3.0, 1e-9);
 }
 
-TEST(TrackManager, APartInsideTheBoxKeepsTheBodysBox) {
-  // A body 80x60 px moving 2 px/frame; on frame 6 only a leg (16x20, inside the box) is seen.
-  for (const double part_area : {0.25, 0.0}) {
-    TrackManagerConfig cfg;
-    cfg.part_area = part_area;
-    TrackManager tm{cfg};
-    for (int f = 1; f <= 5; ++f) tm.update(std::vector<Cluster>{cluster_at(100 + 2.0 * f, 120, 80, 60)}, still(), f);
-    ASSERT_EQ(tm.tracks().size(), 1U);
-    const Track before = tm.tracks()[0];
-    tm.update(std::vector<Cluster>{cluster_at(95, 135, 16, 20)}, still(), 6);
-    ASSERT_EQ(tm.tracks().size(), 1U);
-    const Track& t = tm.tracks()[0];
-    EXPECT_EQ(t.hits, before.hits + 1) << "the part is a hit";
-    if (part_area > 0) {
-      EXPECT_NEAR(t.box.width, before.box.width, 1e-9) << "the body's extent is kept";
-      EXPECT_NEAR(t.box.x, before.box.x + before.velocity.x, 1e-9) << "it moves as predicted";
-      EXPECT_NEAR(t.velocity.x, before.velocity.x, 1e-9);
-    } else {
-      EXPECT_LT(t.box.width, 0.7 * before.box.width) << "without the rule the box shrinks towards the leg";
-    }
-  }
-  // A cluster as large as the body, or one reaching outside the box, still sets the box.
-  TrackManagerConfig cfg;
-  cfg.box_smoothing = 0.0;
-  TrackManager tm{cfg};
-  for (int f = 1; f <= 5; ++f) tm.update(std::vector<Cluster>{cluster_at(100, 120, 80, 60)}, still(), f);
-  tm.update(std::vector<Cluster>{cluster_at(100, 150, 16, 20)}, still(), 6);  // beyond the bottom edge
-  EXPECT_NEAR(tm.tracks()[0].box.width, 16.0, 1e-9);
-}
-
 TEST(TrackManager, ZoomScalesTheBox) {
   TrackManagerConfig cfg;
   cfg.box_smoothing = 0.9;  // mostly prediction

@@ -179,12 +179,6 @@ struct TrackManagerConfig {
   /// border cuts is left out. A box that grows over a part (a leg, a shadow, support that
   /// joins) changes its extent, not its velocity; off = the centre's displacement.
   bool edge_velocity = true;
-  /// A matched cluster whose box lies inside the track's predicted box and covers less than
-  /// this share of its area is a part of the object (a leg of a body whose weakly textured
-  /// middle left no evidence this frame), not the object shrunk: the track keeps its
-  /// predicted box and velocity and counts the hit. 0.25: half the size along both sides,
-  /// far more than a body's size changes between two frames. 0 = every match sets the box.
-  double part_area = 0.25;
 };
 
 template <class Keys>
@@ -199,10 +193,6 @@ void describe(Keys& k, TrackManagerConfig& c) {
   k(c.edge_velocity, "edge_velocity",
     "Measured velocity per axis: the predicted one clamped between the displacements of the box's two edges (the "
     "edge at the frame border left out); off = the centre's displacement.");
-  k(c.part_area, "part_area",
-    "A matched cluster inside the predicted box with less than this share of its area is a part: the track keeps "
-    "its predicted box (0 = off).",
-    share());
   k(c.min_own_speed, "min_own_speed",
     "Confirm a track only when it moves on its own (ego-motion removed) at this many pixels/frame; 0 = off.",
     non_negative().scales());

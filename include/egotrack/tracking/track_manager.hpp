@@ -72,8 +72,6 @@ class TrackManager {
   };
   void move_through(Entry& e, const EgoMotion& ego) const;
   [[nodiscard]] double own_speed(const Entry& e) const;
-  /// Whether a matched cluster's box is a part of the track's predicted box (part_area).
-  [[nodiscard]] bool is_part(const cv::Rect2d& measured, const cv::Rect2d& predicted) const;
 
   TrackManagerConfig config_;
   std::vector<Entry> entries_;
