@@ -14,6 +14,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -73,7 +74,9 @@ BearPair bear_pair(const std::filesystem::path& dir, const std::map<int, cv::Rec
   return out;
 }
 
-TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
+// Calls report(target, size, pair) for the three annotated frames at both sizes; skips
+// without the data.
+void each_bear_pair(const std::function<void(int, cv::Size, const BearPair&)>& report) {
   const auto dir = test::shared_data_dir() / "fbms-bear02";
   if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << "needs ../shared/data/fbms-bear02";
   const auto boxes = read_boxes(dir / "gt.txt");
@@ -81,98 +84,97 @@ TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
     for (const cv::Size size : {cv::Size(640, 360), cv::Size(320, 180)}) {
       const BearPair pair = bear_pair(dir, boxes, target, size);
       ASSERT_NE(pair.ev, nullptr);
-      const MotionEvidence* ev = pair.ev;
-      const cv::Rect body = pair.body;
-      cv::Mat still, still5;
-      cv::absdiff(ev->current, ev->warped_prev, still);
-      cv::boxFilter(still, still5, CV_32F, {5, 5});
-      cv::Mat best(size, CV_32F, cv::Scalar(1e9));
-      for (int dy = -4; dy <= 4; ++dy) {
-        for (int dx = -4; dx <= 4; ++dx) {
-          cv::Mat shifted, d, d5;
-          cv::warpAffine(ev->warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_NEAREST,
-                         cv::BORDER_REPLICATE);
-          cv::absdiff(ev->current, shifted, d);
-          cv::boxFilter(d, d5, CV_32F, {5, 5});
-          best = cv::min(best, d5);
-        }
-      }
-      double sum = 0;
-      int explained = 0;
-      for (int y = body.y; y < body.y + body.height; ++y) {
-        for (int x = body.x; x < body.x + body.width; ++x) {
-          const float s = still5.at<float>(y, x);
-          sum += s;
-          explained += s > 1.0f && best.at<float>(y, x) < 0.5f * s ? 1 : 0;
-        }
-      }
-      const double n = body.area();
-      std::printf("frame %d at %dx%d: body %d px, mean 5x5 residual %.2f grey levels, moving by the motion test %.2f\n",
-                  target, size.width, size.height, body.area(), sum / n, explained / n);
+      report(target, size, pair);
     }
   }
 }
 
-TEST(EvidenceReport, DISABLED_BearBodyByPatchSizeAndShiftStep) {
-  const auto dir = test::shared_data_dir() / "fbms-bear02";
-  if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << "needs ../shared/data/fbms-bear02";
-  const auto boxes = read_boxes(dir / "gt.txt");
-  for (const int target : {140, 160, 180}) {
-    for (const cv::Size size : {cv::Size(640, 360), cv::Size(320, 180)}) {
-      const BearPair pair = bear_pair(dir, boxes, target, size);
-      ASSERT_NE(pair.ev, nullptr);
-      const MotionEvidence& ev = *pair.ev;
-      cv::Mat still;
-      cv::absdiff(ev.current, ev.warped_prev, still);
-      std::vector<std::uint8_t> residuals;
-      for (int y = 0; y < size.height; y += 2) {
-        for (int x = 0; x < size.width; x += 2) {
-          if (ev.valid.at<std::uint8_t>(y, x) != 0) residuals.push_back(still.at<std::uint8_t>(y, x));
-        }
-      }
-      ASSERT_FALSE(residuals.empty());
-      auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
-      std::nth_element(residuals.begin(), mid, residuals.end());
-      const double median = std::max(0.5, static_cast<double>(*mid));
-      const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
-      for (const double step : {1.0, 0.5}) {
-        for (const int patch : {5, 9, 13}) {
-          cv::Mat still_sum;
-          cv::boxFilter(still, still_sum, CV_32F, {patch, patch}, {-1, -1}, false);
-          cv::Mat best(size, CV_32F, cv::Scalar(1e9));
-          for (double dy = -4; dy <= 4; dy += step) {
-            for (double dx = -4; dx <= 4; dx += step) {
-              cv::Mat shifted, d, d_sum;
-              cv::warpAffine(ev.warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_LINEAR,
-                             cv::BORDER_REPLICATE);
-              cv::absdiff(ev.current, shifted, d);
-              cv::boxFilter(d, d_sum, CV_32F, {patch, patch}, {-1, -1}, false);
-              best = cv::min(best, d_sum);
-            }
-          }
-          // The clusters' margin: 3 sd of a difference of two patch sums under noise alone.
-          const double n = patch * patch;
-          const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
-          auto shares = [&](const cv::Rect& r) {
-            int ratio = 0, significant = 0;
-            for (int y = r.y; y < r.y + r.height; ++y) {
-              for (int x = r.x; x < r.x + r.width; ++x) {
-                const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
-                if (s0 <= n) continue;  // the contrast floor, 1 grey level
-                ratio += s1 < 0.5f * s0 ? 1 : 0;
-                significant += s0 - s1 > margin ? 1 : 0;
-              }
-            }
-            return std::pair<double, double>(ratio / static_cast<double>(r.area()),
-                                             significant / static_cast<double>(r.area()));
-          };
-          const auto body = shares(pair.body), floor = shares(ground);
-          std::printf("frame %d at %dx%d (median residual %.0f), shift step %.1f, %dx%d patches: body ratio %.2f "
-                      "significance %.2f | ground ratio %.2f significance %.2f\n",
-                      target, size.width, size.height, median, step, patch, patch, body.first, body.second, floor.first,
-                      floor.second);
-        }
+TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
+  each_bear_pair([](int target, cv::Size size, const BearPair& pair) {
+    const MotionEvidence* ev = pair.ev;
+    const cv::Rect body = pair.body;
+    cv::Mat still, still5;
+    cv::absdiff(ev->current, ev->warped_prev, still);
+    cv::boxFilter(still, still5, CV_32F, {5, 5});
+    cv::Mat best(size, CV_32F, cv::Scalar(1e9));
+    for (int dy = -4; dy <= 4; ++dy) {
+      for (int dx = -4; dx <= 4; ++dx) {
+        cv::Mat shifted, d, d5;
+        cv::warpAffine(ev->warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_NEAREST,
+                       cv::BORDER_REPLICATE);
+        cv::absdiff(ev->current, shifted, d);
+        cv::boxFilter(d, d5, CV_32F, {5, 5});
+        best = cv::min(best, d5);
       }
     }
-  }
+    double sum = 0;
+    int explained = 0;
+    for (int y = body.y; y < body.y + body.height; ++y) {
+      for (int x = body.x; x < body.x + body.width; ++x) {
+        const float s = still5.at<float>(y, x);
+        sum += s;
+        explained += s > 1.0f && best.at<float>(y, x) < 0.5f * s ? 1 : 0;
+      }
+    }
+    const double n = body.area();
+    std::printf("frame %d at %dx%d: body %d px, mean 5x5 residual %.2f grey levels, moving by the motion test %.2f\n",
+                target, size.width, size.height, body.area(), sum / n, explained / n);
+  });
+}
+
+TEST(EvidenceReport, DISABLED_BearBodyByPatchSizeAndShiftStep) {
+  each_bear_pair([](int target, cv::Size size, const BearPair& pair) {
+    const MotionEvidence& ev = *pair.ev;
+    cv::Mat still;
+    cv::absdiff(ev.current, ev.warped_prev, still);
+    std::vector<std::uint8_t> residuals;
+    for (int y = 0; y < size.height; y += 2) {
+      for (int x = 0; x < size.width; x += 2) {
+        if (ev.valid.at<std::uint8_t>(y, x) != 0) residuals.push_back(still.at<std::uint8_t>(y, x));
+      }
+    }
+    ASSERT_FALSE(residuals.empty());
+    auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
+    std::nth_element(residuals.begin(), mid, residuals.end());
+    const double median = std::max(0.5, static_cast<double>(*mid));
+    const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
+    for (const double step : {1.0, 0.5}) {
+      for (const int patch : {5, 9, 13}) {
+        cv::Mat still_sum;
+        cv::boxFilter(still, still_sum, CV_32F, {patch, patch}, {-1, -1}, false);
+        cv::Mat best(size, CV_32F, cv::Scalar(1e9));
+        for (double dy = -4; dy <= 4; dy += step) {
+          for (double dx = -4; dx <= 4; dx += step) {
+            cv::Mat shifted, d, d_sum;
+            cv::warpAffine(ev.warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_LINEAR,
+                           cv::BORDER_REPLICATE);
+            cv::absdiff(ev.current, shifted, d);
+            cv::boxFilter(d, d_sum, CV_32F, {patch, patch}, {-1, -1}, false);
+            best = cv::min(best, d_sum);
+          }
+        }
+        // The clusters' margin: 3 sd of a difference of two patch sums under noise alone.
+        const double n = patch * patch;
+        const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
+        auto shares = [&](const cv::Rect& r) {
+          int ratio = 0, significant = 0;
+          for (int y = r.y; y < r.y + r.height; ++y) {
+            for (int x = r.x; x < r.x + r.width; ++x) {
+              const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
+              if (s0 <= n) continue;  // the contrast floor, 1 grey level
+              ratio += s1 < 0.5f * s0 ? 1 : 0;
+              significant += s0 - s1 > margin ? 1 : 0;
+            }
+          }
+          return std::pair<double, double>(ratio / static_cast<double>(r.area()),
+                                           significant / static_cast<double>(r.area()));
+        };
+        const auto body = shares(pair.body), floor = shares(ground);
+        std::printf("frame %d at %dx%d (median residual %.0f), shift step %.1f, %dx%d patches: body ratio %.2f "
+                    "significance %.2f | ground ratio %.2f significance %.2f\n",
+                    target, size.width, size.height, median, step, patch, patch, body.first, body.second, floor.first,
+                    floor.second);
+      }
+    }
+  });
 }
