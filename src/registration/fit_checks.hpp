@@ -4,7 +4,10 @@
 /// estimator's fit passes before it is ok. A fit of exactly the model's minimal sample always
 /// succeeds (pure noise gives rms 1e-14 from 3 points), so a fit needs more support than that,
 /// a minimum share of the correspondences, and an rms that is not exactly zero from few points.
-/// The stronger self-checks (forward-backward, photometric, issue 15) belong here too.
+/// These judge the fit from its own correspondences only; the checks that judge a finished
+/// estimate from outside (shared view, photometric residual; the correspondence estimators
+/// and the hybrid apply them, with the fallback candidates) are in
+/// egotrack/registration/verification.hpp.
 
 #include <algorithm>
 #include <optional>
