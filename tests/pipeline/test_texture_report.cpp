@@ -178,3 +178,83 @@ TEST(EvidenceReport, DISABLED_BearBodyByPatchSizeAndShiftStep) {
     }
   });
 }
+
+// Over k frames (frame t-k warped onto t through the tracker's composed homographies, grey
+// images without the evidence's blur): the share of the body and of the ground that the ratio
+// and significance tests pass with the best integer shift within 4k px, per k = 1..4.
+TEST(EvidenceReport, DISABLED_BearBodyOverLongerBaselines) {
+  const auto dir = test::shared_data_dir() / "fbms-bear02";
+  if (!std::filesystem::exists(dir / "gt.txt")) GTEST_SKIP() << "needs ../shared/data/fbms-bear02";
+  const auto boxes = read_boxes(dir / "gt.txt");
+  constexpr int kMaxK = 4, kPatch = 5;
+  for (const int target : {140, 160, 180}) {
+    for (const cv::Size size : {cv::Size(640, 360), cv::Size(320, 180)}) {
+      TrackerConfig config;
+      config.threads = 1;
+      Tracker tracker(config);
+      std::vector<cv::Mat> grays;
+      std::vector<cv::Matx33d> H_cur_prev;  // [i]: frame i-1 -> frame i
+      for (int i = target - kMaxK; i <= target; ++i) {
+        const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
+        ASSERT_FALSE(img.empty());
+        Frame f;
+        f.index = i;
+        cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
+        cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+        H_cur_prev.push_back(tracker.process(f).ego.warp.H_cur_prev);
+        grays.push_back(f.gray.clone());
+      }
+      const double scale = size.width / 640.0;
+      const cv::Rect2d b = boxes.at(target);
+      const cv::Rect body =
+          cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * scale), static_cast<int>((b.y + 0.15 * b.height) * scale)),
+                   cv::Size(static_cast<int>(0.6 * b.width * scale), static_cast<int>(0.45 * b.height * scale))) &
+          cv::Rect(cv::Point(), size);
+      const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
+      const cv::Mat& cur = grays.back();
+      const int last = kMaxK;
+      for (int k = 1; k <= kMaxK; ++k) {
+        cv::Matx33d H_cur_old = cv::Matx33d::eye();
+        for (int j = last; j > last - k; --j) H_cur_old = H_cur_old * H_cur_prev[static_cast<std::size_t>(j)];
+        cv::Mat warped, still, still_sum;
+        cv::warpPerspective(grays[static_cast<std::size_t>(last - k)], warped, cv::Mat(H_cur_old), size, cv::INTER_LINEAR,
+                            cv::BORDER_REPLICATE);
+        cv::absdiff(cur, warped, still);
+        std::vector<std::uint8_t> residuals(still.begin<std::uint8_t>(), still.end<std::uint8_t>());
+        auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
+        std::nth_element(residuals.begin(), mid, residuals.end());
+        const double median = std::max(0.5, static_cast<double>(*mid));
+        cv::boxFilter(still, still_sum, CV_32F, {kPatch, kPatch}, {-1, -1}, false);
+        cv::Mat best(size, CV_32F, cv::Scalar(1e9));
+        for (int dy = -4 * k; dy <= 4 * k; ++dy) {
+          for (int dx = -4 * k; dx <= 4 * k; ++dx) {
+            cv::Mat shifted, d, d_sum;
+            cv::warpAffine(warped, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+            cv::absdiff(cur, shifted, d);
+            cv::boxFilter(d, d_sum, CV_32F, {kPatch, kPatch}, {-1, -1}, false);
+            best = cv::min(best, d_sum);
+          }
+        }
+        const double n = kPatch * kPatch;
+        const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
+        auto shares = [&](const cv::Rect& r) {
+          int ratio = 0, significant = 0;
+          for (int y = r.y; y < r.y + r.height; ++y) {
+            for (int x = r.x; x < r.x + r.width; ++x) {
+              const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
+              if (s0 <= n) continue;
+              ratio += s1 < 0.5f * s0 ? 1 : 0;
+              significant += s0 - s1 > margin ? 1 : 0;
+            }
+          }
+          return std::pair<double, double>(ratio / static_cast<double>(r.area()), significant / static_cast<double>(r.area()));
+        };
+        const auto on_body = shares(body), on_ground = shares(ground);
+        std::printf("frame %d at %dx%d over %d frames (median residual %.0f): body ratio %.2f significance %.2f | ground "
+                    "ratio %.2f significance %.2f\n",
+                    target, size.width, size.height, k, median, on_body.first, on_body.second, on_ground.first,
+                    on_ground.second);
+      }
+    }
+  }
+}
