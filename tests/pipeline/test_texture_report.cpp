@@ -43,7 +43,78 @@ std::map<int, cv::Rect2d> read_boxes(const std::filesystem::path& gt) {
   return out;
 }
 
+// The bear's body: the middle 60 % of its annotated box's width, the upper-middle 45 % of its
+// height (fur, not legs or ground), at `size`.
+cv::Rect body_box(const std::map<int, cv::Rect2d>& boxes, int target, cv::Size size) {
+  const double k = size.width / 640.0;
+  const cv::Rect2d b = boxes.at(target);
+  return cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * k), static_cast<int>((b.y + 0.15 * b.height) * k)),
+                  cv::Size(static_cast<int>(0.6 * b.width * k), static_cast<int>(0.45 * b.height * k))) &
+         cv::Rect(cv::Point(), size);
+}
+
+// A strip of ground under the bear: what the tests would label there is wrong.
+cv::Rect ground_strip(cv::Size size) {
+  return {0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height)};
+}
+
+// Per pixel, the least patch x patch box filter (normalised: mean, else sum) of
+// |cur - src shifted by (dx, dy)| over the shifts within `radius` in steps of `step` (bilinear).
+cv::Mat best_shift_residual(const cv::Mat& cur, const cv::Mat& src, int radius, double step, int patch, bool normalise) {
+  cv::Mat best(cur.size(), CV_32F, cv::Scalar(1e9));
+  for (double dy = -radius; dy <= radius; dy += step) {
+    for (double dx = -radius; dx <= radius; dx += step) {
+      cv::Mat shifted, d, d_box;
+      cv::warpAffine(src, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), cur.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::absdiff(cur, shifted, d);
+      cv::boxFilter(d, d_box, CV_32F, {patch, patch}, {-1, -1}, normalise);
+      best = cv::min(best, d_box);
+    }
+  }
+  return best;
+}
+
+// The clusters' significance margin: 3 sd of a difference of two n-pixel sums under noise
+// alone, from the median residual.
+double significance_margin(double n, double median) {
+  return 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
+}
+
+// Shares of `r` that the ratio test and the significance test pass, on n-pixel sums (still:
+// no shift, best: the best shift), above the contrast floor of 1 grey level.
+std::pair<double, double> test_shares(const cv::Mat& still_sum, const cv::Mat& best, const cv::Rect& r, double n,
+                                      double margin) {
+  int ratio = 0, significant = 0;
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    for (int x = r.x; x < r.x + r.width; ++x) {
+      const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
+      if (s0 <= n) continue;
+      ratio += s1 < 0.5f * s0 ? 1 : 0;
+      significant += s0 - s1 > margin ? 1 : 0;
+    }
+  }
+  return {ratio / static_cast<double>(r.area()), significant / static_cast<double>(r.area())};
+}
+
+// The median of `v` (reordered), at least 0.5 grey levels.
+double median_residual(std::vector<std::uint8_t>& v) {
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return std::max(0.5, static_cast<double>(*mid));
+}
+
 }  // namespace
+
+// bear02's frame i at `size` (INTER_AREA, as a smaller input would be); empty when missing.
+Frame bear_frame(const std::filesystem::path& dir, int i, cv::Size size) {
+  Frame f;
+  const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
+  if (img.empty()) return f;
+  f.index = i;
+  cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
+  cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+  return f;
+}
 
 // `ev` of a tracker run over frames target-1 and target of bear02 at `size`; the body box.
 struct BearPair {
@@ -58,19 +129,11 @@ BearPair bear_pair(const std::filesystem::path& dir, const std::map<int, cv::Rec
   BearPair out;
   out.tracker = std::make_unique<Tracker>(config);
   for (int i = target - 1; i <= target; ++i) {
-    const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
-    if (img.empty()) return out;
-    Frame f;
-    f.index = i;
-    cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
-    cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+    const Frame f = bear_frame(dir, i, size);
+    if (f.empty()) return out;
     out.ev = out.tracker->process(f).evidence;
   }
-  const double k = size.width / 640.0;
-  const cv::Rect2d b = boxes.at(target);
-  out.body = cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * k), static_cast<int>((b.y + 0.15 * b.height) * k)),
-                      cv::Size(static_cast<int>(0.6 * b.width * k), static_cast<int>(0.45 * b.height * k))) &
-             cv::Rect(cv::Point(), size);
+  out.body = body_box(boxes, target, size);
   return out;
 }
 
@@ -96,17 +159,7 @@ TEST(EvidenceReport, DISABLED_BearBodyResidualAtTwoSizes) {
     cv::Mat still, still5;
     cv::absdiff(ev->current, ev->warped_prev, still);
     cv::boxFilter(still, still5, CV_32F, {5, 5});
-    cv::Mat best(size, CV_32F, cv::Scalar(1e9));
-    for (int dy = -4; dy <= 4; ++dy) {
-      for (int dx = -4; dx <= 4; ++dx) {
-        cv::Mat shifted, d, d5;
-        cv::warpAffine(ev->warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_NEAREST,
-                       cv::BORDER_REPLICATE);
-        cv::absdiff(ev->current, shifted, d);
-        cv::boxFilter(d, d5, CV_32F, {5, 5});
-        best = cv::min(best, d5);
-      }
-    }
+    const cv::Mat best = best_shift_residual(ev->current, ev->warped_prev, 4, 1.0, 5, true);
     double sum = 0;
     int explained = 0;
     for (int y = body.y; y < body.y + body.height; ++y) {
@@ -134,42 +187,17 @@ TEST(EvidenceReport, DISABLED_BearBodyByPatchSizeAndShiftStep) {
       }
     }
     ASSERT_FALSE(residuals.empty());
-    auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
-    std::nth_element(residuals.begin(), mid, residuals.end());
-    const double median = std::max(0.5, static_cast<double>(*mid));
-    const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
+    const double median = median_residual(residuals);
+    const cv::Rect ground = ground_strip(size);
     for (const double step : {1.0, 0.5}) {
       for (const int patch : {5, 9, 13}) {
         cv::Mat still_sum;
         cv::boxFilter(still, still_sum, CV_32F, {patch, patch}, {-1, -1}, false);
-        cv::Mat best(size, CV_32F, cv::Scalar(1e9));
-        for (double dy = -4; dy <= 4; dy += step) {
-          for (double dx = -4; dx <= 4; dx += step) {
-            cv::Mat shifted, d, d_sum;
-            cv::warpAffine(ev.warped_prev, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_LINEAR,
-                           cv::BORDER_REPLICATE);
-            cv::absdiff(ev.current, shifted, d);
-            cv::boxFilter(d, d_sum, CV_32F, {patch, patch}, {-1, -1}, false);
-            best = cv::min(best, d_sum);
-          }
-        }
-        // The clusters' margin: 3 sd of a difference of two patch sums under noise alone.
+        const cv::Mat best = best_shift_residual(ev.current, ev.warped_prev, 4, step, patch, false);
         const double n = patch * patch;
-        const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
-        auto shares = [&](const cv::Rect& r) {
-          int ratio = 0, significant = 0;
-          for (int y = r.y; y < r.y + r.height; ++y) {
-            for (int x = r.x; x < r.x + r.width; ++x) {
-              const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
-              if (s0 <= n) continue;  // the contrast floor, 1 grey level
-              ratio += s1 < 0.5f * s0 ? 1 : 0;
-              significant += s0 - s1 > margin ? 1 : 0;
-            }
-          }
-          return std::pair<double, double>(ratio / static_cast<double>(r.area()),
-                                           significant / static_cast<double>(r.area()));
-        };
-        const auto body = shares(pair.body), floor = shares(ground);
+        const double margin = significance_margin(n, median);
+        const auto body = test_shares(still_sum, best, pair.body, n, margin);
+        const auto floor = test_shares(still_sum, best, ground, n, margin);
         std::printf("frame %d at %dx%d (median residual %.0f), shift step %.1f, %dx%d patches: body ratio %.2f "
                     "significance %.2f | ground ratio %.2f significance %.2f\n",
                     target, size.width, size.height, median, step, patch, patch, body.first, body.second, floor.first,
@@ -195,22 +223,12 @@ TEST(EvidenceReport, DISABLED_BearBodyOverLongerBaselines) {
       std::vector<cv::Mat> grays;
       std::vector<cv::Matx33d> H_cur_prev;  // [i]: frame i-1 -> frame i
       for (int i = target - kMaxK; i <= target; ++i) {
-        const cv::Mat img = cv::imread((dir / fmt::format("bear02_{:04d}.jpg", i)).string());
-        ASSERT_FALSE(img.empty());
-        Frame f;
-        f.index = i;
-        cv::resize(img, f.color, size, 0, 0, cv::INTER_AREA);
-        cv::cvtColor(f.color, f.gray, cv::COLOR_BGR2GRAY);
+        const Frame f = bear_frame(dir, i, size);
+        ASSERT_FALSE(f.empty());
         H_cur_prev.push_back(tracker.process(f).ego.warp.H_cur_prev);
         grays.push_back(f.gray.clone());
       }
-      const double scale = size.width / 640.0;
-      const cv::Rect2d b = boxes.at(target);
-      const cv::Rect body =
-          cv::Rect(cv::Point(static_cast<int>((b.x + 0.2 * b.width) * scale), static_cast<int>((b.y + 0.15 * b.height) * scale)),
-                   cv::Size(static_cast<int>(0.6 * b.width * scale), static_cast<int>(0.45 * b.height * scale))) &
-          cv::Rect(cv::Point(), size);
-      const cv::Rect ground(0, static_cast<int>(0.92 * size.height), size.width, static_cast<int>(0.07 * size.height));
+      const cv::Rect body = body_box(boxes, target, size), ground = ground_strip(size);
       const cv::Mat& cur = grays.back();
       const int last = kMaxK;
       for (int k = 1; k <= kMaxK; ++k) {
@@ -221,35 +239,13 @@ TEST(EvidenceReport, DISABLED_BearBodyOverLongerBaselines) {
                             cv::BORDER_REPLICATE);
         cv::absdiff(cur, warped, still);
         std::vector<std::uint8_t> residuals(still.begin<std::uint8_t>(), still.end<std::uint8_t>());
-        auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
-        std::nth_element(residuals.begin(), mid, residuals.end());
-        const double median = std::max(0.5, static_cast<double>(*mid));
+        const double median = median_residual(residuals);
         cv::boxFilter(still, still_sum, CV_32F, {kPatch, kPatch}, {-1, -1}, false);
-        cv::Mat best(size, CV_32F, cv::Scalar(1e9));
-        for (int dy = -4 * k; dy <= 4 * k; ++dy) {
-          for (int dx = -4 * k; dx <= 4 * k; ++dx) {
-            cv::Mat shifted, d, d_sum;
-            cv::warpAffine(warped, shifted, cv::Matx23d(1, 0, dx, 0, 1, dy), size, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
-            cv::absdiff(cur, shifted, d);
-            cv::boxFilter(d, d_sum, CV_32F, {kPatch, kPatch}, {-1, -1}, false);
-            best = cv::min(best, d_sum);
-          }
-        }
+        const cv::Mat best = best_shift_residual(cur, warped, 4 * k, 1.0, kPatch, false);
         const double n = kPatch * kPatch;
-        const double margin = 3.0 * std::sqrt(2.0 * n * (1.0 - 2.0 / CV_PI)) * median / 0.674;
-        auto shares = [&](const cv::Rect& r) {
-          int ratio = 0, significant = 0;
-          for (int y = r.y; y < r.y + r.height; ++y) {
-            for (int x = r.x; x < r.x + r.width; ++x) {
-              const float s0 = still_sum.at<float>(y, x), s1 = best.at<float>(y, x);
-              if (s0 <= n) continue;
-              ratio += s1 < 0.5f * s0 ? 1 : 0;
-              significant += s0 - s1 > margin ? 1 : 0;
-            }
-          }
-          return std::pair<double, double>(ratio / static_cast<double>(r.area()), significant / static_cast<double>(r.area()));
-        };
-        const auto on_body = shares(body), on_ground = shares(ground);
+        const double margin = significance_margin(n, median);
+        const auto on_body = test_shares(still_sum, best, body, n, margin);
+        const auto on_ground = test_shares(still_sum, best, ground, n, margin);
         std::printf("frame %d at %dx%d over %d frames (median residual %.0f): body ratio %.2f significance %.2f | ground "
                     "ratio %.2f significance %.2f\n",
                     target, size.width, size.height, k, median, on_body.first, on_body.second, on_ground.first,
