@@ -46,4 +46,14 @@ cv::Vec3d rotation_vector(const cv::Matx33d& R) {
   return r;
 }
 
+cv::Matx33d fundamental_from_motion(const cv::Matx33d& K, const RelativeMotion& motion) {
+  const cv::Vec3d& t = motion.t_cur_prev;
+  const cv::Matx33d tx(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0);
+  const cv::Matx33d Kinv = K.inv();
+  cv::Matx33d F = Kinv.t() * tx * motion.R_cur_prev * Kinv;
+  const double n = cv::norm(F);
+  if (n > 0) F *= 1.0 / n;
+  return F;
+}
+
 }  // namespace egotrack

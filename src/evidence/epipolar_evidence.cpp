@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "egotrack/core/camera.hpp"
 #include "egotrack/core/error.hpp"
 #include "egotrack/evidence/dense_flow.hpp"
 
@@ -380,11 +381,7 @@ struct EpipolarEvidence::Impl {
     }
     g.metric = metric;
     if (metric) g.t_cur_prev *= cv::norm(t_metric);
-    const cv::Vec3d& tv = g.t_cur_prev;
-    const cv::Matx33d tx(0, -tv[2], tv[1], tv[2], 0, -tv[0], -tv[1], tv[0], 0);
-    const cv::Matx33d K_inv = g1.K.inv();
-    g.F_cur_prev = K_inv.t() * tx * g.R_cur_prev * K_inv;
-    if (const double n = cv::norm(g.F_cur_prev); n > 0) g.F_cur_prev *= 1.0 / n;
+    g.F_cur_prev = fundamental_from_motion(g1.K, RelativeMotion{g.R_cur_prev, g.t_cur_prev});
     g.K = g1.K;
     g.ok = g.calibrated = true;
     g.pure_rotation = false;

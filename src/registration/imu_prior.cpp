@@ -27,16 +27,6 @@ std::optional<RelativeMotion> imu_motion(const std::vector<ImuSample>& samples, 
   return m;
 }
 
-cv::Matx33d fundamental_from_motion(const cv::Matx33d& K, const RelativeMotion& motion) {
-  const cv::Vec3d& t = motion.t_cur_prev;
-  const cv::Matx33d tx(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0);
-  const cv::Matx33d Kinv = K.inv();
-  cv::Matx33d F = Kinv.t() * tx * motion.R_cur_prev * Kinv;
-  const double n = cv::norm(F);
-  if (n > 0) F *= 1.0 / n;
-  return F;
-}
-
 std::optional<cv::Vec3d> translation_given_rotation(const cv::Matx33d& K, const cv::Matx33d& R_cur_prev,
                                                     std::span<const cv::Point2f> prev, std::span<const cv::Point2f> cur,
                                                     double threshold, int iterations) {

@@ -30,6 +30,9 @@ struct RelativeMotion {
   cv::Vec3d t_cur_prev{0, 0, 0};
 };
 
+/// F_cur_prev = K^-T [t]x R K^-1 (Jung et al. Eq. 1 with K' = K), scaled to unit Frobenius norm.
+[[nodiscard]] cv::Matx33d fundamental_from_motion(const cv::Matx33d& K, const RelativeMotion& motion);
+
 /// The camera motion between two processed frames as a live IMU measured it (Tracker::
 /// set_motion_prior). A gyroscope alone gives the rotation but not the translation: then
 /// `translation_known` is false, t_cur_prev is ignored and the epipolar estimator fits the

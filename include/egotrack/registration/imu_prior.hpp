@@ -23,9 +23,6 @@ namespace egotrack {
 [[nodiscard]] std::optional<RelativeMotion> imu_motion(const std::vector<ImuSample>& samples, int prev,
                                                        int cur);
 
-/// F_cur_prev = K^-T [t]x R K^-1 (Jung et al. Eq. 1 with K' = K), scaled to unit Frobenius norm.
-[[nodiscard]] cv::Matx33d fundamental_from_motion(const cv::Matx33d& K, const RelativeMotion& motion);
-
 /// The direction of t_cur_prev (unit length) that makes the most correspondences fit
 /// F = K^-T [t]x R K^-1 within `threshold` pixels of their epipolar lines, for a known rotation
 /// (a gyroscope's). With R known, x_cur^T [t]x R x_prev = 0 is linear in t, so two
