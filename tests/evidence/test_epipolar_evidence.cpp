@@ -532,10 +532,6 @@ EgoMotion true_motion(const Scene3dSequence& s, std::size_t k) {
   return e;
 }
 
-}  // namespace
-
-namespace {
-
 // The street scenes of docs/parallax/score.sh (320x240, 20 frames), for the report tests.
 Scene3dConfig score_street(CameraPath path, unsigned seed) {
   Scene3dConfig c;
