@@ -104,6 +104,7 @@ struct ResidualFlow::Impl {
   cv::Mat ego, ego_valid, residual, measured, map, warped;
   cv::Mat sobel_x, grad, textured;  // texture mask (empty: not set)
   cv::Mat cur_gray, photo;          // the frame set_texture saw; |cur - warped| (compensated only)
+  cv::Mat disparity;                // the current pair's (a header), handed on with the evidence
   EgoMotion ego_2d;
   MotionEvidence evidence;
 
@@ -131,6 +132,7 @@ struct ResidualFlow::Impl {
       throw InputError("residual flow: expected a CV_32FC2 flow and a CV_32F disparity of one size");
     }
     predict_ego_flow(motion, calib, disparity, ego, ego_valid);
+    this->disparity = disparity;
     return evidence_of(frame, motion, mixed, false);
   }
 
@@ -139,6 +141,7 @@ struct ResidualFlow::Impl {
       throw InputError("residual flow: expected an 8-bit grey frame and a CV_32F disparity of one size");
     }
     predict_ego_flow(motion, calib, disparity, ego, ego_valid);
+    this->disparity = disparity;
     ego_2d = ego_motion_from_flow(motion, ego, ego_valid);
     const EgoMotion& fallback = ego_2d;
     // Pixels without depth take the flow of the fitted homography, so the dense flow sees a
@@ -192,6 +195,7 @@ struct ResidualFlow::Impl {
     evidence.valid.create(size, CV_8U);
     evidence.raw_diff.create(size, CV_32F);
     evidence.warped_prev.release();
+    evidence.disparity = disparity.size() == size ? disparity : cv::Mat();
 
     const double fx = calib.K(0, 0), fy = calib.K(1, 1), cx = calib.K(0, 2), cy = calib.K(1, 2);
     const double fb = fx * calib.baseline;

@@ -172,6 +172,41 @@ double ParticleClusterer::ratio_under(const Accum& c, cv::Point shift, bool back
   return static_cast<double>(moved) / static_cast<double>(still);
 }
 
+bool ParticleClusterer::same_depth(float a, float b) const {
+  if (!use_depth_ || !(a > 0.0f) || !(b > 0.0f)) return true;
+  return std::abs(a - b) <= config_.depth_split * std::max(a, b) + config_.depth_noise;
+}
+
+void ParticleClusterer::measure_cell_disparities(const MotionEvidence& ev) {
+  // Only pixels with evidence: an object's cell also holds the background around it, whose
+  // disparity is another depth.
+  constexpr std::size_t kMinMeasured = 4;
+  const int cell = static_cast<int>(std::ceil(config_.cell));
+  const double inv = 1.0 / config_.cell;
+  for (std::size_t c = 0; c < cell_label_.size(); ++c) {
+    cell_disparity_[c] = 0.0f;
+    if (cell_label_[c] != -2) continue;
+    const int cx = static_cast<int>(c) % grid_cols_, cy = static_cast<int>(c) / grid_cols_;
+    // The pixels whose centres fall in the cell (as particles are binned: (x + 0.5) / cell).
+    const int x0 = std::max(0, static_cast<int>(std::ceil(cx * config_.cell - 0.5)));
+    const int y0 = std::max(0, static_cast<int>(std::ceil(cy * config_.cell - 0.5)));
+    const int x1 = std::min(frame_.width, x0 + cell + 1), y1 = std::min(frame_.height, y0 + cell + 1);
+    depth_samples_.clear();
+    for (int y = y0; y < y1; ++y) {
+      const float* d = ev.disparity.ptr<float>(y);
+      const float* e = ev.diff.ptr<float>(y);
+      for (int x = x0; x < x1; ++x) {
+        if (static_cast<int>((x + 0.5) * inv) != cx || static_cast<int>((y + 0.5) * inv) != cy) continue;
+        if (e[x] > kMinSupport && d[x] > 0.0f && std::isfinite(d[x])) depth_samples_.push_back(d[x]);
+      }
+    }
+    if (depth_samples_.size() < kMinMeasured) continue;
+    auto mid = depth_samples_.begin() + static_cast<std::ptrdiff_t>(depth_samples_.size() / 2);
+    std::nth_element(depth_samples_.begin(), mid, depth_samples_.end());
+    cell_disparity_[c] = *mid;
+  }
+}
+
 void ParticleClusterer::estimate_noise(const MotionEvidence& ev) {
   // Sensor noise from the frame's median |current - warped_prev| (the background's, mostly):
   // a residual r = |n1 - n2| of Gaussian noise has median 0.674 sigma_r, mean sqrt(2 / pi)
@@ -327,10 +362,12 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   // (uniform parts do not difference), so the flood bridges gaps of kReach - 1 pixels.
   constexpr int kReach = 2;
 
+  // With depth (depth_split): seeded only at the cluster's own depth, grown across no depth step.
+  auto disparity_at = [&](int x, int y) { return use_depth_ ? ev.disparity.at<float>(y, x) : 0.0f; };
   for (int y = core.y; y < core.y + core.height; ++y) {
     const float* d = ev.diff.ptr<float>(y);
     for (int x = core.x; x < core.x + core.width; ++x) {
-      if (!support(d, x, y)) continue;
+      if (!support(d, x, y) || !same_depth(disparity_at(x, y), self.disparity)) continue;
       const int p = y * W + x;
       const int o = owner_[static_cast<std::size_t>(p)];
       if (o == mine) continue;
@@ -345,13 +382,14 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
         stack_.pop_back();
         const int qx = q % W, qy = q / W;
         pixels_.emplace_back(qx, qy);
+        const float q_disparity = disparity_at(qx, qy);
         const cv::Rect& reach = moving ? frame : window;
         const int ya = std::max(qy - kReach, reach.y), yb = std::min(qy + kReach, reach.y + reach.height - 1);
         const int xa = std::max(qx - kReach, reach.x), xb = std::min(qx + kReach, reach.x + reach.width - 1);
         for (int ny = ya; ny <= yb; ++ny) {
           const float* row = ev.diff.ptr<float>(ny);
           for (int nx = xa; nx <= xb; ++nx) {
-            if (!support(row, nx, ny)) continue;
+            if (!support(row, nx, ny) || !same_depth(q_disparity, disparity_at(nx, ny))) continue;
             const int r = ny * W + nx;
             const int ro = owner_[static_cast<std::size_t>(r)];
             if (ro == mine) continue;
@@ -442,6 +480,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     cell_weight_.assign(static_cast<std::size_t>(grid_cols_) * grid_rows_, 0.0);
     cell_count_.assign(cell_weight_.size(), 0);
     cell_label_.assign(cell_weight_.size(), -1);
+    cell_disparity_.assign(cell_weight_.size(), 0.0f);
     owner_.assign(static_cast<std::size_t>(frame_.area()), 0);
     stamp_ = 0;
     if (config_.motion_region) {
@@ -455,6 +494,8 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     }
   }
   noise_margin_ = -1;
+  use_depth_ = config_.depth_split > 0.0 && !ev.disparity.empty() && ev.disparity.size() == frame_ &&
+               ev.disparity.type() == CV_32F;
   if (particles.empty()) return;
   std::fill(cell_weight_.begin(), cell_weight_.end(), 0.0);
   std::fill(cell_count_.begin(), cell_count_.end(), 0);
@@ -483,6 +524,7 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
   for (std::size_t c = 0; c < cell_label_.size(); ++c) {
     cell_label_[c] = cell_count_[c] > 0 && cell_weight_[c] >= occupied && cell_weight_[c] > 0.0 ? -2 : -1;
   }
+  if (use_depth_) measure_cell_disparities(ev);
   int labels = 0;
   for (int c0 = 0; c0 < static_cast<int>(cell_label_.size()); ++c0) {
     if (cell_label_[static_cast<std::size_t>(c0)] != -2) continue;
@@ -498,6 +540,8 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
           if (nx < 0 || ny < 0 || nx >= grid_cols_ || ny >= grid_rows_) continue;
           const auto n = static_cast<std::size_t>(ny * grid_cols_ + nx);
           if (cell_label_[n] != -2) continue;
+          // A depth step between neighbours is where one object ends and another begins.
+          if (use_depth_ && !same_depth(cell_disparity_[static_cast<std::size_t>(c)], cell_disparity_[n])) continue;
           cell_label_[n] = labels;
           stack_.push_back(static_cast<int>(n));
         }
@@ -521,6 +565,30 @@ void ParticleClusterer::cluster(std::span<const Particle> particles, const Motio
     a.w += w, a.wx += w * x, a.wy += w * y, a.wxx += w * x * x, a.wxy += w * x * y, a.wyy += w * y * y;
     a.wvx += w * p.vx, a.wvy += w * p.vy;
     ++a.n;
+  }
+  if (use_depth_) {
+    // Each cluster's depth: the weighted median of its measured cells' disparities.
+    cell_depths_.clear();
+    for (std::size_t c = 0; c < cell_label_.size(); ++c) {
+      if (cell_label_[c] >= 0 && cell_disparity_[c] > 0.0f) cell_depths_.push_back({cell_label_[c], cell_disparity_[c], cell_weight_[c]});
+    }
+    std::sort(cell_depths_.begin(), cell_depths_.end(), [](const CellDepth& a, const CellDepth& b) {
+      return a.label != b.label ? a.label < b.label : a.disparity < b.disparity;
+    });
+    for (std::size_t i = 0; i < cell_depths_.size();) {
+      std::size_t j = i;
+      double sum = 0.0;
+      while (j < cell_depths_.size() && cell_depths_[j].label == cell_depths_[i].label) sum += cell_depths_[j++].weight;
+      double below = 0.0;
+      for (std::size_t k = i; k < j; ++k) {
+        below += cell_depths_[k].weight;
+        if (2.0 * below >= sum) {
+          accum_[static_cast<std::size_t>(cell_depths_[i].label)].disparity = cell_depths_[k].disparity;
+          break;
+        }
+      }
+      i = j;
+    }
   }
   auto core_box = [&](const Accum& a) {
     const double mx = a.wx / a.w, my = a.wy / a.w;

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <array>
 
 #include <gtest/gtest.h>
@@ -529,4 +530,69 @@ TEST(Clustering, AtAStepWhereTheBodyWasDoesNotMoveWithIt) {
   EXPECT_GE(covered(clusters[0].box, now), 0.9);
   EXPECT_GE(clusters[0].box.x, now.x - 3.0) << "where the body was stays out";
   EXPECT_LE(clusters[0].box.area(), 1.25 * now.area());
+}
+
+namespace {
+
+// Particles spread uniformly over `r` (the particle cloud of a lit object).
+void cover(std::vector<Particle>& out, cv::RNG& rng, const cv::Rect& r, int n, float weight) {
+  for (int i = 0; i < n; ++i) {
+    out.push_back({static_cast<float>(rng.uniform(r.x, r.x + r.width - 1)),
+                   static_cast<float>(rng.uniform(r.y, r.y + r.height - 1)), 0, 0, weight});
+  }
+}
+
+}  // namespace
+
+// Two walkers side by side, their images touching, one 1.2 m behind the other (stereo: the
+// evidence carries the disparity, f B / Z). At different depths they are two; at one depth, or
+// with depth_split off, one. A body receding smoothly in depth (a car along the street) stays one.
+TEST(Clustering, ObjectsAtDifferentDepthsStayApartWhereTheirImagesTouch) {
+  cv::Mat d(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect near(100, 80, 22, 60), far(122, 84, 20, 56);  // a grid cell holds both
+  d(near).setTo(0.6f);
+  d(far).setTo(0.6f);
+  auto ev = make_evidence(d);
+  ev.disparity = cv::Mat(kSize, CV_32F, cv::Scalar(3.0f));  // the far background
+  ev.disparity(near).setTo(15.0f);                           // 5 m at f B = 75 px m
+  ev.disparity(far).setTo(12.0f);                            // 6.25 m
+  cv::RNG rng(21);
+  std::vector<Particle> ps;
+  cover(ps, rng, near, 150, 1.0f / 300);
+  cover(ps, rng, far, 150, 1.0f / 300);
+
+  auto two = cluster_particles(ps, ev, ClusterConfig{});
+  ASSERT_EQ(two.size(), 2U);
+  std::sort(two.begin(), two.end(), [](const Cluster& a, const Cluster& b) { return a.box.x < b.box.x; });
+  EXPECT_DOUBLE_EQ(two[0].box.x, near.x - 0.5);
+  EXPECT_DOUBLE_EQ(two[0].box.width, near.width);
+  EXPECT_DOUBLE_EQ(two[1].box.x, far.x - 0.5);
+  EXPECT_DOUBLE_EQ(two[1].box.width, far.width);
+  EXPECT_DOUBLE_EQ(two[1].box.y, far.y - 0.5);
+
+  ClusterConfig off;
+  off.depth_split = 0;
+  const auto merged = cluster_particles(ps, ev, off);
+  ASSERT_EQ(merged.size(), 1U);
+  EXPECT_DOUBLE_EQ(merged[0].box.width, near.width + far.width);
+
+  auto same = ev;
+  same.disparity = ev.disparity.clone();
+  same.disparity(far).setTo(15.0f);
+  ASSERT_EQ(cluster_particles(ps, same, ClusterConfig{}).size(), 1U);
+
+  // One long body whose disparity falls smoothly from 15 to 9 px along it: no step anywhere.
+  cv::Mat d2(kSize, CV_32F, cv::Scalar(0));
+  const cv::Rect car(60, 100, 120, 30);
+  d2(car).setTo(0.6f);
+  auto ramp = make_evidence(d2);
+  ramp.disparity = cv::Mat(kSize, CV_32F, cv::Scalar(3.0f));
+  for (int x = car.x; x < car.x + car.width; ++x) {
+    ramp.disparity(cv::Rect(x, car.y, 1, car.height)).setTo(15.0f - 6.0f * static_cast<float>(x - car.x) / car.width);
+  }
+  std::vector<Particle> on_car;
+  cover(on_car, rng, car, 300, 1.0f / 300);
+  const auto one = cluster_particles(on_car, ramp, ClusterConfig{});
+  ASSERT_EQ(one.size(), 1U);
+  EXPECT_DOUBLE_EQ(one[0].box.width, car.width);
 }

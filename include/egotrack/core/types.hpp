@@ -139,6 +139,10 @@ struct MotionEvidence {
   /// cur as it was compared with warped_prev (same smoothing), CV_8U; empty when the model
   /// keeps none. With warped_prev it lets a later stage test which motion explains a pixel.
   cv::Mat current;
+  /// Disparity of the current frame (stereo evidence), CV_32F pixels, <= 0 where none was
+  /// measured; empty when the evidence knows no depth (mono). Lets the clusterer keep objects
+  /// at different depths apart where their images touch.
+  cv::Mat disparity;
   /// The evidence model that made it (EvidenceModel::name()), with how it made it when it has
   /// several ways (the epipolar evidence's fallbacks, auto's choice).
   std::string model = "difference";

@@ -38,6 +38,9 @@ namespace egotrack {
 /// core box's width or height (a body that moved farther than half its size, at a step), a
 /// pixel moves with it only where the shift's source also differs between the frames beyond
 /// the noise: where the body was and no longer is, the source shows the still background.
+/// Where the evidence carries a disparity (stereo), neighbouring grid cells and support pixels
+/// join only across no depth step (`depth_split`), and a cluster's support is seeded only at
+/// its own depth: walkers side by side, one behind the other, stay two.
 /// Clusters whose measured shifts differ by more than 1 px never merge; a cluster with no shift
 /// of its own where the previous frame shows a moving cluster's body (the band it uncovered)
 /// joins that body, carried by its shift (`join_traces`);
@@ -83,6 +86,7 @@ class ParticleClusterer {
     bool moving = false;
     cv::Rect window;   // where the support could grow (grow's search window)
     float threshold = 0;  // the support threshold it was grown with
+    float disparity = 0;  // weighted median of its cells' disparities (depth_split), <= 0: unknown
   };
   void grow(int index, const cv::Rect& core, const MotionEvidence& evidence);
   /// samples_ = every k-th pixel of `box` with diff above `threshold` (row order, at most
@@ -114,6 +118,11 @@ class ParticleClusterer {
   /// Folds the lighter of the roots a and b (a != b) into the heavier.
   void join(int a, int b);
   cv::Rect trimmed_box(const std::vector<cv::Point>& pixels);
+  /// Disparities at one depth (depth_split); true when either is unknown (<= 0) or depth is off.
+  [[nodiscard]] bool same_depth(float a, float b) const;
+  /// cell_disparity_ of the occupied cells (cell_label_ -2): the median disparity of the
+  /// cell's pixels with I_d above kMinSupport, 0 where fewer than a few were measured.
+  void measure_cell_disparities(const MotionEvidence& evidence);
 
   ClusterConfig config_;
   int search_ = 0;  // own-shift search radius: motion_search x step, capped
@@ -125,6 +134,15 @@ class ParticleClusterer {
   std::vector<int> cell_count_;
   std::vector<int> cell_label_;
   std::vector<int> particle_cell_;
+  bool use_depth_ = false;               // this call: depth_split on and the evidence has a disparity
+  std::vector<float> cell_disparity_;    // per cell (use_depth_), 0 = unknown
+  std::vector<float> depth_samples_;     // scratch for medians
+  struct CellDepth {
+    int label;
+    float disparity;
+    double weight;
+  };
+  std::vector<CellDepth> cell_depths_;   // scratch: the known cells of every cluster, for its median
   std::vector<int> stack_;
   std::vector<cv::Point> pixels_;  // support pixels of the cluster being grown
   std::vector<int> projection_;

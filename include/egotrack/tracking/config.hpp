@@ -109,6 +109,17 @@ struct ClusterConfig {
   /// growth window and within such a window (twice its size, at least 32 px, on each side)
   /// around the body's support.
   bool join_traces = true;
+  /// Where the evidence carries a disparity (MotionEvidence::disparity: the stereo path), two
+  /// things whose images touch are one object only at one depth: a grid cell joins a cluster,
+  /// a pixel its support and two supports each other only when their disparities d1, d2 agree,
+  /// |d1 - d2| <= depth_split * max(d1, d2) + depth_noise. Disparity is f B / Z, so the
+  /// relative term is a depth extent: 0.1 = an object at most a tenth of its distance deep
+  /// (a walker's half metre at 5 m), and walkers side by side, one 1 m behind the other at
+  /// 5-10 m, stay apart. 0 = off (depth is ignored).
+  double depth_split = 0.1;
+  /// ... plus this many pixels of disparity noise (a block matcher's sub-pixel error on
+  /// texture; SGBM's is about a quarter to half a pixel).
+  double depth_noise = 0.5;
 };
 
 template <class Keys>
@@ -145,6 +156,11 @@ void describe(Keys& k, ClusterConfig& c) {
   k(c.join_traces, "join_traces",
     "Join a cluster without a shift of its own to the moving cluster whose body the previous frame shows there "
     "(the band it uncovered), carried by that cluster's shift.");
+  k(c.depth_split, "depth_split",
+    "With a disparity in the evidence (stereo): cells, pixels and supports join only when |d1 - d2| <= this * "
+    "max(d1, d2) + depth_noise (a depth extent of this share of the distance); 0 = off.",
+    in(0, 10));
+  k(c.depth_noise, "depth_noise", "... plus this disparity noise, pixels.", in(0, 100));
 }
 
 /// Track management: association, confirmation, smoothing.
