@@ -196,9 +196,25 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   EgoMotion from_all = passes();
   if (!from_consensus.ok) return from_all;
   if (!from_all.ok) return from_consensus;
+  return keep_consensus_run(from_consensus, from_all, corr, cfg, frame) ? from_consensus : from_all;
+}
+
+bool keep_consensus_run(const EgoMotion& from_consensus, const EgoMotion& from_all, const Correspondences& corr,
+                        const TwoPassConfig& cfg, cv::Size frame) {
   const double t = std::clamp(3.0 * from_consensus.rms, cfg.epsilon_min, cfg.epsilon);
-  if (cfg.choose_by_cost) return msac(from_consensus, corr, t) < msac(from_all, corr, t) ? from_consensus : from_all;
-  return support(from_consensus, corr, t) > support(from_all, corr, t) ? from_consensus : from_all;
+  const bool by_count = support(from_consensus, corr, t) > support(from_all, corr, t);
+  const bool by_cost = msac(from_consensus, corr, t) < msac(from_all, corr, t);
+  if (by_count == by_cost) return by_count;
+  // They differ: the cost decides only when the choice moves the registration by more than
+  // the noise the threshold stands for. Below it the two warps are the same registration
+  // within that noise, and keeping the count's choice leaves ordinary footage where it was.
+  if (frame.empty()) {
+    for (const auto& p : corr.prev) {
+      frame.width = std::max(frame.width, static_cast<int>(p.x) + 1);
+      frame.height = std::max(frame.height, static_cast<int>(p.y) + 1);
+    }
+  }
+  return mean_grid_error(from_consensus.warp, from_all.warp, frame) > cfg.cost_gate * t ? by_cost : by_count;
 }
 
 EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& cfg, cv::Size frame) {

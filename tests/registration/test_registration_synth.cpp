@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <numeric>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -236,14 +237,19 @@ TEST(RegistrationSynth, WeakBackgroundTwoPassNoWorseThanRansac) {
 // Big steps over a photo (docs/registration/big_steps.sh's photo-320x240 sequences of seeds 2
 // and 4, the photo of MOT17-04 and -10): each pair jumps 20-40 px and turns up to 10 degrees.
 // Of two-pass's two runs (from RANSAC's consensus and from all correspondences) the one from all
-// bent the homography's perspective row onto 10-11 more correspondences, which gave it more
-// support at the common threshold while it was 1.04-1.18 px off at the corners: written ok=1.
-// Judged by the MSAC cost (how well, not only how many; ego.two_pass.choose_by_cost) the
-// consensus run is kept there. Without it the two pairs are written ok while > 1 px off.
-TEST(RegistrationSynth, BigStepsOverAPhotoWrittenOkAreRightWhenTheRunsAreJudgedByCost) {
+// bent the homography's perspective row onto more correspondences, which gave it more support
+// at the common threshold t while it was 1.04-1.18 px off at the corners: written ok=1 by the
+// count alone (ego.two_pass.cost_gate 1000). On seed 4 the two runs differ by 1.09 px mean grid
+// distance (> t = 0.97 px), so the default judges them by the MSAC cost and keeps the
+// consensus run (< 1 px); on seed 2 they differ by 0.32 px (< t = 1.47 px: both runs are bent)
+// and the count's choice stays, 1.18 px off: the default leaves that pair; always by cost
+// (cost_gate 0) gets it under 1 px (0.91), at the price of moving ordinary footage
+// (docs/registration.md, session 9).
+TEST(RegistrationSynth, BigStepsOverAPhotoWrittenOkAreRightWhereTheRunsDisagreeBeyondTheNoise) {
   const auto data = test::shared_data_dir();
   if (data.empty() || !std::filesystem::is_directory(data / "mot17-mini")) GTEST_SKIP() << "no shared data";
-  for (const auto& [seed, clip] : {std::pair{2U, "MOT17-04-FRCNN"}, std::pair{4U, "MOT17-10-FRCNN"}}) {
+  for (const auto& [seed, clip, false_ok_default] :
+       {std::tuple{2U, "MOT17-04-FRCNN", 1}, std::tuple{4U, "MOT17-10-FRCNN", 0}}) {
     SynthConfig c;
     c.frames = 20;
     c.objects = 3;
@@ -252,18 +258,19 @@ TEST(RegistrationSynth, BigStepsOverAPhotoWrittenOkAreRightWhenTheRunsAreJudgedB
     c.seed = seed;
     c.background = data / "mot17-mini" / clip / "img1" / "000001.jpg";
     const SynthSequence seq = generate_synthetic(c);
-    EstimatorConfig by_cost;
-    by_cost.two_pass.choose_by_cost = true;
-    auto est = make_estimator(by_cost), by_count = make_estimator(EstimatorConfig{});
-    int false_ok_by_count = 0;
-    for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
-      const EgoMotion e = est->estimate(seq.frames[i], seq.frames[i + 1]);
-      if (e.ok) {
-        EXPECT_LT(mean_grid_error(e.warp, seq.ego_truth[i], seq.frames[i].size()), 1.0) << "seed " << seed << " pair " << i + 1;
+    auto false_ok = [&](double gate) {
+      EstimatorConfig ec;
+      if (gate >= 0) ec.two_pass.cost_gate = gate;
+      auto est = make_estimator(ec);
+      int k = 0;
+      for (std::size_t i = 0; i + 1 < seq.frames.size(); ++i) {
+        const EgoMotion e = est->estimate(seq.frames[i], seq.frames[i + 1]);
+        k += e.ok && mean_grid_error(e.warp, seq.ego_truth[i], seq.frames[i].size()) > 1.0 ? 1 : 0;
       }
-      const EgoMotion c = by_count->estimate(seq.frames[i], seq.frames[i + 1]);
-      false_ok_by_count += c.ok && mean_grid_error(c.warp, seq.ego_truth[i], seq.frames[i].size()) > 1.0 ? 1 : 0;
-    }
-    EXPECT_EQ(false_ok_by_count, 1) << "seed " << seed << ": the case this is for";
+      return k;
+    };
+    EXPECT_EQ(false_ok(1000), 1) << "seed " << seed << ": the case this is for";
+    EXPECT_EQ(false_ok(-1), false_ok_default) << "seed " << seed << ": the default";
+    EXPECT_EQ(false_ok(0), 0) << "seed " << seed << ": always by cost";
   }
 }

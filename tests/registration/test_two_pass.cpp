@@ -269,6 +269,58 @@ TEST(TwoPass, ConsensusStartChangesNothingWhereTheStartsAgree) {
   }
 }
 
+TEST(TwoPass, RunsThatDisagreeBeyondTheNoiseAreJudgedByCost) {
+  // The big-step false ok (docs/registration.md, sessions 8-9): one run is the camera's motion
+  // (a shift), the other the same shift with a perspective row bent about the frame's centre
+  // so that it also fits 8 points near the left and right edges. On the 80 points in the
+  // middle the bent warp is within the threshold t (0.5 px, the floor, for an exact first run)
+  // but off by up to 0.38 px, so more correspondences agree with it (88 against 80) while it
+  // fits worse: MSAC cost 2.9 against 8 x t^2 = 2.0. Over the frame the two warps differ by
+  // more than t: the choice moves the registration beyond its noise, and the cost decides.
+  const cv::Matx33d shift(1, 0, 10, 0, 1, 5, 0, 0, 1);
+  const cv::Matx33d to_centre(1, 0, -160, 0, 1, -120, 0, 0, 1), back(1, 0, 160, 0, 1, 120, 0, 0, 1);
+  const cv::Matx33d bend(1, 0, 0, 0, 1, 0, 1.5e-4, 0, 1);
+  const cv::Matx33d bent_h = shift * back * bend * to_centre;
+  auto warp_of = [](const cv::Matx33d& h) {
+    const cv::Matx33d n = h * (1.0 / h(2, 2));
+    return make_warp(WarpModelKind::Homography, std::array<double, 8>{n(0, 0), n(0, 1), n(0, 2), n(1, 0), n(1, 1),
+                                                                        n(1, 2), n(2, 0), n(2, 1)},
+                     kFrame);
+  };
+  EgoMotion right, bent;
+  right.ok = bent.ok = true;
+  right.warp = warp_of(shift);
+  bent.warp = warp_of(bent_h);
+  Correspondences c;
+  auto add = [&](cv::Point2f p, const Warp& w) {
+    c.prev.push_back(p);
+    c.cur.push_back(cv::Point2f(w.map(p)));
+    c.distance.push_back(0);
+  };
+  for (int y = 85; y <= 155; y += 10)
+    for (int x = 115; x <= 205; x += 10) add(cv::Point2f(float(x), float(y)), right.warp);
+  for (int x : {10, 20, 300, 310})
+    for (int y : {60, 180}) add(cv::Point2f(float(x), float(y)), bent.warp);
+  c.features = static_cast<int>(c.prev.size());
+  const double disagreement = mean_grid_error(right.warp, bent.warp, kFrame);
+  ASSERT_GT(disagreement, 0.5);  // the premise: beyond t
+  TwoPassConfig by_count;
+  by_count.cost_gate = 1000;
+  EXPECT_FALSE(keep_consensus_run(right, bent, c, by_count, kFrame)) << "the count prefers the bent warp";
+  EXPECT_TRUE(keep_consensus_run(right, bent, c, TwoPassConfig{}, kFrame));
+  EXPECT_TRUE(keep_consensus_run(right, bent, c, TwoPassConfig{}, cv::Size())) << "over the correspondences' extent";
+  TwoPassConfig always_cost;
+  always_cost.cost_gate = 0;
+  EXPECT_TRUE(keep_consensus_run(right, bent, c, always_cost, kFrame));
+  // Where the warps differ by less than the gate x t the count's choice stays.
+  TwoPassConfig wide;
+  wide.cost_gate = 1.01 * disagreement / 0.5;
+  EXPECT_FALSE(keep_consensus_run(right, bent, c, wide, kFrame));
+  // And where count and cost agree the gate does not matter.
+  EXPECT_TRUE(keep_consensus_run(right, right, c, TwoPassConfig{}, kFrame) ==
+              keep_consensus_run(right, right, c, by_count, kFrame));
+}
+
 TEST(EstimatorFactory, BuildsFourierMellinAndRejectsBadKeys) {
   EstimatorConfig c;
   c.kind = EstimatorKind::FourierMellin;

@@ -119,11 +119,13 @@ struct TwoPassConfig {
   /// objects pull it into a compromise that the trimmed refits keep (docs/registration.md
   /// "Textured movers over a weakly textured background"). 0 = T0 on all only.
   double consensus_threshold = 0.5;
-  /// Of the two runs, keep the one with the lower MSAC cost (sum of min(r^2, t^2) over all
-  /// correspondences, t the same threshold) instead of the one more correspondences agree
-  /// with: a count cannot tell a warp bent onto a few more points from the one that fits the
-  /// rest (docs/registration.md, "Big steps", session 8). Off: it moves the real clips' tracks.
-  bool choose_by_cost = false;
+  /// Of the two runs, keep the one more correspondences agree with, unless their warps differ
+  /// by more than cost_gate x the common inlier threshold t (mean grid distance over the
+  /// frame) and the one with the lower MSAC cost (sum of min(r^2, t^2)) is the other: a count
+  /// cannot tell a warp bent onto a few more points from the one that fits the rest
+  /// (docs/registration.md, "Big steps", sessions 8-9), and below the gate the choice moves
+  /// the registration by less than its noise. 0 = always by cost; 1000 = always by count.
+  double cost_gate = 1.0;
 };
 
 template <class Keys>
@@ -146,9 +148,11 @@ void describe(Keys& k, TwoPassConfig& c) {
     "Also run the passes from the inliers of a RANSAC fit at this threshold, pixels, besides T0 on all "
     "correspondences, keeping the run more correspondences agree with; 0 = T0 on all only (plain Jung-Sukhatme).",
     in(0, 100));
-  k(c.choose_by_cost, "choose_by_cost",
+  k(c.cost_gate, "cost_gate",
     "Of the two runs keep the one with the lower MSAC cost (sum of min(r^2, t^2)) instead of the one more "
-    "correspondences agree with.");
+    "correspondences agree with when their warps differ by more than this multiple of the inlier threshold t "
+    "(mean grid distance); 0 = always by cost, 1000 = always by count.",
+    in(0, 1000));
 }
 
 /// The closed-form affine from the three best matches (seed 001, 3.1.4).

@@ -28,9 +28,7 @@ struct TwoPassScratch {
 ///
 /// With consensus_threshold > 0 the passes below run twice, from the inliers of a RANSAC fit
 /// (fit_ransac) at that threshold (when they are enough for the model) and from all N, and
-/// the run with more correspondences within 3 x the first run's rms (clamped to
-/// [epsilon_min, epsilon]) is returned, the second on a tie (with choose_by_cost: the run with
-/// the lower sum of min(r^2, t^2) at that threshold t). The passes: T0 is fitted on the
+/// the run keep_consensus_run chooses is returned. The passes: T0 is fitted on the
 /// start set; then up to trim_passes concentration steps refit on the share
 /// `trim` with the smallest residuals (until that subset repeats); then Jung-Sukhatme's
 /// passes: residuals r_i = |cur_i - T(prev_i)| over all N, threshold eps = epsilon, or with
@@ -46,6 +44,15 @@ struct TwoPassScratch {
 /// The same, with buffers of its own.
 [[nodiscard]] EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const TwoPassConfig& config,
                                      cv::Size frame);
+
+/// Whether fit_two_pass keeps its run from the consensus (`from_consensus`, both runs ok) over
+/// the one from all correspondences. At t = 3 x from_consensus.rms clamped to [epsilon_min,
+/// epsilon]: the run with more correspondences within t (`from_all` on a tie), unless the run
+/// with the lower MSAC cost (sum over `corr` of min(r^2, t^2)) is the other one and the two
+/// warps' mean grid distance over `frame` (over the correspondences' extent when empty) is more
+/// than config.cost_gate x t; then the lower cost.
+[[nodiscard]] bool keep_consensus_run(const EgoMotion& from_consensus, const EgoMotion& from_all,
+                                      const Correspondences& corr, const TwoPassConfig& config, cv::Size frame);
 
 /// Two-pass least squares on KLT (default), ORB or SIFT correspondences.
 class TwoPassEstimator : public CorrespondenceEstimator {
