@@ -191,7 +191,8 @@ EgoMotion fit_two_pass(const Correspondences& corr, WarpModelKind model, const T
   // still find the background. Keep the run more correspondences agree with, T0's on a tie,
   // both counted at one threshold scaled to the noise the consensus run measured (3 x its
   // inliers' rms, within [epsilon_min, epsilon]): each run's own inlier count has its own
-  // threshold, and a compromise between two motions earns a loose one.
+  // threshold, and a compromise between two motions earns a loose one. Where the two warps
+  // differ by more than that threshold, the MSAC cost can overrule the count (keep_consensus_run).
   s.use.assign(corr.size(), 1);
   EgoMotion from_all = passes();
   if (!from_consensus.ok) return from_all;
