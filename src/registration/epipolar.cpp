@@ -339,12 +339,13 @@ struct Described {
 
 struct EpipolarEstimator::Impl {
   cv::Ptr<cv::Feature2D> descriptor;
-  cv::BFMatcher matcher;
+  int norm = cv::NORM_L2;  // of the descriptors
+  cv::Mat raw_distances, distances;  // descriptor distances, prev x cur (reused)
+  std::vector<float> column_best;
+  std::vector<int> column_arg, row_arg;
   Described slot[2];
   long clock = 0;
   std::vector<cv::Point2f> corners;
-  std::vector<std::vector<cv::DMatch>> knn;
-  std::vector<cv::DMatch> back;
   std::vector<cv::Point2f> bp, bc, refined;
   std::vector<std::uint8_t> use;
   std::vector<uchar> status;
@@ -358,7 +359,7 @@ struct EpipolarEstimator::Impl {
   float keypoint_size = 4.0f;
 
   explicit Impl(const EpipolarConfig& cfg)
-      : matcher(cfg.descriptor == FeatureKind::Orb ? cv::NORM_HAMMING : cv::NORM_L2, false),
+      : norm(cfg.descriptor == FeatureKind::Orb ? cv::NORM_HAMMING : cv::NORM_L2),
         sift(cfg.descriptor == FeatureKind::Sift),
         klt(cfg.descriptor == FeatureKind::Klt) {
     keypoint_size = cfg.descriptor_size > 0 ? static_cast<float>(cfg.descriptor_size) : sift ? 4.0f : 31.0f;
@@ -467,19 +468,42 @@ struct EpipolarEstimator::Impl {
     out.features_prev = static_cast<int>(a.keypoints.size());
     out.features_cur = static_cast<int>(b.keypoints.size());
     if (a.descriptors.rows < 2 || b.descriptors.rows < 2) return;
-    // OpenCV's matchers append to their output vectors: clear them, or a reused buffer
-    // carries the last pair's matches into this one.
-    knn.clear();
-    back.clear();
-    matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
-    matcher.match(b.descriptors, a.descriptors, back);
-    for (const auto& m : knn) {
-      if (m.size() < 2) continue;
-      if (m[0].distance > ratio * m[1].distance) continue;
+    // One distance matrix serves both directions (a BFMatcher knnMatch and a match back
+    // computed it twice: ~half the estimator's matching time). Ties go to the lower index,
+    // as in OpenCV's matchers.
+    // (Hamming distances come as integers.)
+    cv::batchDistance(a.descriptors, b.descriptors, raw_distances, -1, cv::noArray(), norm, 0);
+    if (raw_distances.type() == CV_32F) distances = raw_distances;
+    else raw_distances.convertTo(distances, CV_32F);
+    const int na = distances.rows, nb = distances.cols;
+    column_best.assign(static_cast<std::size_t>(nb), std::numeric_limits<float>::infinity());
+    column_arg.assign(static_cast<std::size_t>(nb), -1);
+    row_arg.assign(static_cast<std::size_t>(na), -1);
+    for (int i = 0; i < na; ++i) {
+      const float* d = distances.ptr<float>(i);
+      float d1 = std::numeric_limits<float>::infinity(), d2 = d1;
+      int j1 = -1;
+      for (int j = 0; j < nb; ++j) {
+        const float v = d[j];
+        if (v < d1) {
+          d2 = d1, d1 = v, j1 = j;
+        } else if (v < d2) {
+          d2 = v;
+        }
+        if (v < column_best[static_cast<std::size_t>(j)]) {
+          column_best[static_cast<std::size_t>(j)] = v;
+          column_arg[static_cast<std::size_t>(j)] = i;
+        }
+      }
+      // Lowe's ratio test on the two nearest.
+      if (j1 >= 0 && !(d1 > ratio * d2)) row_arg[static_cast<std::size_t>(i)] = j1;
+    }
+    for (int i = 0; i < na; ++i) {
+      const int j = row_arg[static_cast<std::size_t>(i)];
       // Mutual nearest neighbours only.
-      if (back[static_cast<std::size_t>(m[0].trainIdx)].trainIdx != m[0].queryIdx) continue;
-      out.prev.push_back(a.keypoints[static_cast<std::size_t>(m[0].queryIdx)].pt);
-      out.cur.push_back(b.keypoints[static_cast<std::size_t>(m[0].trainIdx)].pt);
+      if (j < 0 || column_arg[static_cast<std::size_t>(j)] != i) continue;
+      out.prev.push_back(a.keypoints[static_cast<std::size_t>(i)].pt);
+      out.cur.push_back(b.keypoints[static_cast<std::size_t>(j)].pt);
     }
   }
 };
