@@ -17,7 +17,7 @@ struct DenseFlow::Impl {
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Mat forward, backward;
 
-  Impl(DisPreset preset, int finest_scale) {
+  Impl(DisPreset preset, int finest_scale, int patch_stride) {
     switch (preset) {
       case DisPreset::Ultrafast: dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST); break;
       case DisPreset::Fast: dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST); break;
@@ -25,6 +25,7 @@ struct DenseFlow::Impl {
     }
     if (!dis) throw ConfigError("evidence.flow.preset: unknown DIS preset", "evidence.flow.preset");
     if (finest_scale >= 0) dis->setFinestScale(finest_scale);
+    if (patch_stride > 0) dis->setPatchStride(std::min(patch_stride, dis->getPatchSize()));
   }
 
   void run(const cv::Mat& a, const cv::Mat& b, cv::Mat& flow) {
@@ -35,7 +36,8 @@ struct DenseFlow::Impl {
   }
 };
 
-DenseFlow::DenseFlow(DisPreset preset, int finest_scale) : impl_(std::make_unique<Impl>(preset, finest_scale)) {}
+DenseFlow::DenseFlow(DisPreset preset, int finest_scale, int patch_stride)
+    : impl_(std::make_unique<Impl>(preset, finest_scale, patch_stride)) {}
 DenseFlow::~DenseFlow() = default;
 DenseFlow::DenseFlow(DenseFlow&&) noexcept = default;
 DenseFlow& DenseFlow::operator=(DenseFlow&&) noexcept = default;

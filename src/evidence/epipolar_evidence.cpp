@@ -172,7 +172,7 @@ struct EpipolarEvidence::Impl {
   } pair;
 
   explicit Impl(const EpipolarEvidenceConfig& c)
-      : config((validate(c), c)), flow(config.flow),
+      : config((validate(c), c)), flow(config.flow, -1, config.flow_stride),
         ring(config.baseline_frames > 1 ? static_cast<std::size_t>(config.baseline_frames) + 1 : 0) {}
 
   /// Dense flow cur -> from and back; ev.valid (the match inside `from`, margin) and

@@ -40,6 +40,19 @@ TEST(DenseFlow, RecoversAShiftAndIsConsistentBothWays) {
   EXPECT_EQ(cv::norm(first, flow.forward(), cv::NORM_INF), 0.0);
 }
 
+TEST(DenseFlow, WiderPatchStrideIsAppliedAndStillRecoversAShift) {
+  const cv::Mat a = texture({160, 120}, 3);
+  const cv::Mat b = shifted(a, 2.0, -1.0);
+  DenseFlow preset(DisPreset::Medium), wide(DisPreset::Medium, -1, 4);
+  const cv::Mat f3 = preset.compute(a, b, false).clone();
+  const cv::Mat& f4 = wide.compute(a, b, false);
+  // Other patches, another field: the stride reached DIS.
+  EXPECT_GT(cv::norm(f3, f4, cv::NORM_INF), 0.0);
+  const cv::Scalar mean = cv::mean(f4(cv::Rect(20, 20, 120, 80)));
+  EXPECT_NEAR(mean[0], 2.0, 0.2);
+  EXPECT_NEAR(mean[1], -1.0, 0.2);
+}
+
 TEST(DenseFlow, ForwardBackwardErrorFlagsInconsistentFlowAndLeavingPixels) {
   cv::Mat f(10, 10, CV_32FC2, cv::Scalar(1, 0)), b(10, 10, CV_32FC2, cv::Scalar(-1, 0));
   cv::Mat err;

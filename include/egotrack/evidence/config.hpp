@@ -126,6 +126,10 @@ struct EpipolarEvidenceConfig {
   /// DIS preset of the dense flow. MEDIUM: FAST's coarser flow smooths a walker's own motion
   /// into the background's (docs/parallax.md, evidence separation: AUC 0.54-0.75 -> 0.77-0.89).
   DisPreset flow = DisPreset::Medium;
+  /// Spacing of DIS's 8 x 8 patches, pixels; 0 = the preset's (MEDIUM 3, FAST 4). 4 with
+  /// MEDIUM: the evidence's two flows ~24% fewer instructions, AUC 0.004 lower on average
+  /// (docs/parallax.md, "Speed", session 9), so not the default.
+  int flow_stride = 0;
   double flow_noise = 0.5;  ///< Distances up to this are flow noise (no evidence), pixels.
   double saturation = 2.0;  ///< Distance beyond the noise at which the evidence reaches 1, pixels.
   double fb_tolerance = 1.0;  ///< Forward-backward flow disagreement above this: unreliable, pixels.
@@ -179,6 +183,10 @@ struct EpipolarEvidenceConfig {
 template <class Keys>
 void describe(Keys& k, EpipolarEvidenceConfig& c) {
   k(c.flow, "flow", "DIS preset of the dense flow between consecutive frames.");
+  k(c.flow_stride, "flow_stride",
+    "Spacing of the dense flow's 8 x 8 patches, pixels (0 = the preset's: medium 3, fast and ultrafast 4); wider is "
+    "cheaper and coarser.",
+    in(1, 8).or_zero());
   k(c.flow_noise, "flow_noise", "Distances from the static range up to this are flow noise (no evidence), pixels.",
     in(0.05, 10));
   k(c.saturation, "saturation", "Distance beyond flow_noise at which the evidence reaches 1, pixels.", in(0.1, 50));

@@ -36,8 +36,9 @@ struct EnumNames<DisPreset> {
 /// Not thread-safe; one instance per stream.
 class DenseFlow {
  public:
-  /// `finest_scale` >= 0 overrides the preset's finest pyramid level (0 = full resolution).
-  explicit DenseFlow(DisPreset preset = DisPreset::Ultrafast, int finest_scale = -1);
+  /// `finest_scale` >= 0 overrides the preset's finest pyramid level (0 = full resolution),
+  /// `patch_stride` > 0 the preset's spacing of the patches (pixels; at most the patch size, 8).
+  explicit DenseFlow(DisPreset preset = DisPreset::Ultrafast, int finest_scale = -1, int patch_stride = 0);
   ~DenseFlow();
   DenseFlow(DenseFlow&&) noexcept;
   DenseFlow& operator=(DenseFlow&&) noexcept;
