@@ -150,8 +150,12 @@ EpipolarSplit split_by_epipolar(const std::vector<cv::Point2f>& prev, const std:
         best = *F8;
         best_cost = plain_cost;
       }
-      const auto Fm = to_F(cv::findFundamentalMat(bp, bc, cv::FM_LMEDS, cfg.threshold, cfg.ransac_confidence,
-                                                  lmeds_samples, refit_inliers));
+      // refit_ransac: RANSAC at the split's own threshold, stopping as soon as its inlier share
+      // makes the rest of the samples unneeded (at most the same count); not after an IMU
+      // split, whose background can hold more outliers than RANSAC's stop assumes.
+      const bool ransac = cfg.refit_ransac && !sensor_start;
+      const auto Fm = to_F(cv::findFundamentalMat(bp, bc, ransac ? cv::FM_RANSAC : cv::FM_LMEDS, cfg.threshold,
+                                                  cfg.ransac_confidence, lmeds_samples, refit_inliers));
       if (Fm && cv::countNonZero(refit_inliers) >= 8) {
         std::size_t kept = 0;
         for (int i = 0; i < refit_inliers.rows; ++i) {

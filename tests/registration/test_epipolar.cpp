@@ -214,6 +214,17 @@ TEST(EpipolarSplit, WithoutPriorRansacFindsTheBackground) {
   EXPECT_GE(agreement(s.foreground, c.moving), 0.98);
 }
 
+TEST(EpipolarSplit, RansacRefitFindsTheBackgroundToo) {
+  // ego.epipolar.refit_ransac: the refit's outlier removal by RANSAC at threshold.
+  const auto c = make_correspondences(300, 100, 6.0, 2);
+  EpipolarConfig cfg;
+  cfg.refit_ransac = true;
+  const auto s = split_by_epipolar(c.prev, c.cur, std::nullopt, cfg);
+  ASSERT_TRUE(s.ok) << s.message;
+  EXPECT_EQ(s.iterations, cfg.iterations);
+  EXPECT_GE(agreement(s.foreground, c.moving), 0.98);
+}
+
 TEST(EpipolarSplit, PriorHoldsWhenMoversDominate) {
   // 60% movers: RANSAC alone may take them for the background; the IMU prior does not.
   const auto c = make_correspondences(160, 240, 8.0, 3);

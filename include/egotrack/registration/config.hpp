@@ -272,6 +272,11 @@ struct EpipolarConfig {
   /// `threshold` of their epipolar lines. After a split by the IMU's F at prior_threshold it
   /// is sized for 45% (OpenCV's own choice). 0.3: 81 samples per refit instead of 450.
   double refit_outlier_share = 0.3;
+  /// After a split by a fit to the matches: the robust refit by RANSAC at `threshold` with its
+  /// adaptive stop instead of least median of squares (the split's LMedS takes ~8% of the
+  /// epipolar path's instructions; RANSAC ~1%, held-out turning F1 0.013 lower,
+  /// docs/parallax.md "Speed", session 9). After an IMU split LMedS stays.
+  bool refit_ransac = false;
   double ransac_confidence = 0.999;  ///< RANSAC F (no IMU, and the final outlier removal).
   /// Tighter than `threshold`: at 1 px a wrong F that also explains part of an object often
   /// has more inliers than the true one (measured on the 3-D scenes: 79% split accuracy at
@@ -312,6 +317,9 @@ void describe(Keys& k, EpipolarConfig& c) {
     "Outlier share the robust refit is sized for after a split by a fit to the matches (no IMU): it draws the standard "
     "number of 7-point samples for ransac_confidence at this share (after an IMU split: 0.45).",
     in(0.05, 0.5));
+  k(c.refit_ransac, "refit_ransac",
+    "After a split by a fit to the matches (no IMU): the robust refit by RANSAC at threshold (adaptive stop) instead "
+    "of least median of squares; cheaper.");
   k(c.ransac_confidence, "ransac_confidence", "RANSAC confidence for F (without IMU, and the final outlier removal).",
     in_open(0, 1));
   k(c.ransac_threshold, "ransac_threshold",
