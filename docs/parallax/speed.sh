@@ -2,7 +2,7 @@
 # Best-of-N stage times of the street paths (docs/parallax.md, "Speed"): egotrack track on
 # one scene with one thread, summary.json `stages` (mean ms per frame), the minimum over N
 # runs of each stage (the least disturbed by other load on the machine).
-#   docs/parallax/speed.sh SCENE [N] [PATH...]   PATH: epi-ev epi-ev-klt epi-ev-3f epi-ev-s4 stereo 2d (default all)
+#   docs/parallax/speed.sh SCENE [N] [PATH...]   PATH: epi-ev epi-ev-klt epi-ev-3f epi-ev-s4 epi-ev-rr stereo 2d (default all)
 # SCENE: a street scene of docs/parallax/score.sh (with K.yaml, right/, calib.yaml).
 set -euo pipefail
 E=${EGOTRACK:-build/bin/egotrack}
@@ -17,6 +17,7 @@ for M in $PATHS; do
     epi-ev-klt) A="$K --evidence epipolar --set ego.epipolar.descriptor=klt" ;;
     epi-ev-3f) A="$K --evidence epipolar --set evidence.epipolar.three_frame=true" ;;
     epi-ev-s4) A="$K --evidence epipolar --set evidence.epipolar.flow_stride=4" ;;
+    epi-ev-rr) A="$K --evidence epipolar --set ego.epipolar.refit_ransac=true" ;;
     stereo) A="--right $D/right --stereo-calib $D/calib.yaml" ;;
   esac
   for i in $(seq "$N"); do
