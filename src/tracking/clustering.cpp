@@ -363,11 +363,12 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
   constexpr int kReach = 2;
 
   // With depth (depth_split): seeded only at the cluster's own depth, grown across no depth step.
-  auto disparity_at = [&](int x, int y) { return use_depth_ ? ev.disparity.at<float>(y, x) : 0.0f; };
+  const bool depth = use_depth_;
+  auto disparity_at = [&](int x, int y) { return ev.disparity.at<float>(y, x); };
   for (int y = core.y; y < core.y + core.height; ++y) {
     const float* d = ev.diff.ptr<float>(y);
     for (int x = core.x; x < core.x + core.width; ++x) {
-      if (!support(d, x, y) || !same_depth(disparity_at(x, y), self.disparity)) continue;
+      if (!support(d, x, y) || (depth && !same_depth(disparity_at(x, y), self.disparity))) continue;
       const int p = y * W + x;
       const int o = owner_[static_cast<std::size_t>(p)];
       if (o == mine) continue;
@@ -382,14 +383,14 @@ void ParticleClusterer::grow(int index, const cv::Rect& core, const MotionEviden
         stack_.pop_back();
         const int qx = q % W, qy = q / W;
         pixels_.emplace_back(qx, qy);
-        const float q_disparity = disparity_at(qx, qy);
+        const float q_disparity = depth ? disparity_at(qx, qy) : 0.0f;
         const cv::Rect& reach = moving ? frame : window;
         const int ya = std::max(qy - kReach, reach.y), yb = std::min(qy + kReach, reach.y + reach.height - 1);
         const int xa = std::max(qx - kReach, reach.x), xb = std::min(qx + kReach, reach.x + reach.width - 1);
         for (int ny = ya; ny <= yb; ++ny) {
           const float* row = ev.diff.ptr<float>(ny);
           for (int nx = xa; nx <= xb; ++nx) {
-            if (!support(row, nx, ny) || !same_depth(q_disparity, disparity_at(nx, ny))) continue;
+            if (!support(row, nx, ny) || (depth && !same_depth(q_disparity, disparity_at(nx, ny)))) continue;
             const int r = ny * W + nx;
             const int ro = owner_[static_cast<std::size_t>(r)];
             if (ro == mine) continue;
