@@ -58,7 +58,8 @@ void predict_ego_flow(const StereoMotion& motion, const StereoCalib& calib, cons
 /// expansion, does not light up the background). Evidence I_d = clamp((r - residual_floor) /
 /// residual_scale, 0, 1) where it is measured (valid ego flow, texture, mixed flow landing inside
 /// the previous frame, margin from the border: measured()), 0 elsewhere, with its integral
-/// image; the evidence's `valid` is the seen part (landing inside, margin) only.
+/// image; the evidence's `valid` is the seen part (landing inside, margin) only, and its
+/// `disparity` the current pair's (a header, valid until the next call).
 class ResidualFlow {
  public:
   /// Validates the config (ConfigError naming the stereo.* key).
