@@ -181,22 +181,20 @@ void ParticleClusterer::measure_cell_disparities(const MotionEvidence& ev) {
   // Only pixels with evidence: an object's cell also holds the background around it, whose
   // disparity is another depth.
   constexpr std::size_t kMinMeasured = 4;
-  const int cell = static_cast<int>(std::ceil(config_.cell));
-  const double inv = 1.0 / config_.cell;
+  // The pixels whose centres fall in cell k along an axis (binned as particles are, (x + 0.5) /
+  // cell): x in [ceil(k cell - 0.5), ceil((k + 1) cell - 0.5)), clipped to the frame.
+  auto first = [&](int k, int size) { return std::clamp(static_cast<int>(std::ceil(k * config_.cell - 0.5)), 0, size); };
   for (std::size_t c = 0; c < cell_label_.size(); ++c) {
     cell_disparity_[c] = 0.0f;
     if (cell_label_[c] != -2) continue;
     const int cx = static_cast<int>(c) % grid_cols_, cy = static_cast<int>(c) / grid_cols_;
-    // The pixels whose centres fall in the cell (as particles are binned: (x + 0.5) / cell).
-    const int x0 = std::max(0, static_cast<int>(std::ceil(cx * config_.cell - 0.5)));
-    const int y0 = std::max(0, static_cast<int>(std::ceil(cy * config_.cell - 0.5)));
-    const int x1 = std::min(frame_.width, x0 + cell + 1), y1 = std::min(frame_.height, y0 + cell + 1);
+    const int x0 = first(cx, frame_.width), x1 = first(cx + 1, frame_.width);
+    const int y0 = first(cy, frame_.height), y1 = first(cy + 1, frame_.height);
     depth_samples_.clear();
     for (int y = y0; y < y1; ++y) {
       const float* d = ev.disparity.ptr<float>(y);
       const float* e = ev.diff.ptr<float>(y);
       for (int x = x0; x < x1; ++x) {
-        if (static_cast<int>((x + 0.5) * inv) != cx || static_cast<int>((y + 0.5) * inv) != cy) continue;
         if (e[x] > kMinSupport && d[x] > 0.0f && std::isfinite(d[x])) depth_samples_.push_back(d[x]);
       }
     }
